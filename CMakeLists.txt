@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.18)
+project(ledvae VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LEDVAE_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+# Order matters on Debian 12: Eigen's config before VTK's, and C enabled above.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(VTK 9 REQUIRED COMPONENTS
+  CommonCore CommonDataModel IOLegacy IOXML IOImage
+  RenderingCore RenderingOpenGL2 RenderingAnnotation InteractionStyle)
+find_package(Torch REQUIRED)
+find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+
+set(LEDVAE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with the shared test data (templates)")
+
+add_subdirectory(analysis)
+add_subdirectory(encoder)
+add_subdirectory(viz)
+add_subdirectory(studies)
+if(LEDVAE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

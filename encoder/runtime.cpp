@@ -1,0 +1,40 @@
+#include "encoder/runtime.h"
+
+#include <torch/torch.h>
+
+#include <sstream>
+#include <thread>
+
+#include "analysis/errors.h"
+
+namespace ledvae {
+
+void configure_torch(const TorchRuntime& runtime) {
+  if (runtime.threads < 0) throw UsageError("--threads must be 0 (all cores) or positive");
+  const int threads = runtime.threads > 0 ? runtime.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(threads);
+  if (runtime.device == "cpu") return;
+  if (runtime.device == "cuda") {
+    if (!torch::cuda::is_available())
+      throw UsageError("--device cuda: this LibTorch build has no CUDA support or no GPU is visible; use --device cpu");
+    return;
+  }
+  throw UsageError("--device '" + runtime.device + "': expected cpu or cuda");
+}
+
+std::string torch_summary() {
+  std::ostringstream out;
+  out << "LibTorch " << TORCH_VERSION_MAJOR << "." << TORCH_VERSION_MINOR << "." << TORCH_VERSION_PATCH
+      << ", intra-op threads " << torch::get_num_threads() << ", CUDA "
+      << (torch::cuda::is_available() ? "available (" + std::to_string(torch::cuda::device_count()) + " devices)"
+                                      : std::string("not available"));
+  // A 512x512 float matrix product shows which BLAS LibTorch reaches (reference BLAS is ~7x slower).
+  const auto a = torch::ones({512, 512});
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < 8; ++i) (void)torch::mm(a, a);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out << ", matrix product " << static_cast<int>(8 * 2.0 * 512 * 512 * 512 / seconds / 1e9) << " GFLOP/s";
+  return out.str();
+}
+
+}  // namespace ledvae

@@ -1,0 +1,18 @@
+// LibTorch runtime settings shared by every command that runs a network: the intra-op thread count
+// (--threads, 0 = all cores) and the device (--device cpu|cuda, cuda only where LibTorch has it).
+#pragma once
+#include <string>
+
+namespace ledvae {
+
+struct TorchRuntime {
+  std::string device = "cpu";
+  int threads = 0;
+};
+
+// Applies the thread count and checks the device; UsageError for an unknown or unavailable device.
+void configure_torch(const TorchRuntime& runtime);
+// One paragraph for `ledvae info`: LibTorch version, threads, CUDA availability, BLAS in use.
+std::string torch_summary();
+
+}  // namespace ledvae

@@ -1,0 +1,289 @@
+// The subcommands: option parsing and printing only; the work is in the workflows they call.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "analysis/errors.h"
+#include "analysis/files.h"
+#include "analysis/mesh_io.h"
+#include "analysis/parallel.h"
+#include "encoder/runtime.h"
+#include "studies/cli.h"
+#include "studies/options.h"
+#include "studies/populations.h"
+#include "studies/prepare.h"
+#include "studies/version.h"
+#include "viz/render.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+int threads_option(const po::variables_map& vm) {
+  const int t = vm["threads"].as<int>();
+  if (t < 0) throw UsageError("--threads must be 0 (all cores) or positive");
+  return t > 0 ? t : hardware_threads();
+}
+
+void add_template_options(po::options_description& o) {
+  o.add_options()
+      ("template", po::value<std::string>()->required(), "segmented template mesh (PLY/OBJ/VTK/VTP) with RGBA region colours")
+      ("palette", po::value<std::string>()->default_value(""), "region names: CSV name,red,green,blue (default: region_00, region_01, ...)")
+      ("labels", po::value<std::string>()->default_value(""), "per-vertex regions instead of colours: CSV vertex,region")
+      ("include-contours", po::bool_switch(), "add each colour's contour vertices to its region (needed for the FLAME template with K = 45)");
+}
+
+TemplateOptions template_options(const po::variables_map& vm) {
+  TemplateOptions t;
+  t.palette = vm["palette"].as<std::string>();
+  t.labels = vm["labels"].as<std::string>();
+  t.include_contours = vm["include-contours"].as<bool>();
+  return t;
+}
+
+int phantom_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("out", po::value<std::string>()->required(), "output folder: phantom.ply (coloured template) and palette.csv")
+      ("vertices", po::value<int>()->default_value(5000), "approximate vertex count (the phantom has 6 n^2 + 2)")
+      ("force", po::bool_switch(), "replace a non-empty output folder");
+  po::variables_map vm;
+  if (!parse_options("phantom", "--out DIR [--vertices 5000]",
+                     "Writes the built-in procedural head template with 12 named, coloured regions.", o, args, vm))
+    return kExitOk;
+  const int n = write_phantom(vm["out"].as<std::string>(), vm["vertices"].as<int>(), vm["force"].as<bool>());
+  std::cout << "phantom with " << n << " vertices written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int synth_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  add_template_options(o);
+  o.add_options()
+      ("out", po::value<std::string>()->required(), "output folder: meshes/, factors.csv, subjects.csv, synth.json")
+      ("subjects", po::value<int>()->default_value(100), "number of subjects")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "random seed (same seed, same meshes)")
+      ("factors-per-region", po::value<int>()->default_value(3), "true shape factors per region")
+      ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
+      ("size-std", po::value<double>()->default_value(0.03), "relative std of the global size factor (0: none)")
+      ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
+      ("shift", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta to factor k (1-based) of that region for the cases; repeatable")
+      ("shift-fraction", po::value<double>()->default_value(0.5), "share of subjects that are cases when --shift is given")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
+      ("force", po::bool_switch(), "replace a non-empty output folder");
+  po::variables_map vm;
+  if (!parse_options("synth", "--template T.ply [--palette P.csv] --out DIR --subjects N --seed S [...]",
+                     "Writes a Gaussian shape population with known per-region factors (ground truth for\n"
+                     "disentanglement) and optional group shifts (a cohort with a known local difference).",
+                     o, args, vm))
+    return kExitOk;
+  const Template t = load_template(vm["template"].as<std::string>(), template_options(vm));
+  SynthOptions s;
+  s.subjects = vm["subjects"].as<int>();
+  s.seed = vm["seed"].as<std::uint64_t>();
+  s.factors_per_region = vm["factors-per-region"].as<int>();
+  s.amplitude = vm["amplitude"].as<double>();
+  s.size_std = vm["size-std"].as<double>();
+  s.fade_hops = vm["fade-hops"].as<int>();
+  s.shift_fraction = vm["shift-fraction"].as<double>();
+  if (s.fade_hops < 1) throw UsageError("--fade-hops must be at least 1");
+  if (!(s.shift_fraction > 0 && s.shift_fraction < 1)) throw UsageError("--shift-fraction must be in (0, 1)");
+  if (vm.count("shift"))
+    for (const auto& text : vm["shift"].as<std::vector<std::string>>())
+      s.shifts.push_back(parse_factor_shift(text, t, s.factors_per_region));
+  write_synthetic_population(t, s, vm["out"].as<std::string>(), vm["force"].as<bool>(), threads_option(vm));
+  std::cout << s.subjects << " subjects with " << t.region_count() * s.factors_per_region + 1
+            << " true factors written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int sample_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("pca-model", po::value<std::string>()->required(), "folder with mean.ply, components.npy (C x 3N) and variances.npy (C)")
+      ("out", po::value<std::string>()->required(), "output folder for sample_00000.ply, ...")
+      ("subjects", po::value<int>()->default_value(100), "number of samples")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "random seed")
+      ("std-scale", po::value<double>()->default_value(1.0), "scale s of the standard deviations")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
+      ("force", po::bool_switch(), "replace a non-empty output folder");
+  po::variables_map vm;
+  if (!parse_options("sample", "--pca-model DIR --out DIR --subjects N --seed S [--std-scale s]",
+                     "Samples a PCA shape model: x = mean + sum_c eps_c sqrt(lambda_c) s component_c.", o, args, vm))
+    return kExitOk;
+  write_pca_samples(vm["pca-model"].as<std::string>(), vm["out"].as<std::string>(), vm["subjects"].as<int>(),
+                    vm["seed"].as<std::uint64_t>(), vm["std-scale"].as<double>(), vm["force"].as<bool>(),
+                    threads_option(vm));
+  std::cout << vm["subjects"].as<int>() << " samples written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+void add_prepare_options(po::options_description& o) {
+  o.add_options()
+      ("kappa", po::value<int>()->default_value(5), "latent variables per region (selected eigenvectors)")
+      ("eigen-k", po::value<int>()->default_value(50), "eigenvectors computed per region (K; clamped to N_region - 1)")
+      ("split", po::value<std::string>()->default_value("89/5/6"), "train/val/test percentages (by sorted index mod 100)")
+      ("first-kappa", po::bool_switch(), "ablation: take the first kappa eigenvectors instead of the max-variance ones")
+      ("no-standardise", po::bool_switch(), "ablation: do not standardise the eigenprojections (m* = 0, s* = 1)")
+      ("remove-first", po::value<int>()->default_value(0), "drop this many lowest eigenvectors before selection")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
+}
+
+PrepareOptions prepare_options(const po::variables_map& vm) {
+  PrepareOptions p;
+  p.eigen_k = vm["eigen-k"].as<int>();
+  p.selection.kappa = vm["kappa"].as<int>();
+  p.selection.max_variance = !vm["first-kappa"].as<bool>();
+  p.selection.standardise = !vm["no-standardise"].as<bool>();
+  p.selection.remove_first = vm["remove-first"].as<int>();
+  p.split = parse_split(vm["split"].as<std::string>());
+  p.threads = threads_option(vm);
+  if (p.eigen_k < 1) throw UsageError("--eigen-k must be at least 1");
+  if (p.selection.kappa < 1) throw UsageError("--kappa must be at least 1");
+  if (p.selection.remove_first < 0) throw UsageError("--remove-first must be non-negative");
+  return p;
+}
+
+int prepare_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o("options");
+  add_template_options(o);
+  o.add_options()
+      ("data", po::value<std::string>(), "folder of meshes in template correspondence (recursive)")
+      ("subjects", po::value<std::string>(), "or a subjects CSV with columns subject,file[,...]")
+      ("out", po::value<std::string>()->required(), "model directory to write")
+      ("force", po::bool_switch(), "replace a model directory prepared from another template or parameters");
+  add_prepare_options(o);
+  po::variables_map vm;
+  if (!parse_options("prepare", "--template T.ply [--palette P.csv] (--data DIR | --subjects CSV) --out MODEL_DIR [...]",
+                     "Computes the local eigenbases of every region, the split, the normalisation and the\n"
+                     "coordinate cache, and writes the model directory.", o, args, vm))
+    return kExitOk;
+  if (vm.count("data") == vm.count("subjects")) throw UsageError("give exactly one of --data and --subjects");
+  PrepareOptions p = prepare_options(vm);
+  p.template_file = vm["template"].as<std::string>();
+  p.template_options = template_options(vm);
+  if (vm.count("data")) p.data_folder = vm["data"].as<std::string>();
+  else p.subjects_csv = vm["subjects"].as<std::string>();
+  p.out = vm["out"].as<std::string>();
+  p.force = vm["force"].as<bool>();
+  p.command_line = command_line;
+  const PrepareReport report = prepare_model(p);
+  std::cout << format_prepare_summary(report) << "model directory: " << p.out.string() << "\n";
+  return kExitOk;
+}
+
+int demo_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o("options");
+  o.add_options()
+      ("out", po::value<std::string>()->default_value("ledvae-demo"), "folder for everything the demo writes (replaced on each run)")
+      ("subjects", po::value<int>()->default_value(200), "synthetic subjects")
+      ("vertices", po::value<int>()->default_value(5000), "phantom vertex count")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "random seed")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
+  po::variables_map vm;
+  if (!parse_options("demo", "[--out ledvae-demo] [--subjects 200]",
+                     "Runs the chain on the built-in phantom with no input: phantom -> synthetic population\n"
+                     "with a known group difference -> prepare -> per-region summary.",
+                     o, args, vm))
+    return kExitOk;
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path out = vm["out"].as<std::string>();
+  if (fs::exists(out) && !fs::is_empty(out) && !fs::exists(out / ".ledvae-demo"))
+    throw InputError(out.string() + ": exists and was not written by `ledvae demo`; choose another --out");
+  fs::create_directories(out);
+  write_file_atomically(out / ".ledvae-demo", [](std::ostream& f) { f << "written by ledvae demo\n"; });
+  const int threads = threads_option(vm);
+  std::cout << "[1/3] phantom template\n";
+  const int n = write_phantom(out / "phantom", vm["vertices"].as<int>(), true);
+  std::cout << "      " << n << " vertices, 12 regions: " << (out / "phantom" / "phantom.ply").string() << "\n";
+  TemplateOptions to;
+  to.palette = out / "phantom" / "palette.csv";
+  const Template t = load_template(out / "phantom" / "phantom.ply", to);
+  SynthOptions s;
+  s.subjects = vm["subjects"].as<int>();
+  s.seed = vm["seed"].as<std::uint64_t>();
+  s.shifts.push_back(parse_factor_shift("nose:1:1.5", t, s.factors_per_region));
+  std::cout << "[2/3] synthetic population: " << s.subjects << " subjects, " << s.factors_per_region
+            << " factors per region, cases with nose factor 1 shifted by +1.5\n";
+  write_synthetic_population(t, s, out / "population", true, threads);
+  std::cout << "[3/3] prepare\n";
+  PrepareOptions p;
+  p.template_file = out / "phantom" / "phantom.ply";
+  p.template_options = to;
+  p.subjects_csv = out / "population" / "subjects.csv";
+  p.out = out / "model";
+  p.force = true;
+  p.threads = threads;
+  p.command_line = command_line;
+  const PrepareReport report = prepare_model(p);
+  std::cout << format_prepare_summary(report);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("demo finished in %.1fs; model directory: %s\n", seconds, p.out.string().c_str());
+  return kExitOk;
+}
+
+int render_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("mesh", po::value<std::string>()->required(), "mesh to render (its vertex colours are used when present)")
+      ("faces-from", po::value<std::string>()->default_value(""), "take the faces (and colours) from this template, for vertex-only meshes")
+      ("out", po::value<std::string>()->required(), "PNG file to write")
+      ("width", po::value<int>()->default_value(800), "image width in pixels")
+      ("height", po::value<int>()->default_value(800), "image height in pixels")
+      ("camera", po::value<std::string>()->default_value("three-quarter"), "front, left, right or three-quarter");
+  po::variables_map vm;
+  if (!parse_options("render", "--mesh FILE --out FILE.png [--camera three-quarter]",
+                     "Renders a mesh offscreen with its region colours (needs an X display: xvfb-run -a).", o, args, vm))
+    return kExitOk;
+  RenderOptions r;
+  r.width = vm["width"].as<int>();
+  r.height = vm["height"].as<int>();
+  if (r.width < 16 || r.height < 16 || r.width > 8192 || r.height > 8192)
+    throw UsageError("--width and --height must be between 16 and 8192");
+  r.camera = parse_camera_preset(vm["camera"].as<std::string>());
+  Mesh mesh = read_mesh(vm["mesh"].as<std::string>());
+  if (!vm["faces-from"].as<std::string>().empty()) {
+    const Mesh t = read_mesh(vm["faces-from"].as<std::string>());
+    if (t.vertex_count() != mesh.vertex_count())
+      throw InputError(vm["mesh"].as<std::string>() + ": has " + std::to_string(mesh.vertex_count()) +
+                       " vertices, the template has " + std::to_string(t.vertex_count()));
+    mesh.F = t.F;
+    if (!mesh.has_colours()) mesh.C = t.C;
+  }
+  if (mesh.face_count() == 0) throw InputError(vm["mesh"].as<std::string>() + ": has no faces (give --faces-from TEMPLATE)");
+  render_mesh_png(mesh, vm["out"].as<std::string>(), r);
+  std::cout << "rendered " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int info_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()("threads", po::value<int>()->default_value(0), "LibTorch intra-op threads (0: all cores)")
+      ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
+  po::variables_map vm;
+  if (!parse_options("info", "[--threads N] [--device cpu]", "Prints the program version and its numeric back ends.", o,
+                     args, vm))
+    return kExitOk;
+  configure_torch({vm["device"].as<std::string>(), vm["threads"].as<int>()});
+  std::cout << "ledvae " << kLedvaeVersion << "\n" << torch_summary() << "\n";
+  return kExitOk;
+}
+
+}  // namespace
+
+const std::vector<Subcommand>& subcommands() {
+  static const std::vector<Subcommand> list = {
+      {"demo", "run the whole chain on the built-in phantom (no input needed)", demo_command},
+      {"phantom", "write the built-in procedural head template", phantom_command},
+      {"synth", "synthetic population with known per-region factors on a template", synth_command},
+      {"sample", "sample a PCA shape model", sample_command},
+      {"prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
+      {"render", "render a mesh with its region colours to PNG", render_command},
+      {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
+  };
+  return list;
+}
+
+}  // namespace ledvae

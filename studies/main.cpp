@@ -1,0 +1,3 @@
+#include "studies/cli.h"
+
+int main(int argc, char** argv) { return ledvae::run_cli(argc, argv); }

@@ -1,0 +1,16 @@
+// Boost.Program_options glue shared by the subcommands: parse with --help handling, turn every
+// option error into a UsageError (exit 2) that names the option.
+#pragma once
+#include <boost/program_options.hpp>
+#include <string>
+#include <vector>
+
+namespace ledvae {
+
+namespace po = boost::program_options;
+
+// Returns false when --help was given (after printing usage + options); throws UsageError otherwise.
+bool parse_options(const std::string& command, const std::string& usage, const std::string& description,
+                   po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm);
+
+}  // namespace ledvae

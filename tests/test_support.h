@@ -1,0 +1,39 @@
+// Helpers for the suites: scratch folders, the shared templates (skipped when ../shared is absent),
+// running the ledvae binary and capturing its exit code and output.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <string>
+
+namespace ledvae::testing {
+
+// A fresh empty folder under the system temp dir, removed at the end of the test.
+class ScratchDir {
+ public:
+  ScratchDir();
+  ~ScratchDir();
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// ../shared/data/templates/<name>, or an empty path when the shared folder is absent.
+std::filesystem::path shared_template(const std::string& name);
+
+#define LEDVAE_REQUIRE_SHARED_TEMPLATE(var, name)                                                       \
+  const std::filesystem::path var = ::ledvae::testing::shared_template(name);                           \
+  if (var.empty()) GTEST_SKIP() << "shared test data absent (" << LEDVAE_SHARED_DIR                      \
+                                << "/data/templates/" << name << "); this test needs ../shared beside the project"
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+CommandResult run_ledvae(const std::string& arguments);
+
+void write_text(const std::filesystem::path& path, const std::string& text);
+
+}  // namespace ledvae::testing

@@ -1,0 +1,122 @@
+#include "viz/render.h"
+
+#include <vtkActor.h>
+#include <vtkCamera.h>
+#include <vtkCellArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkLightKit.h>
+#include <vtkPNGWriter.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataMapper.h>
+#include <vtkProperty.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkWindowToImageFilter.h>
+
+#include <cmath>
+#include <unistd.h>
+
+#include "analysis/errors.h"
+#include "analysis/normals.h"
+#include "viz/display.h"
+
+namespace ledvae {
+
+CameraPreset parse_camera_preset(const std::string& name) {
+  if (name == "front") return CameraPreset::Front;
+  if (name == "left") return CameraPreset::Left;
+  if (name == "right") return CameraPreset::Right;
+  if (name == "three-quarter") return CameraPreset::ThreeQuarter;
+  throw UsageError("--camera '" + name + "': expected front, left, right or three-quarter");
+}
+
+void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
+  require_display();
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  points->SetDataTypeToDouble();
+  points->SetNumberOfPoints(mesh.V.rows());
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) points->SetPoint(i, mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
+  auto polys = vtkSmartPointer<vtkCellArray>::New();
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const vtkIdType ids[3] = {mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
+    polys->InsertNextCell(3, ids);
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  const Vertices normals = vertex_normals(mesh.V, mesh.F);
+  auto normal_array = vtkSmartPointer<vtkDoubleArray>::New();
+  normal_array->SetNumberOfComponents(3);
+  normal_array->SetNumberOfTuples(mesh.V.rows());
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) normal_array->SetTuple3(i, normals(i, 0), normals(i, 1), normals(i, 2));
+  poly->GetPointData()->SetNormals(normal_array);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  if (mesh.has_colours()) {
+    auto colours = vtkSmartPointer<vtkUnsignedCharArray>::New();
+    colours->SetNumberOfComponents(3);
+    colours->SetNumberOfTuples(mesh.V.rows());
+    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) colours->SetTuple3(i, mesh.C(i, 0), mesh.C(i, 1), mesh.C(i, 2));
+    poly->GetPointData()->SetScalars(colours);
+    mapper->SetColorModeToDirectScalars();
+    mapper->ScalarVisibilityOn();
+  } else {
+    mapper->ScalarVisibilityOff();
+  }
+  auto actor = vtkSmartPointer<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetInterpolationToPhong();
+  actor->GetProperty()->SetSpecular(0.15);
+  auto renderer = vtkSmartPointer<vtkRenderer>::New();
+  renderer->AddActor(actor);
+  renderer->SetBackground(1, 1, 1);
+  renderer->AutomaticLightCreationOff();
+  auto lights = vtkSmartPointer<vtkLightKit>::New();
+  lights->AddLightsToRenderer(renderer);
+  const Eigen::RowVector3d lo = mesh.V.colwise().minCoeff(), hi = mesh.V.colwise().maxCoeff();
+  const Eigen::RowVector3d centre = (lo + hi) / 2;
+  const double radius = (hi - lo).norm() / 2;
+  Eigen::RowVector3d direction(0, 0, 1);
+  switch (options.camera) {
+    case CameraPreset::Front: break;
+    case CameraPreset::Left: direction << 1, 0, 0; break;
+    case CameraPreset::Right: direction << -1, 0, 0; break;
+    case CameraPreset::ThreeQuarter: direction << std::sin(0.6), 0.15, std::cos(0.6); break;
+  }
+  direction.normalize();
+  vtkCamera* camera = renderer->GetActiveCamera();
+  camera->SetFocalPoint(centre[0], centre[1], centre[2]);
+  const Eigen::RowVector3d eye = centre + direction * radius * 3.6;
+  camera->SetPosition(eye[0], eye[1], eye[2]);
+  camera->SetViewUp(0, 1, 0);
+  camera->SetViewAngle(30);
+  renderer->ResetCameraClippingRange();
+  auto window = vtkSmartPointer<vtkRenderWindow>::New();
+  window->SetOffScreenRendering(1);
+  window->AddRenderer(renderer);
+  window->SetSize(options.width, options.height);
+  window->SetMultiSamples(0);
+  window->Render();
+  auto grab = vtkSmartPointer<vtkWindowToImageFilter>::New();
+  grab->SetInput(window);
+  grab->ReadFrontBufferOff();
+  grab->Update();
+  const std::filesystem::path tmp =
+      png.parent_path() / ("." + png.filename().string() + ".tmp-" + std::to_string(::getpid()) + ".png");
+  auto writer = vtkSmartPointer<vtkPNGWriter>::New();
+  writer->SetFileName(tmp.c_str());
+  writer->SetInputConnection(grab->GetOutputPort());
+  writer->Write();
+  if (writer->GetErrorCode() != 0 || !std::filesystem::exists(tmp)) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw InputError(png.string() + ": could not write the PNG");
+  }
+  std::filesystem::rename(tmp, png);
+}
+
+}  // namespace ledvae
