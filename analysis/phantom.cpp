@@ -1,5 +1,7 @@
 #include "analysis/phantom.h"
 
+#include "analysis/graph.h"
+
 #include <algorithm>
 #include <cmath>
 #include <Eigen/Geometry>
@@ -141,6 +143,16 @@ Phantom make_phantom(int target_vertices) {
   }
   mesh.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
   for (size_t f = 0; f < faces.size(); ++f) mesh.F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
+  // At low resolution small regions can lose all their interior vertices; keep the palette true.
+  const Segmentation kept = regions_from_colours(mesh.C, adjacency_from_edges(unique_edges(mesh.F), mesh.vertex_count()), false);
+  std::vector<PaletteEntry> present;
+  for (const PaletteEntry& e : phantom.palette) {
+    bool found = false;
+    for (const Region& r : kept.regions) found |= r.colour[0] == e.rgb[0] && r.colour[1] == e.rgb[1] && r.colour[2] == e.rgb[2];
+    if (found) present.push_back(e);
+    else phantom.too_small.push_back(e.name);
+  }
+  phantom.palette = present;
   return phantom;
 }
 

@@ -2,6 +2,7 @@
 // mouth, chin, jaw, ears, temples, back, neck) with 12 named, coloured regions; y up, z towards the
 // face, x to the head's left; units are decimetres (the head is about 2.2 units tall).
 #pragma once
+#include <string>
 #include <vector>
 
 #include "analysis/mesh.h"
@@ -11,7 +12,8 @@ namespace ledvae {
 
 struct Phantom {
   Mesh mesh;                          // coloured by region (RGBA), counter-clockwise outward faces
-  std::vector<PaletteEntry> palette;  // region names and colours
+  std::vector<PaletteEntry> palette;  // names and colours of the regions the mesh really has
+  std::vector<std::string> too_small; // regions with fewer than 3 feature vertices at this resolution
 };
 
 // A cube-sphere with 6 n^2 + 2 vertices, n chosen so the count is as close as possible to

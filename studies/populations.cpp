@@ -21,6 +21,12 @@ int write_phantom(const fs::path& out, int target_vertices, bool force) {
   if (target_vertices < 386 || target_vertices > 2000000)
     throw UsageError("--vertices must be between 386 and 2000000");
   const Phantom phantom = make_phantom(target_vertices);
+  if (!phantom.too_small.empty()) {
+    std::string names;
+    for (const auto& n : phantom.too_small) names += (names.empty() ? "" : ", ") + n;
+    std::fprintf(stderr, "warning: at %d vertices these phantom regions have fewer than 3 interior vertices and are left out: %s (use --vertices 5000 for all 12)\n",
+                 phantom.mesh.vertex_count(), names.c_str());
+  }
   StagedDirectory staged(out, force);
   write_ply(staged.path() / "phantom.ply", phantom.mesh);
   write_file_atomically(staged.path() / "palette.csv", [&](std::ostream& o) {

@@ -79,9 +79,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
                      std::to_string(report.train) + " training meshes with split " + o.split.text() +
                      "; at least 2 are needed");
 
-  StagedDirectory staged(o.out, true);
-  // Local eigenbases of every region (independent, so in parallel; each is deterministic).
-  auto eigen_start = Clock::now();
+  // K per region (clamped to N - 1) must leave room for kappa components: checked before any work.
   const int regions = t.region_count();
   std::vector<Eigenbasis> bases(static_cast<size_t>(regions));
   report.regions.resize(static_cast<size_t>(regions));
@@ -96,6 +94,23 @@ PrepareReport prepare_model(const PrepareOptions& o) {
       std::fprintf(stderr, "warning: region '%s' has %d vertices: K clamped from %d to %d\n", s.name.c_str(),
                    s.vertices, o.eigen_k, s.eigen_k);
   }
+  for (const RegionSummary& s : report.regions)
+    if (o.selection.kappa + o.selection.remove_first > s.eigen_k)
+      throw InputError(o.template_file.string() + ": region '" + s.name + "' has " + std::to_string(s.vertices) +
+                       " vertices, so K = " + std::to_string(s.eigen_k) + " < kappa + remove-first = " +
+                       std::to_string(o.selection.kappa + o.selection.remove_first) +
+                       " (lower --kappa, or --include-contours)");
+
+  StagedDirectory staged(o.out, true);
+  // One pass over the meshes (first, so that bad data is reported before any long computation):
+  // the coordinate cache and the training mean/std.
+  auto read_start = Clock::now();
+  const fs::path cache = staged.path() / "coordinates.npy";
+  const VertexStatistics stats = build_coordinate_cache(dataset, t.vertex_count(), is_train, cache, threads);
+  report.read_seconds = seconds_since(read_start);
+
+  // Local eigenbases of every region (independent, so in parallel; each is deterministic).
+  auto eigen_start = Clock::now();
   parallel_for(regions, threads, [&](long long r) {
     bases[r] = laplacian_eigenbasis(kirchhoff_laplacian(region_vertices[r], t.adjacency), report.regions[r].eigen_k);
     int components = 0;
@@ -103,12 +118,6 @@ PrepareReport prepare_model(const PrepareOptions& o) {
     report.regions[r].components = components;
   });
   report.eigen_seconds = seconds_since(eigen_start);
-
-  // One pass over the meshes: the coordinate cache and the training mean/std.
-  auto read_start = Clock::now();
-  const fs::path cache = staged.path() / "coordinates.npy";
-  const VertexStatistics stats = build_coordinate_cache(dataset, t.vertex_count(), is_train, cache, threads);
-  report.read_seconds = seconds_since(read_start);
 
   // Second pass over the training meshes (memory-mapped): the local eigenprojection moments.
   auto fit_start = Clock::now();
