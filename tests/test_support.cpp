@@ -27,8 +27,8 @@ std::filesystem::path shared_template(const std::string& name) {
   return std::filesystem::exists(p) ? p : std::filesystem::path();
 }
 
-CommandResult run_ledvae(const std::string& arguments) {
-  const std::string command = std::string(LEDVAE_BINARY) + " --quiet " + arguments + " 2>&1";
+CommandResult run_ledvae(const std::string& arguments, const std::string& env_prefix) {
+  const std::string command = env_prefix + " " + std::string(LEDVAE_BINARY) + " --quiet " + arguments + " 2>&1";
   CommandResult result;
   FILE* pipe = ::popen(command.c_str(), "r");
   if (!pipe) return result;

@@ -32,7 +32,8 @@ struct CommandResult {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
-CommandResult run_ledvae(const std::string& arguments);
+// env_prefix goes before the binary, e.g. "env -u DISPLAY".
+CommandResult run_ledvae(const std::string& arguments, const std::string& env_prefix = "");
 
 void write_text(const std::filesystem::path& path, const std::string& text);
 

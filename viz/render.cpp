@@ -71,6 +71,11 @@ void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const R
   actor->SetMapper(mapper);
   actor->GetProperty()->SetInterpolationToPhong();
   actor->GetProperty()->SetSpecular(0.15);
+  if (!options.lighting) {
+    actor->GetProperty()->SetAmbient(1.0);
+    actor->GetProperty()->SetDiffuse(0.0);
+    actor->GetProperty()->SetSpecular(0.0);
+  }
   auto renderer = vtkSmartPointer<vtkRenderer>::New();
   renderer->AddActor(actor);
   renderer->SetBackground(1, 1, 1);

@@ -14,6 +14,7 @@ CameraPreset parse_camera_preset(const std::string& name);  // front, left, righ
 struct RenderOptions {
   int width = 800, height = 800;
   CameraPreset camera = CameraPreset::ThreeQuarter;
+  bool lighting = true;  // false: flat, unlit colours (exact palette colours in the image)
 };
 
 // Writes the PNG atomically; requires a display (require_display()).
