@@ -34,7 +34,7 @@ VertexStatistics build_coordinate_cache(const Dataset& dataset, int n, const std
   write_file_atomically(cache_file, [&](std::ostream& out) {
     const std::string header = make_npy_header("<f4", {subjects, n, 3});
     out.write(header.data(), static_cast<std::streamsize>(header.size()));
-    const long long batch = 64 * std::max(1, threads);
+    const long long batch = 4 * std::max(1, threads);  // a few meshes in flight per thread
     std::vector<Mesh> meshes;
     std::vector<float> buffer(static_cast<size_t>(n) * 3);
     for (long long first = 0; first < subjects; first += batch) {

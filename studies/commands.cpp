@@ -8,6 +8,7 @@
 #include "analysis/mesh_io.h"
 #include "analysis/parallel.h"
 #include "encoder/runtime.h"
+#include "studies/bench.h"
 #include "studies/cli.h"
 #include "studies/options.h"
 #include "studies/populations.h"
@@ -282,6 +283,7 @@ const std::vector<Subcommand>& subcommands() {
       {"prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
       {"render", "render a mesh with its region colours to PNG", render_command},
       {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
+      {"bench", "benchmark the eigendecomposition and prepare on a template", bench_command},
   };
   return list;
 }

@@ -130,7 +130,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
         fitter.add(coordinates.subject(s) - stats.mean);
         progress.advance();
       }
-      if (s % 256 == 255) coordinates.release(s - 255, s + 1);
+      if (s % 32 == 31) coordinates.release(s - 31, s + 1);
     }
   }
   std::vector<std::string> names;
