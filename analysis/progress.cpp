@@ -18,6 +18,7 @@ Progress::Progress(std::string label, long long total)
 Progress::~Progress() { finish(); }
 
 void Progress::advance(long long steps) {
+  std::lock_guard<std::mutex> lock(mutex_);
   done_ += steps;
   if (!g_enabled || total_ <= 0) return;
   const auto now = std::chrono::steady_clock::now();
@@ -58,6 +59,7 @@ void Progress::draw(bool final) {
 }
 
 void Progress::finish() {
+  std::lock_guard<std::mutex> lock(mutex_);
   if (finished_) return;
   finished_ = true;
   if (g_enabled && drawn_) draw(true);

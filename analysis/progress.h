@@ -1,7 +1,9 @@
 // Progress for long loops, on stderr: a bar with rate and ETA on a terminal, a plain line every
 // ~10 % (and at most every 2 s) otherwise; silent for loops that finish in under a second.
+// advance() may be called from several threads.
 #pragma once
 #include <chrono>
+#include <mutex>
 #include <string>
 
 namespace ledvae {
@@ -20,6 +22,7 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_draw_;
   bool terminal_, drawn_ = false, finished_ = false;
   int last_decile_ = 0;
+  std::mutex mutex_;
 };
 
 // Global switch (ledvae --quiet) for progress output.

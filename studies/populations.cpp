@@ -89,8 +89,8 @@ void write_synthetic_population(const Template& t, const SynthOptions& o, const 
     PlyWriteOptions options;
     options.colours = false;
     write_ply(staged.path() / "meshes" / (subject_name(static_cast<int>(s)) + ".ply"), mesh, options);
+    progress.advance();
   });
-  progress.advance(o.subjects);
   progress.finish();
   write_file_atomically(staged.path() / "factors.csv", [&](std::ostream& f) {
     f << "subject";
@@ -141,8 +141,9 @@ void write_pca_samples(const fs::path& pca_model, const fs::path& out, int subje
     char name[32];
     std::snprintf(name, sizeof name, "sample_%05lld.ply", s);
     write_ply(staged.path() / name, mesh, options);
+    progress.advance();
   });
-  progress.advance(subjects);
+  progress.finish();
   staged.commit();
 }
 

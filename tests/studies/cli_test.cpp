@@ -4,6 +4,8 @@
 
 #include "analysis/files.h"
 #include "analysis/mesh_io.h"
+#include "analysis/npy.h"
+#include <nlohmann/json.hpp>
 #include "studies/cli.h"
 #include "test_support.h"
 
@@ -191,6 +193,56 @@ TEST(DemoCli, RunsOnThePhantomWithNoInput) {
   testing::write_text(dir / "mine" / "notes.txt", "keep me");
   EXPECT_EQ(run_ledvae("demo --out " + (dir / "mine").string()).exit_code, 3);
   EXPECT_EQ(read_file_bytes(dir / "mine" / "notes.txt"), "keep me");
+}
+
+}  // namespace
+}  // namespace ledvae
+
+namespace ledvae {
+namespace {
+
+TEST(SampleCli, WritesSamplesWithTheMeanFaces) {
+  ScratchDir dir;
+  ASSERT_EQ(run_ledvae("phantom --vertices 400 --out " + (dir / "ph").string()).exit_code, 0);
+  fs::create_directories(dir / "pca");
+  const Mesh mean = read_mesh(dir / "ph" / "phantom.ply");
+  write_ply(dir / "pca" / "mean.ply", mean);
+  Eigen::MatrixXd components = Eigen::MatrixXd::Zero(1, 3 * mean.vertex_count());
+  for (int v = 0; v < mean.vertex_count(); ++v) components(0, 3 * v + 1) = 1.0 / std::sqrt(mean.vertex_count());
+  write_npy_matrix<double>(dir / "pca" / "components.npy", components);
+  write_npy_matrix<double>(dir / "pca" / "variances.npy", Eigen::VectorXd::Constant(1, 0.04), true);
+  const CommandResult r = run_ledvae("sample --pca-model " + (dir / "pca").string() + " --out " +
+                                     (dir / "s").string() + " --subjects 3 --seed 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Mesh s = read_mesh(dir / "s" / "sample_00002.ply");
+  EXPECT_EQ(s.F, mean.F);
+  const Vertices d = s.V - mean.V;
+  EXPECT_LT(d.col(0).cwiseAbs().maxCoeff(), 1e-6);   // only y moves, uniformly
+  EXPECT_NEAR(d(0, 1), d(mean.vertex_count() - 1, 1), 1e-6);
+  EXPECT_EQ(run_ledvae("sample --pca-model " + (dir / "nope").string() + " --out " + (dir / "t").string()).exit_code, 3);
+}
+
+TEST(SharedTemplatesCli, FlameWithContoursAllowsKOf45) {
+  LEDVAE_REQUIRE_SHARED_TEMPLATE(flame, "head_flame5023.ply");
+  ScratchDir dir;
+  const std::string palette = (flame.parent_path() / "head_flame5023.regions.csv").string();
+  ASSERT_EQ(run_ledvae("synth --template " + flame.string() + " --palette " + palette +
+                       " --include-contours --subjects 24 --seed 1 --out " + (dir / "pop").string()).exit_code, 0);
+  const CommandResult r = run_ledvae("prepare --template " + flame.string() + " --palette " + palette +
+                                     " --include-contours --eigen-k 45 --split 80/10/10 --subjects " +
+                                     (dir / "pop" / "subjects.csv").string() + " --out " + (dir / "m").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("clamped"), std::string::npos) << r.output;
+  const auto manifest = nlohmann::json::parse(read_file_bytes(dir / "m" / "model.json"));
+  ASSERT_EQ(manifest["regions"].size(), 12u);
+  for (const auto& region : manifest["regions"]) EXPECT_EQ(region["eigen_k"], 45);
+  EXPECT_EQ(manifest["regions"][9]["vertices"], 46);
+  EXPECT_EQ(manifest["latent_size"], 60);
+  // Feature-only regions of 10, 15 and 27 vertices cannot have K = 45: clamped, with a warning.
+  const CommandResult f = run_ledvae("prepare --template " + flame.string() + " --eigen-k 45 --split 80/10/10 --subjects " +
+                                     (dir / "pop" / "subjects.csv").string() + " --out " + (dir / "f").string());
+  EXPECT_EQ(f.exit_code, 0) << f.output;
+  EXPECT_NE(f.output.find("has 10 vertices: K clamped from 45 to 9"), std::string::npos) << f.output;
 }
 
 }  // namespace
