@@ -215,6 +215,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   p.template_options = to;
   p.subjects_csv = out / "population" / "subjects.csv";
   p.out = out / "model";
+  p.eigen_k = 30;  // the phantom's smallest regions have about 40 vertices
   p.force = true;
   p.threads = threads;
   p.command_line = command_line;
