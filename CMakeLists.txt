@@ -19,6 +19,7 @@ find_package(VTK 9 REQUIRED COMPONENTS
   CommonCore CommonDataModel IOLegacy IOXML IOImage
   RenderingCore RenderingOpenGL2 RenderingAnnotation InteractionStyle)
 find_package(Torch REQUIRED)
+find_package(CGAL REQUIRED)
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
 
 add_compile_options(-Wall -Wextra)

@@ -1,7 +1,7 @@
 add_library(led_analysis
   coordinate_cache.cpp csv.cpp dataset.cpp eigenbasis.cpp files.cpp graph.cpp laplacian.cpp
-  local_eigenprojection.cpp mesh_io.cpp normals.cpp npy.cpp obj.cpp pca_model.cpp phantom.cpp ply.cpp
-  model_directory.cpp progress.cpp random.cpp regions.cpp sha256.cpp synthetic_population.cpp template.cpp)
+  hierarchy.cpp local_eigenprojection.cpp mesh_io.cpp normals.cpp npy.cpp obj.cpp pca_model.cpp phantom.cpp ply.cpp
+  model_directory.cpp progress.cpp random.cpp spirals.cpp regions.cpp sha256.cpp synthetic_population.cpp template.cpp)
 target_include_directories(led_analysis PUBLIC ${PROJECT_SOURCE_DIR} ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_analysis PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
-  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
+  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML CGAL::CGAL)

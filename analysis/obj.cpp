@@ -23,7 +23,7 @@ Mesh read_obj(const std::filesystem::path& path) {
     pos = end + 1;
     ++line_number;
     while (p < line_end && (*p == ' ' || *p == '\t')) ++p;
-    if (line_end - p < 2 || p[1] != ' ' && p[1] != '\t') continue;  // vt, vn, comments, groups, ...
+    if (line_end - p < 2 || (p[1] != ' ' && p[1] != '\t')) continue;  // vt, vn, comments, groups, ...
     const std::string where = file + ": line " + std::to_string(line_number);
     if (p[0] == 'v') {
       const std::string text(p + 1, line_end);

@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 
 #include "analysis/errors.h"
 #include "analysis/files.h"
@@ -129,7 +130,28 @@ void add_prepare_options(po::options_description& o) {
       ("first-kappa", po::bool_switch(), "ablation: take the first kappa eigenvectors instead of the max-variance ones")
       ("no-standardise", po::bool_switch(), "ablation: do not standardise the eigenprojections (m* = 0, s* = 1)")
       ("remove-first", po::value<int>()->default_value(0), "drop this many lowest eigenvectors before selection")
+      ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "pooling factor of each hierarchy level (quadric edge collapse)")
+      ("spiral-length", po::value<int>()->default_value(9), "spiral length L (vertices per spiral)")
+      ("dilation", po::value<int>()->default_value(1), "spiral dilation d (every d-th of the first L*d)")
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
+}
+
+std::vector<int> parse_sampling(const std::string& text) {
+  std::vector<int> factors;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    try {
+      size_t used = 0;
+      const int f = std::stoi(item, &used);
+      if (used != item.size() || f < 1) throw std::invalid_argument(item);
+      factors.push_back(f);
+    } catch (const std::exception&) {
+      throw UsageError("--sampling '" + text + "': expected comma-separated integers >= 1, e.g. 4,4,4,4");
+    }
+  }
+  if (factors.empty()) throw UsageError("--sampling needs at least one level");
+  return factors;
 }
 
 PrepareOptions prepare_options(const po::variables_map& vm) {
@@ -144,6 +166,10 @@ PrepareOptions prepare_options(const po::variables_map& vm) {
   if (p.eigen_k < 1) throw UsageError("--eigen-k must be at least 1");
   if (p.selection.kappa < 1) throw UsageError("--kappa must be at least 1");
   if (p.selection.remove_first < 0) throw UsageError("--remove-first must be non-negative");
+  p.sampling = parse_sampling(vm["sampling"].as<std::string>());
+  p.spiral_length = vm["spiral-length"].as<int>();
+  p.dilation = vm["dilation"].as<int>();
+  if (p.spiral_length < 1 || p.dilation < 1) throw UsageError("--spiral-length and --dilation must be at least 1");
   return p;
 }
 

@@ -34,6 +34,9 @@ nlohmann::json parameter_block(const PrepareOptions& o, const Template& t) {
   p["remove_first"] = o.selection.remove_first;
   p["include_contours"] = o.template_options.include_contours;
   p["split"] = o.split.text();
+  p["sampling"] = o.sampling;
+  p["spiral_length"] = o.spiral_length;
+  p["dilation"] = o.dilation;
   p["palette_sha256"] = o.template_options.palette.empty() ? "" : sha256_hex(read_file_bytes(o.template_options.palette));
   p["labels_sha256"] = o.template_options.labels.empty() ? "" : sha256_hex(read_file_bytes(o.template_options.labels));
   (void)t;
@@ -140,6 +143,19 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   model.local_bases = fitter.finish(o.selection, names, &fit_reports);
   report.fit_seconds = seconds_since(fit_start);
 
+  // The pooling hierarchy on the template (the mean shape to 0.04 mm, METHOD §8.6) and its spirals.
+  auto hierarchy_start = Clock::now();
+  model.hierarchy = build_hierarchy(t.mesh, o.sampling);
+  for (size_t l = 0; l < o.sampling.size(); ++l)
+    model.spirals.push_back(compute_spirals(model.hierarchy.meshes[l], o.spiral_length, o.dilation));
+  for (const Mesh& m : model.hierarchy.meshes) report.level_vertices.push_back(m.vertex_count());
+  for (size_t l = 0; l < model.hierarchy.levels.size(); ++l)
+    if (model.hierarchy.levels[l].mesh.vertex_count() > model.hierarchy.levels[l].target_vertices)
+      std::fprintf(stderr, "warning: hierarchy level %zu keeps %d vertices, %d more than ceil(N/%d) (link condition)\n",
+                   l + 1, model.hierarchy.levels[l].mesh.vertex_count(),
+                   model.hierarchy.levels[l].mesh.vertex_count() - model.hierarchy.levels[l].target_vertices, o.sampling[l]);
+  report.hierarchy_seconds = seconds_since(hierarchy_start);
+
   // The model directory.
   const std::string ext = lower_extension(o.template_file);
   const std::string template_name = "template." + ext;
@@ -170,6 +186,8 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   j["normalisation"] = {{"mean", "mean.npy"}, {"std", "std.npy"}, {"normals", "normals.npy"},
                         {"std_floor", 1e-8}, {"training_meshes", stats.count}};
   j["latent_size"] = regions * o.selection.kappa;
+  j["hierarchy"] = {{"levels", o.sampling.size()}, {"sampling", o.sampling}, {"vertices", report.level_vertices},
+                    {"spiral_length", o.spiral_length}, {"dilation", o.dilation}, {"folder", "hierarchy"}};
   j["regions"] = nlohmann::json::array();
   for (int r = 0; r < regions; ++r) {
     RegionSummary& s = report.regions[r];
@@ -221,9 +239,13 @@ std::string format_prepare_summary(const PrepareReport& r) {
                   100 * s.share_of_region);
     out << line;
   }
+  std::string levels;
+  for (int v : r.level_vertices) levels += (levels.empty() ? "" : " -> ") + std::to_string(v);
+  out << "hierarchy: " << levels << " vertices\n";
   std::snprintf(line, sizeof line,
-                "time: eigenbases %.2fs, reading meshes %.2fs, eigenprojection fit %.2fs, total %.2fs\n",
-                r.eigen_seconds, r.read_seconds, r.fit_seconds, r.total_seconds);
+                "time: eigenbases %.2fs, reading meshes %.2fs, eigenprojection fit %.2fs, hierarchy and spirals %.2fs, "
+                "total %.2fs\n",
+                r.eigen_seconds, r.read_seconds, r.fit_seconds, r.hierarchy_seconds, r.total_seconds);
   out << line;
   return out.str();
 }

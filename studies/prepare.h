@@ -19,6 +19,9 @@ struct PrepareOptions {
   int eigen_k = 50;
   ComponentSelection selection;
   SplitPercentages split;
+  std::vector<int> sampling = {4, 4, 4, 4};  // pooling factor per hierarchy level
+  int spiral_length = 9;
+  int dilation = 1;
   bool force = false;
   int threads = 0;  // 0 = all cores
   std::string command_line;
@@ -36,7 +39,8 @@ struct RegionSummary {
 
 struct PrepareReport {
   int subjects = 0, train = 0, val = 0, test = 0;
-  double eigen_seconds = 0, read_seconds = 0, fit_seconds = 0, total_seconds = 0;
+  double eigen_seconds = 0, read_seconds = 0, fit_seconds = 0, hierarchy_seconds = 0, total_seconds = 0;
+  std::vector<int> level_vertices;  // template, then each coarser level
   std::vector<RegionSummary> regions;
 };
 

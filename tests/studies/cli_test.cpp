@@ -151,7 +151,7 @@ TEST_F(PrepareCli, SameInputsGiveIdenticalFilesAndOtherParametersAreRefused) {
     EXPECT_EQ(read_file_bytes(e.path()), read_file_bytes(other)) << other;
     ++compared;
   }
-  EXPECT_EQ(compared, 7 + 11 * 6);  // 11 regions at this resolution
+  EXPECT_EQ(compared, 7 + 11 * 6 + 4 * 5);  // 11 regions at this resolution, 4 hierarchy levels
   const CommandResult other = run_ledvae("prepare --template " + tmpl() + " --palette " + palette() +
                                          " --kappa 2 --eigen-k 10 --split 100/0/0 --out " + (dir / "model").string() + " " + data);
   EXPECT_EQ(other.exit_code, 3);
