@@ -2,6 +2,8 @@
 
 #include <torch/torch.h>
 
+#include <malloc.h>
+
 #include <sstream>
 #include <thread>
 
@@ -9,8 +11,22 @@
 
 namespace ledvae {
 
+void keep_freed_memory() {
+  // Network activations are tens of MiB each and are allocated and freed every iteration. glibc
+  // serves such blocks with mmap and returns them on free, so every iteration page-faults them in
+  // again (about 2.4 ms per MiB in a VM: 0.2 s for one 93 MiB spiral gather). Serving them from the
+  // heap and never trimming it keeps the pages: the process keeps its peak footprint instead.
+  static const bool done = [] {
+    mallopt(M_MMAP_MAX, 0);
+    mallopt(M_TRIM_THRESHOLD, -1);
+    return true;
+  }();
+  (void)done;
+}
+
 void configure_torch(const TorchRuntime& runtime) {
   if (runtime.threads < 0) throw UsageError("--threads must be 0 (all cores) or positive");
+  keep_freed_memory();
   const int threads = runtime.threads > 0 ? runtime.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(threads);
   if (runtime.device == "cpu") return;

@@ -11,8 +11,10 @@ struct TorchRuntime {
 };
 
 // Applies the thread count and checks the device; UsageError for an unknown or unavailable device.
+// Also makes freed memory stay in the process (see keep_freed_memory).
 void configure_torch(const TorchRuntime& runtime);
 // One paragraph for `ledvae info`: LibTorch version, threads, CUDA availability, BLAS in use.
 std::string torch_summary();
+void keep_freed_memory();
 
 }  // namespace ledvae

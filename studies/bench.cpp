@@ -16,6 +16,7 @@
 #include "analysis/laplacian.h"
 #include "analysis/model_directory.h"
 #include "analysis/parallel.h"
+#include "encoder/benchmark.h"
 #include "studies/bench.h"
 #include "studies/options.h"
 #include "studies/populations.h"
@@ -79,7 +80,11 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
       ("repeats", po::value<int>()->default_value(3), "runs per timing (the median is reported)")
       ("work", po::value<std::string>()->default_value(""), "scratch folder (default: a temporary folder, removed)")
       ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file")
-      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
+      ("network", po::bool_switch(), "also time one training iteration and encoding on the prepared model")
+      ("batch-size", po::value<int>()->default_value(16), "batch of the training-iteration benchmark")
+      ("iterations", po::value<int>()->default_value(10), "measured training iterations (after 2 warm-up ones)")
+      ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "hierarchy of the prepared model");
   po::variables_map vm;
   if (!parse_options("bench", "--template T.ply [--subjects 200] [--repeats 3] [--json out.json]",
                      "Measures the eigendecomposition of every region (median of --repeats), then synthesises\n"
@@ -135,6 +140,8 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
                                     std::to_string(vm["kappa"].as<int>()), "--threads", std::to_string(threads)};
       if (!to.palette.empty()) { a.push_back("--palette"); a.push_back(to.palette.string()); }
       if (to.include_contours) a.push_back("--include-contours");
+      a.push_back("--sampling");
+      a.push_back(vm["sampling"].as<std::string>());
       const ChildRun run = run_self(a);
       if (run.exit_code != 0) throw std::runtime_error("bench: prepare failed with exit code " + std::to_string(run.exit_code));
       times.push_back(run.seconds);
@@ -147,6 +154,15 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
     std::printf("prepare on %d synthetic subjects: median %.2f s over %d runs, peak RSS %.1f MiB "
                 "(coordinate cache %.1f MiB); synth took %.1f s\n",
                 subjects, median(times), repeats, peak / 1024.0, cache_bytes / 1048576.0, synth_seconds);
+    if (vm["network"].as<bool>()) {
+      const NetworkTimings n = benchmark_network(work / "model", vm["batch-size"].as<int>(), vm["iterations"].as<int>(),
+                                                 threads, 2048);
+      j["training_iteration_seconds"] = {{"median", median(n.iteration_seconds)}, {"runs", n.iteration_seconds},
+                                         {"batch", n.batch}, {"threads", n.threads}};
+      j["encode_meshes_per_second"] = n.encode_meshes_per_second;
+      std::printf("training iteration (LED-VAE, batch %d, %d threads): median %.3f s over %zu; encode %.0f meshes/s\n",
+                  n.batch, n.threads, median(n.iteration_seconds), n.iteration_seconds.size(), n.encode_meshes_per_second);
+    }
     if (temporary) fs::remove_all(work);
   }
   if (!vm["json"].as<std::string>().empty())

@@ -11,6 +11,7 @@
 #include "encoder/runtime.h"
 #include "studies/bench.h"
 #include "studies/cli.h"
+#include "studies/model_commands.h"
 #include "studies/options.h"
 #include "studies/populations.h"
 #include "studies/prepare.h"
@@ -308,6 +309,9 @@ const std::vector<Subcommand>& subcommands() {
       {"synth", "synthetic population with known per-region factors on a template", synth_command},
       {"sample", "sample a PCA shape model", sample_command},
       {"prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
+      {"train", "train the LED-VAE (or plain VAE) of a prepared model directory", train_command},
+      {"encode", "scans -> per-region codes CSV through a trained model", encode_command},
+      {"generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
       {"render", "render a mesh with its region colours to PNG", render_command},
       {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
       {"bench", "benchmark the eigendecomposition and prepare on a template", bench_command},

@@ -1,0 +1,90 @@
+#include "encoder/losses.h"
+
+#include "analysis/graph.h"
+#include "analysis/laplacian.h"
+
+namespace ledvae {
+
+namespace {
+torch::Tensor to_tensor(const Vertices& v, const torch::Device& device) {
+  const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor> f = v.cast<float>();
+  return torch::from_blob(const_cast<float*>(f.data()), {f.rows(), 3}, torch::kFloat).clone().to(device);
+}
+}  // namespace
+
+LossTerms::LossTerms(const PreparedModel& model, const torch::Device& device, LossForm form) : form_(form) {
+  const Mesh& t = model.hierarchy.meshes.at(0);
+  const int n = t.vertex_count();
+  const SparseMatrix T = tutte_laplacian(adjacency_from_edges(unique_edges(t.F), n));
+  std::vector<int64_t> rows, cols;
+  std::vector<float> values;
+  for (int c = 0; c < T.outerSize(); ++c)
+    for (SparseMatrix::InnerIterator it(T, c); it; ++it) {
+      rows.push_back(it.row());
+      cols.push_back(it.col());
+      values.push_back(static_cast<float>(it.value()));
+    }
+  const int64_t nnz = static_cast<int64_t>(values.size());
+  torch::Tensor indices = torch::stack({torch::from_blob(rows.data(), {nnz}, torch::kInt64),
+                                        torch::from_blob(cols.data(), {nnz}, torch::kInt64)});
+  tutte_ = torch::sparse_coo_tensor(indices, torch::from_blob(values.data(), {nnz}, torch::kFloat), {n, n})
+               .coalesce()
+               .to(device);
+  sigma_ = to_tensor(model.std, device);
+  normals_ = to_tensor(model.normals, device);
+  regions_ = static_cast<int>(model.local_bases.size());
+  kappa_ = regions_ ? static_cast<int>(model.local_bases[0].basis.cols()) : 0;
+  torch::Tensor projection = torch::zeros({n, regions_ * kappa_});
+  torch::Tensor mean = torch::zeros({regions_ * kappa_}), scale = torch::ones({regions_ * kappa_});
+  auto p = projection.accessor<float, 2>();
+  for (int r = 0; r < regions_; ++r) {
+    const LocalEigenbasis& b = model.local_bases[r];
+    for (size_t i = 0; i < b.vertices.size(); ++i)
+      for (int k = 0; k < kappa_; ++k) p[b.vertices[i]][r * kappa_ + k] = static_cast<float>(b.basis(static_cast<Eigen::Index>(i), k));
+    for (int k = 0; k < kappa_; ++k) {
+      mean[r * kappa_ + k] = b.mean[k];
+      scale[r * kappa_ + k] = b.scale[k];
+    }
+  }
+  projection_ = projection.to(device);
+  mean_ = mean.to(device);
+  scale_ = scale.to(device);
+}
+
+torch::Tensor LossTerms::reconstruction(const torch::Tensor& output, const torch::Tensor& target) const {
+  const torch::Tensor mse = torch::mse_loss(output, target);
+  return form_ == LossForm::Reference ? mse : mse * 3.0;  // paper: per-vertex sum over xyz
+}
+
+torch::Tensor LossTerms::laplacian(const torch::Tensor& output) const {
+  const int64_t b = output.size(0), n = output.size(1);
+  const torch::Tensor flat = output.permute({1, 0, 2}).reshape({n, b * 3});
+  const torch::Tensor smoothed = torch::mm(tutte_, flat).view({n, b, 3});
+  if (form_ == LossForm::Paper) return smoothed.pow(2).sum(torch::IntArrayRef{0, 2}).mean() / static_cast<double>(n);
+  return torch::linalg_vector_norm(smoothed, 2, {2}, false, c10::nullopt).mean();
+}
+
+torch::Tensor LossTerms::kl(const torch::Tensor& mu, const torch::Tensor& logvar) const {
+  const torch::Tensor per_sample = (1 + logvar - mu.pow(2) - logvar.exp()).sum(1);
+  return (form_ == LossForm::Reference ? -0.5 : -1.0) * per_sample.mean();
+}
+
+torch::Tensor LossTerms::eigenprojections(const torch::Tensor& x) const {
+  const torch::Tensor diff = x * sigma_;                                  // X - M, raw units
+  const torch::Tensor along = (diff * normals_).sum(2);
+  const torch::Tensor length = torch::linalg_vector_norm(diff, 2, {2}, false, c10::nullopt);
+  const torch::Tensor sd = torch::sign(along) * length;                   // (B, N)
+  return (torch::mm(sd, projection_) - mean_) / scale_;
+}
+
+torch::Tensor LossTerms::local_eigenprojection(const torch::Tensor& z, const torch::Tensor& x) const {
+  return local_eigenprojection_to(z, eigenprojections(x));
+}
+
+torch::Tensor LossTerms::local_eigenprojection_to(const torch::Tensor& z, const torch::Tensor& target) const {
+  const torch::Tensor gap = (z - target).abs().sum(1) / static_cast<double>(kappa_);
+  const torch::Tensor loss = gap.mean();
+  return form_ == LossForm::Reference ? loss : loss / static_cast<double>(regions_);
+}
+
+}  // namespace ledvae

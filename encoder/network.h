@@ -1,0 +1,78 @@
+// LibTorch networks of the LED-VAE (METHOD.md §5.2, §5.4). Tensors are (B, N, C), standardised.
+// SpiralConv: gather x[:, spirals] -> (B, N, L*C_in), spiral-position-major, then one Linear.
+// Pool: out[:, r] = sum_k w[r, k] x[:, idx[r, k]] (D: one index with weight 1; U: three barycentric).
+// Internal to led_encoder (it includes torch): studies use the torch-free bundle and trainer headers.
+#pragma once
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "analysis/model_directory.h"
+
+namespace ledvae {
+
+// A gather x[:, index] (optionally scaled per slot) with its reverse index for the backward.
+struct GatherTable {
+  torch::Tensor index;            // (S) int64: source vertex of each slot
+  torch::Tensor weights;          // (S) float, or undefined for all ones
+  torch::Tensor reverse_offsets;  // (N + 1): slots reading vertex v are reverse_slots[offsets[v]..offsets[v+1])
+  torch::Tensor reverse_slots;
+};
+GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t vertices);
+// (B, N, C) -> (B, S, C); float CPU tensors use a hand-written kernel and backward (index_select on
+// dimension 1 and index_add_ are an order of magnitude slower on CPU), other tensors the generic ops.
+torch::Tensor scaled_gather(const torch::Tensor& x, const GatherTable& table);
+
+class SpiralConvImpl : public torch::nn::Module {
+ public:
+  SpiralConvImpl(int in_channels, int out_channels, const Spirals& spirals);
+  torch::Tensor forward(const torch::Tensor& x);
+  torch::nn::Linear layer{nullptr};
+
+ private:
+  GatherTable table_;
+  int vertices_, length_;
+};
+TORCH_MODULE(SpiralConv);
+
+class PoolImpl : public torch::nn::Module {
+ public:
+  // index and weights: `outputs` groups of equal size (1 for D, 3 for U) into `inputs` vertices.
+  PoolImpl(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t outputs, int64_t inputs);
+  torch::Tensor forward(const torch::Tensor& x);
+
+ private:
+  GatherTable table_;
+  int64_t outputs_, per_output_;
+};
+TORCH_MODULE(Pool);
+Pool down_pool(const std::vector<int>& kept, int64_t inputs);
+Pool up_pool(const Eigen::SparseMatrix<double>& U);
+
+struct NetworkShape {
+  std::vector<int> channels;  // per level, e.g. 32, 32, 32, 64
+  int latent = 60;
+  bool variational = true;    // logvar head
+};
+
+class LedVaeNetworkImpl : public torch::nn::Module {
+ public:
+  LedVaeNetworkImpl(const PreparedModel& model, const NetworkShape& shape);
+  // mu and logvar (logvar undefined for a non-variational network).
+  std::pair<torch::Tensor, torch::Tensor> encode(const torch::Tensor& x);
+  torch::Tensor generate(const torch::Tensor& z);
+  std::vector<torch::Tensor> encoder_parameters();
+  std::vector<torch::Tensor> generator_parameters();
+  const NetworkShape& shape() const { return shape_; }
+
+  torch::nn::ModuleList encoder_convs, encoder_pools, generator_convs, generator_pools;
+  torch::nn::Linear mu_head{nullptr}, logvar_head{nullptr}, generator_input{nullptr};
+  SpiralConv output_conv{nullptr};
+
+ private:
+  NetworkShape shape_;
+  int coarsest_vertices_ = 0;
+};
+TORCH_MODULE(LedVaeNetwork);
+
+}  // namespace ledvae

@@ -1,0 +1,24 @@
+// Conversions between the torch-free world (Eigen, files) and tensors, and atomic torch serialisation.
+#pragma once
+#include <torch/torch.h>
+
+#include <filesystem>
+
+#include "analysis/mesh.h"
+
+namespace ledvae {
+
+torch::Tensor vertices_to_tensor(const Vertices& v);  // (N, 3) float
+Vertices tensor_to_vertices(const torch::Tensor& t);  // from (N, 3)
+
+// Saves a module (or optimiser) through a temporary file and a rename.
+template <typename Saveable>
+void save_atomically(const Saveable& object, const std::filesystem::path& path) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  torch::serialize::OutputArchive archive;
+  object.save(archive);
+  archive.save_to(tmp.string());
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace ledvae

@@ -1,0 +1,114 @@
+#include "encoder/trained_model.h"
+
+#include "analysis/errors.h"
+#include "analysis/files.h"
+#include "analysis/mesh_io.h"
+#include "analysis/model_directory.h"
+#include "analysis/sha256.h"
+#include "encoder/model_config.h"
+#include "encoder/network.h"
+#include "encoder/runtime.h"
+#include "encoder/torch_io.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+struct TrainedModel::Impl {
+  PreparedModel model;
+  ModelConfig config;
+  LedVaeNetwork net{nullptr};
+  torch::Device device{torch::kCPU};
+  torch::Tensor mean, std;
+  Mesh template_mesh;
+  std::string sha;
+  std::vector<std::vector<int>> regions;
+};
+
+TrainedModel::TrainedModel() : impl_(std::make_unique<Impl>()) {}
+TrainedModel::~TrainedModel() = default;
+
+std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, const std::string& device) {
+  std::unique_ptr<TrainedModel> m(new TrainedModel());
+  Impl& i = *m->impl_;
+  i.model = read_prepared_model(dir);
+  i.config = model_config_from_manifest(i.model, dir);
+  const std::string template_file = i.model.manifest.at("template").at("file").get<std::string>();
+  i.sha = sha256_hex(read_file_bytes(dir / template_file));
+  const std::string recorded = i.model.manifest.at("template").at("sha256").get<std::string>();
+  if (i.sha != recorded)
+    throw InputError((dir / template_file).string() + ": SHA-256 " + i.sha + " differs from model.json's " + recorded +
+                     " (the template was changed after prepare)");
+  i.template_mesh = read_mesh(dir / template_file);
+  configure_torch({device, 0});
+  i.device = torch::Device(device == "cuda" ? torch::kCUDA : torch::kCPU);
+  i.net = LedVaeNetwork(i.model, i.config.shape);
+  const fs::path weights = dir / i.model.manifest.at("training").value("weights", std::string("network.pt"));
+  if (!fs::exists(weights)) throw InputError(weights.string() + ": no trained weights (run `ledvae train`)");
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(weights.string());
+    i.net->load(archive);
+  } catch (const c10::Error& e) {
+    throw InputError(weights.string() + ": the weights do not match the network described by model.json (" +
+                     std::string(e.what_without_backtrace()).substr(0, 200) + ")");
+  }
+  i.net->to(i.device);
+  i.net->eval();
+  i.mean = vertices_to_tensor(i.model.mean).to(i.device);
+  i.std = vertices_to_tensor(i.model.std).to(i.device);
+  for (const auto& b : i.model.local_bases) i.regions.push_back(b.vertices);
+  return m;
+}
+
+Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma, int batch) const {
+  Impl& i = *impl_;
+  const int latent = i.config.shape.latent;
+  Eigen::MatrixXd mu(static_cast<Eigen::Index>(meshes.size()), latent);
+  if (sigma) sigma->resize(mu.rows(), latent);
+  torch::NoGradGuard no_grad;
+  const int n = i.template_mesh.vertex_count();
+  for (size_t first = 0; first < meshes.size(); first += static_cast<size_t>(batch)) {
+    const size_t count = std::min(meshes.size() - first, static_cast<size_t>(batch));
+    torch::Tensor x = torch::empty({static_cast<int64_t>(count), n, 3});
+    for (size_t b = 0; b < count; ++b) x[static_cast<int64_t>(b)] = vertices_to_tensor(meshes[first + b]);
+    x = (x.to(i.device) - i.mean) / i.std;
+    auto [m, logvar] = i.net->encode(x);
+    const torch::Tensor mc = m.to(torch::kCPU).to(torch::kDouble).contiguous();
+    mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) =
+        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(mc.data_ptr<double>(), count, latent);
+    if (sigma) {
+      const torch::Tensor sc = torch::exp(0.5 * logvar).to(torch::kCPU).to(torch::kDouble).contiguous();
+      sigma->middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) =
+          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(sc.data_ptr<double>(), count, latent);
+    }
+  }
+  return mu;
+}
+
+std::vector<Vertices> TrainedModel::generate(const Eigen::MatrixXd& codes, int batch) const {
+  Impl& i = *impl_;
+  if (codes.cols() != i.config.shape.latent)
+    throw InputError("codes have " + std::to_string(codes.cols()) + " columns; the model's latent size is " +
+                     std::to_string(i.config.shape.latent));
+  torch::NoGradGuard no_grad;
+  std::vector<Vertices> out;
+  for (Eigen::Index first = 0; first < codes.rows(); first += batch) {
+    const Eigen::Index count = std::min<Eigen::Index>(codes.rows() - first, batch);
+    const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> z = codes.middleRows(first, count).cast<float>();
+    const torch::Tensor zt = torch::from_blob(const_cast<float*>(z.data()), {count, z.cols()}, torch::kFloat).clone().to(i.device);
+    const torch::Tensor x = (i.net->generate(zt) * i.std + i.mean).to(torch::kCPU);
+    for (Eigen::Index b = 0; b < count; ++b) out.push_back(tensor_to_vertices(x[b]));
+  }
+  return out;
+}
+
+int TrainedModel::latent_size() const { return impl_->config.shape.latent; }
+int TrainedModel::kappa() const { return impl_->model.manifest.at("parameters").at("kappa").get<int>(); }
+const std::vector<std::string>& TrainedModel::region_names() const { return impl_->model.region_names; }
+const Mesh& TrainedModel::template_mesh() const { return impl_->template_mesh; }
+const Vertices& TrainedModel::mean_shape() const { return impl_->model.mean; }
+const std::string& TrainedModel::template_sha256() const { return impl_->sha; }
+const std::vector<std::vector<int>>& TrainedModel::region_vertices() const { return impl_->regions; }
+
+}  // namespace ledvae

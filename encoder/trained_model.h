@@ -1,0 +1,40 @@
+// A trained model directory as a C++ API (torch-free header): load, check the template checksum and the
+// weights against model.json, encode raw meshes -> per-region mu (and sigma), generate meshes from codes.
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "analysis/mesh.h"
+
+namespace ledvae {
+
+class TrainedModel {
+ public:
+  // InputError naming the file: not trained, weights that do not fit model.json, template.ply whose
+  // SHA-256 differs from model.json's.
+  static std::unique_ptr<TrainedModel> load(const std::filesystem::path& model_dir, const std::string& device = "cpu");
+  ~TrainedModel();
+
+  // Raw (un-standardised) meshes in template correspondence -> mu (M x latent); sigma if asked.
+  Eigen::MatrixXd encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma = nullptr, int batch = 64) const;
+  // Codes (M x latent) -> raw meshes.
+  std::vector<Vertices> generate(const Eigen::MatrixXd& codes, int batch = 64) const;
+
+  int latent_size() const;
+  int kappa() const;
+  const std::vector<std::string>& region_names() const;
+  const Mesh& template_mesh() const;  // with region colours
+  const Vertices& mean_shape() const;
+  const std::string& template_sha256() const;
+  const std::vector<std::vector<int>>& region_vertices() const;
+
+ private:
+  TrainedModel();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ledvae

@@ -1,0 +1,44 @@
+// `ledvae train`: trains the LED-VAE (or the plain VAE, eta1 = eta2 = 0) of a prepared model
+// directory. Torch-free interface; writes network.pt, train_log.csv and a "training" block in
+// model.json; checkpoints (weights, Adam state, epoch) in checkpoint/ every N epochs and at the end.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace ledvae {
+
+struct TrainOptions {
+  std::string arch = "led-vae";          // led-vae | vae
+  int epochs = 40;
+  int batch_size = 16;
+  double lr = 1e-4;
+  std::optional<double> alpha, beta, eta1, eta2;  // defaults per arch (METHOD §6.9, UHM configs)
+  std::vector<int> channels;             // default 32 per level, 64 at the coarsest
+  std::uint64_t seed = 1;
+  int threads = 0;
+  std::string device = "cpu";
+  int checkpoint_every = 5;
+  bool resume = false;
+  bool paper_losses = false;             // the paper's loss forms instead of the reference code's
+  std::string command_line;
+};
+
+struct EpochLog {
+  int epoch = 0;
+  double train_total = 0, train_reconstruction = 0, train_kl = 0, train_laplacian = 0, train_le_encoder = 0,
+         train_le_generator = 0, val_total = 0, val_reconstruction = 0, seconds = 0;
+};
+
+struct TrainReport {
+  std::vector<EpochLog> epochs;
+  int first_epoch = 1;  // > 1 when resumed
+  double seconds = 0;
+  int train_meshes = 0, val_meshes = 0, iterations_per_epoch = 0;
+};
+
+TrainReport train_model(const std::filesystem::path& model_dir, const TrainOptions& options);
+
+}  // namespace ledvae

@@ -1,0 +1,26 @@
+// One LED-VAE / VAE iteration (METHOD.md §3.5): losses of a batch and the backward with the routing
+// L_LE(X, mu) -> encoder only, L_LE(X', mu.detach()) -> generator only (backward with the generator's
+// parameters as inputs, before the total), then one optimiser step over every parameter.
+#pragma once
+#include <torch/torch.h>
+
+#include "encoder/losses.h"
+#include "encoder/network.h"
+
+namespace ledvae {
+
+struct LossWeights {
+  double alpha = 50, beta = 1e-4, eta1 = 1, eta2 = 0.5;
+};
+
+struct StepLosses {
+  torch::Tensor total;          // L_R + beta L_KL + eta1 L_LE(X, mu) + alpha L_L (the logged total)
+  torch::Tensor reconstruction, kl, laplacian, le_encoder, le_generator;  // unweighted
+};
+
+// noise: the reparameterisation epsilon (B, latent), or undefined for z = mu (evaluation).
+StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x,
+                          const torch::Tensor& noise, const LossWeights& w);
+void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w);
+
+}  // namespace ledvae
