@@ -21,4 +21,8 @@ void save_atomically(const Saveable& object, const std::filesystem::path& path) 
   std::filesystem::rename(tmp, path);
 }
 
+// Loads weights saved by save_atomically into a module built from model.json, checking that every
+// parameter and buffer keeps its shape (torch's load does not); InputError naming the file otherwise.
+void load_weights(torch::nn::Module& module, const std::filesystem::path& path);
+
 }  // namespace ledvae

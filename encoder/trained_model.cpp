@@ -45,14 +45,7 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, const std:
   i.net = LedVaeNetwork(i.model, i.config.shape);
   const fs::path weights = dir / i.model.manifest.at("training").value("weights", std::string("network.pt"));
   if (!fs::exists(weights)) throw InputError(weights.string() + ": no trained weights (run `ledvae train`)");
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(weights.string());
-    i.net->load(archive);
-  } catch (const c10::Error& e) {
-    throw InputError(weights.string() + ": the weights do not match the network described by model.json (" +
-                     std::string(e.what_without_backtrace()).substr(0, 200) + ")");
-  }
+  load_weights(*i.net, weights);
   i.net->to(i.device);
   i.net->eval();
   i.mean = vertices_to_tensor(i.model.mean).to(i.device);

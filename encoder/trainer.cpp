@@ -135,9 +135,8 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
       if (it.key() != "epochs" && saved.value(it.key(), nlohmann::json()) != it.value())
         throw InputError(state_file.string() + ": --resume with a changed hyper-parameter: " + it.key() + " was " +
                          saved.value(it.key(), nlohmann::json()).dump() + ", now " + it.value().dump());
-    torch::serialize::InputArchive weights, optimiser;
-    weights.load_from((model_dir / "checkpoint" / "network.pt").string());
-    net->load(weights);
+    load_weights(*net, model_dir / "checkpoint" / "network.pt");
+    torch::serialize::InputArchive optimiser;
     optimiser.load_from((model_dir / "checkpoint" / "optimizer.pt").string());
     adam.load(optimiser);
     first_epoch = state.at("epoch").get<int>() + 1;

@@ -10,10 +10,13 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 
 #include "analysis/errors.h"
 #include "analysis/files.h"
+#include "analysis/hierarchy.h"
 #include "analysis/laplacian.h"
+#include "analysis/spirals.h"
 #include "analysis/model_directory.h"
 #include "analysis/parallel.h"
 #include "encoder/benchmark.h"
@@ -117,6 +120,29 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
     eigen_times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   j["eigendecomposition_seconds"] = {{"median", median(eigen_times)}, {"runs", eigen_times}};
+  std::vector<int> sampling;
+  {
+    std::stringstream in(vm["sampling"].as<std::string>());
+    for (std::string item; std::getline(in, item, ',');) sampling.push_back(std::stoi(item));
+  }
+  std::vector<double> hierarchy_times, spiral_times;
+  std::vector<int> level_vertices;
+  for (int r = 0; r < repeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    const Hierarchy h = build_hierarchy(t.mesh, sampling);
+    const auto middle = std::chrono::steady_clock::now();
+    for (size_t l = 0; l < sampling.size(); ++l) compute_spirals(h.meshes[l], 9, 1);
+    hierarchy_times.push_back(std::chrono::duration<double>(middle - start).count());
+    spiral_times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - middle).count());
+    level_vertices.clear();
+    for (const Mesh& m : h.meshes) level_vertices.push_back(m.vertex_count());
+  }
+  j["hierarchy_seconds"] = {{"median", median(hierarchy_times)}, {"runs", hierarchy_times}, {"vertices", level_vertices}};
+  j["spirals_seconds"] = {{"median", median(spiral_times)}, {"runs", spiral_times}};
+  std::string levels;
+  for (int v : level_vertices) levels += (levels.empty() ? "" : " -> ") + std::to_string(v);
+  std::printf("hierarchy %s: median %.3f s; spirals of every level: median %.3f s\n", levels.c_str(),
+              median(hierarchy_times), median(spiral_times));
   std::printf("eigendecomposition of %d regions (K = %d, %d threads): median %.3f s over %d runs\n", t.region_count(),
               vm["eigen-k"].as<int>(), threads, median(eigen_times), repeats);
 

@@ -9,7 +9,9 @@
 #include "analysis/mesh_io.h"
 #include "analysis/parallel.h"
 #include "encoder/runtime.h"
+#include "encoder/trainer.h"
 #include "studies/bench.h"
+#include "studies/encode.h"
 #include "studies/cli.h"
 #include "studies/model_commands.h"
 #include "studies/options.h"
@@ -209,11 +211,12 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
       ("subjects", po::value<int>()->default_value(200), "synthetic subjects")
       ("vertices", po::value<int>()->default_value(5000), "phantom vertex count")
       ("seed", po::value<std::uint64_t>()->default_value(1), "random seed")
+      ("epochs", po::value<int>()->default_value(3), "LED-VAE training epochs")
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
   po::variables_map vm;
-  if (!parse_options("demo", "[--out ledvae-demo] [--subjects 200]",
+  if (!parse_options("demo", "[--out ledvae-demo] [--subjects 200] [--epochs 3]",
                      "Runs the chain on the built-in phantom with no input: phantom -> synthetic population\n"
-                     "with a known group difference -> prepare -> per-region summary.",
+                     "with a known group difference -> prepare -> a short LED-VAE training -> encode the test split.",
                      o, args, vm))
     return kExitOk;
   const auto start = std::chrono::steady_clock::now();
@@ -223,7 +226,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   fs::create_directories(out);
   write_file_atomically(out / ".ledvae-demo", [](std::ostream& f) { f << "written by ledvae demo\n"; });
   const int threads = threads_option(vm);
-  std::cout << "[1/3] phantom template\n";
+  std::cout << "[1/5] phantom template\n";
   const int n = write_phantom(out / "phantom", vm["vertices"].as<int>(), true);
   std::cout << "      " << n << " vertices, 12 regions: " << (out / "phantom" / "phantom.ply").string() << "\n";
   TemplateOptions to;
@@ -233,10 +236,10 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   s.subjects = vm["subjects"].as<int>();
   s.seed = vm["seed"].as<std::uint64_t>();
   s.shifts.push_back(parse_factor_shift("nose:1:1.5", t, s.factors_per_region));
-  std::cout << "[2/3] synthetic population: " << s.subjects << " subjects, " << s.factors_per_region
+  std::cout << "[2/5] synthetic population: " << s.subjects << " subjects, " << s.factors_per_region
             << " factors per region, cases with nose factor 1 shifted by +1.5\n";
   write_synthetic_population(t, s, out / "population", true, threads);
-  std::cout << "[3/3] prepare\n";
+  std::cout << "[3/5] prepare\n";
   PrepareOptions p;
   p.template_file = out / "phantom" / "phantom.ply";
   p.template_options = to;
@@ -248,6 +251,29 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   p.command_line = command_line;
   const PrepareReport report = prepare_model(p);
   std::cout << format_prepare_summary(report);
+  std::cout << "[4/5] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs)\n";
+  TrainOptions train;
+  train.epochs = vm["epochs"].as<int>();
+  train.seed = s.seed;
+  train.threads = threads;
+  train.command_line = command_line;
+  const TrainReport trained = train_model(p.out, train);
+  std::printf("      %d iterations per epoch, %.1fs; last epoch: train loss %.4f, reconstruction %.4f\n",
+              trained.iterations_per_epoch, trained.seconds, trained.epochs.back().train_total,
+              trained.epochs.back().train_reconstruction);
+  std::cout << "[5/5] encode the test split\n";
+  EncodeOptions e;
+  e.model_dir = p.out;
+  const Dataset all = read_subjects_csv(p.subjects_csv);
+  const std::vector<SplitPart> parts = assign_split(all.entries.size(), p.split);
+  e.scans.source = all.source;
+  for (size_t i = 0; i < parts.size(); ++i)
+    if (parts[i] == SplitPart::Test) e.scans.entries.push_back(all.entries[i]);
+  e.out = out / "codes.csv";
+  e.threads = threads;
+  const EncodeReport encoded = encode_scans(e);
+  std::printf("      %d subjects encoded into %s (%d latents each)\n", encoded.encoded, e.out.string().c_str(),
+              report.regions.empty() ? 0 : static_cast<int>(report.regions.size()) * p.selection.kappa);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("demo finished in %.1fs; model directory: %s\n", seconds, p.out.string().c_str());
   return kExitOk;
@@ -312,6 +338,7 @@ const std::vector<Subcommand>& subcommands() {
       {"train", "train the LED-VAE (or plain VAE) of a prepared model directory", train_command},
       {"encode", "scans -> per-region codes CSV through a trained model", encode_command},
       {"generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
+      {"evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},
       {"render", "render a mesh with its region colours to PNG", render_command},
       {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
       {"bench", "benchmark the eigendecomposition and prepare on a template", bench_command},

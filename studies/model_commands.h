@@ -6,5 +6,6 @@
 namespace ledvae {
 int train_command(const std::vector<std::string>& args, const std::string& command_line);
 int encode_command(const std::vector<std::string>& args, const std::string& command_line);
+int evaluate_command(const std::vector<std::string>& args, const std::string& command_line);
 int generate_command(const std::vector<std::string>& args, const std::string& command_line);
 }  // namespace ledvae

@@ -160,6 +160,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   const std::string ext = lower_extension(o.template_file);
   const std::string template_name = "template." + ext;
   fs::copy_file(o.template_file, staged.path() / template_name);
+  fs::permissions(staged.path() / template_name, fs::perms::owner_read | fs::perms::owner_write, fs::perm_options::add);
   write_file_atomically(staged.path() / "split.csv", [&](std::ostream& out) {
     out << "subject,file,split\n";
     for (size_t i = 0; i < dataset.entries.size(); ++i)

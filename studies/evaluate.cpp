@@ -1,0 +1,118 @@
+// `ledvae evaluate`: reconstruction error of a trained model on a split of its dataset, and, with the
+// synthetic population's factors.csv, how the codes carry the true factors: per region the first
+// canonical correlation between mu_w and w's true factors, and the mean |correlation| of mu_w with
+// every other region's factors.
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <iostream>
+
+#include "analysis/canonical_correlation.h"
+#include "analysis/coordinate_cache.h"
+#include "analysis/csv.h"
+#include "analysis/errors.h"
+#include "analysis/files.h"
+#include "analysis/model_directory.h"
+#include "encoder/trained_model.h"
+#include "studies/model_commands.h"
+#include "studies/options.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+int evaluate_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("split", po::value<std::string>()->default_value("test"), "train, val or test meshes of the model's dataset")
+      ("factors", po::value<std::string>()->default_value(""), "factors.csv of a synthetic population (ledvae synth)")
+      ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file")
+      ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
+  po::variables_map vm;
+  if (!parse_options("evaluate", "--model MODEL_DIR [--split test] [--factors factors.csv]",
+                     "Reconstruction error on a split, and (with --factors) the correlation of the codes with the\n"
+                     "true per-region factors.", o, args, vm))
+    return 0;
+  const fs::path dir = vm["model"].as<std::string>();
+  const auto model = TrainedModel::load(dir, vm["device"].as<std::string>());
+  const CsvTable split = read_csv(dir / "split.csv");
+  const int subject_col = split.column("subject"), split_col = split.column("split");
+  const std::string part = vm["split"].as<std::string>();
+  const CoordinateCache cache(dir / "coordinates.npy");
+  std::vector<Vertices> meshes;
+  std::vector<std::string> subjects;
+  for (size_t r = 0; r < split.rows.size(); ++r)
+    if (split.rows[r][split_col] == part) {
+      meshes.push_back(cache.subject(static_cast<long long>(r)));
+      subjects.push_back(split.rows[r][subject_col]);
+    }
+  if (meshes.size() < 2) throw InputError(dir.string() + ": the " + part + " split has fewer than 2 meshes");
+  const Eigen::MatrixXd mu = model->encode(meshes);
+  const std::vector<Vertices> decoded = model->generate(mu);
+  double error = 0, spread = 0;
+  for (size_t m = 0; m < meshes.size(); ++m) {
+    error += (decoded[m] - meshes[m]).rowwise().norm().mean();
+    spread += (meshes[m] - model->mean_shape()).rowwise().norm().mean();
+  }
+  error /= meshes.size();
+  spread /= meshes.size();
+  nlohmann::json j = {{"split", part}, {"meshes", meshes.size()}, {"reconstruction_error", error},
+                      {"mean_distance_to_mean_shape", spread}, {"relative_error", error / spread}};
+  std::printf("%s split, %zu meshes: mean reconstruction error %.5g (template units), mean distance to the mean "
+              "shape %.5g, ratio %.3f\n", part.c_str(), meshes.size(), error, spread, error / spread);
+  if (!vm["factors"].as<std::string>().empty()) {
+    const CsvTable f = read_csv(vm["factors"].as<std::string>());
+    const int fs_col = f.column("subject");
+    std::map<std::string, size_t> row_of;
+    for (size_t r = 0; r < f.rows.size(); ++r) row_of[f.rows[r][fs_col]] = r;
+    const auto& regions = model->region_names();
+    const int kappa = model->kappa();
+    std::vector<std::vector<int>> factor_cols(regions.size());
+    for (size_t r = 0; r < regions.size(); ++r)
+      for (size_t c = 0; c < f.header.size(); ++c)
+        if (f.header[c].rfind(regions[r] + "_", 0) == 0) factor_cols[r].push_back(static_cast<int>(c));
+    Eigen::MatrixXd truth(static_cast<Eigen::Index>(subjects.size()), static_cast<Eigen::Index>(f.header.size()));
+    truth.setZero();
+    for (size_t s = 0; s < subjects.size(); ++s) {
+      const auto it = row_of.find(subjects[s]);
+      if (it == row_of.end()) throw InputError(vm["factors"].as<std::string>() + ": no row for subject '" + subjects[s] + "'");
+      for (size_t c = 0; c < f.header.size(); ++c)
+        if (static_cast<int>(c) != fs_col) truth(static_cast<Eigen::Index>(s), static_cast<Eigen::Index>(c)) = f.number(it->second, static_cast<int>(c));
+    }
+    std::printf("%-12s %10s %14s %14s\n", "region", "CCA(own)", "mean|r| own", "mean|r| other");
+    nlohmann::json table = nlohmann::json::array();
+    double sum_cca = 0, sum_own = 0, sum_other = 0;
+    for (size_t r = 0; r < regions.size(); ++r) {
+      if (factor_cols[r].empty()) continue;
+      const Eigen::MatrixXd z = mu.middleCols(static_cast<Eigen::Index>(r) * kappa, kappa);
+      Eigen::MatrixXd own(truth.rows(), static_cast<Eigen::Index>(factor_cols[r].size()));
+      for (size_t k = 0; k < factor_cols[r].size(); ++k) own.col(static_cast<Eigen::Index>(k)) = truth.col(factor_cols[r][k]);
+      const double cca = canonical_correlations(z, own)[0];
+      double own_corr = 0, other_corr = 0;
+      int own_n = 0, other_n = 0;
+      for (size_t q = 0; q < regions.size(); ++q)
+        for (int c : factor_cols[q])
+          for (int k = 0; k < kappa; ++k) {
+            const double a = std::abs(pearson_correlation(z.col(k), truth.col(c)));
+            if (q == r) { own_corr += a; ++own_n; } else { other_corr += a; ++other_n; }
+          }
+      own_corr /= std::max(1, own_n);
+      other_corr /= std::max(1, other_n);
+      sum_cca += cca; sum_own += own_corr; sum_other += other_corr;
+      std::printf("%-12s %10.3f %14.3f %14.3f\n", regions[r].c_str(), cca, own_corr, other_corr);
+      table.push_back({{"region", regions[r]}, {"cca_own", cca}, {"mean_abs_corr_own", own_corr},
+                       {"mean_abs_corr_other", other_corr}});
+    }
+    const double n = static_cast<double>(table.size());
+    std::printf("%-12s %10.3f %14.3f %14.3f\n", "mean", sum_cca / n, sum_own / n, sum_other / n);
+    j["factors"] = table;
+    j["mean_cca_own"] = sum_cca / n;
+    j["mean_abs_corr_other"] = sum_other / n;
+  }
+  if (!vm["json"].as<std::string>().empty())
+    write_file_atomically(vm["json"].as<std::string>(), [&](std::ostream& out) { out << write_json_text(j); });
+  return 0;
+}
+
+}  // namespace ledvae

@@ -1,0 +1,243 @@
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "analysis/alignment.h"
+#include "analysis/codes.h"
+#include "analysis/files.h"
+#include "analysis/mesh_io.h"
+#include "analysis/model_directory.h"
+#include "encoder/model_config.h"
+#include "encoder/network.h"
+#include "encoder/trained_model.h"
+#include "encoder/training_step.h"
+#include "test_support.h"
+
+namespace ledvae {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_ledvae;
+
+// One small prepared and trained model for the whole suite: phantom (1,352 vertices), 40 subjects,
+// two hierarchy levels, kappa 3.
+class TinyModel : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new testing::ScratchDir();
+    const auto ph = dir_->path() / "ph", pop = dir_->path() / "pop";
+    ASSERT_EQ(run_ledvae("phantom --vertices 1300 --out " + ph.string()).exit_code, 0);
+    ASSERT_EQ(run_ledvae("synth --template " + (ph / "phantom.ply").string() + " --palette " +
+                         (ph / "palette.csv").string() + " --subjects 40 --seed 2 --out " + pop.string()).exit_code, 0);
+    const auto r = run_ledvae("prepare --template " + (ph / "phantom.ply").string() + " --palette " +
+                              (ph / "palette.csv").string() + " --subjects " + (pop / "subjects.csv").string() +
+                              " --kappa 3 --eigen-k 3 --sampling 4,4 --split 80/10/10 --out " + model().string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto t = run_ledvae("train --model " + model().string() + " --epochs 2 --batch-size 4 --checkpoint-every 1");
+    ASSERT_EQ(t.exit_code, 0) << t.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static fs::path model() { return dir_->path() / "model"; }
+  static fs::path mesh(int i) {
+    char name[64];
+    std::snprintf(name, sizeof name, "pop/meshes/subject_%05d.ply", i);
+    return dir_->path() / name;
+  }
+  static testing::ScratchDir* dir_;
+};
+testing::ScratchDir* TinyModel::dir_ = nullptr;
+
+bool all_zero_or_undefined(const std::vector<torch::Tensor>& params) {
+  for (const auto& p : params)
+    if (p.grad().defined() && p.grad().abs().max().item<float>() != 0.0f) return false;
+  return true;
+}
+
+TEST_F(TinyModel, GradientRoutingOfTheTwoEigenprojectionTerms) {
+  const PreparedModel m = read_prepared_model(model());
+  const ModelConfig config = model_config_from_manifest(m, model());
+  LedVaeNetwork net(m, config.shape);
+  const LossTerms terms(m, torch::kCPU);
+  const torch::Tensor x = torch::randn({4, m.hierarchy.meshes[0].vertex_count(), 3});
+  const torch::Tensor noise = torch::randn({4, config.shape.latent});
+  LossWeights generator_only = config.weights;
+  {
+    const StepLosses l = compute_losses(net, terms, x, noise, config.weights);
+    for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
+    torch::autograd::backward({config.weights.eta2 * l.le_generator}, {}, true, false, net->generator_parameters());
+    EXPECT_TRUE(all_zero_or_undefined(net->encoder_parameters()));
+    EXPECT_FALSE(all_zero_or_undefined(net->generator_parameters()));
+  }
+  {
+    const StepLosses l = compute_losses(net, terms, x, noise, config.weights);
+    for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
+    (config.weights.eta1 * l.le_encoder).backward();
+    EXPECT_TRUE(all_zero_or_undefined(net->generator_parameters()));
+    EXPECT_FALSE(all_zero_or_undefined(net->encoder_parameters()));
+  }
+  {
+    // The full routed backward: the encoder gradient equals that of the total alone.
+    const StepLosses a = compute_losses(net, terms, x, noise, config.weights);
+    for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
+    backward_with_routing(net, a, config.weights);
+    std::vector<torch::Tensor> routed;
+    for (auto& p : net->encoder_parameters()) routed.push_back(p.grad().clone());
+    const StepLosses b = compute_losses(net, terms, x, noise, config.weights);
+    for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
+    b.total.backward();
+    const auto enc = net->encoder_parameters();
+    for (size_t i = 0; i < enc.size(); ++i) EXPECT_TRUE(torch::equal(routed[i], enc[i].grad())) << i;
+  }
+}
+
+TEST(ScaledGather, MatchesIndexSelectAndItsGradient) {
+  const std::vector<int64_t> index = {3, 0, 0, 2, 1, 3, 3, 2};
+  const std::vector<float> weights = {0.5f, 1, -2, 0.25f, 1, 1, 3, 0};
+  const GatherTable t = make_gather_table(index, weights, 4);
+  const torch::Tensor x = torch::randn({2, 4, 5}, torch::requires_grad());
+  const torch::Tensor w = torch::tensor(weights).view({1, -1, 1});
+  const torch::Tensor ours = scaled_gather(x, t);
+  const torch::Tensor reference = x.index_select(1, torch::tensor(index)) * w;
+  EXPECT_TRUE(torch::allclose(ours, reference));
+  const torch::Tensor g = torch::randn({2, 8, 5});
+  const torch::Tensor ours_grad = torch::autograd::grad({ours}, {x}, {g})[0];
+  const torch::Tensor reference_grad = torch::autograd::grad({reference}, {x}, {g})[0];
+  EXPECT_TRUE(torch::allclose(ours_grad, reference_grad, 1e-5, 1e-6));
+}
+
+TEST_F(TinyModel, UpPoolingIsTheBarycentricMatrix) {
+  const PreparedModel m = read_prepared_model(model());
+  Pool up = up_pool(m.hierarchy.levels[0].up);
+  const int coarse = m.hierarchy.meshes[1].vertex_count(), fine = m.hierarchy.meshes[0].vertex_count();
+  const torch::Tensor x = torch::randn({1, coarse, 2});
+  const torch::Tensor y = up->forward(x);
+  const Eigen::MatrixXd dense = Eigen::MatrixXd(m.hierarchy.levels[0].up);
+  const Eigen::MatrixXf xf = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor>>(x.data_ptr<float>(), coarse, 2);
+  const Eigen::MatrixXf expected = dense.cast<float>() * xf;
+  const torch::Tensor yc = y.contiguous();
+  const Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor>> got(yc.data_ptr<float>(), fine, 2);
+  EXPECT_LT((got - expected).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+TEST_F(TinyModel, SaveLoadEncodeIsExactAndRepeatable) {
+  const auto model_dir = model();
+  const std::string files = mesh(0).string() + " " + mesh(1).string() + " " + mesh(2).string();
+  const fs::path a = dir_->path() / "a.csv", b = dir_->path() / "b.csv";
+  ASSERT_EQ(run_ledvae("encode --model " + model_dir.string() + " --out " + a.string() + " " + files).exit_code, 0);
+  ASSERT_EQ(run_ledvae("encode --model " + model_dir.string() + " --out " + b.string() + " " + files).exit_code, 0);
+  EXPECT_EQ(read_file_bytes(a), read_file_bytes(b));
+  const auto loaded = TrainedModel::load(model_dir);
+  std::vector<Vertices> meshes = {read_mesh(mesh(0)).V, read_mesh(mesh(1)).V, read_mesh(mesh(2)).V};
+  const Eigen::MatrixXd mu = loaded->encode(meshes);
+  const Codes codes = read_codes_csv(a, loaded->region_names(), loaded->kappa());
+  ASSERT_EQ(codes.mu.rows(), 3);
+  EXPECT_EQ(codes.subjects[1], "subject_00001");
+  EXPECT_EQ(mu.cast<float>(), codes.mu.cast<float>());  // 9 significant digits carry a float exactly
+  // Generation round trip: generate from the codes and check the meshes are finite and in place.
+  const std::vector<Vertices> generated = loaded->generate(mu);
+  ASSERT_EQ(generated.size(), 3u);
+  EXPECT_TRUE(generated[0].allFinite());
+}
+
+TEST_F(TinyModel, RigidAlignmentRecoversTheCodesOfMovedScans) {
+  const auto loaded = TrainedModel::load(model());
+  std::vector<Vertices> original, moved;
+  for (int i = 0; i < 4; ++i) {
+    const Vertices v = read_mesh(mesh(i)).V;
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 6 * (i + 1) / 4.0, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix();
+    const Eigen::RowVector3d t(0.3 * i, -0.2, 1.5);
+    const Vertices m = (v * R.transpose()).rowwise() + t;
+    const Alignment a = procrustes(v, loaded->mean_shape(), false);
+    const Alignment b = procrustes(m, loaded->mean_shape(), false);
+    original.push_back(apply_alignment(a, v));
+    moved.push_back(apply_alignment(b, m));
+  }
+  const Eigen::MatrixXd za = loaded->encode(original), zb = loaded->encode(moved);
+  const double scale = std::sqrt((za.rowwise() - za.colwise().mean()).squaredNorm() / za.size()) + 1e-12;
+  EXPECT_LT((za - zb).cwiseAbs().maxCoeff(), 1e-4 * std::max(scale, 1.0));
+}
+
+TEST(Procrustes, RecoversAKnownSimilarity) {
+  Vertices y = Vertices::Random(50, 3);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, 1, -0.3).normalized()).toRotationMatrix();
+  const Vertices x = ((y * R.transpose()) * 2.5).rowwise() + Eigen::RowVector3d(1, 2, 3);
+  const Alignment a = procrustes(x, y, true);
+  EXPECT_NEAR(a.scale, 0.4, 1e-12);
+  EXPECT_LT(a.rms_after, 1e-12);
+  EXPECT_LT((a.rotation - R.transpose()).cwiseAbs().maxCoeff(), 1e-12);
+  const Alignment rigid = procrustes(x, y, false);
+  EXPECT_EQ(rigid.scale, 1.0);
+  EXPECT_GT(rigid.rms_after, 0.1);
+}
+
+TEST_F(TinyModel, BadScansAndModelsAreRefusedNamingTheProblem) {
+  const fs::path out = dir_->path() / "bad.csv";
+  Mesh m = read_mesh(mesh(3));
+  m.V(5, 0) = std::nan("");
+  write_ply(dir_->path() / "nan.ply", m);
+  auto r = run_ledvae("encode --model " + model().string() + " --out " + out.string() + " " +
+                      (dir_->path() / "nan.ply").string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("nan.ply: vertex 5 has a non-finite coordinate"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  r = run_ledvae("encode --model " + model().string() + " --skip-bad --out " + out.string() + " " + mesh(3).string() +
+                 " " + (dir_->path() / "nan.ply").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(read_file_bytes(dir_->path() / "rejected.csv").find("nan.ply"), std::string::npos);
+  m.V.conservativeResize(100, 3);
+  m.F.resize(0, 3);
+  write_ply(dir_->path() / "small.ply", m);
+  r = run_ledvae("encode --model " + model().string() + " --out " + out.string() + " " + (dir_->path() / "small.ply").string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("small.ply: has 100 vertices, the template has 1352"), std::string::npos) << r.output;
+  // The scans' template is not the model's.
+  r = run_ledvae("encode --model " + model().string() + " --template " + mesh(3).string() + " --out " + out.string() +
+                 " " + mesh(3).string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("differs from the model's template"), std::string::npos) << r.output;
+  // A copy of the model whose model.json describes another network than network.pt holds.
+  const fs::path copy = dir_->path() / "copy";
+  fs::copy(model(), copy, fs::copy_options::recursive);
+  std::string manifest = read_file_bytes(copy / "model.json");
+  const size_t at = manifest.find("\"channels\": [");
+  ASSERT_NE(at, std::string::npos);
+  manifest.replace(manifest.find("32", at), 2, "16");
+  testing::write_text(copy / "model.json", manifest);
+  r = run_ledvae("encode --model " + copy.string() + " --out " + out.string() + " " + mesh(3).string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("network.pt: the weights do not match the network described by model.json"), std::string::npos)
+      << r.output;
+  // A changed template.ply.
+  fs::remove_all(copy);
+  fs::copy(model(), copy, fs::copy_options::recursive);
+  testing::write_text(copy / "template.ply", read_file_bytes(copy / "template.ply") + " ");
+  r = run_ledvae("encode --model " + copy.string() + " --out " + out.string() + " " + mesh(3).string());
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.output.find("differs from model.json's"), std::string::npos) << r.output;
+}
+
+TEST_F(TinyModel, ResumeContinuesToTheSameStateAndRefusesChangedHyperparameters) {
+  const fs::path straight = dir_->path() / "straight", resumed = dir_->path() / "resumed";
+  for (const fs::path& p : {straight, resumed}) {
+    fs::remove_all(p);
+    fs::copy(model(), p, fs::copy_options::recursive);
+    fs::remove_all(p / "checkpoint");
+  }
+  ASSERT_EQ(run_ledvae("train --model " + straight.string() + " --epochs 3 --batch-size 4 --checkpoint-every 1").exit_code, 0);
+  ASSERT_EQ(run_ledvae("train --model " + resumed.string() + " --epochs 1 --batch-size 4 --checkpoint-every 1").exit_code, 0);
+  const auto refused = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --lr 0.001 --resume");
+  EXPECT_EQ(refused.exit_code, 3);
+  EXPECT_NE(refused.output.find("changed hyper-parameter: lr was 0.0001, now 0.001"), std::string::npos) << refused.output;
+  const auto r = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --checkpoint-every 1 --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto a = TrainedModel::load(straight), b = TrainedModel::load(resumed);
+  const std::vector<Vertices> meshes = {read_mesh(mesh(5)).V, read_mesh(mesh(6)).V};
+  // Same seed, same thread count: the same arithmetic in the same order.
+  EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_EQ(read_file_bytes(straight / "train_log.csv").size() > 0, true);
+}
+
+}  // namespace
+}  // namespace ledvae
