@@ -6,46 +6,41 @@ namespace ledvae {
 
 namespace {
 
-// Reverse index of a gather: for every source vertex, the flat slots that read it (CSR, slots ascending).
-void reverse_index(const int64_t* index, int64_t slots, int64_t vertices, torch::Tensor* offsets, torch::Tensor* order) {
-  std::vector<int64_t> count(static_cast<size_t>(vertices) + 1, 0);
-  for (int64_t s = 0; s < slots; ++s) ++count[index[s] + 1];
-  for (int64_t v = 0; v < vertices; ++v) count[v + 1] += count[v];
-  *offsets = torch::from_blob(count.data(), {vertices + 1}, torch::kInt64).clone();
-  std::vector<int64_t> fill(count.begin(), count.end() - 1), out(static_cast<size_t>(slots));
-  for (int64_t s = 0; s < slots; ++s) out[fill[index[s]]++] = s;
-  *order = torch::from_blob(out.data(), {slots}, torch::kInt64).clone();
-}
-
-// out[b, s, :] = w[s] * x[b, index[s], :] for contiguous float CPU tensors; the backward sums, for each
-// source vertex, the weighted gradients of the slots that read it (no atomics, deterministic).
-// index_select along dimension 1 and its index_add_ backward are an order of magnitude slower here.
+// out[b, r, :] = sum_g w[s] x[b, index[s], :] over the slots s of row r, for contiguous float CPU
+// tensors; index_select along dimension 1 with index_add_ as its backward is several times slower.
 class ScaledGather : public torch::autograd::Function<ScaledGather> {
  public:
   static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x, const GatherTable& t) {
     ctx->saved_data["vertices"] = x.size(1);
     ctx->saved_data["table"] = reinterpret_cast<int64_t>(&t);
     const torch::Tensor input = x.contiguous();
+    const int64_t group = t.group, slots = t.index.size(0), rows = slots / group;
     if (!input.device().is_cpu() || input.scalar_type() != torch::kFloat) {
       torch::Tensor out = input.index_select(1, t.index.to(input.device()));
-      return t.weights.defined() ? out * t.weights.to(input.device()).view({1, -1, 1}) : out;
+      if (t.weights.defined()) out = out * t.weights.to(input.device()).view({1, -1, 1});
+      return group == 1 ? out : out.view({input.size(0), rows, group, input.size(2)}).sum(2);
     }
-    const int64_t batch = input.size(0), vertices = input.size(1), channels = input.size(2), slots = t.index.size(0);
-    torch::Tensor out = torch::empty({batch, slots, channels}, input.options());
+    const int64_t batch = input.size(0), vertices = input.size(1), channels = input.size(2);
+    torch::Tensor out = torch::empty({batch, rows, channels}, input.options());
     const float* src = input.data_ptr<float>();
     float* dst = out.data_ptr<float>();
     const int64_t* index = t.index.data_ptr<int64_t>();
     const float* weight = t.weights.defined() ? t.weights.data_ptr<float>() : nullptr;
-    at::parallel_for(0, batch * slots, 1024, [&](int64_t begin, int64_t end) {
-      for (int64_t bs = begin; bs < end; ++bs) {
-        const int64_t b = bs / slots, s = bs % slots;
-        const float* from = src + (b * vertices + index[s]) * channels;
-        float* to = dst + bs * channels;
-        if (weight) {
+    at::parallel_for(0, batch * rows, 1024, [&](int64_t begin, int64_t end) {
+      for (int64_t br = begin; br < end; ++br) {
+        const int64_t b = br / rows, r = br % rows;
+        const float* base = src + b * vertices * channels;
+        float* to = dst + br * channels;
+        if (!weight) {
+          std::memcpy(to, base + index[r] * channels, sizeof(float) * channels);  // group == 1
+          continue;
+        }
+        for (int64_t c = 0; c < channels; ++c) to[c] = 0.0f;
+        for (int64_t g = 0; g < group; ++g) {
+          const int64_t s = r * group + g;
           const float w = weight[s];
-          for (int64_t c = 0; c < channels; ++c) to[c] = w * from[c];
-        } else {
-          std::memcpy(to, from, sizeof(float) * channels);
+          const float* from = base + index[s] * channels;
+          for (int64_t c = 0; c < channels; ++c) to[c] += w * from[c];
         }
       }
     });
@@ -57,27 +52,32 @@ class ScaledGather : public torch::autograd::Function<ScaledGather> {
     const int64_t vertices = ctx->saved_data["vertices"].toInt();
     const auto& t = *reinterpret_cast<const GatherTable*>(ctx->saved_data["table"].toInt());
     const torch::Tensor g = grads[0].contiguous();
-    const int64_t batch = g.size(0), slots = g.size(1), channels = g.size(2);
-    torch::Tensor out = torch::zeros({batch, vertices, channels}, g.options());
+    const int64_t batch = g.size(0), rows = g.size(1), channels = g.size(2), group = t.group;
     if (!g.device().is_cpu() || g.scalar_type() != torch::kFloat) {
-      const torch::Tensor weighted = t.weights.defined() ? g * t.weights.to(g.device()).view({1, -1, 1}) : g;
-      out.index_add_(1, t.index.to(g.device()), weighted);
+      torch::Tensor per_slot = group == 1 ? g : g.repeat_interleave(group, 1);
+      if (t.weights.defined()) per_slot = per_slot * t.weights.to(g.device()).view({1, -1, 1});
+      torch::Tensor out = torch::zeros({batch, vertices, channels}, g.options());
+      out.index_add_(1, t.index.to(g.device()), per_slot);
       return {out, torch::Tensor()};
     }
+    // Each batch item is one task: read its slots in order (sequential in g) and accumulate into its
+    // own output block, which stays in cache; no two tasks write the same memory, so the sums are
+    // deterministic.
+    torch::Tensor out = torch::zeros({batch, vertices, channels}, g.options());
     const float* src = g.data_ptr<float>();
     float* dst = out.data_ptr<float>();
-    const int64_t* offsets = t.reverse_offsets.data_ptr<int64_t>();
-    const int64_t* order = t.reverse_slots.data_ptr<int64_t>();
+    const int64_t* index = t.index.data_ptr<int64_t>();
+    const int64_t slots = t.index.size(0);
     const float* weight = t.weights.defined() ? t.weights.data_ptr<float>() : nullptr;
-    at::parallel_for(0, batch * vertices, 256, [&](int64_t begin, int64_t end) {
-      for (int64_t bv = begin; bv < end; ++bv) {
-        const int64_t b = bv / vertices, v = bv % vertices;
-        float* o = dst + bv * channels;
-        const float* base = src + b * slots * channels;
-        for (int64_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-          const float* s = base + order[k] * channels;
-          const float w = weight ? weight[order[k]] : 1.0f;
-          for (int64_t c = 0; c < channels; ++c) o[c] += w * s[c];
+    at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
+      for (int64_t b = begin; b < end; ++b) {
+        const float* grad = src + b * rows * channels;
+        float* o = dst + b * vertices * channels;
+        for (int64_t s = 0; s < slots; ++s) {
+          const float* from = grad + (s / group) * channels;
+          float* to = o + index[s] * channels;
+          const float w = weight ? weight[s] : 1.0f;
+          for (int64_t c = 0; c < channels; ++c) to[c] += w * from[c];
         }
       }
     });
@@ -87,12 +87,12 @@ class ScaledGather : public torch::autograd::Function<ScaledGather> {
 
 }  // namespace
 
-GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t vertices) {
+GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t group) {
   GatherTable t;
+  t.group = group;
   const int64_t slots = static_cast<int64_t>(index.size());
   t.index = torch::from_blob(const_cast<int64_t*>(index.data()), {slots}, torch::kInt64).clone();
   if (!weights.empty()) t.weights = torch::from_blob(const_cast<float*>(weights.data()), {slots}, torch::kFloat).clone();
-  reverse_index(index.data(), slots, vertices, &t.reverse_offsets, &t.reverse_slots);
   return t;
 }
 
@@ -101,7 +101,7 @@ torch::Tensor scaled_gather(const torch::Tensor& x, const GatherTable& table) { 
 SpiralConvImpl::SpiralConvImpl(int in_channels, int out_channels, const Spirals& spirals)
     : vertices_(static_cast<int>(spirals.rows())), length_(static_cast<int>(spirals.cols())) {
   std::vector<int64_t> index(spirals.data(), spirals.data() + spirals.size());
-  table_ = make_gather_table(index, {}, vertices_);
+  table_ = make_gather_table(index, {});
   register_buffer("spirals", table_.index);
   layer = register_module("layer", torch::nn::Linear(in_channels * length_, out_channels));
 }
@@ -111,17 +111,16 @@ torch::Tensor SpiralConvImpl::forward(const torch::Tensor& x) {
   return layer(scaled_gather(x, table_).view({batch, vertices_, length_ * channels}));
 }
 
-PoolImpl::PoolImpl(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t outputs,
-                   int64_t inputs)
-    : outputs_(outputs), per_output_(static_cast<int64_t>(index.size()) / outputs) {
-  table_ = make_gather_table(index, per_output_ == 1 ? std::vector<float>() : weights, inputs);
+PoolImpl::PoolImpl(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t outputs) {
+  const int64_t per_output = static_cast<int64_t>(index.size()) / outputs;
+  table_ = make_gather_table(index, per_output == 1 ? std::vector<float>() : weights, per_output);
   register_buffer("indices", table_.index);
   if (table_.weights.defined()) register_buffer("weights", table_.weights);
 }
 
-Pool down_pool(const std::vector<int>& kept, int64_t inputs) {
+Pool down_pool(const std::vector<int>& kept) {
   std::vector<int64_t> index(kept.begin(), kept.end());
-  return Pool(index, std::vector<float>(), static_cast<int64_t>(kept.size()), inputs);
+  return Pool(index, std::vector<float>(), static_cast<int64_t>(kept.size()));
 }
 
 Pool up_pool(const Eigen::SparseMatrix<double>& U) {
@@ -141,14 +140,10 @@ Pool up_pool(const Eigen::SparseMatrix<double>& U) {
       weights.push_back(0.0f);
     }
   }
-  return Pool(index, weights, rows.rows(), rows.cols());
+  return Pool(index, weights, rows.rows());
 }
 
-torch::Tensor PoolImpl::forward(const torch::Tensor& x) {
-  const torch::Tensor gathered = scaled_gather(x, table_);
-  if (per_output_ == 1) return gathered;
-  return gathered.view({x.size(0), outputs_, per_output_, x.size(2)}).sum(2);
-}
+torch::Tensor PoolImpl::forward(const torch::Tensor& x) { return scaled_gather(x, table_); }
 
 LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkShape& shape) : shape_(shape) {
   const int levels = static_cast<int>(model.hierarchy.levels.size());
@@ -162,7 +157,7 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
   int in = 3;
   for (int l = 0; l < levels; ++l) {
     encoder_convs->push_back(SpiralConv(in, shape.channels[l], model.spirals[l]));
-    encoder_pools->push_back(down_pool(model.hierarchy.levels[l].kept, model.hierarchy.meshes[l].vertex_count()));
+    encoder_pools->push_back(down_pool(model.hierarchy.levels[l].kept));
     in = shape.channels[l];
   }
   coarsest_vertices_ = model.hierarchy.levels.back().mesh.vertex_count();

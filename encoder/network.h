@@ -11,16 +11,15 @@
 
 namespace ledvae {
 
-// A gather x[:, index] (optionally scaled per slot) with its reverse index for the backward.
+// A gather x[:, index], optionally scaled per slot and summed over groups of `group` consecutive slots.
 struct GatherTable {
   torch::Tensor index;            // (S) int64: source vertex of each slot
   torch::Tensor weights;          // (S) float, or undefined for all ones
-  torch::Tensor reverse_offsets;  // (N + 1): slots reading vertex v are reverse_slots[offsets[v]..offsets[v+1])
-  torch::Tensor reverse_slots;
+  int64_t group = 1;              // output row r = sum of slots r*group .. r*group + group - 1
 };
-GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t vertices);
-// (B, N, C) -> (B, S, C); float CPU tensors use a hand-written kernel and backward (index_select on
-// dimension 1 and index_add_ are an order of magnitude slower on CPU), other tensors the generic ops.
+GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t group = 1);
+// (B, N, C) -> (B, S / group, C); float CPU tensors use a hand-written kernel and backward (index_select
+// on dimension 1 with index_add_ as its backward is several times slower), other tensors generic ops.
 torch::Tensor scaled_gather(const torch::Tensor& x, const GatherTable& table);
 
 class SpiralConvImpl : public torch::nn::Module {
@@ -37,16 +36,15 @@ TORCH_MODULE(SpiralConv);
 
 class PoolImpl : public torch::nn::Module {
  public:
-  // index and weights: `outputs` groups of equal size (1 for D, 3 for U) into `inputs` vertices.
-  PoolImpl(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t outputs, int64_t inputs);
+  // index and weights: `outputs` groups of equal size (1 for D, 3 for U).
+  PoolImpl(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t outputs);
   torch::Tensor forward(const torch::Tensor& x);
 
  private:
   GatherTable table_;
-  int64_t outputs_, per_output_;
 };
 TORCH_MODULE(Pool);
-Pool down_pool(const std::vector<int>& kept, int64_t inputs);
+Pool down_pool(const std::vector<int>& kept);
 Pool up_pool(const Eigen::SparseMatrix<double>& U);
 
 struct NetworkShape {

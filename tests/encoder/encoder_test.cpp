@@ -95,7 +95,7 @@ TEST_F(TinyModel, GradientRoutingOfTheTwoEigenprojectionTerms) {
 TEST(ScaledGather, MatchesIndexSelectAndItsGradient) {
   const std::vector<int64_t> index = {3, 0, 0, 2, 1, 3, 3, 2};
   const std::vector<float> weights = {0.5f, 1, -2, 0.25f, 1, 1, 3, 0};
-  const GatherTable t = make_gather_table(index, weights, 4);
+  const GatherTable t = make_gather_table(index, weights);
   const torch::Tensor x = torch::randn({2, 4, 5}, torch::requires_grad());
   const torch::Tensor w = torch::tensor(weights).view({1, -1, 1});
   const torch::Tensor ours = scaled_gather(x, t);
