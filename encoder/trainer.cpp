@@ -178,12 +178,13 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
     {
       torch::NoGradGuard no_grad;
       net->eval();
-      const size_t val_batches = val.size() / batch;
-      for (size_t b = 0; b < val_batches; ++b) {
-        const torch::Tensor x = batch_tensor(cache, val, b * batch, batch, mean, stddev, device);
+      // Every validation mesh counts (the last batch may be partial), weighted by batch size.
+      for (size_t first = 0; first < val.size(); first += static_cast<size_t>(batch)) {
+        const size_t count = std::min(val.size() - first, static_cast<size_t>(batch));
+        const torch::Tensor x = batch_tensor(cache, val, first, count, mean, stddev, device);
         const StepLosses l = compute_losses(net, terms, x, torch::Tensor(), w);
-        row.val_total += l.total.item<double>() / val_batches;
-        row.val_reconstruction += l.reconstruction.item<double>() / val_batches;
+        row.val_total += l.total.item<double>() * count / val.size();
+        row.val_reconstruction += l.reconstruction.item<double>() * count / val.size();
       }
     }
     row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
