@@ -3,6 +3,10 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <csignal>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <thread>
 
 #include "analysis/alignment.h"
 #include "analysis/codes.h"
@@ -20,6 +24,11 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::run_ledvae;
+}  // namespace
+}  // namespace ledvae
+extern char** environ;
+namespace ledvae {
+namespace {
 
 // One small prepared and trained model for the whole suite: phantom (1,352 vertices), 40 subjects,
 // two hierarchy levels, kappa 3.
@@ -237,6 +246,63 @@ TEST_F(TinyModel, ResumeContinuesToTheSameStateAndRefusesChangedHyperparameters)
   // Same seed, same thread count: the same arithmetic in the same order.
   EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);
   EXPECT_EQ(read_file_bytes(straight / "train_log.csv").size() > 0, true);
+}
+
+TEST_F(TinyModel, LossesUseTheReferenceReductions) {
+  const PreparedModel m = read_prepared_model(model());
+  const LossTerms reference(m, torch::kCPU), paper(m, torch::kCPU, LossForm::Paper);
+  const int n = m.hierarchy.meshes[0].vertex_count();
+  const torch::Tensor a = torch::randn({2, n, 3}), b = torch::randn({2, n, 3});
+  const double squared = (a - b).pow(2).sum().item<double>();
+  EXPECT_NEAR(reference.reconstruction(a, b).item<double>(), squared / (2.0 * n * 3), 1e-5);
+  EXPECT_NEAR(paper.reconstruction(a, b).item<double>(), squared / (2.0 * n), 1e-4);
+  const torch::Tensor mu = torch::tensor({{0.5f, -1.0f}, {0.0f, 2.0f}}), logvar = torch::tensor({{0.0f, 0.2f}, {-0.4f, 0.0f}});
+  double kl = 0;
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j) {
+      const double lv = logvar[i][j].item<double>(), u = mu[i][j].item<double>();
+      kl += -0.5 * (1 + lv - u * u - std::exp(lv));
+    }
+  EXPECT_NEAR(reference.kl(mu, logvar).item<double>(), kl / 2, 1e-6);
+  // LE: per sample sum over regions of the mean over kappa of |z - zhat|, averaged over the batch;
+  // the paper divides by the number of regions too.
+  const torch::Tensor target = reference.eigenprojections(a);
+  const torch::Tensor z = target + 0.5;  // every gap is 0.5
+  EXPECT_NEAR(reference.local_eigenprojection(z, a).item<double>(), 0.5 * reference.regions(), 1e-5);
+  EXPECT_NEAR(paper.local_eigenprojection(z, a).item<double>(), 0.5, 1e-5);
+  // The mean shape (standardised zero) has zero signed distances: zhat = -m*/s*.
+  const torch::Tensor zero = reference.eigenprojections(torch::zeros({1, n, 3}));
+  EXPECT_NEAR(zero[0][0].item<double>(), -m.local_bases[0].mean[0] / m.local_bases[0].scale[0], 1e-5);
+}
+
+TEST_F(TinyModel, ResumeAfterKillNineReachesTheUninterruptedState) {
+  const fs::path straight = dir_->path() / "k_straight", killed = dir_->path() / "k_killed";
+  for (const fs::path& p : {straight, killed}) {
+    fs::remove_all(p);
+    fs::copy(model(), p, fs::copy_options::recursive);
+    fs::remove_all(p / "checkpoint");
+  }
+  const std::string common = " --epochs 4 --batch-size 4 --checkpoint-every 1 --threads 2";
+  ASSERT_EQ(run_ledvae("train --model " + straight.string() + common).exit_code, 0);
+  // Start the same run, kill -9 it once its first checkpoint exists, then resume.
+  std::vector<std::string> args = {LEDVAE_BINARY, "--quiet", "train", "--model", killed.string(), "--epochs", "4",
+                                   "--batch-size", "4", "--checkpoint-every", "1", "--threads", "2"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid;
+  ASSERT_EQ(posix_spawn(&pid, LEDVAE_BINARY, nullptr, nullptr, argv.data(), environ), 0);
+  for (int i = 0; i < 600 && !fs::exists(killed / "checkpoint" / "state.json"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(fs::exists(killed / "checkpoint" / "state.json"));
+  const auto r = run_ledvae("train --model " + killed.string() + common + " --resume");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto a = TrainedModel::load(straight), b = TrainedModel::load(killed);
+  const std::vector<Vertices> meshes = {read_mesh(mesh(7)).V, read_mesh(mesh(8)).V};
+  EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);
 }
 
 }  // namespace
