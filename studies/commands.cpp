@@ -251,9 +251,14 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   p.command_line = command_line;
   const PrepareReport report = prepare_model(p);
   std::cout << format_prepare_summary(report);
-  std::cout << "[4/5] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs)\n";
+  std::cout << "[4/5] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs, batch 8, Adam 1e-3, alpha 1)\n";
   TrainOptions train;
   train.epochs = vm["epochs"].as<int>();
+  // A few minutes of CPU: smaller batches, a larger step and lighter smoothing than the 40-epoch
+  // defaults, so that the short run visibly learns.
+  train.batch_size = 8;
+  train.lr = 1e-3;
+  train.alpha = 1.0;
   train.seed = s.seed;
   train.threads = threads;
   train.command_line = command_line;
