@@ -89,22 +89,12 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
       ("threads", po::value<int>()->default_value(0), "LibTorch threads (0: all cores)")
       ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
   po::positional_options_description positional;
-  std::vector<std::string> argv = args;
-  // Plain arguments are scan files.
-  std::vector<std::string> options_only, files;
-  for (size_t i = 0; i < argv.size(); ++i) {
-    if (argv[i].rfind("--", 0) == 0) {
-      options_only.push_back(argv[i]);
-      const bool is_switch = argv[i] == "--with-sigma" || argv[i] == "--skip-bad" || argv[i] == "--help";
-      if (!is_switch && argv[i].find('=') == std::string::npos && i + 1 < argv.size()) options_only.push_back(argv[++i]);
-    } else {
-      files.push_back(argv[i]);
-    }
-  }
+  positional.add("files", -1);  // plain arguments are scan files
   po::variables_map vm;
   if (!parse_options("encode", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out codes.csv [...]",
-                     "Encodes scans in template correspondence into per-region codes.", o, options_only, vm))
+                     "Encodes scans in template correspondence into per-region codes.", o, args, vm, &positional))
     return 0;
+  std::vector<std::string> files;
   if (vm.count("files"))
     for (const auto& f : vm["files"].as<std::vector<std::string>>()) files.push_back(f);
   EncodeOptions e;

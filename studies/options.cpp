@@ -7,10 +7,14 @@
 namespace ledvae {
 
 bool parse_options(const std::string& command, const std::string& usage, const std::string& description,
-                   po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm) {
+                   po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm,
+                   const po::positional_options_description* positional) {
   options.add_options()("help,h", "show this help and exit");
   try {
-    po::store(po::command_line_parser(args).options(options).run(), vm);
+    po::command_line_parser parser(args);
+    parser.options(options);
+    if (positional) parser.positional(*positional);
+    po::store(parser.run(), vm);
     if (vm.count("help")) {
       std::cout << "usage: ledvae " << command << " " << usage << "\n\n" << description << "\n\n" << options << "\n";
       return false;

@@ -10,7 +10,9 @@ namespace ledvae {
 namespace po = boost::program_options;
 
 // Returns false when --help was given (after printing usage + options); throws UsageError otherwise.
+// positional (optional) maps plain arguments to options, e.g. scan files.
 bool parse_options(const std::string& command, const std::string& usage, const std::string& description,
-                   po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm);
+                   po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm,
+                   const po::positional_options_description* positional = nullptr);
 
 }  // namespace ledvae

@@ -25,7 +25,7 @@ namespace {
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-nlohmann::json parameter_block(const PrepareOptions& o, const Template& t) {
+nlohmann::json parameter_block(const PrepareOptions& o) {
   nlohmann::json p;
   p["kappa"] = o.selection.kappa;
   p["eigen_k"] = o.eigen_k;
@@ -39,7 +39,6 @@ nlohmann::json parameter_block(const PrepareOptions& o, const Template& t) {
   p["dilation"] = o.dilation;
   p["palette_sha256"] = o.template_options.palette.empty() ? "" : sha256_hex(read_file_bytes(o.template_options.palette));
   p["labels_sha256"] = o.template_options.labels.empty() ? "" : sha256_hex(read_file_bytes(o.template_options.labels));
-  (void)t;
   return p;
 }
 
@@ -68,7 +67,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   PrepareReport report;
   const Template t = load_template(o.template_file, o.template_options);
   const Dataset dataset = o.subjects_csv.empty() ? list_mesh_folder(o.data_folder) : read_subjects_csv(o.subjects_csv);
-  const nlohmann::json parameters = parameter_block(o, t);
+  const nlohmann::json parameters = parameter_block(o);
   check_output_folder(o, t.sha256, parameters);
   const std::vector<SplitPart> parts = assign_split(dataset.entries.size(), o.split);
   std::vector<char> is_train(parts.size());

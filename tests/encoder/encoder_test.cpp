@@ -48,6 +48,14 @@ class TinyModel : public ::testing::Test {
     ASSERT_EQ(t.exit_code, 0) << t.output;
   }
   static void TearDownTestSuite() { delete dir_; }
+  // A copy of the trained model under `name`, without its checkpoint.
+  static fs::path fresh_copy(const std::string& name) {
+    const fs::path p = dir_->path() / name;
+    fs::remove_all(p);
+    fs::copy(model(), p, fs::copy_options::recursive);
+    fs::remove_all(p / "checkpoint");
+    return p;
+  }
   static fs::path model() { return dir_->path() / "model"; }
   static fs::path mesh(int i) {
     char name[64];
@@ -71,7 +79,6 @@ TEST_F(TinyModel, GradientRoutingOfTheTwoEigenprojectionTerms) {
   const LossTerms terms(m, torch::kCPU);
   const torch::Tensor x = torch::randn({4, m.hierarchy.meshes[0].vertex_count(), 3});
   const torch::Tensor noise = torch::randn({4, config.shape.latent});
-  LossWeights generator_only = config.weights;
   {
     const StepLosses l = compute_losses(net, terms, x, noise, config.weights);
     for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
@@ -228,12 +235,7 @@ TEST_F(TinyModel, BadScansAndModelsAreRefusedNamingTheProblem) {
 }
 
 TEST_F(TinyModel, ResumeContinuesToTheSameStateAndRefusesChangedHyperparameters) {
-  const fs::path straight = dir_->path() / "straight", resumed = dir_->path() / "resumed";
-  for (const fs::path& p : {straight, resumed}) {
-    fs::remove_all(p);
-    fs::copy(model(), p, fs::copy_options::recursive);
-    fs::remove_all(p / "checkpoint");
-  }
+  const fs::path straight = fresh_copy("straight"), resumed = fresh_copy("resumed");
   ASSERT_EQ(run_ledvae("train --model " + straight.string() + " --epochs 3 --batch-size 4 --checkpoint-every 1").exit_code, 0);
   ASSERT_EQ(run_ledvae("train --model " + resumed.string() + " --epochs 1 --batch-size 4 --checkpoint-every 1").exit_code, 0);
   const auto refused = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --lr 0.001 --resume");
@@ -276,12 +278,7 @@ TEST_F(TinyModel, LossesUseTheReferenceReductions) {
 }
 
 TEST_F(TinyModel, ResumeAfterKillNineReachesTheUninterruptedState) {
-  const fs::path straight = dir_->path() / "k_straight", killed = dir_->path() / "k_killed";
-  for (const fs::path& p : {straight, killed}) {
-    fs::remove_all(p);
-    fs::copy(model(), p, fs::copy_options::recursive);
-    fs::remove_all(p / "checkpoint");
-  }
+  const fs::path straight = fresh_copy("k_straight"), killed = fresh_copy("k_killed");
   const std::string common = " --epochs 4 --batch-size 4 --checkpoint-every 1 --threads 2";
   ASSERT_EQ(run_ledvae("train --model " + straight.string() + common).exit_code, 0);
   // Start the same run, kill -9 it once its first checkpoint exists, then resume.
