@@ -2,7 +2,9 @@
 
 #include <X11/Xlib.h>
 
+#include <chrono>
 #include <cstdlib>
+#include <thread>
 
 #include "analysis/errors.h"
 
@@ -21,6 +23,20 @@ void require_display() {
   if (!display_available())
     throw UsageError("cannot open an X display for rendering (DISPLAY is unset or unreachable); run under "
                      "`xvfb-run -a ledvae ...` or start Xvfb and set DISPLAY");
+}
+
+DisplayConnection::DisplayConnection() {
+  const char* name = std::getenv("DISPLAY");
+  for (int attempt = 0; attempt < 20 && name && *name && !display_; ++attempt) {
+    display_ = XOpenDisplay(name);
+    if (!display_) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  if (!display_) require_display();  // throws the one-line message
+  if (!display_) throw UsageError("cannot open the X display " + std::string(name ? name : ""));
+}
+
+DisplayConnection::~DisplayConnection() {
+  if (display_) XCloseDisplay(static_cast<Display*>(display_));
 }
 
 }  // namespace ledvae

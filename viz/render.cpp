@@ -35,7 +35,7 @@ CameraPreset parse_camera_preset(const std::string& name) {
 }
 
 void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
-  require_display();
+  const DisplayConnection display;  // outlives the window below
   auto points = vtkSmartPointer<vtkPoints>::New();
   points->SetDataTypeToDouble();
   points->SetNumberOfPoints(mesh.V.rows());
@@ -101,6 +101,7 @@ void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const R
   camera->SetViewAngle(30);
   renderer->ResetCameraClippingRange();
   auto window = vtkSmartPointer<vtkRenderWindow>::New();
+  window->SetDisplayId(display.handle());
   window->SetOffScreenRendering(1);
   window->AddRenderer(renderer);
   window->SetSize(options.width, options.height);
