@@ -1,10 +1,11 @@
-#include "analysis/canonical_correlation.h"
+#include "analysis/stats/canonical_correlation.h"
 
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
 
 #include "analysis/errors.h"
+#include "analysis/stats/f_tests.h"
 
 namespace ledvae {
 
@@ -33,6 +34,33 @@ double pearson_correlation(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   const Eigen::VectorXd x = a.array() - a.mean(), y = b.array() - b.mean();
   const double d = x.norm() * y.norm();
   return d > 0 ? x.dot(y) / d : 0.0;
+}
+
+}  // namespace ledvae
+
+namespace ledvae {
+
+std::vector<CanonicalDimensionTest> canonical_correlation_tests(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y,
+                                                                int removed_df) {
+  const Eigen::VectorXd r = canonical_correlations(X, Y);
+  const double p = static_cast<double>(X.cols()), q = static_cast<double>(Y.cols());
+  const double n = static_cast<double>(X.rows()) - removed_df;
+  std::vector<CanonicalDimensionTest> tests(static_cast<size_t>(r.size()));
+  for (Eigen::Index k = 0; k < r.size(); ++k) {
+    CanonicalDimensionTest& t = tests[static_cast<size_t>(k)];
+    t.correlation = r[k];
+    for (Eigen::Index i = k; i < r.size(); ++i) t.wilks *= 1 - r[i] * r[i];
+    // Rao's F with the roles of candisc: p_k, q_k and error df n - 1 - q_k - k (so that
+    // (v - (p_k - q_k + 1)/2) = n - 3/2 - (p + q)/2).
+    const double pk = p - static_cast<double>(k), qk = q - static_cast<double>(k);
+    const double v = n - 1.5 - (p + q) / 2 + (pk - qk + 1) / 2;
+    const RaoF f = rao_f(t.wilks, pk, qk, v);
+    t.f = f.f;
+    t.df1 = f.df1;
+    t.df2 = f.df2;
+    t.p_value = f.p_value;
+  }
+  return tests;
 }
 
 }  // namespace ledvae
