@@ -75,11 +75,16 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
     for (int i = 0; i < cases; ++i) p.is_case[order[i]] = 1;
   }
   p.factors.resize(o.subjects, regions * k + 1);
+  p.age.resize(o.subjects);
   for (int s = 0; s < o.subjects; ++s) {
     Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(s));
     for (int c = 0; c < regions * k + 1; ++c) p.factors(s, c) = rng.normal();
     if (p.is_case[s])
       for (const FactorShift& shift : o.shifts) p.factors(s, shift.region * k + shift.factor) += shift.delta;
+    Rng age_rng = Rng::stream(o.seed, (1ULL << 40) + static_cast<std::uint64_t>(s));
+    const double standardised_age = age_rng.normal() + (p.is_case[s] ? o.age_case_shift : 0.0);
+    p.age[s] = 50.0 + 10.0 * standardised_age;
+    for (const FactorShift& effect : o.age_effects) p.factors(s, effect.region * k + effect.factor) += effect.delta * standardised_age;
   }
   return p;
 }

@@ -28,6 +28,10 @@ struct SynthOptions {
   int fade_hops = 3;
   std::vector<FactorShift> shifts;
   double shift_fraction = 0.5;  // share of subjects that are cases (only when shifts are given)
+  // A covariate: age_s = 50 + 10 (e_s + age_case_shift * case_s), e_s ~ N(0, 1) from its own stream;
+  // each age effect adds delta * (age_s - 50) / 10 to its factor (a confounder when age_case_shift != 0).
+  std::vector<FactorShift> age_effects;
+  double age_case_shift = 0.0;
 };
 
 struct SyntheticPopulation {
@@ -35,6 +39,7 @@ struct SyntheticPopulation {
   std::vector<std::string> factor_names;   // "<region>_<k>" (1-based k), then "size"
   std::vector<char> is_case;               // per subject
   Eigen::MatrixXd factors;                 // subjects x (R * k + 1), the last column is the size factor
+  Eigen::VectorXd age;                     // per subject, years
 };
 
 // Fields, case assignment (a seeded choice of round(fraction * subjects) subjects) and all factors.

@@ -17,6 +17,7 @@
 #include "studies/options.h"
 #include "studies/populations.h"
 #include "studies/prepare.h"
+#include "studies/studies.h"
 #include "studies/version.h"
 #include "viz/render.h"
 
@@ -72,10 +73,12 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("seed", po::value<std::uint64_t>()->default_value(1), "random seed (same seed, same meshes)")
       ("factors-per-region", po::value<int>()->default_value(3), "true shape factors per region")
       ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
-      ("size-std", po::value<double>()->default_value(0.03), "relative std of the global size factor (0: none)")
+      ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
       ("shift", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta to factor k (1-based) of that region for the cases; repeatable")
       ("shift-fraction", po::value<double>()->default_value(0.5), "share of subjects that are cases when --shift is given")
+      ("age-effect", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta per 10 years of age to factor k of that region; repeatable")
+      ("age-case-shift", po::value<double>()->default_value(0.0), "cases are older by this many 10-year units (a confounder with --age-effect)")
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
       ("force", po::bool_switch(), "replace a non-empty output folder");
   po::variables_map vm;
@@ -98,6 +101,10 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
   if (vm.count("shift"))
     for (const auto& text : vm["shift"].as<std::vector<std::string>>())
       s.shifts.push_back(parse_factor_shift(text, t, s.factors_per_region));
+  if (vm.count("age-effect"))
+    for (const auto& text : vm["age-effect"].as<std::vector<std::string>>())
+      s.age_effects.push_back(parse_factor_shift(text, t, s.factors_per_region, "age-effect"));
+  s.age_case_shift = vm["age-case-shift"].as<double>();
   write_synthetic_population(t, s, vm["out"].as<std::string>(), vm["force"].as<bool>(), threads_option(vm));
   std::cout << s.subjects << " subjects with " << t.region_count() * s.factors_per_region + 1
             << " true factors written to " << vm["out"].as<std::string>() << "\n";
@@ -346,6 +353,7 @@ const std::vector<Subcommand>& subcommands() {
       {"evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},
       {"render", "render a mesh with its region colours to PNG", render_command},
       {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
+      {"study", "statistical studies: eigenprojections, normality, compare, associate, profile", study_command},
       {"bench", "benchmark the eigendecomposition and prepare on a template", bench_command},
   };
   return list;

@@ -7,7 +7,7 @@
 #include <map>
 #include <iostream>
 
-#include "analysis/canonical_correlation.h"
+#include "analysis/stats/canonical_correlation.h"
 #include "analysis/coordinate_cache.h"
 #include "analysis/csv.h"
 #include "analysis/errors.h"

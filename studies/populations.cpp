@@ -38,10 +38,10 @@ int write_phantom(const fs::path& out, int target_vertices, bool force) {
   return phantom.mesh.vertex_count();
 }
 
-FactorShift parse_factor_shift(const std::string& text, const Template& t, int k) {
+FactorShift parse_factor_shift(const std::string& text, const Template& t, int k, const std::string& option) {
   const auto a = text.find(':'), b = text.rfind(':');
   if (a == std::string::npos || a == b)
-    throw UsageError("--shift '" + text + "': expected region:k:delta, e.g. nose:1:2.0");
+    throw UsageError("--" + option + " '" + text + "': expected region:k:delta, e.g. nose:1:2.0");
   const std::string region = text.substr(0, a);
   FactorShift s;
   s.region = -1;
@@ -53,7 +53,7 @@ FactorShift parse_factor_shift(const std::string& text, const Template& t, int k
   if (s.region < 0) {
     std::string names;
     for (const auto& r : t.regions()) names += (names.empty() ? "" : ", ") + r.name;
-    throw UsageError("--shift '" + text + "': no region '" + region + "' (regions: " + names + ")");
+    throw UsageError("--" + option + " '" + text + "': no region '" + region + "' (regions: " + names + ")");
   }
   try {
     s.factor = std::stoi(text.substr(a + 1, b - a - 1)) - 1;
@@ -61,10 +61,10 @@ FactorShift parse_factor_shift(const std::string& text, const Template& t, int k
     s.delta = std::stod(text.substr(b + 1), &used);
     if (used != text.size() - b - 1) throw std::invalid_argument("trailing");
   } catch (const std::exception&) {
-    throw UsageError("--shift '" + text + "': expected region:k:delta with integer k and numeric delta");
+    throw UsageError("--" + option + " '" + text + "': expected region:k:delta with integer k and numeric delta");
   }
   if (s.factor < 0 || s.factor >= k)
-    throw UsageError("--shift '" + text + "': k must be between 1 and " + std::to_string(k));
+    throw UsageError("--" + option + " '" + text + "': k must be between 1 and " + std::to_string(k));
   return s;
 }
 
@@ -104,9 +104,12 @@ void write_synthetic_population(const Template& t, const SynthOptions& o, const 
     }
   });
   write_file_atomically(staged.path() / "subjects.csv", [&](std::ostream& f) {
-    f << "subject,file,group\n";
-    for (int s = 0; s < o.subjects; ++s)
-      f << subject_name(s) << ",meshes/" << subject_name(s) << ".ply," << (p.is_case[s] ? "case" : "control") << '\n';
+    f << "subject,file,group,age\n";
+    char age[32];
+    for (int s = 0; s < o.subjects; ++s) {
+      std::snprintf(age, sizeof age, "%.2f", p.age[s]);
+      f << subject_name(s) << ",meshes/" << subject_name(s) << ".ply," << (p.is_case[s] ? "case" : "control") << ',' << age << '\n';
+    }
   });
   nlohmann::json j;
   j["template"] = {{"source", fs::absolute(t.file).lexically_normal().string()}, {"sha256", t.sha256}};
@@ -120,6 +123,10 @@ void write_synthetic_population(const Template& t, const SynthOptions& o, const 
   j["shifts"] = nlohmann::json::array();
   for (const auto& s : o.shifts)
     j["shifts"].push_back({{"region", t.regions()[s.region].name}, {"factor", s.factor + 1}, {"delta", s.delta}});
+  j["age_case_shift"] = o.age_case_shift;
+  j["age_effects"] = nlohmann::json::array();
+  for (const auto& s : o.age_effects)
+    j["age_effects"].push_back({{"region", t.regions()[s.region].name}, {"factor", s.factor + 1}, {"delta_per_10_years", s.delta}});
   j["factors"] = p.factor_names;
   write_file_atomically(staged.path() / "synth.json", [&](std::ostream& f) { f << write_json_text(j); });
   staged.commit();

@@ -17,7 +17,8 @@ int write_phantom(const std::filesystem::path& out, int target_vertices, bool fo
 void write_synthetic_population(const Template& t, const SynthOptions& options, const std::filesystem::path& out,
                                 bool force, int threads);
 // "region:k:delta" with region a name or 0-based index and k 1-based; UsageError otherwise.
-FactorShift parse_factor_shift(const std::string& text, const Template& t, int factors_per_region);
+FactorShift parse_factor_shift(const std::string& text, const Template& t, int factors_per_region,
+                               const std::string& option = "shift");
 
 // <out>/sample_00000.ply ... with the mean's faces.
 void write_pca_samples(const std::filesystem::path& pca_model, const std::filesystem::path& out, int subjects,

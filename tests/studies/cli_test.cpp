@@ -172,7 +172,7 @@ TEST(SynthCli, SameSeedSameBytesAndShiftsRecordGroups) {
   for (const char* f : {"factors.csv", "subjects.csv", "meshes/subject_00003.ply"})
     EXPECT_EQ(read_file_bytes(dir / "a" / f), read_file_bytes(dir / "b" / f)) << f;
   const std::string subjects = read_file_bytes(dir / "a" / "subjects.csv");
-  EXPECT_EQ(subjects.find("subject,file,group\n"), 0u);
+  EXPECT_EQ(subjects.find("subject,file,group,age\n"), 0u);
   int cases = 0;
   for (size_t p = subjects.find(",case"); p != std::string::npos; p = subjects.find(",case", p + 1)) ++cases;
   EXPECT_EQ(cases, 3);
