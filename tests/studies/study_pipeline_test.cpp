@@ -22,18 +22,19 @@ class StudyPipeline : public ::testing::Test {
     const fs::path d = root_->path();
     const std::string tmpl = (d / "ph" / "phantom.ply").string(), palette = (d / "ph" / "palette.csv").string();
     const std::string synth = "synth --template " + tmpl + " --palette " + palette;
-    for (const std::string& command : {
-             "phantom --out " + (d / "ph").string(),
-             synth + " --subjects 400 --seed 1 --out " + (d / "train").string(),
-             synth + " --subjects 160 --seed 22 --shift nose:1:1.5 --out " + (d / "plain").string(),
-             synth + " --subjects 160 --seed 23 --shift nose:1:1.5 --age-effect forehead:1:1.5 --age-case-shift 0.5 --out " + (d / "confounded").string(),
-             synth + " --subjects 1 --seed 5 --shift nose:1:6 --out " + (d / "patient").string(),
-             "prepare --template " + tmpl + " --palette " + palette + " --eigen-k 30 --subjects " + (d / "train" / "subjects.csv").string() +
-                 " --out " + (d / "model").string(),
-             "train --model " + (d / "model").string() + " --epochs 10 --batch-size 8 --lr 1e-3 --alpha 1",
-             "encode --model " + (d / "model").string() + " --subjects " + (d / "plain" / "subjects.csv").string() + " --out " + (d / "plain.csv").string(),
-             "encode --model " + (d / "model").string() + " --subjects " + (d / "confounded" / "subjects.csv").string() + " --out " +
-                 (d / "confounded.csv").string()}) {
+    for (const std::string& command :
+         {"phantom --out " + (d / "ph").string(), synth + " --subjects 400 --seed 1 --out " + (d / "train").string(),
+          synth + " --subjects 160 --seed 22 --shift nose:1:1.5 --out " + (d / "plain").string(),
+          synth + " --subjects 160 --seed 23 --shift nose:1:1.5 --age-effect forehead:1:1.5 --age-case-shift 0.5 --out " +
+              (d / "confounded").string(),
+          synth + " --subjects 1 --seed 5 --shift nose:1:6 --out " + (d / "patient").string(),
+          "prepare --template " + tmpl + " --palette " + palette + " --eigen-k 30 --subjects " + (d / "train" / "subjects.csv").string() +
+              " --out " + (d / "model").string(),
+          "train --model " + (d / "model").string() + " --epochs 10 --batch-size 8 --lr 1e-3 --alpha 1",
+          "encode --model " + (d / "model").string() + " --subjects " + (d / "plain" / "subjects.csv").string() + " --out " +
+              (d / "plain.csv").string(),
+          "encode --model " + (d / "model").string() + " --subjects " + (d / "confounded" / "subjects.csv").string() + " --out " +
+              (d / "confounded.csv").string()}) {
       const auto r = run_ledvae(command);
       ASSERT_EQ(r.exit_code, 0) << command << "\n" << r.output;
     }
@@ -74,39 +75,39 @@ testing::ScratchDir* StudyPipeline::root_ = nullptr;
 TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
   SCOPED_TRACE("compare finds the shifted region and maps its effect");
   {
-  const auto r = run_ledvae(compare("plain", "cmp", "--model " + (dir() / "model").string()));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  expect_only_nose(read_csv(dir() / "cmp" / "results.csv"));
-  // The decoded group difference, region by region: the nose moves most, and outwards (+delta).
-  const auto summary = nlohmann::json::parse(read_file_bytes(dir() / "cmp" / "summary.json"));
-  const auto& peaks = summary["effect_maps"]["case"]["peak_in_region_displacement"];
-  std::string largest;
-  double best = -1;
-  for (auto it = peaks.begin(); it != peaks.end(); ++it)
-    if (it.value().get<double>() > best) {
-      best = it.value().get<double>();
-      largest = it.key();
-    }
-  EXPECT_EQ(largest, "nose");
-  const CsvTable map = read_csv(dir() / "cmp" / "effect_case.csv");
-  EXPECT_EQ(map.rows.size(), 5048u);
-  ASSERT_TRUE(fs::exists(dir() / "cmp" / "effect_case.ply"));
+    const auto r = run_ledvae(compare("plain", "cmp", "--model " + (dir() / "model").string()));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    expect_only_nose(read_csv(dir() / "cmp" / "results.csv"));
+    // The decoded group difference, region by region: the nose moves most, and outwards (+delta).
+    const auto summary = nlohmann::json::parse(read_file_bytes(dir() / "cmp" / "summary.json"));
+    const auto& peaks = summary["effect_maps"]["case"]["peak_in_region_displacement"];
+    std::string largest;
+    double best = -1;
+    for (auto it = peaks.begin(); it != peaks.end(); ++it)
+      if (it.value().get<double>() > best) {
+        best = it.value().get<double>();
+        largest = it.key();
+      }
+    EXPECT_EQ(largest, "nose");
+    const CsvTable map = read_csv(dir() / "cmp" / "effect_case.csv");
+    EXPECT_EQ(map.rows.size(), 5048u);
+    ASSERT_TRUE(fs::exists(dir() / "cmp" / "effect_case.ply"));
   }
   SCOPED_TRACE("covariates remove the confounded region");
   {
-  const auto without = run_ledvae(compare("confounded", "raw"));
-  ASSERT_EQ(without.exit_code, 0) << without.output;
-  const CsvTable raw = read_csv(dir() / "raw" / "results.csv");
-  const auto with = run_ledvae(compare("confounded", "adjusted", "--covariates age"));
-  ASSERT_EQ(with.exit_code, 0) << with.output;
-  const CsvTable adjusted = read_csv(dir() / "adjusted" / "results.csv");
-  expect_only_nose(adjusted);
-  EXPECT_EQ(adjusted.rows[0][adjusted.column("test")], "mancova-pillai");
-  for (size_t r = 0; r < raw.rows.size(); ++r)
-    if (raw.rows[r][0] == "forehead") {
-      EXPECT_LT(raw.number(r, raw.column("q")), 0.05) << "the age confounder should show without adjustment";
-      EXPECT_GT(adjusted.number(r, adjusted.column("q")), 0.05);
-    }
+    const auto without = run_ledvae(compare("confounded", "raw"));
+    ASSERT_EQ(without.exit_code, 0) << without.output;
+    const CsvTable raw = read_csv(dir() / "raw" / "results.csv");
+    const auto with = run_ledvae(compare("confounded", "adjusted", "--covariates age"));
+    ASSERT_EQ(with.exit_code, 0) << with.output;
+    const CsvTable adjusted = read_csv(dir() / "adjusted" / "results.csv");
+    expect_only_nose(adjusted);
+    EXPECT_EQ(adjusted.rows[0][adjusted.column("test")], "mancova-pillai");
+    for (size_t r = 0; r < raw.rows.size(); ++r)
+      if (raw.rows[r][0] == "forehead") {
+        EXPECT_LT(raw.number(r, raw.column("q")), 0.05) << "the age confounder should show without adjustment";
+        EXPECT_GT(adjusted.number(r, adjusted.column("q")), 0.05);
+      }
   }
   SCOPED_TRACE("profile flags the deviating region");
   const std::string base = "study profile --model " + (dir() / "model").string() + " --reference " + (dir() / "plain.csv").string() +
