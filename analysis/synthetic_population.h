@@ -22,7 +22,7 @@ struct FactorShift {
 struct SynthOptions {
   int subjects = 100;
   std::uint64_t seed = 1;
-  int factors_per_region = 3;
+  int factors_per_region = 5;  // = the default kappa, so that a region's codes and eigenprojections are full rank
   double amplitude = 0.02;   // per-factor peak displacement, fraction of the bounding-box diagonal
   double size_std = 0.03;    // relative std of the global size factor (0 disables it)
   int fade_hops = 3;

@@ -71,7 +71,7 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("out", po::value<std::string>()->required(), "output folder: meshes/, factors.csv, subjects.csv, synth.json")
       ("subjects", po::value<int>()->default_value(100), "number of subjects")
       ("seed", po::value<std::uint64_t>()->default_value(1), "random seed (same seed, same meshes)")
-      ("factors-per-region", po::value<int>()->default_value(3), "true shape factors per region")
+      ("factors-per-region", po::value<int>()->default_value(5), "true shape factors per region (below kappa, the codes of a region are rank-deficient)")
       ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
       ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
@@ -215,15 +215,18 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   po::options_description o("options");
   o.add_options()
       ("out", po::value<std::string>()->default_value("ledvae-demo"), "folder for everything the demo writes (replaced on each run)")
-      ("subjects", po::value<int>()->default_value(200), "synthetic subjects")
+      ("subjects", po::value<int>()->default_value(400), "synthetic subjects of the training population")
+      ("cohort", po::value<int>()->default_value(160), "subjects of the two-group cohort (half of them cases)")
       ("vertices", po::value<int>()->default_value(5000), "phantom vertex count")
       ("seed", po::value<std::uint64_t>()->default_value(1), "random seed")
-      ("epochs", po::value<int>()->default_value(3), "LED-VAE training epochs")
+      ("epochs", po::value<int>()->default_value(10), "LED-VAE training epochs")
+      ("permutations", po::value<long>()->default_value(999), "label permutations of the group comparison")
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
   po::variables_map vm;
-  if (!parse_options("demo", "[--out ledvae-demo] [--subjects 200] [--epochs 3]",
-                     "Runs the chain on the built-in phantom with no input: phantom -> synthetic population\n"
-                     "with a known group difference -> prepare -> a short LED-VAE training -> encode the test split.",
+  if (!parse_options("demo", "[--out ledvae-demo] [--subjects 400] [--cohort 160] [--epochs 10]",
+                     "Runs the chain on the built-in phantom with no input: phantom -> synthetic training population ->\n"
+                     "prepare -> a short LED-VAE training -> a two-group cohort with a known difference in the nose ->\n"
+                     "encode -> eigenprojection study -> group comparison with effect maps -> one subject's profile.",
                      o, args, vm))
     return kExitOk;
   const auto start = std::chrono::steady_clock::now();
@@ -233,7 +236,9 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   fs::create_directories(out);
   write_file_atomically(out / ".ledvae-demo", [](std::ostream& f) { f << "written by ledvae demo\n"; });
   const int threads = threads_option(vm);
-  std::cout << "[1/5] phantom template\n";
+  const std::uint64_t seed = vm["seed"].as<std::uint64_t>();
+  const std::string thread_text = std::to_string(threads);
+  std::cout << "[1/8] phantom template\n";
   const int n = write_phantom(out / "phantom", vm["vertices"].as<int>(), true);
   std::cout << "      " << n << " vertices, 12 regions: " << (out / "phantom" / "phantom.ply").string() << "\n";
   TemplateOptions to;
@@ -241,12 +246,22 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   const Template t = load_template(out / "phantom" / "phantom.ply", to);
   SynthOptions s;
   s.subjects = vm["subjects"].as<int>();
-  s.seed = vm["seed"].as<std::uint64_t>();
-  s.shifts.push_back(parse_factor_shift("nose:1:1.5", t, s.factors_per_region));
-  std::cout << "[2/5] synthetic population: " << s.subjects << " subjects, " << s.factors_per_region
-            << " factors per region, cases with nose factor 1 shifted by +1.5\n";
+  s.seed = seed;
+  std::cout << "[2/8] synthetic training population: " << s.subjects << " subjects, " << s.factors_per_region
+            << " true factors per region\n";
   write_synthetic_population(t, s, out / "population", true, threads);
-  std::cout << "[3/5] prepare\n";
+  SynthOptions cohort = s;
+  cohort.subjects = vm["cohort"].as<int>();
+  cohort.seed = seed + 1000;
+  cohort.shifts.push_back(parse_factor_shift("nose:1:1.5", t, s.factors_per_region));
+  write_synthetic_population(t, cohort, out / "cohort", true, threads);
+  SynthOptions patient = s;
+  patient.subjects = 1;
+  patient.seed = seed + 2000;
+  patient.shifts.push_back(parse_factor_shift("nose:1:4", t, s.factors_per_region));
+  write_synthetic_population(t, patient, out / "patient", true, threads);
+  std::cout << "      and a cohort of " << cohort.subjects << " (cases: nose factor 1 shifted by +1.5 sd), and one patient (nose factor 1 at +4 sd)\n";
+  std::cout << "[3/8] prepare\n";
   PrepareOptions p;
   p.template_file = out / "phantom" / "phantom.ply";
   p.template_options = to;
@@ -258,7 +273,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   p.command_line = command_line;
   const PrepareReport report = prepare_model(p);
   std::cout << format_prepare_summary(report);
-  std::cout << "[4/5] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs, batch 8, Adam 1e-3, alpha 1)\n";
+  std::cout << "[4/8] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs, batch 8, Adam 1e-3, alpha 1)\n";
   TrainOptions train;
   train.epochs = vm["epochs"].as<int>();
   // A few minutes of CPU: smaller batches, a larger step and lighter smoothing than the 40-epoch
@@ -266,28 +281,39 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   train.batch_size = 8;
   train.lr = 1e-3;
   train.alpha = 1.0;
-  train.seed = s.seed;
+  train.seed = seed;
   train.threads = threads;
   train.command_line = command_line;
   const TrainReport trained = train_model(p.out, train);
   std::printf("      %d iterations per epoch, %.1fs; last epoch: train loss %.4f, reconstruction %.4f\n",
               trained.iterations_per_epoch, trained.seconds, trained.epochs.back().train_total,
               trained.epochs.back().train_reconstruction);
-  std::cout << "[5/5] encode the test split\n";
+  std::cout << "[5/8] encode the cohort\n";
   EncodeOptions e;
   e.model_dir = p.out;
-  const Dataset all = read_subjects_csv(p.subjects_csv);
-  const std::vector<SplitPart> parts = assign_split(all.entries.size(), p.split);
-  e.scans.source = all.source;
-  for (size_t i = 0; i < parts.size(); ++i)
-    if (parts[i] == SplitPart::Test) e.scans.entries.push_back(all.entries[i]);
-  e.out = out / "codes.csv";
+  e.scans = read_subjects_csv(out / "cohort" / "subjects.csv");
+  e.out = out / "cohort_codes.csv";
   e.threads = threads;
   const EncodeReport encoded = encode_scans(e);
   std::printf("      %d subjects encoded into %s (%d latents each)\n", encoded.encoded, e.out.string().c_str(),
               report.regions.empty() ? 0 : static_cast<int>(report.regions.size()) * p.selection.kappa);
+  const fs::path results = out / "results";
+  const std::string model = p.out.string();
+  std::cout << "[6/8] eigenprojection study (training split)\n      ";
+  std::cout.flush();
+  eigenprojection_study({"--model", model, "--out", (results / "eigenprojections").string(), "--force", "--threads", thread_text}, command_line);
+  std::cout << "[7/8] compare cases with controls, region by region (known difference: nose)\n";
+  compare_study({"--codes", e.out.string(), "--subjects", (out / "cohort" / "subjects.csv").string(), "--group", "group",
+                 "--reference", "control", "--permutations", std::to_string(vm["permutations"].as<long>()), "--model", model,
+                 "--out", (results / "compare").string(), "--force", "--threads", thread_text},
+                command_line);
+  std::cout << "[8/8] normative profile of the patient against the cohort's controls\n";
+  profile_study({"--model", model, "--reference", e.out.string(), "--reference-subjects", (out / "cohort" / "subjects.csv").string(),
+                 "--match", "group=control", "--scan", (out / "patient" / "meshes" / "subject_00000.ply").string(), "--subject",
+                 "patient", "--out", (results / "profile").string(), "--force", "--threads", thread_text},
+                command_line);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("demo finished in %.1fs; model directory: %s\n", seconds, p.out.string().c_str());
+  std::printf("demo finished in %.1fs; model directory: %s; results: %s\n", seconds, p.out.string().c_str(), results.string().c_str());
   return kExitOk;
 }
 

@@ -1,6 +1,8 @@
 // `study compare`: per region (block of code columns) the group test, label-permutation p-values,
 // q-values across regions, per-latent Welch t / Cohen's d, and with --model decoded effect maps.
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <limits>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -14,6 +16,7 @@
 #include "analysis/random.h"
 #include "analysis/stats/group_tests.h"
 #include "analysis/stats/multiplicity.h"
+#include "encoder/runtime.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
 #include "studies/options.h"
@@ -40,6 +43,7 @@ struct RegionResult {
   double statistic = 0, f = 0, df1 = 0, df2 = 0, p = 1, permutation_p = std::nan("");
   double wilks = std::nan(""), wilks_f = std::nan(""), wilks_p = std::nan(""), shrinkage = 0;
   double q = 1, permutation_q = std::nan("");
+  double condition_number = 0;  // of the block's covariance: large values mean near-collinear latents
 };
 
 }  // namespace
@@ -138,6 +142,12 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
     po.seed = splitmix64(vm["seed"].as<std::uint64_t>() + b);
     po.threads = threads;
     po.progress_label = "permutations, " + block.name;
+    {
+      Eigen::MatrixXd Y = block_values(codes, block, all_rows);
+      Y.rowwise() -= Y.colwise().mean();
+      const Eigen::VectorXd l = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Y.transpose() * Y, Eigen::EigenvaluesOnly).eigenvalues();
+      r.condition_number = l.minCoeff() > 0 ? l.maxCoeff() / l.minCoeff() : std::numeric_limits<double>::infinity();
+    }
     try {
       if (two_groups) {
         const Eigen::MatrixXd a = block_values(codes, block, rows_of[others[0]]), ref = block_values(codes, block, rows_of[reference]);
@@ -183,14 +193,14 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
   }
   std::vector<std::string> header = {"region", "latents", "test"};
   for (const auto& l : levels) header.push_back("n_" + l);
-  for (const char* h : {"statistic", "f", "df1", "df2", "p", "q", "permutation_p", "permutation_q", "wilks", "wilks_f", "wilks_p", "shrinkage"})
+  for (const char* h : {"statistic", "f", "df1", "df2", "p", "q", "permutation_p", "permutation_q", "wilks", "wilks_f", "wilks_p", "shrinkage", "condition_number"})
     header.push_back(h);
   std::vector<std::vector<std::string>> table;
   for (size_t b = 0; b < results.size(); ++b) {
     const RegionResult& r = results[b];
     std::vector<std::string> row = {codes.blocks[b].name, std::to_string(codes.blocks[b].columns.size()), r.test};
     for (const auto& l : levels) row.push_back(std::to_string(count[l]));
-    for (double v : {r.statistic, r.f, r.df1, r.df2, r.p, r.q, r.permutation_p, r.permutation_q, r.wilks, r.wilks_f, r.wilks_p, r.shrinkage})
+    for (double v : {r.statistic, r.f, r.df1, r.df2, r.p, r.q, r.permutation_p, r.permutation_q, r.wilks, r.wilks_f, r.wilks_p, r.shrinkage, r.condition_number})
       row.push_back(format_number(v));
     table.push_back(row);
   }
@@ -238,6 +248,7 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
   summary["significant_at_q_0.05"] = significant;
 
   if (vm.count("model")) {
+    configure_torch({vm["device"].as<std::string>(), threads});
     const auto model = TrainedModel::load(vm["model"].as<std::string>(), vm["device"].as<std::string>());
     const std::vector<int> latent_cols = model_latent_columns(*model, codes);
     const std::vector<std::string> vertex_region = vertex_regions(*model);

@@ -15,6 +15,7 @@
 #include "analysis/model_directory.h"
 #include "analysis/normals.h"
 #include "analysis/stats/mahalanobis.h"
+#include "encoder/runtime.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
 #include "studies/options.h"
@@ -53,7 +54,7 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
       ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects with these values, e.g. sex=F,age_band=40-49")
       ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
       ("subject", po::value<std::string>(), "the subject's id for the report (default: the scan's file stem)")
-      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape")
+      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)")
       ("out", po::value<std::string>()->default_value("results/profile"), "results folder")
       ("force", po::bool_switch(), "replace --out if it exists")
       ("threads", po::value<int>()->default_value(0), "LibTorch threads (0: all cores)")
@@ -71,6 +72,7 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
   if (!rules.empty() && !vm.count("reference-subjects")) throw UsageError("--match needs --reference-subjects");
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
 
+  configure_torch({vm["device"].as<std::string>(), vm["threads"].as<int>()});
   const auto model = TrainedModel::load(vm["model"].as<std::string>(), vm["device"].as<std::string>());
   const NumericTable reference = read_numeric_table(vm["reference"].as<std::string>(), {}, true);
   const std::vector<int> latent_cols = model_latent_columns(*model, reference);

@@ -183,12 +183,15 @@ TEST(SynthCli, SameSeedSameBytesAndShiftsRecordGroups) {
 
 TEST(DemoCli, RunsOnThePhantomWithNoInput) {
   ScratchDir dir;
-  const CommandResult r = run_ledvae("demo --subjects 60 --epochs 1 --out " + (dir / "demo").string());
+  const CommandResult r = run_ledvae("demo --subjects 60 --cohort 40 --epochs 1 --permutations 99 --out " + (dir / "demo").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("nose"), std::string::npos);
   EXPECT_NE(r.output.find("demo finished"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "demo" / "model" / "model.json"));
-  EXPECT_EQ(run_ledvae("demo --subjects 60 --epochs 1 --out " + (dir / "demo").string()).exit_code, 0);  // re-runnable
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "compare" / "results.csv"));
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "profile" / "summary.json"));
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "eigenprojections" / "values.csv"));
+  EXPECT_EQ(run_ledvae("demo --subjects 60 --cohort 40 --epochs 1 --permutations 99 --out " + (dir / "demo").string()).exit_code, 0);  // re-runnable
   fs::create_directories(dir / "mine");
   testing::write_text(dir / "mine" / "notes.txt", "keep me");
   EXPECT_EQ(run_ledvae("demo --out " + (dir / "mine").string()).exit_code, 3);
