@@ -73,6 +73,7 @@ TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {
   SynthOptions o;
   o.subjects = 400;
   o.seed = 5;
+  o.factors_per_region = 3;
   o.shifts.push_back({2, 0, 1.5});
   const SyntheticPopulation pop = design_population(t, o);
   ASSERT_EQ(pop.fields.cols(), t.region_count() * 3);

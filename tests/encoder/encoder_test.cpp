@@ -34,20 +34,29 @@ namespace {
 // two hierarchy levels, kappa 3.
 class TinyModel : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  // Built once per process in SetUp (not SetUpTestSuite, whose failures ctest reports as skips).
+  void SetUp() override {
+    if (!dir_) build();
+    ASSERT_TRUE(ready_) << "the suite's model could not be built (see the first failure)";
+  }
+  static void build() {
     dir_ = new testing::ScratchDir();
     const auto ph = dir_->path() / "ph", pop = dir_->path() / "pop";
     ASSERT_EQ(run_ledvae("phantom --vertices 1300 --out " + ph.string()).exit_code, 0);
     ASSERT_EQ(run_ledvae("synth --template " + (ph / "phantom.ply").string() + " --palette " +
-                         (ph / "palette.csv").string() + " --subjects 40 --seed 2 --out " + pop.string()).exit_code, 0);
+                         (ph / "palette.csv").string() + " --subjects 40 --seed 2 --factors-per-region 3 --out " + pop.string()).exit_code, 0);
     const auto r = run_ledvae("prepare --template " + (ph / "phantom.ply").string() + " --palette " +
                               (ph / "palette.csv").string() + " --subjects " + (pop / "subjects.csv").string() +
                               " --kappa 3 --eigen-k 3 --sampling 4,4 --split 80/10/10 --out " + model().string());
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const auto t = run_ledvae("train --model " + model().string() + " --epochs 2 --batch-size 4 --checkpoint-every 1");
     ASSERT_EQ(t.exit_code, 0) << t.output;
+    ready_ = true;
   }
-  static void TearDownTestSuite() { delete dir_; }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
   // A copy of the trained model under `name`, without its checkpoint.
   static fs::path fresh_copy(const std::string& name) {
     const fs::path p = dir_->path() / name;
@@ -63,8 +72,10 @@ class TinyModel : public ::testing::Test {
     return dir_->path() / name;
   }
   static testing::ScratchDir* dir_;
+  static bool ready_;
 };
 testing::ScratchDir* TinyModel::dir_ = nullptr;
+bool TinyModel::ready_ = false;
 
 bool all_zero_or_undefined(const std::vector<torch::Tensor>& params) {
   for (const auto& p : params)

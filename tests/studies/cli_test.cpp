@@ -166,7 +166,7 @@ TEST(SynthCli, SameSeedSameBytesAndShiftsRecordGroups) {
   ScratchDir dir;
   ASSERT_EQ(run_ledvae("phantom --vertices 1300 --out " + (dir / "ph").string()).exit_code, 0);
   const std::string base = "synth --template " + (dir / "ph" / "phantom.ply").string() + " --palette " +
-                           (dir / "ph" / "palette.csv").string() + " --subjects 6 --seed 4 --shift nose:2:1.0 --out ";
+                           (dir / "ph" / "palette.csv").string() + " --subjects 6 --seed 4 --factors-per-region 3 --shift nose:2:1.0 --out ";
   ASSERT_EQ(run_ledvae(base + (dir / "a").string()).exit_code, 0);
   ASSERT_EQ(run_ledvae(base + (dir / "b").string()).exit_code, 0);
   for (const char* f : {"factors.csv", "subjects.csv", "meshes/subject_00003.ply"})

@@ -18,7 +18,12 @@ using testing::run_ledvae;
 
 class StudyPipeline : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  // Built once per process in SetUp (not SetUpTestSuite, whose failures ctest reports as skips).
+  void SetUp() override {
+    if (!root_) build();
+    ASSERT_TRUE(ready_) << "the suite's model could not be built (see the first failure)";
+  }
+  static void build() {
     root_ = new testing::ScratchDir();
     const fs::path d = root_->path();
     const std::string tmpl = (d / "ph" / "phantom.ply").string(), palette = (d / "ph" / "palette.csv").string();
@@ -39,6 +44,7 @@ class StudyPipeline : public ::testing::Test {
       const auto r = run_ledvae(command);
       ASSERT_EQ(r.exit_code, 0) << command << "\n" << r.output;
     }
+    ready_ = true;
   }
   static void TearDownTestSuite() {
     delete root_;
@@ -69,8 +75,10 @@ class StudyPipeline : public ::testing::Test {
   }
 
   static testing::ScratchDir* root_;
+  static bool ready_;
 };
 testing::ScratchDir* StudyPipeline::root_ = nullptr;
+bool StudyPipeline::ready_ = false;
 
 // One test (ctest runs every test in its own process, so a fixture would train once per test).
 TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
