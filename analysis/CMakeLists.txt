@@ -1,5 +1,5 @@
 add_library(led_analysis alignment.cpp codes.cpp
-  stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp stats/mahalanobis.cpp stats/moments.cpp
+  stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp stats/mahalanobis.cpp stats/moments.cpp
   stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp
   coordinate_cache.cpp csv.cpp dataset.cpp dosage_table.cpp eigenbasis.cpp files.cpp graph.cpp laplacian.cpp
   hierarchy.cpp local_eigenprojection.cpp mesh_io.cpp normals.cpp npy.cpp obj.cpp pca_model.cpp phantom.cpp ply.cpp

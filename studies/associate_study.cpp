@@ -3,7 +3,6 @@
 // With one variant per test the canonical correlation is the multiple correlation of the dosage on the
 // codes: r^2 = |Q_w' g|^2 / |g|^2 with Q_w an orthonormal basis of the residualised codes and g the
 // residualised dosage, so a chunk of variants is one matrix product per region.
-#include <Eigen/QR>
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -20,6 +19,7 @@
 #include "analysis/model_directory.h"
 #include "analysis/parallel.h"
 #include "analysis/progress.h"
+#include "analysis/stats/association.h"
 #include "analysis/stats/f_tests.h"
 #include "analysis/stats/multiplicity.h"
 #include "studies/options.h"
@@ -30,18 +30,6 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-Eigen::MatrixXd orthonormal_columns(const Eigen::MatrixXd& A, const std::string& what) {
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
-  qr.setThreshold(1e-10);
-  if (qr.rank() < A.cols())
-    throw InputError(what + ": the columns are collinear after removing the covariates (rank " + std::to_string(qr.rank()) +
-                     " of " + std::to_string(A.cols()) + ")");
-  return qr.householderQ() * Eigen::MatrixXd::Identity(A.rows(), A.cols());
-}
-
-}  // namespace
 
 int associate_study(const std::vector<std::string>& args, const std::string& command_line) {
   po::options_description o("options");
@@ -97,44 +85,23 @@ int associate_study(const std::vector<std::string>& args, const std::string& com
     C.rightCols(d.columns.cols()) = d.columns;
     covariate_names = d.names;
   }
-  const Eigen::MatrixXd Qc = orthonormal_columns(C, "covariates");
   const int removed = static_cast<int>(C.cols()) - 1;
-  auto residualise = [&](const Eigen::MatrixXd& A) { return Eigen::MatrixXd(A - Qc * (Qc.transpose() * A)); };
-
-  std::vector<Eigen::MatrixXd> bases;
+  std::vector<Eigen::MatrixXd> region_codes;
+  std::vector<std::string> region_names;
   for (const Block& b : codes.blocks) {
     Eigen::MatrixXd Y(n, static_cast<Eigen::Index>(b.columns.size()));
     for (size_t k = 0; k < b.columns.size(); ++k) Y.col(static_cast<Eigen::Index>(k)) = codes.values.col(b.columns[k]);
-    bases.push_back(orthonormal_columns(residualise(Y), codes.file + ", region '" + b.name + "'"));
+    region_codes.push_back(Y);
+    region_names.push_back(codes.file + ", region " + b.name);
   }
+  const RegionAssociation association(region_codes, region_names, C);
   const size_t V = g.variants.size(), R = codes.blocks.size();
-  // r2(region, variant); NaN for monomorphic variants.
-  Eigen::MatrixXd r2(static_cast<Eigen::Index>(R), static_cast<Eigen::Index>(V));
+  Eigen::MatrixXd r2(static_cast<Eigen::Index>(R), static_cast<Eigen::Index>(V));  // NaN for monomorphic variants
   const size_t chunks = (V + static_cast<size_t>(chunk) - 1) / static_cast<size_t>(chunk);
   Progress progress("association tests", static_cast<long long>(V));
   parallel_for(static_cast<long long>(chunks), threads, [&](long long c) {
     const size_t first = static_cast<size_t>(c) * static_cast<size_t>(chunk), count = std::min<size_t>(static_cast<size_t>(chunk), V - first);
-    Eigen::MatrixXd G = g.columns(g_rows, first, count);
-    for (Eigen::Index k = 0; k < G.cols(); ++k) {
-      double sum = 0;
-      long present = 0;
-      for (Eigen::Index i = 0; i < n; ++i)
-        if (!std::isnan(G(i, k))) {
-          sum += G(i, k);
-          ++present;
-        }
-      const double mean = present ? sum / static_cast<double>(present) : 0.0;
-      for (Eigen::Index i = 0; i < n; ++i)
-        if (std::isnan(G(i, k))) G(i, k) = mean;
-    }
-    const Eigen::MatrixXd Gr = residualise(G);
-    const Eigen::RowVectorXd norms = Gr.colwise().squaredNorm();
-    const double tiny = 1e-20 * static_cast<double>(n);
-    for (size_t b = 0; b < R; ++b) {
-      const Eigen::RowVectorXd explained = (bases[b].transpose() * Gr).colwise().squaredNorm();
-      for (Eigen::Index k = 0; k < Gr.cols(); ++k)
-        r2(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(first) + k) = norms[k] > tiny ? std::min(1.0, explained[k] / norms[k]) : std::nan("");
-    }
+    r2.middleCols(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = association.r2(g.columns(g_rows, first, count));
     progress.advance(static_cast<long long>(count));
   });
   progress.finish();

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <iostream>
+#include <numeric>
 #include <sstream>
 
 #include "analysis/errors.h"
@@ -19,6 +20,9 @@
 #include "analysis/spirals.h"
 #include "analysis/model_directory.h"
 #include "analysis/parallel.h"
+#include "analysis/random.h"
+#include "analysis/stats/association.h"
+#include "analysis/stats/f_tests.h"
 #include "encoder/benchmark.h"
 #include "studies/bench.h"
 #include "studies/options.h"
@@ -69,12 +73,58 @@ ChildRun run_self(const std::vector<std::string>& args) {
   return r;
 }
 
+// Codes of `regions` x 5 latents and `variants` dosages (binomial, MAF in [0.05, 0.5]) for `subjects`,
+// generated chunk by chunk so that memory stays small; timed: the r^2 products and the F p-values.
+nlohmann::json benchmark_association(long variants, int subjects, int regions, int repeats, int threads) {
+  const int kappa = 5, chunk = 4096;
+  std::vector<Eigen::MatrixXd> codes;
+  std::vector<std::string> names;
+  Rng rng(7);
+  for (int r = 0; r < regions; ++r) {
+    Eigen::MatrixXd Y(subjects, kappa);
+    for (Eigen::Index i = 0; i < Y.size(); ++i) Y.data()[i] = rng.normal();
+    codes.push_back(Y);
+    names.push_back("region " + std::to_string(r));
+  }
+  const RegionAssociation association(codes, names, Eigen::MatrixXd::Ones(subjects, 1));
+  const long chunks = (variants + chunk - 1) / chunk;
+  std::vector<Eigen::MatrixXd> dosage_chunks(static_cast<size_t>(chunks));
+  parallel_for(chunks, threads, [&](long long c) {
+    Rng g = Rng::stream(11, static_cast<std::uint64_t>(c));
+    const long count = std::min<long>(chunk, variants - c * chunk);
+    Eigen::MatrixXd G(subjects, count);
+    for (long v = 0; v < count; ++v) {
+      const double maf = 0.05 + 0.45 * g.uniform();
+      for (int s = 0; s < subjects; ++s) G(s, v) = (g.uniform() < maf) + (g.uniform() < maf);
+    }
+    dosage_chunks[static_cast<size_t>(c)] = G;
+  });
+  std::vector<double> runs;
+  double checksum = 0;
+  for (int r = 0; r < repeats; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    std::vector<double> sums(static_cast<size_t>(chunks), 0.0);
+    parallel_for(chunks, threads, [&](long long c) {
+      const Eigen::MatrixXd r2 = association.r2(dosage_chunks[static_cast<size_t>(c)]);
+      for (Eigen::Index i = 0; i < r2.size(); ++i) sums[static_cast<size_t>(c)] += rao_f(1 - r2.data()[i], kappa, 1, subjects - 2).p_value;
+    });
+    runs.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    checksum = std::accumulate(sums.begin(), sums.end(), 0.0);
+  }
+  const double tests = static_cast<double>(variants) * regions;
+  std::printf("association: %d regions x %ld variants x %d subjects (%.0f tests, %d threads): median %.2f s over %d runs, "
+              "%.0f variants/s (mean p %.3f)\n", regions, variants, subjects, tests, threads, median(runs), repeats,
+              variants / median(runs), checksum / tests);
+  return {{"variants", variants}, {"subjects", subjects}, {"regions", regions}, {"seconds_median", median(runs)}, {"runs", runs},
+          {"variants_per_second", variants / median(runs)}, {"mean_p", checksum / tests}};
+}
+
 }  // namespace
 
 int bench_command(const std::vector<std::string>& args, const std::string&) {
   po::options_description o("options");
   o.add_options()
-      ("template", po::value<std::string>()->required(), "segmented template to benchmark on")
+      ("template", po::value<std::string>(), "segmented template to benchmark on")
       ("palette", po::value<std::string>()->default_value(""), "region names CSV")
       ("include-contours", po::bool_switch(), "add contour vertices to the regions")
       ("eigen-k", po::value<int>()->default_value(50), "K eigenvectors per region")
@@ -87,11 +137,15 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
       ("network", po::bool_switch(), "also time one training iteration and encoding on the prepared model")
       ("batch-size", po::value<int>()->default_value(16), "batch of the training-iteration benchmark")
       ("iterations", po::value<int>()->default_value(10), "measured training iterations (after 2 warm-up ones)")
-      ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "hierarchy of the prepared model");
+      ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "hierarchy of the prepared model")
+      ("associate", po::value<long>()->default_value(0), "time `study associate`'s computation on this many synthetic variants (0: skip)")
+      ("associate-subjects", po::value<int>()->default_value(2000), "subjects of the association benchmark")
+      ("associate-regions", po::value<int>()->default_value(12), "regions (5 latents each) of the association benchmark");
   po::variables_map vm;
-  if (!parse_options("bench", "--template T.ply [--subjects 200] [--repeats 3] [--json out.json]",
+  if (!parse_options("bench", "--template T.ply [--subjects 200] [--repeats 3] [--json out.json] | --associate 100000",
                      "Measures the eigendecomposition of every region (median of --repeats), then synthesises\n"
-                     "--subjects meshes and times `ledvae prepare` on them in a child process (wall time, peak RSS).",
+                     "--subjects meshes and times `ledvae prepare` on them in a child process (wall time, peak RSS).\n"
+                     "--associate N times the region x variant association tests on synthetic codes and dosages.",
                      o, args, vm))
     return 0;
   const int repeats = vm["repeats"].as<int>();
@@ -99,15 +153,23 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
   if (repeats < 1) throw UsageError("--repeats must be at least 1");
   int threads = vm["threads"].as<int>();
   if (threads <= 0) threads = hardware_threads();
+  nlohmann::json j;
+  j["program"] = std::string("ledvae ") + kLedvaeVersion;
+  j["threads"] = threads;
+  j["hardware_threads"] = hardware_threads();
+  if (!vm.count("template") && vm["associate"].as<long>() <= 0) throw UsageError("give --template, --associate N, or both");
+  if (vm["associate"].as<long>() > 0) j["association"] = benchmark_association(vm["associate"].as<long>(), vm["associate-subjects"].as<int>(),
+                                                                               vm["associate-regions"].as<int>(), repeats, threads);
+  if (!vm.count("template")) {
+    if (!vm["json"].as<std::string>().empty())
+      write_file_atomically(vm["json"].as<std::string>(), [&](std::ostream& f) { f << write_json_text(j); });
+    return 0;
+  }
   TemplateOptions to;
   to.palette = vm["palette"].as<std::string>();
   to.include_contours = vm["include-contours"].as<bool>();
   const Template t = load_template(vm["template"].as<std::string>(), to);
-  nlohmann::json j;
-  j["program"] = std::string("ledvae ") + kLedvaeVersion;
   j["template"] = {{"file", vm["template"].as<std::string>()}, {"vertices", t.vertex_count()}, {"regions", t.region_count()}};
-  j["threads"] = threads;
-  j["hardware_threads"] = hardware_threads();
 
   std::vector<double> eigen_times;
   for (int r = 0; r < repeats; ++r) {
