@@ -4,6 +4,8 @@
 #include <iostream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "analysis/codes.h"
 #include "analysis/errors.h"
 #include "analysis/files.h"
@@ -18,6 +20,32 @@
 namespace ledvae {
 
 namespace fs = std::filesystem;
+
+namespace {
+// With --resume, every hyper-parameter not given on the command line is the checkpoint's (the trainer
+// still refuses explicit values that differ from it, naming them).
+void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::path& state_file, TrainOptions& t) {
+  if (!fs::exists(state_file)) return;  // the trainer reports the missing checkpoint
+  nlohmann::json h;
+  try {
+    h = nlohmann::json::parse(read_file_bytes(state_file)).at("hyperparameters");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(state_file.string() + ": not a checkpoint state (" + e.what() + ")");
+  }
+  auto defaulted = [&](const char* option) { return !vm.count(option) || vm[option].defaulted(); };
+  if (defaulted("arch") && h.contains("arch")) t.arch = h["arch"].get<std::string>();
+  if (defaulted("batch-size") && h.contains("batch_size")) t.batch_size = h["batch_size"].get<int>();
+  if (defaulted("lr") && h.contains("lr")) t.lr = h["lr"].get<double>();
+  if (defaulted("alpha") && h.contains("alpha")) t.alpha = h["alpha"].get<double>();
+  if (defaulted("beta") && h.contains("beta")) t.beta = h["beta"].get<double>();
+  if (defaulted("eta1") && h.contains("eta1")) t.eta1 = h["eta1"].get<double>();
+  if (defaulted("eta2") && h.contains("eta2")) t.eta2 = h["eta2"].get<double>();
+  if (defaulted("channels") && h.contains("channels")) t.channels = h["channels"].get<std::vector<int>>();
+  if (defaulted("paper-losses") && h.contains("losses")) t.paper_losses = h["losses"].get<std::string>() == "paper";
+  if (defaulted("seed") && h.contains("seed")) t.seed = h["seed"].get<std::uint64_t>();
+  if (defaulted("epochs") && h.contains("epochs")) t.epochs = h["epochs"].get<int>();  // the interrupted run's target
+}
+}  // namespace
 
 int train_command(const std::vector<std::string>& args, const std::string& command_line) {
   po::options_description o("options");
@@ -35,7 +63,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the initialisation, the shuffling and the noise")
       ("checkpoint-every", po::value<int>()->default_value(5), "epochs between checkpoints (also written at the end)")
-      ("resume", po::bool_switch(), "continue from checkpoint/ (hyper-parameters must match; --epochs may grow)")
+      ("resume", po::bool_switch(), "continue from checkpoint/ with its hyper-parameters (any given must match; --epochs may grow)")
       ("threads", po::value<int>()->default_value(0), "LibTorch threads (0: all cores)")
       ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
   po::variables_map vm;
@@ -65,6 +93,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   t.threads = vm["threads"].as<int>();
   t.device = vm["device"].as<std::string>();
   t.command_line = command_line;
+  if (t.resume) inherit_checkpoint_hyperparameters(vm, fs::path(vm["model"].as<std::string>()) / "checkpoint" / "state.json", t);
   const TrainReport r = train_model(vm["model"].as<std::string>(), t);
   const EpochLog& last = r.epochs.empty() ? EpochLog{} : r.epochs.back();
   std::printf("trained %s: %d train / %d val meshes, %d iterations per epoch, epochs %d-%d in %.1fs; "

@@ -252,7 +252,8 @@ TEST_F(TinyModel, ResumeContinuesToTheSameStateAndRefusesChangedHyperparameters)
   const auto refused = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --lr 0.001 --resume");
   EXPECT_EQ(refused.exit_code, 3);
   EXPECT_NE(refused.output.find("changed hyper-parameter: lr was 0.0001, now 0.001"), std::string::npos) << refused.output;
-  const auto r = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --checkpoint-every 1 --resume");
+  // Hyper-parameters not given (here --batch-size) are the checkpoint's, not the defaults.
+  const auto r = run_ledvae("train --model " + resumed.string() + " --epochs 3 --checkpoint-every 1 --resume");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto a = TrainedModel::load(straight), b = TrainedModel::load(resumed);
   const std::vector<Vertices> meshes = {read_mesh(mesh(5)).V, read_mesh(mesh(6)).V};
