@@ -82,6 +82,18 @@ TEST(CompareStudy, ManovaAndMancovaRoutes) {
   EXPECT_EQ(summary["covariates"], nlohmann::json({"age", "sex=M"}));
 }
 
+// ears_3 = ears_1 + ears_2 for every subject: the ears block's covariance is singular.
+void make_ears_collinear(const fs::path& d) {
+  const CsvTable t = read_csv(d / "codes.csv");
+  std::ofstream f(d / "codes.csv");
+  for (size_t c = 0; c < t.header.size(); ++c) f << (c ? "," : "") << t.header[c];
+  f << "\n";
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    for (size_t c = 0; c + 1 < t.header.size(); ++c) f << t.rows[r][c] << ',';
+    f << t.number(r, 8) + t.number(r, 9) << "\n";
+  }
+}
+
 struct BadCase {
   const char* name;
   std::function<void(const fs::path&)> damage;
@@ -119,17 +131,7 @@ TEST(CompareStudy, BadInputIsRefusedWithExit3AndNothingWritten) {
          }
          std::ofstream(d / "codes.csv") << out;
        }, "group", "ears_3': constant"},
-      {"singular covariance", [](const fs::path& d) {
-         // ears_3 = ears_1 + ears_2 for every subject.
-         const CsvTable t = read_csv(d / "codes.csv");
-         std::ofstream f(d / "codes.csv");
-         for (size_t c = 0; c < t.header.size(); ++c) f << (c ? "," : "") << t.header[c];
-         f << "\n";
-         for (size_t r = 0; r < t.rows.size(); ++r) {
-           for (size_t c = 0; c + 1 < t.header.size(); ++c) f << t.rows[r][c] << ',';
-           f << t.number(r, 8) + t.number(r, 9) << "\n";
-         }
-       }, "group", "shrinkage"},
+      {"singular covariance", make_ears_collinear, "group", "shrinkage"},
   };
   for (const BadCase& c : cases) {
     ScratchDir dir;
@@ -147,16 +149,7 @@ TEST(CompareStudy, BadInputIsRefusedWithExit3AndNothingWritten) {
 TEST(CompareStudy, ShrinkageRunsWhereThePooledCovarianceIsSingular) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 3);
-  const CsvTable t = read_csv(dir / "codes.csv");
-  {
-    std::ofstream f(dir / "codes.csv");
-    for (size_t c = 0; c < t.header.size(); ++c) f << (c ? "," : "") << t.header[c];
-    f << "\n";
-    for (size_t r = 0; r < t.rows.size(); ++r) {
-      for (size_t c = 0; c + 1 < t.header.size(); ++c) f << t.rows[r][c] << ',';
-      f << t.number(r, 8) + t.number(r, 9) << "\n";
-    }
-  }
+  make_ears_collinear(dir.path());
   const auto r = run_ledvae(args(dir, "--shrinkage"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const CsvTable res = read_csv(dir / "out" / "results.csv");
