@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "analysis/errors.h"
 #include "analysis/random.h"
@@ -171,6 +172,8 @@ TEST(Calibration, HotellingFAndPermutationHoldTheirLevel) {
       freedman_lane_rejected += linear_hypothesis_permutation(Y, X0, X1, o).p_value <= 0.05;
     }
   }
+  std::printf("null rejection at 0.05: F %.3f, permutation %.3f, Freedman-Lane %.3f\n", f_rejected / double(sets),
+              permutation_rejected / double(sets), freedman_lane_rejected / 200.0);
   EXPECT_GE(f_rejected / double(sets), 0.03);
   EXPECT_LE(f_rejected / double(sets), 0.07);
   EXPECT_GE(permutation_rejected / double(sets), 0.03);

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "analysis/errors.h"
 #include "analysis/random.h"
@@ -61,6 +63,7 @@ TEST(Multiplicity, BenjaminiHochbergControlsTheFalseDiscoveryRate) {
       (method == 0 ? fdp_bh : fdp_by) += fdp / families;
     }
   }
+  std::printf("mean false discovery proportion at q = 0.1: BH %.4f, BY %.4f\n", fdp_bh, fdp_by);
   EXPECT_LE(fdp_bh, 0.1);
   EXPECT_GT(fdp_bh, 0.05);  // not trivially conservative
   EXPECT_LE(fdp_by, fdp_bh);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "analysis/errors.h"
 #include "analysis/random.h"
@@ -66,6 +67,8 @@ TEST(MultivariateNormality, NullRateAndPowerOnAMixture) {
     kurt += m.kurtosis_p < 0.05;
     hz += henze_zirkler(X).p_value < 0.05;
   }
+  std::printf("Gaussian n = 100, p = 3, rejection at 0.05: Mardia skewness %.4f, kurtosis %.4f, Henze-Zirkler %.4f\n",
+              skew / double(sets), kurt / double(sets), hz / double(sets));
   EXPECT_GT(skew / double(sets), 0.01);
   EXPECT_LT(skew / double(sets), 0.08);
   EXPECT_GT(kurt / double(sets), 0.01);
@@ -80,6 +83,7 @@ TEST(MultivariateNormality, NullRateAndPowerOnAMixture) {
       for (Eigen::Index c = 0; c < 3; ++c) X(i, c) = rng.normal() + (c == 0 ? (i % 2 ? 2.5 : -2.5) : 0.0);
     mixture_hz += henze_zirkler(X).p_value < 0.05;
   }
+  std::printf("mixture n = 200: Henze-Zirkler rejected %d of 50\n", mixture_hz);
   EXPECT_GE(mixture_hz, 45);
 }
 

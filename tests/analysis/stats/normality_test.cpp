@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "analysis/errors.h"
 #include "analysis/random.h"
@@ -114,6 +115,8 @@ TEST(NormalityTests, RejectAtTheNominalRateUnderTheNullAndRejectAMixture) {
     rejected[2] += dagostino_pearson(x).p_value < 0.05;
     rejected[3] += lilliefors(x).p_value < 0.05;
   }
+  std::printf("Gaussian n = 50, rejection at 0.05: SW %.4f AD %.4f DP %.4f Lilliefors %.4f\n", rejected[0] / double(sets),
+              rejected[1] / double(sets), rejected[2] / double(sets), rejected[3] / double(sets));
   for (int t = 0; t < 4; ++t) {
     const double rate = rejected[t] / static_cast<double>(sets);
     EXPECT_GT(rate, 0.035) << "test " << t;
@@ -130,6 +133,8 @@ TEST(NormalityTests, RejectAtTheNominalRateUnderTheNullAndRejectAMixture) {
     mixture_rejected[2] += dagostino_pearson(x).p_value < 0.05;
     mixture_rejected[3] += lilliefors(x).p_value < 0.05;
   }
+  std::printf("mixture n = 200, rejected of 100: SW %d AD %d DP %d Lilliefors %d\n", mixture_rejected[0], mixture_rejected[1],
+              mixture_rejected[2], mixture_rejected[3]);
   for (int t = 0; t < 4; ++t) EXPECT_GE(mixture_rejected[t], 90) << "test " << t;
 }
 
