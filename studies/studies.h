@@ -13,5 +13,6 @@ int normality_study(const std::vector<std::string>& args, const std::string& com
 int compare_study(const std::vector<std::string>& args, const std::string& command_line);
 int associate_study(const std::vector<std::string>& args, const std::string& command_line);
 int profile_study(const std::vector<std::string>& args, const std::string& command_line);
+int traversal_study(const std::vector<std::string>& args, const std::string& command_line);
 
 }  // namespace ledvae

@@ -17,6 +17,7 @@ const Study kStudies[] = {
     {"compare", "per-region group comparison of codes (Hotelling / MANOVA / MANCOVA, permutations, effect maps)", compare_study},
     {"associate", "per-region canonical correlation of codes with genotype dosages", associate_study},
     {"profile", "one subject's normative profile against a reference cohort", profile_study},
+    {"traversals", "per-latent traversals of the generator: displacement per region, in-region share", traversal_study},
 };
 
 void print_studies(std::ostream& out) {

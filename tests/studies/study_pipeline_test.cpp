@@ -8,6 +8,8 @@
 
 #include "analysis/csv.h"
 #include "analysis/files.h"
+#include "analysis/mesh_io.h"
+#include "analysis/npy.h"
 #include "test_support.h"
 
 namespace ledvae {
@@ -148,6 +150,27 @@ TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
   }
   EXPECT_EQ(read_csv(dir() / "profile" / "latents.csv").rows.size(), 60u);
   EXPECT_TRUE(fs::exists(dir() / "profile" / "displacement.ply"));
+  SCOPED_TRACE("traversals: per-latent displacement, checked against `ledvae generate --traverse`");
+  const auto tr = run_ledvae("study traversals --model " + (dir() / "model").string() + " --out " + (dir() / "trav").string());
+  ASSERT_EQ(tr.exit_code, 0) << tr.output;
+  const CsvTable latents = read_csv(dir() / "trav" / "results.csv");
+  ASSERT_EQ(latents.rows.size(), 60u);
+  for (size_t i = 0; i < latents.rows.size(); ++i) {
+    const double share = latents.number(i, latents.column("in_region_share"));
+    EXPECT_GE(share, 0.0);
+    EXPECT_LE(share, 1.0);
+  }
+  const auto traversal = nlohmann::json::parse(read_file_bytes(dir() / "trav" / "summary.json"));
+  EXPECT_GT(traversal["mean_in_region_share"].get<double>(), traversal["chance_share"].get<double>());
+  const Eigen::MatrixXd distances = read_npy_matrix(dir() / "trav" / "distances.npy");
+  ASSERT_EQ(distances.rows(), 60);
+  ASSERT_EQ(run_ledvae("generate --model " + (dir() / "model").string() + " --traverse nose:2 --range -3:3 --steps 2 --out " +
+                       (dir() / "gen").string()).exit_code, 0);
+  const Vertices minus = read_mesh(dir() / "gen" / "traverse_nose_2_0.ply").V, plus = read_mesh(dir() / "gen" / "traverse_nose_2_1.ply").V;
+  const Eigen::VectorXd expected = (plus - minus).rowwise().norm();
+  const Eigen::Index nose_2 = 11 * 5 + 1;  // nose is the phantom's last region
+  EXPECT_EQ(latents.rows[static_cast<size_t>(nose_2)][0], "nose_2");
+  EXPECT_LT((distances.row(nose_2).transpose() - expected).cwiseAbs().maxCoeff(), 1e-5 * expected.maxCoeff() + 1e-6);
   const auto none = run_ledvae("study profile --model " + (dir() / "model").string() + " --reference " + (dir() / "plain.csv").string() +
                                " --reference-subjects " + (dir() / "plain" / "subjects.csv").string() + " --match group=nobody --scan " +
                                (dir() / "patient" / "meshes" / "subject_00000.ply").string() + " --out " + (dir() / "profile2").string());

@@ -1,0 +1,108 @@
+// `study traversals`: the paper's qualitative disentanglement check made into numbers. For every latent
+// i, G(+r e_i) and G(-r e_i) from the zero code; the per-vertex distance between the two; the latents x
+// regions matrix of its mean over each region's vertices; and the share of a latent's total (sum over
+// regions of the mean distances) that falls in the region owning its latent slice.
+#include <cstdio>
+#include <iostream>
+
+#include "analysis/errors.h"
+#include "analysis/files.h"
+#include "analysis/model_directory.h"
+#include "analysis/npy.h"
+#include "encoder/runtime.h"
+#include "encoder/trained_model.h"
+#include "studies/options.h"
+#include "studies/studies.h"
+#include "studies/study_data.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+int traversal_study(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("range", po::value<double>()->default_value(3.0), "traverse each latent from -range to +range (in code units)")
+      ("out", po::value<std::string>()->default_value("results/traversals"), "results folder")
+      ("force", po::bool_switch(), "replace --out if it exists")
+      ("threads", po::value<int>()->default_value(0), "LibTorch threads (0: all cores)")
+      ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
+  po::variables_map vm;
+  if (!parse_options("study traversals", "--model MODEL_DIR [--range 3] [--out DIR]",
+                     "For each latent: the per-vertex distance between G(+range e_i) and G(-range e_i), its mean over\n"
+                     "every region (matrix.csv), and the share of that displacement inside the latent's own region\n"
+                     "(results.csv; summary.json holds the mean share). distances.npy (latents x vertices, float32)\n"
+                     "holds the fields for heat maps.",
+                     o, args, vm))
+    return 0;
+  const double range = vm["range"].as<double>();
+  if (!(range > 0)) throw UsageError("--range must be positive");
+  StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
+  configure_torch({vm["device"].as<std::string>(), vm["threads"].as<int>()});
+  const fs::path model_dir = vm["model"].as<std::string>();
+  const auto model = TrainedModel::load(model_dir, vm["device"].as<std::string>());
+  const int latents = model->latent_size(), kappa = model->kappa();
+  const auto& regions = model->region_names();
+  const auto& members = model->region_vertices();
+  Eigen::MatrixXd codes = Eigen::MatrixXd::Zero(2 * latents, latents);
+  for (int i = 0; i < latents; ++i) {
+    codes(2 * i, i) = range;
+    codes(2 * i + 1, i) = -range;
+  }
+  const std::vector<Vertices> shapes = model->generate(codes);
+  const int n = model->template_mesh().vertex_count();
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> distances(latents, n);
+  Eigen::MatrixXd matrix(latents, static_cast<Eigen::Index>(regions.size()));
+  std::vector<std::vector<std::string>> rows, matrix_rows;
+  double share_sum = 0;
+  std::vector<double> region_share(regions.size(), 0.0);
+  for (int i = 0; i < latents; ++i) {
+    const Eigen::VectorXd d = (shapes[static_cast<size_t>(2 * i)] - shapes[static_cast<size_t>(2 * i + 1)]).rowwise().norm();
+    distances.row(i) = d.transpose().cast<float>();
+    for (size_t r = 0; r < regions.size(); ++r) {
+      double sum = 0;
+      for (int v : members[r]) sum += d[v];
+      matrix(i, static_cast<Eigen::Index>(r)) = members[r].empty() ? 0.0 : sum / static_cast<double>(members[r].size());
+    }
+    const int own = i / kappa;
+    const double total = matrix.row(i).sum();
+    const double share = total > 0 ? matrix(i, own) / total : 0.0;
+    Eigen::Index top = 0;
+    matrix.row(i).maxCoeff(&top);
+    share_sum += share;
+    region_share[static_cast<size_t>(own)] += share / kappa;
+    const std::string name = regions[static_cast<size_t>(own)] + "_" + std::to_string(i % kappa + 1);
+    rows.push_back({name, regions[static_cast<size_t>(own)], format_number(matrix(i, own)), format_number(total), format_number(share),
+                    regions[static_cast<size_t>(top)], format_number(d.maxCoeff())});
+    std::vector<std::string> m = {name};
+    for (Eigen::Index r = 0; r < matrix.cols(); ++r) m.push_back(format_number(matrix(i, r)));
+    matrix_rows.push_back(m);
+  }
+  write_csv_table(out.path() / "results.csv",
+                  {"latent", "region", "own_region_mean_distance", "sum_of_region_means", "in_region_share", "most_moved_region", "max_distance"},
+                  rows);
+  std::vector<std::string> header = {"latent"};
+  header.insert(header.end(), regions.begin(), regions.end());
+  write_csv_table(out.path() / "matrix.csv", header, matrix_rows);
+  write_npy(out.path() / "distances.npy", distances.data(), {static_cast<std::int64_t>(latents), static_cast<std::int64_t>(n)});
+  nlohmann::json summary = study_provenance("traversals", command_line);
+  summary["model"] = fs::absolute(model_dir).lexically_normal().string();
+  const nlohmann::json manifest = read_model_manifest(model_dir);
+  if (manifest.contains("training") && manifest["training"].contains("arch")) summary["arch"] = manifest["training"]["arch"];
+  summary["range"] = range;
+  summary["latents"] = latents;
+  summary["chance_share"] = 1.0 / static_cast<double>(regions.size());
+  summary["mean_in_region_share"] = share_sum / latents;
+  summary["in_region_share_by_region"] = nlohmann::json::object();
+  for (size_t r = 0; r < regions.size(); ++r) summary["in_region_share_by_region"][regions[r]] = region_share[r];
+  write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
+  out.commit();
+  std::printf("%d latents traversed over +-%g: mean in-region share of the displacement %.3f (chance %.3f)\n", latents, range,
+              share_sum / latents, 1.0 / static_cast<double>(regions.size()));
+  for (size_t r = 0; r < regions.size(); ++r) std::printf("  %-14s %.3f\n", regions[r].c_str(), region_share[r]);
+  std::cout << "results: " << out.destination().string() << "\n";
+  return 0;
+}
+
+}  // namespace ledvae
