@@ -40,7 +40,7 @@ TEST(CanonicalCorrelation, WilksLambdaAndRaoFMatchTheSpecOracle) {
   EXPECT_NEAR(t[0].f, 14.640118, 1e-5);
   EXPECT_DOUBLE_EQ(t[0].df1, 6.0);
   EXPECT_NEAR(t[0].df2, 70.0, 1e-12);
-  EXPECT_NEAR(t[0].p_value / 9.4276e-11, 1.0, 1e-4);
+  EXPECT_NEAR(t[0].p_value / 9.4276e-11, 1.0, 1e-5);
   EXPECT_NEAR(t[1].wilks, 0.98874364, 1e-8);
   EXPECT_NEAR(t[1].f, 0.20492123, 1e-7);
   EXPECT_DOUBLE_EQ(t[1].df1, 2.0);

@@ -30,10 +30,10 @@ double relative(double value, double oracle) { return std::fabs(value - oracle) 
 TEST(ShapiroWilk, MatchesTheSpecOracles) {
   const TestResult a = shapiro_wilk(heights());
   EXPECT_NEAR(a.statistic, 0.7888148, 1e-6);
-  EXPECT_LT(relative(a.p_value, 0.0067038), 1e-4);
+  EXPECT_LT(relative(a.p_value, 0.0067038), 1e-5);
   const TestResult b = shapiro_wilk(log_one_to(30));
   EXPECT_NEAR(b.statistic, 0.8762627, 1e-6);
-  EXPECT_LT(relative(b.p_value, 0.0023164), 1e-4);
+  EXPECT_LT(relative(b.p_value, 0.0023164), 1e-5);
 }
 
 TEST(ShapiroWilk, MatchesScipyOnTheSmallSampleBranches) {
@@ -60,14 +60,14 @@ TEST(AndersonDarling, MatchesTheSpecOracle) {
   const AndersonDarlingResult r = anderson_darling(log_one_to(30));
   EXPECT_LT(relative(r.a2, 1.141960), 1e-5);
   EXPECT_LT(relative(r.z, 1.173363), 1e-5);
-  EXPECT_LT(relative(r.p_value, 0.0046105), 1e-4);  // the spec gives five digits; R: 0.004610479
+  EXPECT_LT(relative(r.p_value, 0.0046105), 1e-5);  // R: 0.004610479
   EXPECT_LT(relative(r.p_value, 0.004610479), 1e-6);
 }
 
 TEST(DAgostinoPearson, MatchesTheSpecOracle) {
   const TestResult r = dagostino_pearson(log_one_to(30));
   EXPECT_LT(relative(r.statistic, 10.243893), 1e-6);
-  EXPECT_LT(relative(r.p_value, 0.0059644), 1e-4);
+  EXPECT_LT(relative(r.p_value, 0.0059644), 1e-5);
   EXPECT_TRUE(r.note.empty());
   EXPECT_FALSE(dagostino_pearson(heights().head(10)).note.empty());
 }
