@@ -30,6 +30,10 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
                        {"alpha", c.weights.alpha}, {"beta", c.weights.beta}, {"eta1", c.weights.eta1},
                        {"eta2", c.weights.eta2}, {"channels", c.shape.channels}, {"latent", c.shape.latent},
                        {"seed", o.seed}, {"losses", o.paper_losses ? "paper" : "reference"}};
+  if (o.lr_decay_every > 0) {  // recorded only when used, so that older checkpoints still resume
+    c.hyperparameters["lr_decay_every"] = o.lr_decay_every;
+    c.hyperparameters["lr_decay_factor"] = o.lr_decay_factor;
+  }
   return c;
 }
 

@@ -1,5 +1,7 @@
 #include "encoder/trainer.h"
 
+#include <cmath>
+
 #include <ATen/CPUGeneratorImpl.h>
 
 #include <chrono>
@@ -53,12 +55,12 @@ torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration
 void write_log(const fs::path& file, const std::vector<EpochLog>& rows) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "epoch,train_total,train_reconstruction,train_kl,train_laplacian,train_le_encoder,train_le_generator,"
-           "val_total,val_reconstruction,seconds\n";
+           "val_total,val_reconstruction,seconds,lr\n";
     out.precision(9);
     for (const EpochLog& e : rows)
       out << e.epoch << ',' << e.train_total << ',' << e.train_reconstruction << ',' << e.train_kl << ','
           << e.train_laplacian << ',' << e.train_le_encoder << ',' << e.train_le_generator << ',' << e.val_total << ','
-          << e.val_reconstruction << ',' << e.seconds << '\n';
+          << e.val_reconstruction << ',' << e.seconds << ',' << e.lr << '\n';
   });
 }
 
@@ -66,7 +68,7 @@ nlohmann::json log_json(const std::vector<EpochLog>& rows) {
   nlohmann::json j = nlohmann::json::array();
   for (const EpochLog& e : rows)
     j.push_back({e.epoch, e.train_total, e.train_reconstruction, e.train_kl, e.train_laplacian, e.train_le_encoder,
-                 e.train_le_generator, e.val_total, e.val_reconstruction, e.seconds});
+                 e.train_le_generator, e.val_total, e.val_reconstruction, e.seconds, e.lr});
   return j;
 }
 
@@ -78,6 +80,7 @@ std::vector<EpochLog> log_from_json(const nlohmann::json& j) {
     e.train_total = r[1]; e.train_reconstruction = r[2]; e.train_kl = r[3]; e.train_laplacian = r[4];
     e.train_le_encoder = r[5]; e.train_le_generator = r[6]; e.val_total = r[7]; e.val_reconstruction = r[8];
     e.seconds = r[9];
+    e.lr = r.size() > 10 ? r[10].get<double>() : 0.0;  // checkpoints before the lr column
     rows.push_back(e);
   }
   return rows;
@@ -147,14 +150,19 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
   const LossWeights w = config.weights;
   const int64_t latent = config.shape.latent;
 
+  if (o.lr_decay_every < 0 || !(o.lr_decay_factor > 0 && o.lr_decay_factor <= 1))
+    throw UsageError("--lr-decay: expected EVERY:FACTOR with EVERY >= 1 and 0 < FACTOR <= 1");
   for (int epoch = first_epoch; epoch <= o.epochs; ++epoch) {
     const auto epoch_start = std::chrono::steady_clock::now();
+    const double lr = o.lr_decay_every > 0 ? o.lr * std::pow(o.lr_decay_factor, (epoch - 1) / o.lr_decay_every) : o.lr;
+    for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     std::vector<long long> order = train;
     Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(epoch));
     for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
     net->train();
     EpochLog row;
     row.epoch = epoch;
+    row.lr = lr;
     Progress progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o.epochs), report.iterations_per_epoch);
     for (int it = 0; it < report.iterations_per_epoch; ++it) {
       const torch::Tensor x = batch_tensor(cache, order, static_cast<size_t>(it) * batch, batch, mean, stddev, device);

@@ -15,6 +15,9 @@ struct TrainOptions {
   int epochs = 40;
   int batch_size = 16;
   double lr = 1e-4;
+  // Step decay (not in the reference): lr * factor^floor((epoch - 1) / every); every = 0 keeps lr fixed.
+  int lr_decay_every = 0;
+  double lr_decay_factor = 0.5;
   std::optional<double> alpha, beta, eta1, eta2;  // defaults per arch (METHOD §6.9, UHM configs)
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
   std::uint64_t seed = 1;
@@ -29,7 +32,7 @@ struct TrainOptions {
 struct EpochLog {
   int epoch = 0;
   double train_total = 0, train_reconstruction = 0, train_kl = 0, train_laplacian = 0, train_le_encoder = 0,
-         train_le_generator = 0, val_total = 0, val_reconstruction = 0, seconds = 0;
+         train_le_generator = 0, val_total = 0, val_reconstruction = 0, seconds = 0, lr = 0;
 };
 
 struct TrainReport {

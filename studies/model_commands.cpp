@@ -43,6 +43,10 @@ void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::p
   if (defaulted("channels") && h.contains("channels")) t.channels = h["channels"].get<std::vector<int>>();
   if (defaulted("paper-losses") && h.contains("losses")) t.paper_losses = h["losses"].get<std::string>() == "paper";
   if (defaulted("seed") && h.contains("seed")) t.seed = h["seed"].get<std::uint64_t>();
+  if (defaulted("lr-decay") && h.contains("lr_decay_every")) {
+    t.lr_decay_every = h["lr_decay_every"].get<int>();
+    t.lr_decay_factor = h["lr_decay_factor"].get<double>();
+  }
   if (defaulted("epochs") && h.contains("epochs")) t.epochs = h["epochs"].get<int>();  // the interrupted run's target
 }
 }  // namespace
@@ -55,6 +59,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("epochs", po::value<int>()->default_value(40), "training epochs")
       ("batch-size", po::value<int>()->default_value(16), "meshes per batch (the last partial batch is dropped)")
       ("lr", po::value<double>()->default_value(1e-4), "Adam learning rate")
+      ("lr-decay", po::value<std::string>()->default_value(""), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs (default: fixed)")
       ("alpha", po::value<double>(), "Laplacian smoothing weight (default: 50 for led-vae, 1 for vae)")
       ("beta", po::value<double>(), "KL weight (default 1e-4)")
       ("eta1", po::value<double>(), "local eigenprojection weight, encoder term (default 1)")
@@ -76,6 +81,11 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   t.epochs = vm["epochs"].as<int>();
   t.batch_size = vm["batch-size"].as<int>();
   t.lr = vm["lr"].as<double>();
+  if (!vm["lr-decay"].as<std::string>().empty()) {
+    const std::string spec = vm["lr-decay"].as<std::string>();
+    if (std::sscanf(spec.c_str(), "%d:%lf", &t.lr_decay_every, &t.lr_decay_factor) != 2 || t.lr_decay_every < 1)
+      throw UsageError("--lr-decay '" + spec + "': expected EVERY:FACTOR, e.g. 10:0.5");
+  }
   if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
   if (vm.count("beta")) t.beta = vm["beta"].as<double>();
   if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();

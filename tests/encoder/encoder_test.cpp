@@ -10,6 +10,7 @@
 
 #include "analysis/alignment.h"
 #include "analysis/codes.h"
+#include "analysis/csv.h"
 #include "analysis/files.h"
 #include "analysis/mesh_io.h"
 #include "analysis/model_directory.h"
@@ -260,6 +261,19 @@ TEST_F(TinyModel, ResumeContinuesToTheSameStateAndRefusesChangedHyperparameters)
   // Same seed, same thread count: the same arithmetic in the same order.
   EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);
   EXPECT_EQ(read_file_bytes(straight / "train_log.csv").size() > 0, true);
+}
+
+TEST_F(TinyModel, StepDecayOfTheLearningRateIsLoggedAndResumed) {
+  const fs::path m = fresh_copy("decay");
+  ASSERT_EQ(run_ledvae("train --model " + m.string() + " --epochs 2 --batch-size 4 --lr 0.001 --lr-decay 1:0.5 --checkpoint-every 1").exit_code, 0);
+  const auto r = run_ledvae("train --model " + m.string() + " --epochs 3 --resume");  // the decay comes from the checkpoint
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CsvTable log = read_csv(m / "train_log.csv");
+  ASSERT_EQ(log.rows.size(), 3u);
+  EXPECT_DOUBLE_EQ(log.number(0, log.column("lr")), 0.001);
+  EXPECT_DOUBLE_EQ(log.number(1, log.column("lr")), 0.0005);
+  EXPECT_DOUBLE_EQ(log.number(2, log.column("lr")), 0.00025);
+  EXPECT_EQ(run_ledvae("train --model " + m.string() + " --epochs 4 --lr-decay 2:0.5 --resume").exit_code, 3);
 }
 
 TEST_F(TinyModel, LossesUseTheReferenceReductions) {
