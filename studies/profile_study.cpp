@@ -32,13 +32,13 @@ struct MatchRule {
   std::string column, value;
 };
 
+// "sex=F,age_band" -> {sex, F}, {age_band, ""}: a bare column takes the subject's own value later.
 std::vector<MatchRule> parse_match(const std::string& text) {
   std::vector<MatchRule> rules;
   for (const std::string& item : split_list(text)) {
     const size_t eq = item.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw UsageError("--match '" + item + "': expected column=value (the subject's own value, e.g. sex=F,age_band=40-49)");
-    rules.push_back({item.substr(0, eq), item.substr(eq + 1)});
+    if (eq == 0) throw UsageError("--match '" + item + "': expected column or column=value");
+    rules.push_back(eq == std::string::npos ? MatchRule{item, ""} : MatchRule{item.substr(0, eq), item.substr(eq + 1)});
   }
   return rules;
 }
@@ -51,9 +51,9 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
       ("model", po::value<std::string>()->required(), "trained model directory")
       ("reference", po::value<std::string>()->required(), "codes CSV of the reference cohort (ledvae encode)")
       ("reference-subjects", po::value<std::string>(), "subjects CSV of the reference cohort, for --match")
-      ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects with these values, e.g. sex=F,age_band=40-49")
+      ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects sharing these values: column=value, or a bare column for the --subject's own value in --reference-subjects (e.g. sex,age_band)")
       ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
-      ("subject", po::value<std::string>(), "the subject's id for the report (default: the scan's file stem)")
+      ("subject", po::value<std::string>(), "the subject's id (default: the scan's file stem); its own row in --reference-subjects, if any, gives bare --match values and is left out of the reference")
       ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)")
       ("out", po::value<std::string>()->default_value("results/profile"), "results folder")
       ("force", po::bool_switch(), "replace --out if it exists")
@@ -68,7 +68,7 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
     return 0;
   const std::string align = vm["align"].as<std::string>();
   if (align != "none" && align != "rigid" && align != "similarity") throw UsageError("--align '" + align + "': expected none, rigid or similarity");
-  const std::vector<MatchRule> rules = parse_match(vm["match"].as<std::string>());
+  std::vector<MatchRule> rules = parse_match(vm["match"].as<std::string>());
   if (!rules.empty() && !vm.count("reference-subjects")) throw UsageError("--match needs --reference-subjects");
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
 
@@ -76,16 +76,31 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
   const auto model = TrainedModel::load(vm["model"].as<std::string>(), vm["device"].as<std::string>());
   const NumericTable reference = read_numeric_table(vm["reference"].as<std::string>(), {}, true);
   const std::vector<int> latent_cols = model_latent_columns(*model, reference);
+  const fs::path scan = vm["scan"].as<std::string>();
+  const std::string subject_id = vm.count("subject") ? vm["subject"].as<std::string>() : scan.stem().string();
+  const std::string excluded = vm.count("subject") ? subject_id : std::string();  // only an explicit --subject leaves the reference
   std::vector<size_t> members;
+  std::string match_text;
   if (rules.empty()) {
-    for (size_t i = 0; i < reference.ids.size(); ++i) members.push_back(i);
+    for (size_t i = 0; i < reference.ids.size(); ++i)
+      if (reference.ids[i] != excluded) members.push_back(i);
   } else {
     const CsvTable subjects = read_csv(vm["reference-subjects"].as<std::string>());
     const std::vector<size_t> rows = match_subjects(subjects, reference.ids, reference.file, true);
     std::vector<int> cols;
-    for (const MatchRule& r : rules) cols.push_back(subjects.column(r.column));
+    for (MatchRule& r : rules) {
+      cols.push_back(subjects.column(r.column));
+      if (!r.value.empty()) continue;
+      const int id_col = subjects.column("subject");
+      for (size_t row = 0; row < subjects.rows.size() && r.value.empty(); ++row)
+        if (subjects.rows[row][static_cast<size_t>(id_col)] == subject_id) r.value = subjects.rows[row][static_cast<size_t>(cols.back())];
+      if (r.value.empty())
+        throw InputError(subjects.file + ": --match " + r.column + " takes the value of subject '" + subject_id +
+                         "', which has no row (or an empty cell) there; give --subject or column=value");
+    }
+    for (const MatchRule& r : rules) match_text += (match_text.empty() ? "" : ",") + r.column + "=" + r.value;
     for (size_t i = 0; i < rows.size(); ++i) {
-      bool keep = true;
+      bool keep = reference.ids[i] != excluded;
       for (size_t k = 0; k < rules.size(); ++k) keep = keep && subjects.rows[rows[i]][static_cast<size_t>(cols[k])] == rules[k].value;
       if (keep) members.push_back(i);
     }
@@ -93,10 +108,9 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
   const int kappa = model->kappa(), R = static_cast<int>(model->region_names().size());
   if (static_cast<int>(members.size()) <= kappa)
     throw InputError(reference.file + ": " + std::to_string(members.size()) + " reference subject(s)" +
-                     (rules.empty() ? "" : " match " + vm["match"].as<std::string>()) + "; a profile on " + std::to_string(kappa) +
+                     (rules.empty() ? "" : " match " + match_text) + "; a profile on " + std::to_string(kappa) +
                      " latents per region needs at least " + std::to_string(kappa + 1));
 
-  const fs::path scan = vm["scan"].as<std::string>();
   Mesh mesh = read_mesh(scan);
   check_mesh_against_template(mesh, model->template_mesh().vertex_count(), scan.string());
   Alignment alignment;
@@ -154,11 +168,11 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
                             {"region_chi2_percentile", percentile_field}});
   nlohmann::json summary = study_provenance("profile", command_line);
   summary["model"] = fs::absolute(vm["model"].as<std::string>()).lexically_normal().string();
-  summary["subject"] = vm.count("subject") ? vm["subject"].as<std::string>() : scan.stem().string();
+  summary["subject"] = subject_id;
   summary["scan"] = scan.string();
   summary["reference"] = reference.file;
   summary["reference_n"] = members.size();
-  summary["match"] = vm["match"].as<std::string>();
+  summary["match"] = match_text;
   summary["alignment"] = {{"mode", align}, {"rms_before", alignment.rms_before}, {"rms_after", alignment.rms_after}};
   summary["regions"] = regions;
   summary["above_95th"] = flagged95;
@@ -166,7 +180,7 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
   write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
   out.commit();
   std::printf("%s against %zu reference subjects%s\n", summary["subject"].get<std::string>().c_str(), members.size(),
-              rules.empty() ? "" : (" (" + vm["match"].as<std::string>() + ")").c_str());
+              rules.empty() ? "" : (" (" + match_text + ")").c_str());
   std::printf("%-14s %12s %12s  %s\n", "region", "Mahalanobis", "percentile", "flag");
   for (const auto& row : region_rows) std::printf("%-14s %12s %12s  %s\n", row[0].c_str(), row[3].c_str(), row[5].c_str(), row[7].c_str());
   std::cout << "results: " << out.destination().string() << "\n";

@@ -150,6 +150,20 @@ TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
   }
   EXPECT_EQ(read_csv(dir() / "profile" / "latents.csv").rows.size(), 60u);
   EXPECT_TRUE(fs::exists(dir() / "profile" / "displacement.ply"));
+  {
+    // A bare --match column takes the --subject's own value, and the subject leaves the reference.
+    const CsvTable plain = read_csv(dir() / "plain" / "subjects.csv");
+    const std::string group = plain.rows[3][plain.column("group")];
+    long same = 0;
+    for (const auto& row : plain.rows) same += row[static_cast<size_t>(plain.column("group"))] == group;
+    const auto own = run_ledvae("study profile --model " + (dir() / "model").string() + " --reference " + (dir() / "plain.csv").string() +
+                                " --reference-subjects " + (dir() / "plain" / "subjects.csv").string() + " --match group --subject " +
+                                plain.rows[3][0] + " --scan " + (dir() / "plain" / plain.rows[3][1]).string() + " --out " + (dir() / "own").string());
+    ASSERT_EQ(own.exit_code, 0) << own.output;
+    const CsvTable t = read_csv(dir() / "own" / "results.csv");
+    EXPECT_EQ(t.number(0, t.column("reference_n")), same - 1);
+    EXPECT_EQ(nlohmann::json::parse(read_file_bytes(dir() / "own" / "summary.json"))["match"], "group=" + group);
+  }
   SCOPED_TRACE("traversals: per-latent displacement, checked against `ledvae generate --traverse`");
   const auto tr = run_ledvae("study traversals --model " + (dir() / "model").string() + " --out " + (dir() / "trav").string());
   ASSERT_EQ(tr.exit_code, 0) << tr.output;
