@@ -4,6 +4,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "analysis/csv.h"
 #include "analysis/errors.h"
 #include "analysis/files.h"
 #include "analysis/mesh_io.h"
@@ -325,10 +326,15 @@ int render_command(const std::vector<std::string>& args, const std::string&) {
       ("out", po::value<std::string>()->required(), "PNG file to write")
       ("width", po::value<int>()->default_value(800), "image width in pixels")
       ("height", po::value<int>()->default_value(800), "image height in pixels")
-      ("camera", po::value<std::string>()->default_value("three-quarter"), "front, left, right or three-quarter");
+      ("camera", po::value<std::string>()->default_value("three-quarter"), "front, left, right or three-quarter")
+      ("field", po::value<std::string>(), "FILE.csv:COLUMN — colour by a per-vertex field (one row per vertex, e.g. a study's effect_*.csv)")
+      ("colour-map", po::value<std::string>()->default_value("diverging"), "sequential (0..max, distances) or diverging (-max..max, signed)")
+      ("max", po::value<double>()->default_value(0), "end of the colour scale (0: the field's largest magnitude)")
+      ("title", po::value<std::string>()->default_value(""), "scalar bar title with units (default: the column name)");
   po::variables_map vm;
-  if (!parse_options("render", "--mesh FILE --out FILE.png [--camera three-quarter]",
-                     "Renders a mesh offscreen with its region colours (needs an X display: xvfb-run -a).", o, args, vm))
+  if (!parse_options("render", "--mesh FILE --out FILE.png [--camera three-quarter] [--field effect.csv:displacement]",
+                     "Renders a mesh offscreen with its region colours, or a per-vertex field through a colour map with a\n"
+                     "scalar bar (needs an X display: xvfb-run -a).", o, args, vm))
     return kExitOk;
   RenderOptions r;
   r.width = vm["width"].as<int>();
@@ -346,6 +352,27 @@ int render_command(const std::vector<std::string>& args, const std::string&) {
     if (!mesh.has_colours()) mesh.C = t.C;
   }
   if (mesh.face_count() == 0) throw InputError(vm["mesh"].as<std::string>() + ": has no faces (give --faces-from TEMPLATE)");
+  if (vm.count("field")) {
+    const std::string spec = vm["field"].as<std::string>();
+    const size_t colon = spec.rfind(':');
+    if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size())
+      throw UsageError("--field '" + spec + "': expected FILE.csv:COLUMN");
+    const CsvTable table = read_csv(spec.substr(0, colon));
+    const int column = table.column(spec.substr(colon + 1));
+    if (static_cast<int>(table.rows.size()) != mesh.vertex_count())
+      throw InputError(table.file + ": " + std::to_string(table.rows.size()) + " rows for a mesh of " + std::to_string(mesh.vertex_count()) +
+                       " vertices (one row per vertex expected)");
+    ScalarField field;
+    field.values.resize(mesh.vertex_count());
+    for (size_t i = 0; i < table.rows.size(); ++i) {
+      const std::string& cell = table.rows[i][static_cast<size_t>(column)];
+      field.values[static_cast<Eigen::Index>(i)] = cell == "NA" ? std::nan("") : table.number(i, column);
+    }
+    field.map = parse_colour_map(vm["colour-map"].as<std::string>());
+    field.max = vm["max"].as<double>();
+    field.title = vm["title"].as<std::string>().empty() ? spec.substr(colon + 1) : vm["title"].as<std::string>();
+    r.field = field;
+  }
   render_mesh_png(mesh, vm["out"].as<std::string>(), r);
   std::cout << "rendered " << vm["out"].as<std::string>() << "\n";
   return kExitOk;

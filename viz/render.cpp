@@ -5,6 +5,7 @@
 #include <vtkCellArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkLightKit.h>
+#include <vtkLookupTable.h>
 #include <vtkPNGWriter.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
@@ -13,6 +14,8 @@
 #include <vtkProperty.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
+#include <vtkScalarBarActor.h>
+#include <vtkTextProperty.h>
 #include <vtkSmartPointer.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
@@ -34,8 +37,38 @@ CameraPreset parse_camera_preset(const std::string& name) {
   throw UsageError("--camera '" + name + "': expected front, left, right or three-quarter");
 }
 
-void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
+Colours field_colours(const ScalarField& field, double* lo_out, double* hi_out) {
+  double max = field.max;
+  if (!(max > 0)) {
+    max = 0;
+    for (Eigen::Index i = 0; i < field.values.size(); ++i)
+      if (std::isfinite(field.values[i])) max = std::max(max, field.map == ColourMap::Diverging ? std::fabs(field.values[i]) : field.values[i]);
+    if (!(max > 0)) max = 1;
+  }
+  const double lo = field.map == ColourMap::Diverging ? -max : 0.0, hi = max;
+  Colours c(field.values.size(), 4);
+  for (Eigen::Index i = 0; i < field.values.size(); ++i) {
+    const double v = field.values[i];
+    const Rgb rgb = std::isfinite(v) ? map_colour(field.map, (v - lo) / (hi - lo)) : Rgb{150, 150, 150};
+    c.row(i) << rgb[0], rgb[1], rgb[2], 255;
+  }
+  if (lo_out) *lo_out = lo;
+  if (hi_out) *hi_out = hi;
+  return c;
+}
+
+void render_mesh_png(const Mesh& input, const std::filesystem::path& png, const RenderOptions& options) {
   const DisplayConnection display;  // outlives the window below
+  Mesh coloured;
+  double field_lo = 0, field_hi = 1;
+  if (options.field) {
+    if (options.field->values.size() != input.V.rows())
+      throw InputError("render: the scalar field has " + std::to_string(options.field->values.size()) + " values for " +
+                       std::to_string(input.V.rows()) + " vertices");
+    coloured = input;
+    coloured.C = field_colours(*options.field, &field_lo, &field_hi);
+  }
+  const Mesh& mesh = options.field ? coloured : input;
   auto points = vtkSmartPointer<vtkPoints>::New();
   points->SetDataTypeToDouble();
   points->SetNumberOfPoints(mesh.V.rows());
@@ -78,6 +111,30 @@ void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const R
   }
   auto renderer = vtkSmartPointer<vtkRenderer>::New();
   renderer->AddActor(actor);
+  if (options.field) {
+    auto table = vtkSmartPointer<vtkLookupTable>::New();
+    table->SetNumberOfTableValues(256);
+    table->SetRange(field_lo, field_hi);
+    for (int k = 0; k < 256; ++k) {
+      const Rgb rgb = map_colour(options.field->map, k / 255.0);
+      table->SetTableValue(k, rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0, 1.0);
+    }
+    table->Build();
+    auto bar = vtkSmartPointer<vtkScalarBarActor>::New();
+    bar->SetLookupTable(table);
+    bar->SetTitle(options.field->title.c_str());
+    bar->SetNumberOfLabels(5);
+    bar->SetPosition(0.86, 0.1);
+    bar->SetWidth(0.12);
+    bar->SetHeight(0.8);
+    bar->SetLabelFormat("%-#6.3g");
+    for (vtkTextProperty* text : {bar->GetTitleTextProperty(), bar->GetLabelTextProperty()}) {
+      text->SetColor(0.1, 0.1, 0.1);
+      text->ShadowOff();
+      text->ItalicOff();
+    }
+    renderer->AddActor2D(bar);
+  }
   renderer->SetBackground(1, 1, 1);
   renderer->AutomaticLightCreationOff();
   auto lights = vtkSmartPointer<vtkLightKit>::New();

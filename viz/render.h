@@ -1,21 +1,38 @@
-// Offscreen VTK rendering of a mesh with its per-vertex RGBA colours (e.g. region colours) to a PNG:
-// camera presets from the mesh bounds (y up, z towards the face), three-point lighting.
+// Offscreen VTK rendering of a mesh to a PNG, coloured by its per-vertex RGBA colours (e.g. region
+// colours) or by a scalar field through a colour map with a scalar bar; camera presets from the mesh
+// bounds (y up, z towards the face), three-point lighting.
 #pragma once
+#include <Eigen/Core>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "analysis/mesh.h"
+#include "viz/colour_maps.h"
 
 namespace ledvae {
 
 enum class CameraPreset { Front, Left, Right, ThreeQuarter };
 CameraPreset parse_camera_preset(const std::string& name);  // front, left, right, three-quarter
 
+// Values per vertex; Sequential maps [0, max] (max <= 0: the largest value), Diverging [-max, max]
+// (max <= 0: the largest |value|). NaN vertices are grey.
+struct ScalarField {
+  Eigen::VectorXd values;
+  ColourMap map = ColourMap::Sequential;
+  double max = 0;
+  std::string title;  // scalar bar title, with units, e.g. "displacement (mm)"
+};
+
 struct RenderOptions {
   int width = 800, height = 800;
   CameraPreset camera = CameraPreset::ThreeQuarter;
   bool lighting = true;  // false: flat, unlit colours (exact palette colours in the image)
+  std::optional<ScalarField> field;
 };
+
+// The per-vertex colours of a field and the value range [lo, hi] the map spans.
+Colours field_colours(const ScalarField& field, double* lo = nullptr, double* hi = nullptr);
 
 // Writes the PNG atomically; requires a display (require_display()).
 void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options = {});

@@ -7,6 +7,7 @@
 
 #include <map>
 
+#include "analysis/errors.h"
 #include "analysis/files.h"
 #include "analysis/phantom.h"
 #include "test_support.h"
@@ -69,6 +70,68 @@ TEST(Render, WithoutADisplayTheCliSaysSoInOneLine) {
   EXPECT_NE(r.output.find("cannot open an X display"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("xvfb-run -a"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+}
+
+// A signed field (x, left to right: symmetric on the phantom) through the diverging map: both ends of the map are on the head,
+// the scalar bar (right-hand 14 % of the image) shows the ramp, and the pixels are the same twice.
+TEST(Render, HeatMapHasItsScalarBarAndIsDeterministic) {
+  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
+  testing::ScratchDir dir;
+  const Phantom phantom = make_phantom(5000);
+  RenderOptions o;
+  o.width = 400;
+  o.height = 300;
+  o.lighting = false;
+  o.camera = CameraPreset::Front;
+  ScalarField field;
+  field.values = phantom.mesh.V.col(0) - Eigen::VectorXd::Constant(phantom.mesh.V.rows(), phantom.mesh.V.col(0).mean());
+  field.map = ColourMap::Diverging;
+  field.title = "x (units)";
+  o.field = field;
+  render_mesh_png(phantom.mesh, dir / "a.png", o);
+  render_mesh_png(phantom.mesh, dir / "b.png", o);
+  EXPECT_EQ(read_file_bytes(dir / "a.png"), read_file_bytes(dir / "b.png"));
+  auto reader = vtkSmartPointer<vtkPNGReader>::New();
+  reader->SetFileName((dir / "a.png").c_str());
+  reader->Update();
+  vtkImageData* data = reader->GetOutput();
+  int dims[3];
+  data->GetDimensions(dims);
+  ASSERT_EQ(dims[0], 400);
+  ASSERT_EQ(dims[1], 300);
+  const Rgb blue = map_colour(ColourMap::Diverging, 0.0), red = map_colour(ColourMap::Diverging, 1.0);
+  auto near = [](const unsigned char* p, const Rgb& c) {
+    return std::abs(p[0] - c[0]) + std::abs(p[1] - c[1]) + std::abs(p[2] - c[2]) < 40;
+  };
+  int bar_blue = 0, bar_red = 0, head_blue = 0, head_red = 0, non_white = 0;
+  for (int y = 0; y < dims[1]; ++y)
+    for (int x = 0; x < dims[0]; ++x) {
+      const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, y, 0));
+      const bool in_bar = x > 0.86 * dims[0];
+      non_white += p[0] < 240 || p[1] < 240 || p[2] < 240;
+      if (near(p, blue)) ++(in_bar ? bar_blue : head_blue);
+      if (near(p, red)) ++(in_bar ? bar_red : head_red);
+    }
+  EXPECT_GT(bar_blue, 20);
+  EXPECT_GT(bar_red, 20);
+  EXPECT_GT(head_blue, 50);
+  EXPECT_GT(head_red, 50);
+  EXPECT_GT(non_white, dims[0] * dims[1] / 10);
+}
+
+TEST(ColourMaps, EndsAndMiddle) {
+  EXPECT_EQ(map_colour(ColourMap::Diverging, 0.5), (Rgb{247, 247, 247}));
+  EXPECT_EQ(map_colour(ColourMap::Diverging, -3.0), map_colour(ColourMap::Diverging, 0.0));
+  EXPECT_EQ(map_colour(ColourMap::Sequential, 1.0), (Rgb{240, 249, 33}));
+  ScalarField f;
+  f.values = Eigen::Vector3d(-2.0, 0.0, 1.0);
+  f.map = ColourMap::Diverging;
+  double lo = 0, hi = 0;
+  const Colours c = field_colours(f, &lo, &hi);
+  EXPECT_DOUBLE_EQ(lo, -2.0);
+  EXPECT_DOUBLE_EQ(hi, 2.0);
+  EXPECT_EQ(c(1, 0), 247);  // 0 is the middle of a diverging scale
+  EXPECT_THROW(parse_colour_map("rainbow"), UsageError);
 }
 
 }  // namespace
