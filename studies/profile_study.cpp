@@ -182,7 +182,8 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
   std::printf("%s against %zu reference subjects%s\n", summary["subject"].get<std::string>().c_str(), members.size(),
               rules.empty() ? "" : (" (" + match_text + ")").c_str());
   std::printf("%-14s %12s %12s  %s\n", "region", "Mahalanobis", "percentile", "flag");
-  for (const auto& row : region_rows) std::printf("%-14s %12s %12s  %s\n", row[0].c_str(), row[3].c_str(), row[5].c_str(), row[7].c_str());
+  for (const auto& row : region_rows)
+    std::printf("%-14s %12.2f %12.1f  %s\n", row[0].c_str(), std::stod(row[3]), std::stod(row[5]), row[7].c_str());
   std::cout << "results: " << out.destination().string() << "\n";
   return 0;
 }
