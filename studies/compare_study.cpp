@@ -2,6 +2,7 @@
 // q-values across regions, per-latent Welch t / Cohen's d, and with --model decoded effect maps.
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cctype>
 #include <limits>
 #include <cstdio>
 #include <iostream>
@@ -284,7 +285,9 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
       }
       Mesh shape = tmpl;
       shape.V = decoded[0];
-      const std::string stem = "effect_" + level;
+      std::string stem = "effect_" + level;  // the level as a safe file name
+      for (char& ch : stem)
+        if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
       write_displacement_files(out.path() / stem, shape, vertex_region, fields);
       maps[level] = {{"files", {stem + ".ply", stem + ".csv"}}, {"peak_in_region_displacement", peaks},
                      {"max_abs_displacement", fields[0].second.cwiseAbs().maxCoeff()}};
