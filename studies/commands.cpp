@@ -18,8 +18,10 @@
 #include "studies/options.h"
 #include "studies/populations.h"
 #include "studies/prepare.h"
+#include "studies/report.h"
 #include "studies/studies.h"
 #include "studies/version.h"
+#include "viz/display.h"
 #include "viz/render.h"
 
 namespace ledvae {
@@ -212,6 +214,11 @@ int prepare_command(const std::vector<std::string>& args, const std::string& com
   return kExitOk;
 }
 
+int render_command(const std::vector<std::string>& args, const std::string&);
+namespace {
+void render(const std::vector<std::string>& args) { render_command(args, ""); }
+}  // namespace
+
 int demo_command(const std::vector<std::string>& args, const std::string& command_line) {
   po::options_description o("options");
   o.add_options()
@@ -313,8 +320,21 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
                  "--match", "group=control", "--scan", (out / "patient" / "meshes" / "subject_00000.ply").string(), "--subject",
                  "patient", "--out", (results / "profile").string(), "--force", "--threads", thread_text},
                 command_line);
+  if (display_available()) {
+    std::cout << "      rendering the effect and displacement maps\n";
+    render({"--mesh", (results / "compare" / "effect_case.ply").string(), "--field",
+            (results / "compare" / "effect_case.csv").string() + ":displacement", "--title", "case - control (units)", "--out",
+            (results / "compare" / "effect_case.png").string(), "--width", "640", "--height", "560"});
+    render({"--mesh", (results / "profile" / "displacement.ply").string(), "--field",
+            (results / "profile" / "displacement.csv").string() + ":scan_vs_reference_mean", "--title", "patient - controls (units)",
+            "--out", (results / "profile" / "displacement.png").string(), "--width", "640", "--height", "560"});
+  } else {
+    std::cout << "      no X display: figures skipped (run the demo under xvfb-run -a for them)\n";
+  }
+  write_report({results / "eigenprojections", results / "compare", results / "profile"}, out / "report.html", "ledvae demo", 60);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("demo finished in %.1fs; model directory: %s; results: %s\n", seconds, p.out.string().c_str(), results.string().c_str());
+  std::printf("demo finished in %.1fs; model directory: %s; results: %s; report: %s\n", seconds, p.out.string().c_str(),
+              results.string().c_str(), (out / "report.html").string().c_str());
   return kExitOk;
 }
 
@@ -406,7 +426,8 @@ const std::vector<Subcommand>& subcommands() {
       {"evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},
       {"render", "render a mesh with its region colours to PNG", render_command},
       {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
-      {"study", "statistical studies: eigenprojections, normality, compare, associate, profile", study_command},
+      {"study", "statistical studies: eigenprojections, normality, compare, associate, profile, traversals", study_command},
+      {"report", "one self-contained HTML page from study results folders", report_command},
       {"bench", "benchmark the eigendecomposition and prepare on a template", bench_command},
   };
   return list;
