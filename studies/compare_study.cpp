@@ -23,6 +23,8 @@
 #include "studies/options.h"
 #include "studies/studies.h"
 #include "studies/study_data.h"
+#include "viz/charts.h"
+#include "viz/display.h"
 
 namespace ledvae {
 
@@ -247,6 +249,20 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
   }
   summary["regions"] = regions;
   summary["significant_at_q_0.05"] = significant;
+  if (display_available()) {
+    std::vector<std::string> names;
+    std::vector<double> minus_log_q;
+    for (size_t b = 0; b < results.size(); ++b) {
+      names.push_back(codes.blocks[b].name);
+      minus_log_q.push_back(-std::log10(std::max(results[b].q, 1e-300)));
+    }
+    ChartOptions chart;
+    chart.title = "group difference per region (dashed: q = 0.05)";
+    chart.y_label = "-log10 q";
+    chart.width = 720;
+    render_bar_chart_png(names, minus_log_q, -std::log10(0.05), out.path() / "minus_log10_q.png", chart);
+    summary["figures"] = {"minus_log10_q.png"};
+  }
 
   if (vm.count("model")) {
     configure_torch({vm["device"].as<std::string>(), threads});

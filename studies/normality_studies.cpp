@@ -14,6 +14,8 @@
 #include "studies/normality_report.h"
 #include "studies/options.h"
 #include "studies/studies.h"
+#include "viz/charts.h"
+#include "viz/display.h"
 
 namespace ledvae {
 
@@ -136,7 +138,28 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
   std::vector<std::string> value_header = {"subject"};
   value_header.insert(value_header.end(), t.columns.begin(), t.columns.end());
   write_csv_table(out.path() / "values.csv", value_header, value_rows);
+  nlohmann::json figures = nlohmann::json::array();
+  if (display_available()) {  // the paper's distribution figure, one chart per region
+    const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
+                                      {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
+    for (const Block& b : t.blocks) {
+      std::vector<std::string> labels;
+      std::vector<Eigen::VectorXd> columns;
+      for (int c : b.columns) {
+        labels.push_back(t.columns[static_cast<size_t>(c)]);
+        columns.push_back(t.values.col(c));
+      }
+      ChartOptions chart;
+      chart.title = b.name + ": standardised local eigenprojections";
+      chart.x_label = "value";
+      chart.y_label = "density";
+      const std::string name = "distribution_" + b.name + ".png";
+      render_line_chart_png(distribution_series(labels, columns, colours), out.path() / name, chart);
+      figures.push_back(name);
+    }
+  }
   nlohmann::json summary = study_provenance("eigenprojections", command_line);
+  summary["figures"] = figures;
   summary["model"] = fs::absolute(model_dir).lexically_normal().string();
   summary["source"] = source;
   summary["split"] = split;

@@ -6,7 +6,6 @@
 #include <vtkDoubleArray.h>
 #include <vtkLightKit.h>
 #include <vtkLookupTable.h>
-#include <vtkPNGWriter.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
@@ -18,14 +17,13 @@
 #include <vtkTextProperty.h>
 #include <vtkSmartPointer.h>
 #include <vtkUnsignedCharArray.h>
-#include <vtkWindowToImageFilter.h>
 
 #include <cmath>
-#include <unistd.h>
 
 #include "analysis/errors.h"
 #include "analysis/normals.h"
 #include "viz/display.h"
+#include "viz/window_png.h"
 
 namespace ledvae {
 
@@ -164,22 +162,7 @@ void render_mesh_png(const Mesh& input, const std::filesystem::path& png, const 
   window->SetSize(options.width, options.height);
   window->SetMultiSamples(0);
   window->Render();
-  auto grab = vtkSmartPointer<vtkWindowToImageFilter>::New();
-  grab->SetInput(window);
-  grab->ReadFrontBufferOff();
-  grab->Update();
-  const std::filesystem::path tmp =
-      png.parent_path() / ("." + png.filename().string() + ".tmp-" + std::to_string(::getpid()) + ".png");
-  auto writer = vtkSmartPointer<vtkPNGWriter>::New();
-  writer->SetFileName(tmp.c_str());
-  writer->SetInputConnection(grab->GetOutputPort());
-  writer->Write();
-  if (writer->GetErrorCode() != 0 || !std::filesystem::exists(tmp)) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw InputError(png.string() + ": could not write the PNG");
-  }
-  std::filesystem::rename(tmp, png);
+  write_window_png(window, png);
 }
 
 }  // namespace ledvae

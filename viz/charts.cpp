@@ -1,0 +1,149 @@
+#include "viz/charts.h"
+
+#include <vtkAxis.h>
+#include <vtkChartXY.h>
+#include <vtkContextScene.h>
+#include <vtkContextView.h>
+#include <vtkDoubleArray.h>
+#include <vtkPen.h>
+#include <vtkPlot.h>
+#include <vtkRenderWindow.h>
+#include <vtkRenderer.h>
+#include <vtkSmartPointer.h>
+#include <vtkStringArray.h>
+#include <vtkTable.h>
+#include <vtkTextProperty.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "analysis/errors.h"
+#include "viz/display.h"
+#include "viz/window_png.h"
+
+namespace ledvae {
+
+HistogramDensity histogram_density(const Eigen::VectorXd& values, int bins, double lo, double hi) {
+  if (bins < 1 || !(hi > lo)) throw std::invalid_argument("histogram_density: bins >= 1 and hi > lo");
+  HistogramDensity h;
+  h.counts.assign(static_cast<size_t>(bins), 0);
+  const double width = (hi - lo) / bins;
+  long n = 0;
+  for (Eigen::Index i = 0; i < values.size(); ++i) {
+    if (!std::isfinite(values[i])) continue;
+    const int b = std::clamp(static_cast<int>(std::floor((values[i] - lo) / width)), 0, bins - 1);
+    ++h.counts[static_cast<size_t>(b)];
+    ++n;
+  }
+  for (int b = 0; b < bins; ++b) {
+    h.centres.push_back(lo + (b + 0.5) * width);
+    h.density.push_back(n ? h.counts[static_cast<size_t>(b)] / (n * width) : 0.0);
+  }
+  return h;
+}
+
+std::vector<ChartSeries> distribution_series(const std::vector<std::string>& labels, const std::vector<Eigen::VectorXd>& columns,
+                                             const std::vector<Rgb>& colours, int bins, double range) {
+  std::vector<ChartSeries> out;
+  for (size_t c = 0; c < columns.size(); ++c) {
+    const HistogramDensity h = histogram_density(columns[c], bins, -range, range);
+    out.push_back({labels[c], h.centres, h.density, colours[c % colours.size()], false});
+  }
+  ChartSeries normal{"N(0,1)", {}, {}, {0, 0, 0}, true};
+  for (int k = 0; k <= 200; ++k) {
+    const double x = -range + 2 * range * k / 200.0;
+    normal.x.push_back(x);
+    normal.y.push_back(std::exp(-0.5 * x * x) / std::sqrt(2 * M_PI));
+  }
+  out.push_back(normal);
+  return out;
+}
+
+namespace {
+
+vtkSmartPointer<vtkTable> xy_table(const std::vector<double>& x, const std::vector<double>& y, const std::string& name) {
+  auto table = vtkSmartPointer<vtkTable>::New();
+  auto xs = vtkSmartPointer<vtkDoubleArray>::New(), ys = vtkSmartPointer<vtkDoubleArray>::New();
+  xs->SetName("x");
+  ys->SetName(name.c_str());
+  for (size_t i = 0; i < x.size(); ++i) {
+    xs->InsertNextValue(x[i]);
+    ys->InsertNextValue(y[i]);
+  }
+  table->AddColumn(xs);
+  table->AddColumn(ys);
+  return table;
+}
+
+struct ChartWindow {
+  DisplayConnection display;
+  vtkSmartPointer<vtkContextView> view = vtkSmartPointer<vtkContextView>::New();
+  vtkSmartPointer<vtkChartXY> chart = vtkSmartPointer<vtkChartXY>::New();
+  std::vector<vtkSmartPointer<vtkTable>> tables;  // alive until rendered
+
+  explicit ChartWindow(const ChartOptions& o) {
+    if (o.width < 64 || o.height < 64 || o.width > 8192 || o.height > 8192) throw UsageError("chart size must be 64..8192 pixels");
+    view->GetRenderWindow()->SetDisplayId(display.handle());
+    view->GetRenderWindow()->SetOffScreenRendering(1);
+    view->GetRenderWindow()->SetSize(o.width, o.height);
+    view->GetRenderWindow()->SetMultiSamples(0);
+    view->GetRenderer()->SetBackground(1, 1, 1);
+    view->GetScene()->AddItem(chart);
+    chart->SetTitle(o.title);
+    chart->GetAxis(vtkAxis::BOTTOM)->SetTitle(o.x_label);
+    chart->GetAxis(vtkAxis::LEFT)->SetTitle(o.y_label);
+  }
+  vtkPlot* add(vtkIdType type, const std::vector<double>& x, const std::vector<double>& y, const std::string& name, const Rgb& c) {
+    tables.push_back(xy_table(x, y, name));
+    vtkPlot* plot = chart->AddPlot(type);
+    plot->SetInputData(tables.back(), 0, 1);
+    plot->SetColor(c[0], c[1], c[2], 255);
+    plot->SetLabel(name);
+    return plot;
+  }
+  void write(const std::filesystem::path& png) {
+    view->GetRenderWindow()->Render();
+    write_window_png(view->GetRenderWindow(), png);
+  }
+};
+
+}  // namespace
+
+void render_line_chart_png(const std::vector<ChartSeries>& series, const std::filesystem::path& png, const ChartOptions& options) {
+  ChartWindow w(options);
+  for (const ChartSeries& s : series) {
+    vtkPlot* line = w.add(vtkChart::LINE, s.x, s.y, s.label, s.colour);
+    line->SetWidth(2.0);
+    if (s.dashed) line->GetPen()->SetLineType(vtkPen::DASH_LINE);
+  }
+  w.chart->SetShowLegend(true);
+  w.write(png);
+}
+
+void render_bar_chart_png(const std::vector<std::string>& labels, const std::vector<double>& values, double threshold,
+                          const std::filesystem::path& png, const ChartOptions& options) {
+  ChartWindow w(options);
+  std::vector<double> x(values.size());
+  for (size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(i);
+  w.add(vtkChart::BAR, x, values, options.y_label, {70, 110, 180});
+  if (threshold > 0) {
+    vtkPlot* line = w.add(vtkChart::LINE, {-0.5, values.size() - 0.5}, {threshold, threshold}, "threshold", {200, 30, 30});
+    line->GetPen()->SetLineType(vtkPen::DASH_LINE);
+    line->SetWidth(2.0);
+  }
+  auto positions = vtkSmartPointer<vtkDoubleArray>::New();
+  auto names = vtkSmartPointer<vtkStringArray>::New();
+  for (size_t i = 0; i < labels.size(); ++i) {
+    positions->InsertNextValue(static_cast<double>(i));
+    names->InsertNextValue(labels[i]);
+  }
+  vtkAxis* bottom = w.chart->GetAxis(vtkAxis::BOTTOM);
+  bottom->SetCustomTickPositions(positions, names);
+  bottom->GetLabelProperties()->SetOrientation(90);
+  bottom->GetLabelProperties()->SetJustificationToRight();
+  bottom->SetRange(-0.5, values.size() - 0.5);
+  bottom->SetBehavior(vtkAxis::FIXED);
+  w.write(png);
+}
+
+}  // namespace ledvae
