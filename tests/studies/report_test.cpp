@@ -99,19 +99,31 @@ TEST(Report, SelfContainedHtmlWithDecodableImages) {
   EXPECT_NE(html.find("Headline numbers"), std::string::npos);
   EXPECT_NE(html.find("nose"), std::string::npos);
   EXPECT_NE(html.find("Provenance"), std::string::npos);
+  // Every embedded image is the exact bytes of a PNG of the folder (compare adds its own chart when a
+  // display is available); figure.png decodes to its size.
+  size_t images = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "cmp")) images += entry.path().extension() == ".png";
   const std::string marker = "src=\"data:image/png;base64,";
-  ASSERT_EQ(count(html, marker), 1u);
-  const size_t begin = html.find(marker) + marker.size(), end = html.find('"', begin);
-  const std::string png = base64_decode(html.substr(begin, end - begin));
-  EXPECT_EQ(png, read_file_bytes(dir / "cmp" / "figure.png"));
-  testing::write_text(dir / "decoded.png", png);
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName((dir / "decoded.png").c_str());
-  reader->Update();
-  int dims[3];
-  reader->GetOutput()->GetDimensions(dims);
-  EXPECT_EQ(dims[0], 37);
-  EXPECT_EQ(dims[1], 23);
+  ASSERT_EQ(count(html, marker), images);
+  bool found_figure = false;
+  for (size_t at = html.find("<img alt=\""); at != std::string::npos; at = html.find("<img alt=\"", at + 1)) {
+    const size_t name_begin = at + 10, name_end = html.find('"', name_begin);
+    const std::string name = html.substr(name_begin, name_end - name_begin);
+    const size_t begin = html.find(marker, at) + marker.size(), end = html.find('"', begin);
+    const std::string png = base64_decode(html.substr(begin, end - begin));
+    EXPECT_EQ(png, read_file_bytes(dir / "cmp" / name)) << name;
+    if (name != "figure.png") continue;
+    found_figure = true;
+    testing::write_text(dir / "decoded.png", png);
+    auto reader = vtkSmartPointer<vtkPNGReader>::New();
+    reader->SetFileName((dir / "decoded.png").c_str());
+    reader->Update();
+    int dims[3];
+    reader->GetOutput()->GetDimensions(dims);
+    EXPECT_EQ(dims[0], 37);
+    EXPECT_EQ(dims[1], 23);
+  }
+  EXPECT_TRUE(found_figure);
   EXPECT_EQ(run_ledvae("report --results " + dir.path().string() + " --out " + (dir / "bad.html").string()).exit_code, 3);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.html"));
 }
