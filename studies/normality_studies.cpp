@@ -1,5 +1,9 @@
 // `study eigenprojections` and `study normality`.
+#include <algorithm>
+#include <cstdio>
 #include <iostream>
+#include <numeric>
+#include <utility>
 
 #include "analysis/coordinate_cache.h"
 #include "analysis/csv.h"
@@ -157,6 +161,26 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
       render_line_chart_png(distribution_series(labels, columns, colours), out.path() / name, chart);
       figures.push_back(name);
     }
+    // QQ plots of the four components that reject normality most (smallest Shapiro-Wilk p).
+    std::vector<size_t> order(report.columns.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return std::make_pair(report.columns[a].shapiro.p_value, a) < std::make_pair(report.columns[b].shapiro.p_value, b);
+    });
+    std::vector<std::string> labels;
+    std::vector<Eigen::VectorXd> columns;
+    for (size_t k = 0; k < order.size() && k < 4; ++k) {
+      char q[32];
+      std::snprintf(q, sizeof q, " (SW q %.3g)", report.columns[order[k]].q_shapiro);
+      labels.push_back(t.columns[order[k]] + q);
+      columns.push_back(t.values.col(static_cast<Eigen::Index>(order[k])));
+    }
+    ChartOptions chart;
+    chart.title = "normal QQ plots of the most non-normal components";
+    chart.x_label = "N(0,1) quantile";
+    chart.y_label = "standardised value";
+    render_line_chart_png(qq_series(labels, columns, colours), out.path() / "qq_worst.png", chart);
+    figures.push_back("qq_worst.png");
   }
   nlohmann::json summary = study_provenance("eigenprojections", command_line);
   summary["figures"] = figures;

@@ -14,6 +14,8 @@
 #include "studies/options.h"
 #include "studies/studies.h"
 #include "studies/study_data.h"
+#include "viz/charts.h"
+#include "viz/display.h"
 
 namespace ledvae {
 
@@ -85,6 +87,25 @@ int traversal_study(const std::vector<std::string>& args, const std::string& com
   std::vector<std::string> header = {"latent"};
   header.insert(header.end(), regions.begin(), regions.end());
   write_csv_table(out.path() / "matrix.csv", header, matrix_rows);
+  if (display_available()) {  // the paper's traversal plot: per region, mean distance against the latent index
+    const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189}, {140, 86, 75},
+                                      {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}, {0, 0, 0}, {120, 60, 160}};
+    std::vector<ChartSeries> series;
+    for (size_t r = 0; r < regions.size(); ++r) {
+      ChartSeries s{regions[r], {}, {}, colours[r % colours.size()], r >= colours.size(), false};
+      for (int i = 0; i < latents; ++i) {
+        s.x.push_back(i + 1);
+        s.y.push_back(matrix(i, static_cast<Eigen::Index>(r)));
+      }
+      series.push_back(s);
+    }
+    ChartOptions chart;
+    chart.title = "mean distance between G(+r e_i) and G(-r e_i) per region";
+    chart.x_label = "latent i (kappa per region, in region order)";
+    chart.y_label = "mean distance";
+    chart.width = 900;
+    render_line_chart_png(series, out.path() / "traversal_distances.png", chart);
+  }
   write_npy(out.path() / "distances.npy", distances.data(), {static_cast<std::int64_t>(latents), static_cast<std::int64_t>(n)});
   nlohmann::json summary = study_provenance("traversals", command_line);
   summary["model"] = fs::absolute(model_dir).lexically_normal().string();

@@ -15,6 +15,7 @@
 #include <vtkTextProperty.h>
 
 #include <algorithm>
+#include <boost/math/distributions/normal.hpp>
 #include <cmath>
 
 #include "analysis/errors.h"
@@ -56,6 +57,27 @@ std::vector<ChartSeries> distribution_series(const std::vector<std::string>& lab
     normal.y.push_back(std::exp(-0.5 * x * x) / std::sqrt(2 * M_PI));
   }
   out.push_back(normal);
+  return out;
+}
+
+std::vector<ChartSeries> qq_series(const std::vector<std::string>& labels, const std::vector<Eigen::VectorXd>& columns,
+                                   const std::vector<Rgb>& colours) {
+  std::vector<ChartSeries> out;
+  double extreme = 3;
+  for (size_t c = 0; c < columns.size(); ++c) {
+    std::vector<double> v;
+    for (Eigen::Index i = 0; i < columns[c].size(); ++i)
+      if (std::isfinite(columns[c][i])) v.push_back(columns[c][i]);
+    std::sort(v.begin(), v.end());
+    ChartSeries s{labels[c], {}, v, colours[c % colours.size()], false, true};
+    const double n = static_cast<double>(v.size());
+    for (size_t i = 0; i < v.size(); ++i) {
+      s.x.push_back(boost::math::quantile(boost::math::normal(), (static_cast<double>(i) + 0.5) / n));
+      extreme = std::max({extreme, std::fabs(s.x.back()), std::fabs(v[i])});
+    }
+    out.push_back(s);
+  }
+  out.push_back({"y = x", {-extreme, extreme}, {-extreme, extreme}, {0, 0, 0}, true, false});
   return out;
 }
 
@@ -112,8 +134,8 @@ struct ChartWindow {
 void render_line_chart_png(const std::vector<ChartSeries>& series, const std::filesystem::path& png, const ChartOptions& options) {
   ChartWindow w(options);
   for (const ChartSeries& s : series) {
-    vtkPlot* line = w.add(vtkChart::LINE, s.x, s.y, s.label, s.colour);
-    line->SetWidth(2.0);
+    vtkPlot* line = w.add(s.points ? vtkChart::POINTS : vtkChart::LINE, s.x, s.y, s.label, s.colour);
+    line->SetWidth(s.points ? 1.0 : 2.0);
     if (s.dashed) line->GetPen()->SetLineType(vtkPen::DASH_LINE);
   }
   w.chart->SetShowLegend(true);

@@ -23,6 +23,7 @@ struct ChartSeries {
   std::vector<double> x, y;
   Rgb colour{0, 0, 0};
   bool dashed = false;
+  bool points = false;  // markers instead of a line
 };
 
 struct ChartOptions {
@@ -33,6 +34,10 @@ struct ChartOptions {
 // One series per column (its histogram density over [-range, range]) and last the N(0,1) density, dashed.
 std::vector<ChartSeries> distribution_series(const std::vector<std::string>& labels, const std::vector<Eigen::VectorXd>& columns,
                                              const std::vector<Rgb>& colours, int bins = 24, double range = 4.0);
+
+// Normal QQ plot: per column, sorted values against Phi^-1((i - 0.5) / n), as markers; last the dashed y = x.
+std::vector<ChartSeries> qq_series(const std::vector<std::string>& labels, const std::vector<Eigen::VectorXd>& columns,
+                                   const std::vector<Rgb>& colours);
 
 void render_line_chart_png(const std::vector<ChartSeries>& series, const std::filesystem::path& png, const ChartOptions& options);
 // Bars (one per label) and a dashed horizontal line at `threshold` (not drawn when <= 0).

@@ -43,6 +43,19 @@ TEST(Charts, DistributionSeriesEndWithTheDashedStandardNormal) {
   EXPECT_NEAR(series[0].y[12], 0.399, 0.05);
 }
 
+TEST(Charts, QqSeriesPairsSortedValuesWithNormalQuantiles) {
+  Eigen::VectorXd v(4);
+  v << 3, -1, 0.5, 2;
+  const auto series = qq_series({"a"}, {v}, {{0, 0, 0}});
+  ASSERT_EQ(series.size(), 2u);
+  EXPECT_TRUE(series[0].points);
+  EXPECT_EQ(series[0].y, (std::vector<double>{-1, 0.5, 2, 3}));
+  EXPECT_NEAR(series[0].x[0], -1.1503493803760083, 1e-12);  // Phi^-1(0.125)
+  EXPECT_NEAR(series[0].x[3], 1.1503493803760083, 1e-12);
+  EXPECT_TRUE(series[1].dashed);
+  EXPECT_EQ(series[1].x, series[1].y);
+}
+
 int decoded_non_white(const std::filesystem::path& png, int width, int height) {
   auto reader = vtkSmartPointer<vtkPNGReader>::New();
   reader->SetFileName(png.c_str());
