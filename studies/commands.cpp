@@ -321,13 +321,17 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
                  "patient", "--out", (results / "profile").string(), "--force", "--threads", thread_text},
                 command_line);
   if (display_available()) {
-    std::cout << "      rendering the effect and displacement maps\n";
+    std::cout << "      rendering the effect, displacement and percentile maps\n";
     render({"--mesh", (results / "compare" / "effect_case.ply").string(), "--field",
             (results / "compare" / "effect_case.csv").string() + ":displacement", "--title", "case - control (units)", "--out",
             (results / "compare" / "effect_case.png").string(), "--width", "640", "--height", "560"});
     render({"--mesh", (results / "profile" / "displacement.ply").string(), "--field",
             (results / "profile" / "displacement.csv").string() + ":scan_vs_reference_mean", "--title", "patient - controls (units)",
             "--out", (results / "profile" / "displacement.png").string(), "--width", "640", "--height", "560"});
+    render({"--mesh", (results / "profile" / "displacement.ply").string(), "--field",
+            (results / "profile" / "displacement.csv").string() + ":region_chi2_percentile", "--colour-map", "sequential", "--max",
+            "100", "--title", "region percentile", "--out", (results / "profile" / "percentile.png").string(), "--width", "640",
+            "--height", "560"});
   } else {
     std::cout << "      no X display: figures skipped (run the demo under xvfb-run -a for them)\n";
   }

@@ -125,7 +125,7 @@ void render_mesh_png(const Mesh& input, const std::filesystem::path& png, const 
     bar->SetPosition(0.86, 0.1);
     bar->SetWidth(0.12);
     bar->SetHeight(0.8);
-    bar->SetLabelFormat("%-#6.3g");
+    bar->SetLabelFormat("%.3g");
     for (vtkTextProperty* text : {bar->GetTitleTextProperty(), bar->GetLabelTextProperty()}) {
       text->SetColor(0.1, 0.1, 0.1);
       text->ShadowOff();
