@@ -51,7 +51,7 @@ int associate_study(const std::vector<std::string>& args, const std::string& com
                      o, args, vm))
     return 0;
   const auto start = std::chrono::steady_clock::now();
-  const int threads = vm["threads"].as<int>() > 0 ? vm["threads"].as<int>() : hardware_threads();
+  const int threads = threads_option(vm);
   const std::vector<std::string> covariates = split_list(vm["covariates"].as<std::string>());
   if (!covariates.empty() && !vm.count("subjects")) throw UsageError("--covariates needs --subjects");
   const int chunk = vm["chunk"].as<int>();

@@ -30,11 +30,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int threads_option(const po::variables_map& vm) {
-  const int t = vm["threads"].as<int>();
-  if (t < 0) throw UsageError("--threads must be 0 (all cores) or positive");
-  return t > 0 ? t : hardware_threads();
-}
 
 void add_template_options(po::options_description& o) {
   o.add_options()

@@ -32,8 +32,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-bool missing_label(const std::string& s) { return s.empty() || s == "NA" || s == "NaN"; }
-
 Eigen::MatrixXd block_values(const NumericTable& t, const Block& b, const std::vector<size_t>& rows) {
   Eigen::MatrixXd Y(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(b.columns.size()));
   for (size_t i = 0; i < rows.size(); ++i)
@@ -78,7 +76,7 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
   const Adjustment adjustment = parse_adjustment(vm["adjust"].as<std::string>());
   const long permutations = vm["permutations"].as<long>();
   if (permutations < 0) throw UsageError("--permutations must be 0 or more");
-  const int threads = vm["threads"].as<int>() > 0 ? vm["threads"].as<int>() : hardware_threads();
+  const int threads = threads_option(vm);
   const std::vector<std::string> covariates = split_list(vm["covariates"].as<std::string>());
   const bool shrinkage = vm["shrinkage"].as<bool>();
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
@@ -94,7 +92,7 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
   std::map<std::string, int> count;
   for (size_t r : rows) {
     const std::string& label = subjects.rows[r][static_cast<size_t>(group_col)];
-    if (missing_label(label))
+    if (is_missing_cell(label))
       throw InputError(subjects.file + ": line " + std::to_string(subjects.line_numbers[r]) + ": subject '" +
                        subjects.rows[r][static_cast<size_t>(subjects.column("subject"))] + "' has no " + group_name + " label");
     labels.push_back(label);

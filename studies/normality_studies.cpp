@@ -36,12 +36,6 @@ void add_common_options(po::options_description& o, const char* default_out) {
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
 }
 
-int threads_of(const po::variables_map& vm) {
-  const int t = vm["threads"].as<int>();
-  if (t < 0) throw UsageError("--threads must be 0 (all cores) or positive");
-  return t > 0 ? t : hardware_threads();
-}
-
 void print_headline(const nlohmann::json& s, const fs::path& out) {
   const auto& c = s["columns_rejecting"];
   std::cout << s["columns"].get<long>() << " columns x " << s["rows"].get<long>() << " rows; rejecting normality at q < "
@@ -73,7 +67,7 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
   if (vm.count("data") && vm.count("subjects")) throw UsageError("give --data or --subjects, not both");
   const fs::path model_dir = vm["model"].as<std::string>();
   const Adjustment adjustment = parse_adjustment(vm["adjust"].as<std::string>());
-  const int threads = threads_of(vm);
+  const int threads = threads_option(vm);
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
   const PreparedModel model = read_prepared_model(model_dir);
   const int n_vertices = static_cast<int>(model.mean.rows());
@@ -207,7 +201,7 @@ int normality_study(const std::vector<std::string>& args, const std::string& com
                      o, args, vm))
     return 0;
   const Adjustment adjustment = parse_adjustment(vm["adjust"].as<std::string>());
-  const int threads = threads_of(vm);
+  const int threads = threads_option(vm);
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
   const NumericTable t = read_numeric_table(vm["table"].as<std::string>(), split_list(vm["columns"].as<std::string>()), false);
   const NormalityReport report = normality_report(t, adjustment, threads);

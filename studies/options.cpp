@@ -3,8 +3,15 @@
 #include <iostream>
 
 #include "analysis/errors.h"
+#include "analysis/parallel.h"
 
 namespace ledvae {
+
+int threads_option(const po::variables_map& vm) {
+  const int t = vm["threads"].as<int>();
+  if (t < 0) throw UsageError("--threads must be 0 (all cores) or positive");
+  return t > 0 ? t : hardware_threads();
+}
 
 bool parse_options(const std::string& command, const std::string& usage, const std::string& description,
                    po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm,

@@ -15,4 +15,7 @@ bool parse_options(const std::string& command, const std::string& usage, const s
                    po::options_description& options, const std::vector<std::string>& args, po::variables_map& vm,
                    const po::positional_options_description* positional = nullptr);
 
+// The --threads option: 0 means every core; negative is a UsageError.
+int threads_option(const po::variables_map& vm);
+
 }  // namespace ledvae

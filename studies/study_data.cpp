@@ -27,8 +27,6 @@ bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-bool is_missing(const std::string& cell) { return cell.empty() || cell == "NA" || cell == "NaN" || cell == "nan"; }
-
 std::string list_some(const std::vector<std::string>& names) {
   std::string text;
   for (size_t i = 0; i < names.size() && i < 10; ++i) text += (i ? ", " : "") + names[i];
@@ -133,7 +131,7 @@ CovariateDesign covariate_design(const CsvTable& subjects, const std::vector<siz
     bool numeric = true;
     for (size_t r : rows) {
       const std::string& cell = subjects.rows[r][static_cast<size_t>(c)];
-      if (is_missing(cell))
+      if (is_missing_cell(cell))
         throw InputError(subjects.file + ": line " + std::to_string(subjects.line_numbers[r]) + ", column '" + name +
                          "': missing value (every analysed subject needs one)");
       numeric = numeric && is_number(cell);
@@ -166,6 +164,8 @@ void require_no_constant_columns(const NumericTable& table) {
       throw InputError(table.file + ", column '" + table.columns[static_cast<size_t>(c)] + "': constant (" +
                        format_number(table.values(0, c)) + " in every row), so it carries no information to test");
 }
+
+bool is_missing_cell(const std::string& cell) { return cell.empty() || cell == "NA" || cell == "NaN" || cell == "nan"; }
 
 std::vector<std::string> split_list(const std::string& text) {
   std::vector<std::string> out;

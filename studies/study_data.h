@@ -54,6 +54,7 @@ CovariateDesign covariate_design(const CsvTable& subjects, const std::vector<siz
 void require_no_constant_columns(const NumericTable& table);
 
 std::vector<std::string> split_list(const std::string& comma_separated);
+bool is_missing_cell(const std::string& cell);  // empty, NA, NaN or nan
 std::string format_number(double value);  // %.10g; NaN -> NA
 void write_csv_table(const std::filesystem::path& path, const std::vector<std::string>& header,
                      const std::vector<std::vector<std::string>>& rows);
