@@ -4,18 +4,17 @@
 // every other region's factors.
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <iostream>
 
 #include "analysis/stats/canonical_correlation.h"
 #include "analysis/coordinate_cache.h"
-#include "analysis/csv.h"
 #include "analysis/errors.h"
 #include "analysis/files.h"
 #include "analysis/model_directory.h"
 #include "encoder/trained_model.h"
 #include "studies/model_commands.h"
 #include "studies/options.h"
+#include "studies/true_factors.h"
 
 namespace ledvae {
 
@@ -36,17 +35,12 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
     return 0;
   const fs::path dir = vm["model"].as<std::string>();
   const auto model = TrainedModel::load(dir, vm["device"].as<std::string>());
-  const CsvTable split = read_csv(dir / "split.csv");
-  const int subject_col = split.column("subject"), split_col = split.column("split");
   const std::string part = vm["split"].as<std::string>();
+  const SplitSubjects split = model_split(dir, part);
   const CoordinateCache cache(dir / "coordinates.npy");
   std::vector<Vertices> meshes;
-  std::vector<std::string> subjects;
-  for (size_t r = 0; r < split.rows.size(); ++r)
-    if (split.rows[r][split_col] == part) {
-      meshes.push_back(cache.subject(static_cast<long long>(r)));
-      subjects.push_back(split.rows[r][subject_col]);
-    }
+  for (long long row : split.cache_rows) meshes.push_back(cache.subject(row));
+  const std::vector<std::string>& subjects = split.names;
   if (meshes.size() < 2) throw InputError(dir.string() + ": the " + part + " split has fewer than 2 meshes");
   const Eigen::MatrixXd mu = model->encode(meshes);
   const std::vector<Vertices> decoded = model->generate(mu);
@@ -62,24 +56,14 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
   std::printf("%s split, %zu meshes: mean reconstruction error %.5g (template units), mean distance to the mean "
               "shape %.5g, ratio %.3f\n", part.c_str(), meshes.size(), error, spread, error / spread);
   if (!vm["factors"].as<std::string>().empty()) {
-    const CsvTable f = read_csv(vm["factors"].as<std::string>());
-    const int fs_col = f.column("subject");
-    std::map<std::string, size_t> row_of;
-    for (size_t r = 0; r < f.rows.size(); ++r) row_of[f.rows[r][fs_col]] = r;
+    const TrueFactors truth_table = read_true_factors(vm["factors"].as<std::string>(), subjects);
+    const Eigen::MatrixXd& truth = truth_table.values;
     const auto& regions = model->region_names();
     const int kappa = model->kappa();
     std::vector<std::vector<int>> factor_cols(regions.size());
     for (size_t r = 0; r < regions.size(); ++r)
-      for (size_t c = 0; c < f.header.size(); ++c)
-        if (f.header[c].rfind(regions[r] + "_", 0) == 0) factor_cols[r].push_back(static_cast<int>(c));
-    Eigen::MatrixXd truth(static_cast<Eigen::Index>(subjects.size()), static_cast<Eigen::Index>(f.header.size()));
-    truth.setZero();
-    for (size_t s = 0; s < subjects.size(); ++s) {
-      const auto it = row_of.find(subjects[s]);
-      if (it == row_of.end()) throw InputError(vm["factors"].as<std::string>() + ": no row for subject '" + subjects[s] + "'");
-      for (size_t c = 0; c < f.header.size(); ++c)
-        if (static_cast<int>(c) != fs_col) truth(static_cast<Eigen::Index>(s), static_cast<Eigen::Index>(c)) = f.number(it->second, static_cast<int>(c));
-    }
+      for (size_t c = 0; c < truth_table.names.size(); ++c)
+        if (truth_table.names[c].rfind(regions[r] + "_", 0) == 0) factor_cols[r].push_back(static_cast<int>(c));
     std::printf("%-12s %10s %14s %14s\n", "region", "CCA(own)", "mean|r| own", "mean|r| other");
     nlohmann::json table = nlohmann::json::array();
     double sum_cca = 0, sum_own = 0, sum_other = 0;

@@ -1,5 +1,5 @@
 find_package(X11 REQUIRED)
-add_library(led_viz charts.cpp colour_maps.cpp display.cpp render.cpp window_png.cpp)
+add_library(led_viz charts.cpp colour_maps.cpp display.cpp mesh_scene.cpp render.cpp window_png.cpp)
 target_link_libraries(led_viz PUBLIC led_analysis
   PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOImage VTK::RenderingCore VTK::RenderingOpenGL2
           VTK::RenderingAnnotation VTK::RenderingFreeType VTK::InteractionStyle VTK::ChartsCore VTK::ViewsContext2D

@@ -1,28 +1,18 @@
 #include "viz/render.h"
 
-#include <vtkActor.h>
-#include <vtkCamera.h>
-#include <vtkCellArray.h>
-#include <vtkDoubleArray.h>
-#include <vtkLightKit.h>
-#include <vtkLookupTable.h>
-#include <vtkPointData.h>
-#include <vtkPoints.h>
-#include <vtkPolyData.h>
-#include <vtkPolyDataMapper.h>
-#include <vtkProperty.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
-#include <vtkScalarBarActor.h>
-#include <vtkTextProperty.h>
 #include <vtkSmartPointer.h>
-#include <vtkUnsignedCharArray.h>
+#include <vtkTextActor.h>
+#include <vtkTextProperty.h>
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "analysis/errors.h"
-#include "analysis/normals.h"
 #include "viz/display.h"
+#include "viz/mesh_scene.h"
 #include "viz/window_png.h"
 
 namespace ledvae {
@@ -55,112 +45,100 @@ Colours field_colours(const ScalarField& field, double* lo_out, double* hi_out) 
   return c;
 }
 
-void render_mesh_png(const Mesh& input, const std::filesystem::path& png, const RenderOptions& options) {
-  const DisplayConnection display;  // outlives the window below
-  Mesh coloured;
-  double field_lo = 0, field_hi = 1;
-  if (options.field) {
-    if (options.field->values.size() != input.V.rows())
-      throw InputError("render: the scalar field has " + std::to_string(options.field->values.size()) + " values for " +
-                       std::to_string(input.V.rows()) + " vertices");
-    coloured = input;
-    coloured.C = field_colours(*options.field, &field_lo, &field_hi);
-  }
-  const Mesh& mesh = options.field ? coloured : input;
-  auto points = vtkSmartPointer<vtkPoints>::New();
-  points->SetDataTypeToDouble();
-  points->SetNumberOfPoints(mesh.V.rows());
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) points->SetPoint(i, mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
-  auto polys = vtkSmartPointer<vtkCellArray>::New();
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    const vtkIdType ids[3] = {mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
-    polys->InsertNextCell(3, ids);
-  }
-  auto poly = vtkSmartPointer<vtkPolyData>::New();
-  poly->SetPoints(points);
-  poly->SetPolys(polys);
-  const Vertices normals = vertex_normals(mesh.V, mesh.F);
-  auto normal_array = vtkSmartPointer<vtkDoubleArray>::New();
-  normal_array->SetNumberOfComponents(3);
-  normal_array->SetNumberOfTuples(mesh.V.rows());
-  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) normal_array->SetTuple3(i, normals(i, 0), normals(i, 1), normals(i, 2));
-  poly->GetPointData()->SetNormals(normal_array);
-  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
-  mapper->SetInputData(poly);
-  if (mesh.has_colours()) {
-    auto colours = vtkSmartPointer<vtkUnsignedCharArray>::New();
-    colours->SetNumberOfComponents(3);
-    colours->SetNumberOfTuples(mesh.V.rows());
-    for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) colours->SetTuple3(i, mesh.C(i, 0), mesh.C(i, 1), mesh.C(i, 2));
-    poly->GetPointData()->SetScalars(colours);
-    mapper->SetColorModeToDirectScalars();
-    mapper->ScalarVisibilityOn();
-  } else {
-    mapper->ScalarVisibilityOff();
-  }
-  auto actor = vtkSmartPointer<vtkActor>::New();
-  actor->SetMapper(mapper);
-  actor->GetProperty()->SetInterpolationToPhong();
-  actor->GetProperty()->SetSpecular(0.15);
-  if (!options.lighting) {
-    actor->GetProperty()->SetAmbient(1.0);
-    actor->GetProperty()->SetDiffuse(0.0);
-    actor->GetProperty()->SetSpecular(0.0);
-  }
-  auto renderer = vtkSmartPointer<vtkRenderer>::New();
-  renderer->AddActor(actor);
-  if (options.field) {
-    auto table = vtkSmartPointer<vtkLookupTable>::New();
-    table->SetNumberOfTableValues(256);
-    table->SetRange(field_lo, field_hi);
-    for (int k = 0; k < 256; ++k) {
-      const Rgb rgb = map_colour(options.field->map, k / 255.0);
-      table->SetTableValue(k, rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0, 1.0);
-    }
-    table->Build();
-    auto bar = vtkSmartPointer<vtkScalarBarActor>::New();
-    bar->SetLookupTable(table);
-    bar->SetTitle(options.field->title.c_str());
-    bar->SetNumberOfLabels(5);
-    bar->SetPosition(0.86, 0.1);
-    bar->SetWidth(0.12);
-    bar->SetHeight(0.8);
-    bar->SetLabelFormat("%.3g");
-    for (vtkTextProperty* text : {bar->GetTitleTextProperty(), bar->GetLabelTextProperty()}) {
-      text->SetColor(0.1, 0.1, 0.1);
-      text->ShadowOff();
-      text->ItalicOff();
-    }
-    renderer->AddActor2D(bar);
-  }
-  renderer->SetBackground(1, 1, 1);
-  renderer->AutomaticLightCreationOff();
-  auto lights = vtkSmartPointer<vtkLightKit>::New();
-  lights->AddLightsToRenderer(renderer);
-  const Eigen::RowVector3d lo = mesh.V.colwise().minCoeff(), hi = mesh.V.colwise().maxCoeff();
-  const Eigen::RowVector3d centre = (lo + hi) / 2;
-  const double radius = (hi - lo).norm() / 2;
-  Eigen::RowVector3d direction(0, 0, 1);
-  switch (options.camera) {
-    case CameraPreset::Front: break;
-    case CameraPreset::Left: direction << 1, 0, 0; break;
-    case CameraPreset::Right: direction << -1, 0, 0; break;
-    case CameraPreset::ThreeQuarter: direction << std::sin(0.6), 0.15, std::cos(0.6); break;
-  }
-  direction.normalize();
-  vtkCamera* camera = renderer->GetActiveCamera();
-  camera->SetFocalPoint(centre[0], centre[1], centre[2]);
-  const Eigen::RowVector3d eye = centre + direction * radius * 3.6;
-  camera->SetPosition(eye[0], eye[1], eye[2]);
-  camera->SetViewUp(0, 1, 0);
-  camera->SetViewAngle(30);
-  renderer->ResetCameraClippingRange();
+namespace {
+
+vtkSmartPointer<vtkRenderWindow> offscreen_window(const DisplayConnection& display, int width, int height) {
   auto window = vtkSmartPointer<vtkRenderWindow>::New();
   window->SetDisplayId(display.handle());
   window->SetOffScreenRendering(1);
-  window->AddRenderer(renderer);
-  window->SetSize(options.width, options.height);
+  window->SetSize(width, height);
   window->SetMultiSamples(0);
+  return window;
+}
+
+vtkSmartPointer<vtkTextActor> label(const std::string& text, int font_size, double x, double y, bool bold) {
+  auto actor = vtkSmartPointer<vtkTextActor>::New();
+  actor->SetInput(text.c_str());
+  vtkTextProperty* p = actor->GetTextProperty();
+  p->SetFontSize(font_size);
+  p->SetColor(0.1, 0.1, 0.1);
+  p->SetBold(bold);
+  p->ShadowOff();
+  p->SetJustificationToCentered();
+  p->SetVerticalJustificationToCentered();
+  actor->SetDisplayPosition(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
+  return actor;
+}
+
+}  // namespace
+
+void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
+  const DisplayConnection display;  // outlives the window below
+  MeshScene scene(mesh, options.lighting);
+  if (options.field) scene.set_field(*options.field);
+  scene.set_text_size(std::max(12, options.height / 40));
+  scene.place_camera(options.camera);
+  auto window = offscreen_window(display, options.width, options.height);
+  window->AddRenderer(scene.renderer());
+  window->Render();
+  write_window_png(window, png);
+}
+
+GridLayout grid_layout(const GridOptions& options, int rows, int columns) {
+  GridLayout g;
+  g.label_width = options.row_labels.empty() ? 0 : 150;
+  g.header_height = options.column_labels.empty() ? 0 : 34;
+  g.title_height = options.title.empty() ? 0 : 40;
+  g.width = g.label_width + columns * options.cell_width;
+  g.height = g.title_height + g.header_height + rows * options.cell_height;
+  return g;
+}
+
+void render_grid_png(const Mesh& framing, const std::vector<std::vector<GridCell>>& cells, const std::filesystem::path& png,
+                     const GridOptions& options) {
+  const int rows = static_cast<int>(cells.size());
+  int columns = 0;
+  for (const auto& row : cells) columns = std::max(columns, static_cast<int>(row.size()));
+  if (rows == 0 || columns == 0) throw InputError(png.string() + ": a grid of renders needs at least one cell");
+  if (!options.row_labels.empty() && static_cast<int>(options.row_labels.size()) != rows)
+    throw InputError(png.string() + ": " + std::to_string(options.row_labels.size()) + " row labels for " + std::to_string(rows) + " rows");
+  if (!options.column_labels.empty() && static_cast<int>(options.column_labels.size()) != columns)
+    throw InputError(png.string() + ": " + std::to_string(options.column_labels.size()) + " column labels for " +
+                     std::to_string(columns) + " columns");
+  const GridLayout g = grid_layout(options, rows, columns);
+  const DisplayConnection display;
+  auto window = offscreen_window(display, g.width, g.height);
+  auto background = vtkSmartPointer<vtkRenderer>::New();  // full window, under the cells: the labels
+  background->SetBackground(1, 1, 1);
+  window->AddRenderer(background);
+  if (!options.title.empty()) background->AddActor2D(label(options.title, 20, g.width / 2.0, g.height - g.title_height / 2.0, true));
+  for (int c = 0; c < static_cast<int>(options.column_labels.size()); ++c)
+    background->AddActor2D(label(options.column_labels[static_cast<size_t>(c)], 16, g.label_width + (c + 0.5) * options.cell_width,
+                                 g.height - g.title_height - g.header_height / 2.0, false));
+  for (int r = 0; r < static_cast<int>(options.row_labels.size()); ++r)
+    background->AddActor2D(label(options.row_labels[static_cast<size_t>(r)], 15, g.label_width / 2.0,
+                                 (rows - r - 0.5) * options.cell_height, false));
+  std::vector<std::unique_ptr<MeshScene>> scenes;  // alive until the window has rendered
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < static_cast<int>(cells[static_cast<size_t>(r)].size()); ++c) {
+      const GridCell& cell = cells[static_cast<size_t>(r)][static_cast<size_t>(c)];
+      auto scene = std::make_unique<MeshScene>(framing, options.lighting);
+      scene->set_text_size(std::max(10, options.cell_height / 20));
+      scene->compact_scalar_bar();
+      scene->place_camera(options.camera);
+      scene->set_positions(cell.V);
+      if (cell.field) {
+        scene->set_field(*cell.field);
+      } else {
+        scene->set_colours(cell.C);
+      }
+      const double x0 = static_cast<double>(g.label_width + c * options.cell_width) / g.width;
+      const double y0 = static_cast<double>((rows - r - 1) * options.cell_height) / g.height;
+      scene->renderer()->SetViewport(x0, y0, x0 + static_cast<double>(options.cell_width) / g.width,
+                                     y0 + static_cast<double>(options.cell_height) / g.height);
+      window->AddRenderer(scene->renderer());
+      scenes.push_back(std::move(scene));
+    }
   window->Render();
   write_window_png(window, png);
 }

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "analysis/mesh.h"
 #include "viz/colour_maps.h"
@@ -36,5 +37,28 @@ Colours field_colours(const ScalarField& field, double* lo = nullptr, double* hi
 
 // Writes the PNG atomically; requires a display (require_display()).
 void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options = {});
+
+// A grid of renders of one topology: cells[row][column] give positions and either colours or a field
+// (each field cell has its own scalar bar). Row labels on the left, column labels on top, a title above.
+struct GridCell {
+  Vertices V;
+  Colours C;  // empty: grey, unless a field is given
+  std::optional<ScalarField> field;
+};
+struct GridOptions {
+  int cell_width = 260, cell_height = 260;
+  CameraPreset camera = CameraPreset::ThreeQuarter;  // placed once from `framing` for every cell
+  bool lighting = true;
+  std::string title;
+  std::vector<std::string> row_labels, column_labels;
+};
+// Pixel layout: cells start at x = label_width, below title_height + header_height.
+struct GridLayout {
+  int width = 0, height = 0, label_width = 0, title_height = 0, header_height = 0;
+};
+GridLayout grid_layout(const GridOptions& options, int rows, int columns);
+// `framing` (the template or the mean shape) fixes the camera so that cells are comparable.
+void render_grid_png(const Mesh& framing, const std::vector<std::vector<GridCell>>& cells, const std::filesystem::path& png,
+                     const GridOptions& options);
 
 }  // namespace ledvae

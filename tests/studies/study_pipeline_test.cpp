@@ -11,6 +11,7 @@
 #include "analysis/mesh_io.h"
 #include "analysis/npy.h"
 #include "test_support.h"
+#include "viz/display.h"
 
 namespace ledvae {
 namespace {
@@ -165,8 +166,17 @@ TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
     EXPECT_EQ(nlohmann::json::parse(read_file_bytes(dir() / "own" / "summary.json"))["match"], "group=" + group);
   }
   SCOPED_TRACE("traversals: per-latent displacement, checked against `ledvae generate --traverse`");
-  const auto tr = run_ledvae("study traversals --model " + (dir() / "model").string() + " --out " + (dir() / "trav").string());
+  const auto tr = run_ledvae("study traversals --model " + (dir() / "model").string() + " --factors " +
+                             (dir() / "train" / "factors.csv").string() + " --out " + (dir() / "trav").string());
   ASSERT_EQ(tr.exit_code, 0) << tr.output;
+  if (display_available()) {
+    for (const std::string region : {"nose", "chin", "cranium"}) EXPECT_TRUE(fs::exists(dir() / "trav" / ("traversal_" + region + ".png"))) << region;
+    EXPECT_TRUE(fs::exists(dir() / "trav" / "traversal_distances.png"));
+  }
+  const CsvTable moves = read_csv(dir() / "trav" / "factor_moves.csv");
+  ASSERT_EQ(moves.rows.size(), 60u);
+  ASSERT_EQ(moves.header.size(), 1u + 61u);  // latent, 12 x 5 factors and size
+  EXPECT_EQ(moves.header.back(), "size");
   const CsvTable latents = read_csv(dir() / "trav" / "results.csv");
   ASSERT_EQ(latents.rows.size(), 60u);
   for (size_t i = 0; i < latents.rows.size(); ++i) {
@@ -176,6 +186,8 @@ TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
   }
   const auto traversal = nlohmann::json::parse(read_file_bytes(dir() / "trav" / "summary.json"));
   EXPECT_GT(traversal["mean_in_region_share"].get<double>(), traversal["chance_share"].get<double>());
+  // a latent's movement of the true factors falls mostly on its own region's 5 of the 61 (chance 0.08)
+  EXPECT_GT(traversal["mean_own_region_factor_share"].get<double>(), 0.4) << traversal.dump();
   const Eigen::MatrixXd distances = read_npy_matrix(dir() / "trav" / "distances.npy");
   ASSERT_EQ(distances.rows(), 60);
   ASSERT_EQ(run_ledvae("generate --model " + (dir() / "model").string() + " --traverse nose:2 --range -3:3 --steps 2 --out " +

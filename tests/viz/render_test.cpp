@@ -73,7 +73,7 @@ TEST(Render, WithoutADisplayTheCliSaysSoInOneLine) {
 }
 
 // A signed field (x, left to right: symmetric on the phantom) through the diverging map: both ends of the map are on the head,
-// the scalar bar (right-hand 14 % of the image) shows the ramp, and the pixels are the same twice.
+// the scalar bar (right-hand 20 % of the image) shows the ramp, and the pixels are the same twice.
 TEST(Render, HeatMapHasItsScalarBarAndIsDeterministic) {
   if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
   testing::ScratchDir dir;
@@ -107,7 +107,7 @@ TEST(Render, HeatMapHasItsScalarBarAndIsDeterministic) {
   for (int y = 0; y < dims[1]; ++y)
     for (int x = 0; x < dims[0]; ++x) {
       const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, y, 0));
-      const bool in_bar = x > 0.86 * dims[0];
+      const bool in_bar = x > 0.80 * dims[0];
       non_white += p[0] < 240 || p[1] < 240 || p[2] < 240;
       if (near(p, blue)) ++(in_bar ? bar_blue : head_blue);
       if (near(p, red)) ++(in_bar ? bar_red : head_red);
@@ -117,6 +117,63 @@ TEST(Render, HeatMapHasItsScalarBarAndIsDeterministic) {
   EXPECT_GT(head_blue, 50);
   EXPECT_GT(head_red, 50);
   EXPECT_GT(non_white, dims[0] * dims[1] / 10);
+}
+
+// 2 x 3 grid: region colours, a shifted copy, a field. Each cell shows a head, the labels are drawn in the
+// margins (dark pixels in the label column and header row), the layout has the requested size.
+TEST(Render, GridHasItsLabelsAndEveryCellShowsAHead) {
+  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
+  testing::ScratchDir dir;
+  const Phantom phantom = make_phantom(5000);
+  GridOptions o;
+  o.cell_width = 160;
+  o.cell_height = 140;
+  o.lighting = false;
+  o.camera = CameraPreset::Front;
+  o.title = "grid";
+  o.row_labels = {"nose_1", "chin_2"};
+  o.column_labels = {"-3", "+3", "distance"};
+  ScalarField field;
+  field.values = phantom.mesh.V.col(1);
+  field.title = "y";
+  std::vector<std::vector<GridCell>> cells(2);
+  for (auto& row : cells) {
+    row.push_back({phantom.mesh.V, phantom.mesh.C, std::nullopt});
+    Vertices shifted = phantom.mesh.V;
+    shifted.col(1) *= 0.8;
+    row.push_back({shifted, Colours(), std::nullopt});
+    row.push_back({phantom.mesh.V, Colours(), field});
+  }
+  render_grid_png(phantom.mesh, cells, dir / "grid.png", o);
+  const GridLayout g = grid_layout(o, 2, 3);
+  EXPECT_EQ(g.width, g.label_width + 3 * 160);
+  EXPECT_EQ(g.height, g.title_height + g.header_height + 2 * 140);
+  auto reader = vtkSmartPointer<vtkPNGReader>::New();
+  reader->SetFileName((dir / "grid.png").c_str());
+  reader->Update();
+  vtkImageData* data = reader->GetOutput();
+  int dims[3];
+  data->GetDimensions(dims);
+  ASSERT_EQ(dims[0], g.width);
+  ASSERT_EQ(dims[1], g.height);
+  auto dark_in = [&](int x0, int x1, int y0, int y1) {  // y from the top of the image
+    int n = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, dims[1] - 1 - y, 0));
+        n += p[0] < 200 || p[1] < 200 || p[2] < 200;
+      }
+    return n;
+  };
+  const int top = g.title_height + g.header_height;
+  EXPECT_GT(dark_in(0, g.label_width, top, top + 140), 30) << "row label";
+  EXPECT_GT(dark_in(g.label_width, g.width, g.title_height, top), 30) << "column labels";
+  EXPECT_GT(dark_in(0, g.width, 0, g.title_height), 20) << "title";
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_GT(dark_in(g.label_width + c * 160, g.label_width + (c + 1) * 160, top + r * 140, top + (r + 1) * 140), 160 * 140 / 20)
+          << "cell " << r << "," << c;
+  EXPECT_THROW(render_grid_png(phantom.mesh, {}, dir / "empty.png", o), InputError);
 }
 
 TEST(ColourMaps, EndsAndMiddle) {
