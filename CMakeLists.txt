@@ -17,7 +17,7 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(VTK 9 REQUIRED COMPONENTS
   CommonCore CommonDataModel IOLegacy IOXML IOImage
-  RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType InteractionStyle
+  RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType InteractionStyle InteractionWidgets
   ChartsCore ViewsContext2D RenderingContext2D RenderingContextOpenGL2)
 find_package(Torch REQUIRED)
 find_package(CGAL REQUIRED)

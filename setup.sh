@@ -14,7 +14,7 @@ build_dir="${BUILD_DIR:-build}"
 jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make pkg-config libtorch-dev libvtk9-dev libcgal-dev libspectra-dev libeigen3-dev
-          libboost-program-options-dev libgtest-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth)
+          libboost-program-options-dev libgtest-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium)
 
 missing=()
 for p in "${packages[@]}"; do

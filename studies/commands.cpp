@@ -14,6 +14,7 @@
 #include "studies/bench.h"
 #include "studies/encode.h"
 #include "studies/cli.h"
+#include "studies/edit.h"
 #include "studies/model_commands.h"
 #include "studies/options.h"
 #include "studies/populations.h"
@@ -209,10 +210,6 @@ int prepare_command(const std::vector<std::string>& args, const std::string& com
   return kExitOk;
 }
 
-int render_command(const std::vector<std::string>& args, const std::string&);
-namespace {
-void render(const std::vector<std::string>& args) { render_command(args, ""); }
-}  // namespace
 
 int demo_command(const std::vector<std::string>& args, const std::string& command_line) {
   po::options_description o("options");
@@ -229,7 +226,8 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   if (!parse_options("demo", "[--out ledvae-demo] [--subjects 400] [--cohort 160] [--epochs 10]",
                      "Runs the chain on the built-in phantom with no input: phantom -> synthetic training population ->\n"
                      "prepare -> a short LED-VAE training -> a two-group cohort with a known difference in the nose ->\n"
-                     "encode -> eigenprojection study -> group comparison with effect maps -> one subject's profile.",
+                     "encode -> eigenprojection study -> latent traversals -> group comparison with effect maps -> one\n"
+                     "subject's profile -> report.html (figures need an X display: xvfb-run -a ledvae demo).",
                      o, args, vm))
     return kExitOk;
   const auto start = std::chrono::steady_clock::now();
@@ -241,7 +239,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   const int threads = threads_option(vm);
   const std::uint64_t seed = vm["seed"].as<std::uint64_t>();
   const std::string thread_text = std::to_string(threads);
-  std::cout << "[1/8] phantom template\n";
+  std::cout << "[1/9] phantom template\n";
   const int n = write_phantom(out / "phantom", vm["vertices"].as<int>(), true);
   std::cout << "      " << n << " vertices, 12 regions: " << (out / "phantom" / "phantom.ply").string() << "\n";
   TemplateOptions to;
@@ -250,7 +248,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   SynthOptions s;
   s.subjects = vm["subjects"].as<int>();
   s.seed = seed;
-  std::cout << "[2/8] synthetic training population: " << s.subjects << " subjects, " << s.factors_per_region
+  std::cout << "[2/9] synthetic training population: " << s.subjects << " subjects, " << s.factors_per_region
             << " true factors per region\n";
   write_synthetic_population(t, s, out / "population", true, threads);
   SynthOptions cohort = s;
@@ -264,7 +262,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   patient.shifts.push_back(parse_factor_shift("nose:1:4", t, s.factors_per_region));
   write_synthetic_population(t, patient, out / "patient", true, threads);
   std::cout << "      and a cohort of " << cohort.subjects << " (cases: nose factor 1 shifted by +1.5 sd), and one patient (nose factor 1 at +4 sd)\n";
-  std::cout << "[3/8] prepare\n";
+  std::cout << "[3/9] prepare\n";
   PrepareOptions p;
   p.template_file = out / "phantom" / "phantom.ply";
   p.template_options = to;
@@ -276,7 +274,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   p.command_line = command_line;
   const PrepareReport report = prepare_model(p);
   std::cout << format_prepare_summary(report);
-  std::cout << "[4/8] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs, batch 8, Adam 1e-3, alpha 1)\n";
+  std::cout << "[4/9] train a short LED-VAE (" << vm["epochs"].as<int>() << " epochs, batch 8, Adam 1e-3, alpha 1)\n";
   TrainOptions train;
   train.epochs = vm["epochs"].as<int>();
   // A few minutes of CPU: smaller batches, a larger step and lighter smoothing than the 40-epoch
@@ -291,7 +289,7 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   std::printf("      %d iterations per epoch, %.1fs; last epoch: train loss %.4f, reconstruction %.4f\n",
               trained.iterations_per_epoch, trained.seconds, trained.epochs.back().train_total,
               trained.epochs.back().train_reconstruction);
-  std::cout << "[5/8] encode the cohort\n";
+  std::cout << "[5/9] encode the cohort\n";
   EncodeOptions e;
   e.model_dir = p.out;
   e.scans = read_subjects_csv(out / "cohort" / "subjects.csv");
@@ -302,35 +300,25 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
               report.regions.empty() ? 0 : static_cast<int>(report.regions.size()) * p.selection.kappa);
   const fs::path results = out / "results";
   const std::string model = p.out.string();
-  std::cout << "[6/8] eigenprojection study (training split)\n      ";
+  std::cout << "[6/9] eigenprojection study (training split)\n      ";
   std::cout.flush();
   eigenprojection_study({"--model", model, "--out", (results / "eigenprojections").string(), "--force", "--threads", thread_text}, command_line);
-  std::cout << "[7/8] compare cases with controls, region by region (known difference: nose)\n";
+  std::cout << "[7/9] latent traversals: how much of each latent's displacement stays in its own region\n";
+  traversal_study({"--model", model, "--factors", (out / "population" / "factors.csv").string(), "--out", (results / "traversals").string(),
+                   "--force", "--threads", thread_text},
+                  command_line);
+  std::cout << "[8/9] compare cases with controls, region by region (known difference: nose)\n";
   compare_study({"--codes", e.out.string(), "--subjects", (out / "cohort" / "subjects.csv").string(), "--group", "group",
                  "--reference", "control", "--permutations", std::to_string(vm["permutations"].as<long>()), "--model", model,
                  "--out", (results / "compare").string(), "--force", "--threads", thread_text},
                 command_line);
-  std::cout << "[8/8] normative profile of the patient against the cohort's controls\n";
+  std::cout << "[9/9] normative profile of the patient against the cohort's controls\n";
   profile_study({"--model", model, "--reference", e.out.string(), "--reference-subjects", (out / "cohort" / "subjects.csv").string(),
                  "--match", "group=control", "--scan", (out / "patient" / "meshes" / "subject_00000.ply").string(), "--subject",
                  "patient", "--out", (results / "profile").string(), "--force", "--threads", thread_text},
                 command_line);
-  if (display_available()) {
-    std::cout << "      rendering the effect, displacement and percentile maps\n";
-    render({"--mesh", (results / "compare" / "effect_case.ply").string(), "--field",
-            (results / "compare" / "effect_case.csv").string() + ":displacement", "--title", "case - control (units)", "--out",
-            (results / "compare" / "effect_case.png").string(), "--width", "640", "--height", "560"});
-    render({"--mesh", (results / "profile" / "displacement.ply").string(), "--field",
-            (results / "profile" / "displacement.csv").string() + ":scan_vs_reference_mean", "--title", "patient - controls (units)",
-            "--out", (results / "profile" / "displacement.png").string(), "--width", "640", "--height", "560"});
-    render({"--mesh", (results / "profile" / "displacement.ply").string(), "--field",
-            (results / "profile" / "displacement.csv").string() + ":region_chi2_percentile", "--colour-map", "sequential", "--max",
-            "100", "--title", "region percentile", "--out", (results / "profile" / "percentile.png").string(), "--width", "640",
-            "--height", "560"});
-  } else {
-    std::cout << "      no X display: figures skipped (run the demo under xvfb-run -a for them)\n";
-  }
-  write_report({results / "eigenprojections", results / "compare", results / "profile"}, out / "report.html", "ledvae demo", 60);
+  if (!display_available()) std::cout << "      no X display: figures skipped (run the demo under xvfb-run -a for them)\n";
+  write_report({results / "compare", results / "profile", results / "traversals", results / "eigenprojections"}, out / "report.html", "ledvae demo", 60);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("demo finished in %.1fs; model directory: %s; results: %s; report: %s\n", seconds, p.out.string().c_str(),
               results.string().c_str(), (out / "report.html").string().c_str());
@@ -405,7 +393,7 @@ int info_command(const std::vector<std::string>& args, const std::string&) {
   if (!parse_options("info", "[--threads N] [--device cpu]", "Prints the program version and its numeric back ends.", o,
                      args, vm))
     return kExitOk;
-  configure_torch({vm["device"].as<std::string>(), vm["threads"].as<int>()});
+  configure_torch({vm["device"].as<std::string>(), threads_option(vm)});
   std::cout << "ledvae " << kLedvaeVersion << "\n" << torch_summary() << "\n";
   return kExitOk;
 }
@@ -424,6 +412,7 @@ const std::vector<Subcommand>& subcommands() {
       {"generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
       {"evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},
       {"render", "render a mesh with its region colours to PNG", render_command},
+      {"edit", "interactive latent editor: a region's sliders move its part of the generated head", edit_command},
       {"info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
       {"study", "statistical studies: eigenprojections, normality, compare, associate, profile, traversals", study_command},
       {"report", "one self-contained HTML page from study results folders", report_command},

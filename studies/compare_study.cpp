@@ -25,6 +25,7 @@
 #include "studies/study_data.h"
 #include "viz/charts.h"
 #include "viz/display.h"
+#include "viz/render.h"
 
 namespace ledvae {
 
@@ -305,6 +306,30 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
       write_displacement_files(out.path() / stem, shape, vertex_region, fields);
       maps[level] = {{"files", {stem + ".ply", stem + ".csv"}}, {"peak_in_region_displacement", peaks},
                      {"max_abs_displacement", fields[0].second.cwiseAbs().maxCoeff()}};
+      if (display_available()) {  // the whole difference, and each region's part on one colour scale
+        RenderOptions whole;
+        whole.width = 640;
+        whole.height = 560;
+        whole.field = ScalarField{fields[0].second, ColourMap::Diverging, 0.0, level + " - " + reference + " (units)"};
+        render_mesh_png(shape, out.path() / (stem + ".png"), whole);
+        double scale = 0;
+        for (size_t f = 1; f < fields.size(); ++f) scale = std::max(scale, fields[f].second.cwiseAbs().maxCoeff());
+        std::vector<std::vector<GridCell>> cells;
+        for (int r = 0; r < R; ++r) {
+          if (r % 4 == 0) cells.emplace_back();
+          const std::string& name = model->region_names()[static_cast<size_t>(r)];
+          char caption[96];
+          std::snprintf(caption, sizeof caption, "%s", name.c_str());
+          for (size_t b = 0; b < results.size(); ++b)
+            if (codes.blocks[b].name == name) std::snprintf(caption, sizeof caption, "%s  q = %.2g", name.c_str(), results[b].q);
+          cells.back().push_back({decoded[0], Colours(), ScalarField{fields[1 + static_cast<size_t>(r)].second, ColourMap::Diverging, scale, "units"},
+                                  caption});
+        }
+        GridOptions grid;
+        grid.title = level + " - " + reference + ": each region's code difference alone, decoded";
+        render_grid_png(shape, cells, out.path() / (stem + "_regions.png"), grid);
+        maps[level]["figures"] = {stem + ".png", stem + "_regions.png"};
+      }
     }
     summary["effect_maps"] = maps;
     summary["model"] = fs::absolute(vm["model"].as<std::string>()).lexically_normal().string();

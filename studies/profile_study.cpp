@@ -21,6 +21,8 @@
 #include "studies/options.h"
 #include "studies/studies.h"
 #include "studies/study_data.h"
+#include "viz/display.h"
+#include "viz/render.h"
 
 namespace ledvae {
 
@@ -72,7 +74,7 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
   if (!rules.empty() && !vm.count("reference-subjects")) throw UsageError("--match needs --reference-subjects");
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
 
-  configure_torch({vm["device"].as<std::string>(), vm["threads"].as<int>()});
+  configure_torch({vm["device"].as<std::string>(), threads_option(vm)});
   const auto model = TrainedModel::load(vm["model"].as<std::string>(), vm["device"].as<std::string>());
   const NumericTable reference = read_numeric_table(vm["reference"].as<std::string>(), {}, true);
   const std::vector<int> latent_cols = model_latent_columns(*model, reference);
@@ -167,6 +169,16 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
                             {"decoded_vs_reference_mean", normal_displacement(decoded[0], decoded[1], normals)},
                             {"region_chi2_percentile", percentile_field}});
   nlohmann::json summary = study_provenance("profile", command_line);
+  if (display_available()) {  // the scan coloured by its regions' percentiles, and its displacement from the reference mean
+    RenderOptions r;
+    r.width = 640;
+    r.height = 560;
+    r.field = ScalarField{percentile_field, ColourMap::Sequential, 100.0, "region percentile"};
+    render_mesh_png(shape, out.path() / "percentile.png", r);
+    r.field = ScalarField{normal_displacement(decoded[0], mesh.V, normals), ColourMap::Diverging, 0.0, "scan - reference mean (units)"};
+    render_mesh_png(shape, out.path() / "displacement.png", r);
+    summary["figures"] = {"percentile.png", "displacement.png"};
+  }
   summary["model"] = fs::absolute(vm["model"].as<std::string>()).lexically_normal().string();
   summary["subject"] = subject_id;
   summary["scan"] = scan.string();

@@ -123,6 +123,9 @@ std::string headline(const nlohmann::json& s) {
   } else if (study == "traversals") {
     h << "mean in-region share of a latent's displacement " << short_number(format_number(s["mean_in_region_share"].get<double>()))
       << " (chance " << short_number(format_number(s["chance_share"].get<double>())) << ")";
+    if (s.contains("mean_own_region_factor_share"))
+      h << "; share of the true factors it moves that belong to its region "
+        << short_number(format_number(s["mean_own_region_factor_share"].get<double>()));
   } else {
     h << "results";
   }

@@ -52,7 +52,7 @@ int traversal_study(const std::vector<std::string>& args, const std::string& com
   const double range = vm["range"].as<double>();
   if (!(range > 0)) throw UsageError("--range must be positive");
   StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
-  configure_torch({vm["device"].as<std::string>(), vm["threads"].as<int>()});
+  configure_torch({vm["device"].as<std::string>(), threads_option(vm)});
   const fs::path model_dir = vm["model"].as<std::string>();
   const auto model = TrainedModel::load(model_dir, vm["device"].as<std::string>());
   const int latents = model->latent_size(), kappa = model->kappa();

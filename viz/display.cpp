@@ -11,12 +11,19 @@
 namespace ledvae {
 
 bool display_available() {
+  static bool seen = false;  // a display that answered once is taken as there for the process
+  if (seen) return true;
   const char* name = std::getenv("DISPLAY");
   if (!name || !*name) return false;
-  Display* display = XOpenDisplay(name);
-  if (!display) return false;
-  XCloseDisplay(display);
-  return true;
+  for (int attempt = 0; attempt < 10; ++attempt) {  // Xvfb can refuse a connection transiently
+    if (Display* display = XOpenDisplay(name)) {
+      XCloseDisplay(display);
+      seen = true;
+      return true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  return false;
 }
 
 void require_display() {

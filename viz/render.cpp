@@ -136,6 +136,11 @@ void render_grid_png(const Mesh& framing, const std::vector<std::vector<GridCell
       const double y0 = static_cast<double>((rows - r - 1) * options.cell_height) / g.height;
       scene->renderer()->SetViewport(x0, y0, x0 + static_cast<double>(options.cell_width) / g.width,
                                      y0 + static_cast<double>(options.cell_height) / g.height);
+      if (!cell.caption.empty()) {  // display coordinates are the window's, not the cell's
+        const int size = std::max(10, options.cell_height / 18);
+        scene->renderer()->AddActor2D(label(cell.caption, size, g.label_width + (c + 0.5) * options.cell_width,
+                                            (rows - r) * options.cell_height - size, false));
+      }
       window->AddRenderer(scene->renderer());
       scenes.push_back(std::move(scene));
     }

@@ -44,6 +44,7 @@ struct GridCell {
   Vertices V;
   Colours C;  // empty: grey, unless a field is given
   std::optional<ScalarField> field;
+  std::string caption;  // drawn at the top of the cell
 };
 struct GridOptions {
   int cell_width = 260, cell_height = 260;

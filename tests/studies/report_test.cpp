@@ -7,11 +7,15 @@
 #include <vtkPNGWriter.h>
 #include <vtkSmartPointer.h>
 
+#include <array>
+#include <cstdlib>
 #include <fstream>
+#include <set>
 
 #include "analysis/files.h"
 #include "analysis/random.h"
 #include "test_support.h"
+#include "viz/display.h"
 
 namespace ledvae {
 namespace {
@@ -46,6 +50,40 @@ size_t count(const std::string& text, const std::string& what) {
   size_t n = 0;
   for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
   return n;
+}
+
+// Balanced tags, nothing from the network.
+void expect_well_formed_and_offline(const std::string& html) {
+  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
+  EXPECT_NE(html.find("</html>"), std::string::npos);
+  for (const std::string tag : {"table", "section", "figure", "ul", "thead", "tbody", "caption", "figcaption", "h1", "h2", "p"})
+    EXPECT_EQ(count(html, "<" + tag + ">") + count(html, "<" + tag + " "), count(html, "</" + tag + ">")) << tag;
+  EXPECT_EQ(html.find("http://"), std::string::npos);  // nothing fetched from the network
+  EXPECT_EQ(html.find("https://"), std::string::npos);
+}
+
+struct EmbeddedImage {
+  std::string name, png;  // the alt text (file name) and the decoded bytes
+};
+std::vector<EmbeddedImage> embedded_images(const std::string& html) {
+  const std::string marker = "src=\"data:image/png;base64,";
+  std::vector<EmbeddedImage> images;
+  for (size_t at = html.find("<img alt=\""); at != std::string::npos; at = html.find("<img alt=\"", at + 1)) {
+    const size_t name_begin = at + 10, name_end = html.find('"', name_begin);
+    const size_t begin = html.find(marker, at) + marker.size(), end = html.find('"', begin);
+    images.push_back({html.substr(name_begin, name_end - name_begin), base64_decode(html.substr(begin, end - begin))});
+  }
+  return images;
+}
+
+std::array<int, 2> png_size(const std::filesystem::path& file) {
+  auto reader = vtkSmartPointer<vtkPNGReader>::New();
+  if (!reader->CanReadFile(file.c_str())) return {0, 0};
+  reader->SetFileName(file.c_str());
+  reader->Update();
+  int dims[3];
+  reader->GetOutput()->GetDimensions(dims);
+  return {dims[0], dims[1]};
 }
 
 TEST(Report, Base64MatchesRfc4648) {
@@ -90,12 +128,7 @@ TEST(Report, SelfContainedHtmlWithDecodableImages) {
   const auto r = run_ledvae("report --results " + (dir / "cmp").string() + " --out " + (dir / "report.html").string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string html = read_file_bytes(dir / "report.html");
-  EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
-  EXPECT_NE(html.find("</html>"), std::string::npos);
-  for (const std::string tag : {"table", "section", "figure", "ul", "thead", "tbody", "caption", "figcaption", "h1", "h2", "p"})
-    EXPECT_EQ(count(html, "<" + tag + ">") + count(html, "<" + tag + " "), count(html, "</" + tag + ">")) << tag;
-  EXPECT_EQ(html.find("http://"), std::string::npos);  // nothing fetched from the network
-  EXPECT_EQ(html.find("https://"), std::string::npos);
+  expect_well_formed_and_offline(html);
   EXPECT_NE(html.find("Headline numbers"), std::string::npos);
   EXPECT_NE(html.find("nose"), std::string::npos);
   EXPECT_NE(html.find("Provenance"), std::string::npos);
@@ -103,29 +136,68 @@ TEST(Report, SelfContainedHtmlWithDecodableImages) {
   // display is available); figure.png decodes to its size.
   size_t images = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir / "cmp")) images += entry.path().extension() == ".png";
-  const std::string marker = "src=\"data:image/png;base64,";
-  ASSERT_EQ(count(html, marker), images);
+  const std::vector<EmbeddedImage> embedded = embedded_images(html);
+  ASSERT_EQ(count(html, "src=\"data:image/png;base64,"), images);
+  ASSERT_EQ(embedded.size(), images);
   bool found_figure = false;
-  for (size_t at = html.find("<img alt=\""); at != std::string::npos; at = html.find("<img alt=\"", at + 1)) {
-    const size_t name_begin = at + 10, name_end = html.find('"', name_begin);
-    const std::string name = html.substr(name_begin, name_end - name_begin);
-    const size_t begin = html.find(marker, at) + marker.size(), end = html.find('"', begin);
-    const std::string png = base64_decode(html.substr(begin, end - begin));
-    EXPECT_EQ(png, read_file_bytes(dir / "cmp" / name)) << name;
-    if (name != "figure.png") continue;
+  for (const EmbeddedImage& e : embedded) {
+    EXPECT_EQ(e.png, read_file_bytes(dir / "cmp" / e.name)) << e.name;
+    if (e.name != "figure.png") continue;
     found_figure = true;
-    testing::write_text(dir / "decoded.png", png);
-    auto reader = vtkSmartPointer<vtkPNGReader>::New();
-    reader->SetFileName((dir / "decoded.png").c_str());
-    reader->Update();
-    int dims[3];
-    reader->GetOutput()->GetDimensions(dims);
-    EXPECT_EQ(dims[0], 37);
-    EXPECT_EQ(dims[1], 23);
+    testing::write_text(dir / "decoded.png", e.png);
+    EXPECT_EQ(png_size(dir / "decoded.png"), (std::array<int, 2>{37, 23}));
   }
   EXPECT_TRUE(found_figure);
   EXPECT_EQ(run_ledvae("report --results " + dir.path().string() + " --out " + (dir / "bad.html").string()).exit_code, 3);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.html"));
+}
+
+// The real demo (phantom -> ... -> report.html, a few minutes): its report is well-formed and offline, has
+// every study's figures, each embedded image decodes, and Debian's headless Chromium renders the page
+// to a screenshot that is not blank.
+TEST(Report, DemoReportDecodesAndRendersInHeadlessChromium) {
+  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a (the demo's figures need it)";
+  ScratchDir dir;
+  const auto demo = run_ledvae("demo --out " + (dir / "demo").string());
+  ASSERT_EQ(demo.exit_code, 0) << demo.output;
+  const std::string html = read_file_bytes(dir / "demo" / "report.html");
+  expect_well_formed_and_offline(html);
+  const std::vector<EmbeddedImage> embedded = embedded_images(html);
+  std::set<std::string> names;
+  for (size_t i = 0; i < embedded.size(); ++i) {
+    const std::filesystem::path file = dir / ("embedded_" + std::to_string(i) + ".png");
+    testing::write_text(file, embedded[i].png);
+    const auto size = png_size(file);
+    EXPECT_GT(size[0], 100) << embedded[i].name << " does not decode as a PNG";
+    EXPECT_GT(size[1], 100) << embedded[i].name;
+    names.insert(embedded[i].name);
+  }
+  for (const std::string figure : {"minus_log10_q.png", "effect_case.png", "effect_case_regions.png", "percentile.png", "displacement.png",
+                                   "traversal_nose.png", "traversal_distances.png", "qq_worst.png"})
+    EXPECT_TRUE(names.count(figure)) << figure << " missing from the demo report";
+  const std::string chromium = "chromium";
+  ASSERT_EQ(std::system(("command -v " + chromium + " >/dev/null").c_str()), 0) << "chromium is not installed (./setup.sh installs it)";
+  const std::filesystem::path shot = dir / "report.png";
+  const std::string command = chromium + " --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --hide-scrollbars "
+                              "--window-size=1100,1400 --screenshot=" + shot.string() + " file://" + (dir / "demo" / "report.html").string() +
+                              " > " + (dir / "chromium.log").string() + " 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << read_file_bytes(dir / "chromium.log");
+  ASSERT_EQ(png_size(shot), (std::array<int, 2>{1100, 1400})) << read_file_bytes(dir / "chromium.log");
+  auto reader = vtkSmartPointer<vtkPNGReader>::New();
+  reader->SetFileName(shot.c_str());
+  reader->Update();
+  vtkImageData* data = reader->GetOutput();
+  const int components = data->GetNumberOfScalarComponents();
+  std::set<int> colours;
+  long dark = 0;
+  for (int y = 0; y < 1400; ++y)
+    for (int x = 0; x < 1100; ++x) {
+      const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, y, 0));
+      colours.insert(p[0] << 16 | p[1] << 8 | p[components > 1 ? 2 : 0]);
+      dark += p[0] < 128;
+    }
+  EXPECT_GT(colours.size(), 50u) << "the screenshot is (nearly) blank";
+  EXPECT_GT(dark, 1100L * 1400 / 200) << "no text or figures in the screenshot";
 }
 
 }  // namespace

@@ -138,7 +138,7 @@ TEST(Render, GridHasItsLabelsAndEveryCellShowsAHead) {
   field.title = "y";
   std::vector<std::vector<GridCell>> cells(2);
   for (auto& row : cells) {
-    row.push_back({phantom.mesh.V, phantom.mesh.C, std::nullopt});
+    row.push_back({phantom.mesh.V, phantom.mesh.C, std::nullopt, &row == &cells[0] ? "caption" : ""});
     Vertices shifted = phantom.mesh.V;
     shifted.col(1) *= 0.8;
     row.push_back({shifted, Colours(), std::nullopt});
@@ -173,6 +173,10 @@ TEST(Render, GridHasItsLabelsAndEveryCellShowsAHead) {
     for (int c = 0; c < 3; ++c)
       EXPECT_GT(dark_in(g.label_width + c * 160, g.label_width + (c + 1) * 160, top + r * 140, top + (r + 1) * 140), 160 * 140 / 20)
           << "cell " << r << "," << c;
+  // the caption sits at the top of its own cell (row 0, column 0) only
+  EXPECT_GT(dark_in(g.label_width, g.label_width + 160, top, top + 16), 10) << "caption";
+  EXPECT_EQ(dark_in(g.label_width, g.label_width + 160, top + 140, top + 140 + 16), 0) << "no caption in row 1";
+  EXPECT_EQ(dark_in(g.label_width + 160, g.label_width + 320, top, top + 16), 0) << "no caption in column 1";
   EXPECT_THROW(render_grid_png(phantom.mesh, {}, dir / "empty.png", o), InputError);
 }
 
