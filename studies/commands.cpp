@@ -21,6 +21,7 @@
 #include "studies/prepare.h"
 #include "studies/report.h"
 #include "studies/studies.h"
+#include "studies/true_factors.h"
 #include "studies/version.h"
 #include "viz/display.h"
 #include "viz/render.h"
@@ -304,9 +305,13 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
   std::cout.flush();
   eigenprojection_study({"--model", model, "--out", (results / "eigenprojections").string(), "--force", "--threads", thread_text}, command_line);
   std::cout << "[7/9] latent traversals: how much of each latent's displacement stays in its own region\n";
-  traversal_study({"--model", model, "--factors", (out / "population" / "factors.csv").string(), "--out", (results / "traversals").string(),
-                   "--force", "--threads", thread_text},
-                  command_line);
+  std::vector<std::string> traversal_args = {"--model", model, "--out", (results / "traversals").string(), "--force", "--threads", thread_text};
+  const size_t true_factors = t.regions().size() * static_cast<size_t>(s.factors_per_region) + 1;
+  if (model_split(p.out, "train").names.size() > 2 * true_factors) {  // enough meshes to fit the factors' displacement fields
+    traversal_args.push_back("--factors");
+    traversal_args.push_back((out / "population" / "factors.csv").string());
+  }
+  traversal_study(traversal_args, command_line);
   std::cout << "[8/9] compare cases with controls, region by region (known difference: nose)\n";
   compare_study({"--codes", e.out.string(), "--subjects", (out / "cohort" / "subjects.csv").string(), "--group", "group",
                  "--reference", "control", "--permutations", std::to_string(vm["permutations"].as<long>()), "--model", model,

@@ -7,6 +7,10 @@
 #include <cstdio>
 #include <fstream>
 
+#include <vtkImageData.h>
+#include <vtkPNGReader.h>
+#include <vtkSmartPointer.h>
+
 namespace ledvae::testing {
 
 ScratchDir::ScratchDir() {
@@ -43,6 +47,27 @@ CommandResult run_ledvae(const std::string& arguments, const std::string& env_pr
 void write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
+}
+
+PngImage read_png(const std::filesystem::path& file) {
+  PngImage image;
+  auto reader = vtkSmartPointer<vtkPNGReader>::New();
+  if (!std::filesystem::exists(file) || !reader->CanReadFile(file.c_str())) return image;
+  reader->SetFileName(file.c_str());
+  reader->Update();
+  vtkImageData* data = reader->GetOutput();
+  int dims[3];
+  data->GetDimensions(dims);
+  image.width = dims[0];
+  image.height = dims[1];
+  image.components = data->GetNumberOfScalarComponents();
+  image.bytes.resize(static_cast<size_t>(image.width) * static_cast<size_t>(image.height) * static_cast<size_t>(image.components));
+  for (int y = 0; y < image.height; ++y) {  // VTK's rows start at the bottom
+    const auto* row = static_cast<const unsigned char*>(data->GetScalarPointer(0, image.height - 1 - y, 0));
+    std::copy_n(row, static_cast<size_t>(image.width) * static_cast<size_t>(image.components),
+                image.bytes.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(y) * static_cast<size_t>(image.width) * static_cast<size_t>(image.components)));
+  }
+  return image;
 }
 
 }  // namespace ledvae::testing

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace ledvae::testing {
 
@@ -36,5 +37,15 @@ struct CommandResult {
 CommandResult run_ledvae(const std::string& arguments, const std::string& env_prefix = "");
 
 void write_text(const std::filesystem::path& path, const std::string& text);
+
+// A decoded PNG (through VTK's reader): RGB(A) bytes, rows from the top of the image.
+struct PngImage {
+  int width = 0, height = 0, components = 0;  // width 0: not a readable PNG
+  std::vector<unsigned char> bytes;
+  const unsigned char* at(int x, int y_from_top) const {
+    return bytes.data() + (static_cast<size_t>(y_from_top) * static_cast<size_t>(width) + static_cast<size_t>(x)) * components;
+  }
+};
+PngImage read_png(const std::filesystem::path& file);
 
 }  // namespace ledvae::testing

@@ -191,6 +191,8 @@ TEST(DemoCli, RunsOnThePhantomWithNoInput) {
   EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "compare" / "results.csv"));
   EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "profile" / "summary.json"));
   EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "eigenprojections" / "values.csv"));
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "traversals" / "matrix.csv"));
+  EXPECT_FALSE(fs::exists(dir / "demo" / "results" / "traversals" / "factor_moves.csv"));  // 49 training meshes cannot fit 61 factors
   EXPECT_TRUE(fs::exists(dir / "demo" / "report.html"));
   EXPECT_EQ(run_ledvae("demo --subjects 60 --cohort 40 --epochs 1 --permutations 99 --out " + (dir / "demo").string()).exit_code, 0);  // re-runnable
   fs::create_directories(dir / "mine");

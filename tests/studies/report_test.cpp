@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 #include <vtkImageData.h>
-#include <vtkPNGReader.h>
 #include <vtkPNGWriter.h>
 #include <vtkSmartPointer.h>
 
@@ -77,13 +76,8 @@ std::vector<EmbeddedImage> embedded_images(const std::string& html) {
 }
 
 std::array<int, 2> png_size(const std::filesystem::path& file) {
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  if (!reader->CanReadFile(file.c_str())) return {0, 0};
-  reader->SetFileName(file.c_str());
-  reader->Update();
-  int dims[3];
-  reader->GetOutput()->GetDimensions(dims);
-  return {dims[0], dims[1]};
+  const testing::PngImage image = testing::read_png(file);
+  return {image.width, image.height};
 }
 
 TEST(Report, Base64MatchesRfc4648) {
@@ -183,17 +177,13 @@ TEST(Report, DemoReportDecodesAndRendersInHeadlessChromium) {
                               " > " + (dir / "chromium.log").string() + " 2>&1";
   ASSERT_EQ(std::system(command.c_str()), 0) << read_file_bytes(dir / "chromium.log");
   ASSERT_EQ(png_size(shot), (std::array<int, 2>{1100, 1400})) << read_file_bytes(dir / "chromium.log");
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName(shot.c_str());
-  reader->Update();
-  vtkImageData* data = reader->GetOutput();
-  const int components = data->GetNumberOfScalarComponents();
+  const testing::PngImage image = testing::read_png(shot);
   std::set<int> colours;
   long dark = 0;
-  for (int y = 0; y < 1400; ++y)
-    for (int x = 0; x < 1100; ++x) {
-      const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, y, 0));
-      colours.insert(p[0] << 16 | p[1] << 8 | p[components > 1 ? 2 : 0]);
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const unsigned char* p = image.at(x, y);
+      colours.insert(p[0] << 16 | p[1] << 8 | p[2]);
       dark += p[0] < 128;
     }
   EXPECT_GT(colours.size(), 50u) << "the screenshot is (nearly) blank";

@@ -92,7 +92,62 @@ testing::ScratchDir* StudyPipeline::root_ = nullptr;
 bool StudyPipeline::ready_ = false;
 
 // One test (ctest runs every test in its own process, so a fixture would train once per test).
-TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
+// `ledvae edit` on the trained phantom model, driven through the interactor under Xvfb: select the nose
+// with the keys, click its first latent slider towards +3; the vertices that move appreciably (more than
+// a quarter of the largest displacement; a 10-epoch model spills about a tenth of it into the
+// neighbouring regions) are the nose's, then a screenshot is saved.
+void check_editor_moves_only_the_nose(const fs::path& model_dir) {
+  const auto model = TrainedModel::load(model_dir);
+  EditorOptions options;
+  options.width = 900;
+  options.height = 700;
+  options.save_folder = model_dir.parent_path();
+  LatentEditor editor(editable_model(*model), Eigen::VectorXd::Zero(model->latent_size()), options);
+  vtkRenderWindowInteractor* interactor = editor.interactor();
+  const auto& regions = model->region_names();
+  const int nose = static_cast<int>(std::find(regions.begin(), regions.end(), "nose") - regions.begin());
+  ASSERT_LT(nose, static_cast<int>(regions.size()));
+  for (int r = 0; r < nose; ++r) {
+    interactor->SetKeyEventInformation(0, 0, 'n', 1, "n");
+    interactor->InvokeEvent(vtkCommand::KeyPressEvent);
+    interactor->InvokeEvent(vtkCommand::CharEvent);
+  }
+  ASSERT_EQ(editor.selected_region(), nose);
+  vtkRenderer* controls = editor.window()->GetRenderers()->GetFirstRenderer();
+  vtkSliderRepresentation2D* rep = editor.latent_slider(0);
+  int p1[2], p2[2];
+  std::copy_n(rep->GetPoint1Coordinate()->GetComputedDisplayValue(controls), 2, p1);
+  std::copy_n(rep->GetPoint2Coordinate()->GetComputedDisplayValue(controls), 2, p2);
+  interactor->SetEventInformation(p1[0] + static_cast<int>(0.9 * (p2[0] - p1[0])), p1[1], 0, 0);
+  interactor->InvokeEvent(vtkCommand::MouseMoveEvent);
+  interactor->InvokeEvent(vtkCommand::LeftButtonPressEvent);
+  interactor->InvokeEvent(vtkCommand::LeftButtonReleaseEvent);
+  ASSERT_GT(editor.code()[nose * model->kappa()], 2.0);
+  const Eigen::VectorXd moved = (editor.vertices() - editor.starting_vertices()).rowwise().norm();
+  std::vector<char> inside(static_cast<size_t>(moved.size()), 0);
+  for (int v : model->region_vertices()[static_cast<size_t>(nose)]) inside[static_cast<size_t>(v)] = 1;
+  int appreciable = 0, appreciable_inside = 0;
+  double inside_sum = 0, outside_sum = 0;
+  for (Eigen::Index i = 0; i < moved.size(); ++i) {
+    const bool in = inside[static_cast<size_t>(i)];
+    (in ? inside_sum : outside_sum) += moved[i];
+    if (moved[i] > 0.25 * moved.maxCoeff()) {
+      ++appreciable;
+      appreciable_inside += in;
+    }
+  }
+  const double n_in = static_cast<double>(model->region_vertices()[static_cast<size_t>(nose)].size());
+  std::printf("editor: %d vertices move appreciably, %d of them in the nose; mean displacement inside %.3g, outside %.3g\n", appreciable,
+              appreciable_inside, inside_sum / n_in, outside_sum / (moved.size() - n_in));
+  EXPECT_GE(appreciable, 10);
+  EXPECT_GE(appreciable_inside, 0.95 * appreciable);
+  EXPECT_GT(inside_sum / n_in, 5 * outside_sum / (moved.size() - n_in));
+  const fs::path shot = editor.save_screenshot();
+  EXPECT_TRUE(fs::exists(shot));
+  EXPECT_GT(fs::file_size(shot), 10000u);
+}
+
+TEST_F(StudyPipeline, CompareCovariatesProfileTraversalsAndTheEditorOnATrainedPhantomModel) {
   SCOPED_TRACE("compare finds the shifted region and maps its effect");
   {
     const auto r = run_ledvae(compare("plain", "cmp", "--model " + (dir() / "model").string()));
@@ -211,63 +266,12 @@ TEST_F(StudyPipeline, CompareCovariatesAndProfileOnATrainedPhantomModel) {
   EXPECT_EQ(none.exit_code, 3);
   EXPECT_NE(none.output.find("0 reference subject(s) match group=nobody"), std::string::npos) << none.output;
   EXPECT_FALSE(fs::exists(dir() / "profile2"));
+  if (display_available()) {
+    SCOPED_TRACE("ledvae edit: a slider moves only its region");
+    check_editor_moves_only_the_nose(dir() / "model");
+  }
 }
 
-// `ledvae edit` on the trained phantom model, driven through the interactor under Xvfb: select the nose
-// with the keys, click its first latent slider towards +3; the vertices that move appreciably (more than
-// a quarter of the largest displacement; a 10-epoch model spills about a tenth of it into the
-// neighbouring regions) are the nose's, then a screenshot is saved.
-TEST_F(StudyPipeline, EditorSliderMovesOnlyItsRegion) {
-  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
-  const auto model = TrainedModel::load(dir() / "model");
-  EditorOptions options;
-  options.width = 900;
-  options.height = 700;
-  options.save_folder = dir();
-  LatentEditor editor(editable_model(*model), Eigen::VectorXd::Zero(model->latent_size()), options);
-  vtkRenderWindowInteractor* interactor = editor.interactor();
-  const auto& regions = model->region_names();
-  const int nose = static_cast<int>(std::find(regions.begin(), regions.end(), "nose") - regions.begin());
-  ASSERT_LT(nose, static_cast<int>(regions.size()));
-  for (int r = 0; r < nose; ++r) {
-    interactor->SetKeyEventInformation(0, 0, 'n', 1, "n");
-    interactor->InvokeEvent(vtkCommand::KeyPressEvent);
-    interactor->InvokeEvent(vtkCommand::CharEvent);
-  }
-  ASSERT_EQ(editor.selected_region(), nose);
-  vtkRenderer* controls = editor.window()->GetRenderers()->GetFirstRenderer();
-  vtkSliderRepresentation2D* rep = editor.latent_slider(0);
-  int p1[2], p2[2];
-  std::copy_n(rep->GetPoint1Coordinate()->GetComputedDisplayValue(controls), 2, p1);
-  std::copy_n(rep->GetPoint2Coordinate()->GetComputedDisplayValue(controls), 2, p2);
-  interactor->SetEventInformation(p1[0] + static_cast<int>(0.9 * (p2[0] - p1[0])), p1[1], 0, 0);
-  interactor->InvokeEvent(vtkCommand::MouseMoveEvent);
-  interactor->InvokeEvent(vtkCommand::LeftButtonPressEvent);
-  interactor->InvokeEvent(vtkCommand::LeftButtonReleaseEvent);
-  ASSERT_GT(editor.code()[nose * model->kappa()], 2.0);
-  const Eigen::VectorXd moved = (editor.vertices() - editor.starting_vertices()).rowwise().norm();
-  std::vector<char> inside(static_cast<size_t>(moved.size()), 0);
-  for (int v : model->region_vertices()[static_cast<size_t>(nose)]) inside[static_cast<size_t>(v)] = 1;
-  int appreciable = 0, appreciable_inside = 0;
-  double inside_sum = 0, outside_sum = 0;
-  for (Eigen::Index i = 0; i < moved.size(); ++i) {
-    const bool in = inside[static_cast<size_t>(i)];
-    (in ? inside_sum : outside_sum) += moved[i];
-    if (moved[i] > 0.25 * moved.maxCoeff()) {
-      ++appreciable;
-      appreciable_inside += in;
-    }
-  }
-  const double n_in = static_cast<double>(model->region_vertices()[static_cast<size_t>(nose)].size());
-  std::printf("editor: %d vertices move appreciably, %d of them in the nose; mean displacement inside %.3g, outside %.3g\n", appreciable,
-              appreciable_inside, inside_sum / n_in, outside_sum / (moved.size() - n_in));
-  EXPECT_GE(appreciable, 10);
-  EXPECT_GE(appreciable_inside, 0.95 * appreciable);
-  EXPECT_GT(inside_sum / n_in, 5 * outside_sum / (moved.size() - n_in));
-  const fs::path shot = editor.save_screenshot();
-  EXPECT_TRUE(fs::exists(shot));
-  EXPECT_GT(fs::file_size(shot), 10000u);
-}
 
 }  // namespace
 }  // namespace ledvae

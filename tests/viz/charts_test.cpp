@@ -57,17 +57,13 @@ TEST(Charts, QqSeriesPairsSortedValuesWithNormalQuantiles) {
 }
 
 int decoded_non_white(const std::filesystem::path& png, int width, int height) {
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName(png.c_str());
-  reader->Update();
-  int dims[3];
-  reader->GetOutput()->GetDimensions(dims);
-  EXPECT_EQ(dims[0], width);
-  EXPECT_EQ(dims[1], height);
+  const testing::PngImage image = testing::read_png(png);
+  EXPECT_EQ(image.width, width);
+  EXPECT_EQ(image.height, height);
   int non_white = 0;
-  for (int y = 0; y < dims[1]; ++y)
-    for (int x = 0; x < dims[0]; ++x) {
-      const auto* p = static_cast<unsigned char*>(reader->GetOutput()->GetScalarPointer(x, y, 0));
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const unsigned char* p = image.at(x, y);
       non_white += p[0] < 230 || p[1] < 230 || p[2] < 230;
     }
   return non_white;

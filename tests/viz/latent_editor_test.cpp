@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 #include <vtkCoordinate.h>
-#include <vtkImageData.h>
-#include <vtkPNGReader.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
 #include <vtkRendererCollection.h>
@@ -90,7 +88,9 @@ TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
   EXPECT_GT(value, 1.0) << "the click did not move the slider";
   EXPECT_DOUBLE_EQ(value, editor.latent_slider(1)->GetValue());
   for (Eigen::Index j = 0; j < editor.code().size(); ++j)
-    if (j != 2 * region + 1) EXPECT_EQ(editor.code()[j], 0.0) << j;
+    if (j != 2 * region + 1) {
+      EXPECT_EQ(editor.code()[j], 0.0) << j;
+    }
   const Eigen::VectorXd moved = (editor.vertices() - editor.starting_vertices()).rowwise().norm();
   std::vector<char> inside(static_cast<size_t>(moved.size()), 0);
   for (int i : members[static_cast<size_t>(region)]) inside[static_cast<size_t>(i)] = 1;
@@ -106,13 +106,9 @@ TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
   press(interactor, 'p');
   press(interactor, 's');
   ASSERT_TRUE(std::filesystem::exists(dir / "screenshot_001.png"));
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName((dir / "screenshot_001.png").c_str());
-  reader->Update();
-  int dims[3];
-  reader->GetOutput()->GetDimensions(dims);
-  EXPECT_EQ(dims[0], 800);
-  EXPECT_EQ(dims[1], 600);
+  const testing::PngImage shot = testing::read_png(dir / "screenshot_001.png");
+  EXPECT_EQ(shot.width, 800);
+  EXPECT_EQ(shot.height, 600);
   const Mesh saved = read_mesh(dir / "edited_001.ply");
   EXPECT_LT((saved.V - editor.vertices()).cwiseAbs().maxCoeff(), 1e-6);
 

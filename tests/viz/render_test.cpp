@@ -1,9 +1,6 @@
 #include "viz/render.h"
 
 #include <gtest/gtest.h>
-#include <vtkImageData.h>
-#include <vtkPNGReader.h>
-#include <vtkSmartPointer.h>
 
 #include <map>
 
@@ -22,18 +19,13 @@ struct Image {
 };
 
 Image decode(const std::filesystem::path& png) {
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName(png.c_str());
-  reader->Update();
-  vtkImageData* data = reader->GetOutput();
+  const testing::PngImage png_image = testing::read_png(png);
   Image image;
-  int dims[3];
-  data->GetDimensions(dims);
-  image.width = dims[0];
-  image.height = dims[1];
-  for (int y = 0; y < dims[1]; ++y)
-    for (int x = 0; x < dims[0]; ++x) {
-      auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, y, 0));
+  image.width = png_image.width;
+  image.height = png_image.height;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const unsigned char* p = png_image.at(x, y);
       ++image.pixels_per_colour[{p[0], p[1], p[2]}];
     }
   return image;
@@ -91,23 +83,18 @@ TEST(Render, HeatMapHasItsScalarBarAndIsDeterministic) {
   render_mesh_png(phantom.mesh, dir / "a.png", o);
   render_mesh_png(phantom.mesh, dir / "b.png", o);
   EXPECT_EQ(read_file_bytes(dir / "a.png"), read_file_bytes(dir / "b.png"));
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName((dir / "a.png").c_str());
-  reader->Update();
-  vtkImageData* data = reader->GetOutput();
-  int dims[3];
-  data->GetDimensions(dims);
-  ASSERT_EQ(dims[0], 400);
-  ASSERT_EQ(dims[1], 300);
+  const testing::PngImage image = testing::read_png(dir / "a.png");
+  ASSERT_EQ(image.width, 400);
+  ASSERT_EQ(image.height, 300);
   const Rgb blue = map_colour(ColourMap::Diverging, 0.0), red = map_colour(ColourMap::Diverging, 1.0);
   auto near = [](const unsigned char* p, const Rgb& c) {
     return std::abs(p[0] - c[0]) + std::abs(p[1] - c[1]) + std::abs(p[2] - c[2]) < 40;
   };
   int bar_blue = 0, bar_red = 0, head_blue = 0, head_red = 0, non_white = 0;
-  for (int y = 0; y < dims[1]; ++y)
-    for (int x = 0; x < dims[0]; ++x) {
-      const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, y, 0));
-      const bool in_bar = x > 0.80 * dims[0];
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      const unsigned char* p = image.at(x, y);
+      const bool in_bar = x > 0.80 * image.width;
       non_white += p[0] < 240 || p[1] < 240 || p[2] < 240;
       if (near(p, blue)) ++(in_bar ? bar_blue : head_blue);
       if (near(p, red)) ++(in_bar ? bar_red : head_red);
@@ -116,7 +103,7 @@ TEST(Render, HeatMapHasItsScalarBarAndIsDeterministic) {
   EXPECT_GT(bar_red, 20);
   EXPECT_GT(head_blue, 50);
   EXPECT_GT(head_red, 50);
-  EXPECT_GT(non_white, dims[0] * dims[1] / 10);
+  EXPECT_GT(non_white, image.width * image.height / 10);
 }
 
 // 2 x 3 grid: region colours, a shifted copy, a field. Each cell shows a head, the labels are drawn in the
@@ -141,26 +128,21 @@ TEST(Render, GridHasItsLabelsAndEveryCellShowsAHead) {
     row.push_back({phantom.mesh.V, phantom.mesh.C, std::nullopt, &row == &cells[0] ? "caption" : ""});
     Vertices shifted = phantom.mesh.V;
     shifted.col(1) *= 0.8;
-    row.push_back({shifted, Colours(), std::nullopt});
-    row.push_back({phantom.mesh.V, Colours(), field});
+    row.push_back({shifted, Colours(), std::nullopt, ""});
+    row.push_back({phantom.mesh.V, Colours(), field, ""});
   }
   render_grid_png(phantom.mesh, cells, dir / "grid.png", o);
   const GridLayout g = grid_layout(o, 2, 3);
   EXPECT_EQ(g.width, g.label_width + 3 * 160);
   EXPECT_EQ(g.height, g.title_height + g.header_height + 2 * 140);
-  auto reader = vtkSmartPointer<vtkPNGReader>::New();
-  reader->SetFileName((dir / "grid.png").c_str());
-  reader->Update();
-  vtkImageData* data = reader->GetOutput();
-  int dims[3];
-  data->GetDimensions(dims);
-  ASSERT_EQ(dims[0], g.width);
-  ASSERT_EQ(dims[1], g.height);
+  const testing::PngImage image = testing::read_png(dir / "grid.png");
+  ASSERT_EQ(image.width, g.width);
+  ASSERT_EQ(image.height, g.height);
   auto dark_in = [&](int x0, int x1, int y0, int y1) {  // y from the top of the image
     int n = 0;
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
-        const auto* p = static_cast<unsigned char*>(data->GetScalarPointer(x, dims[1] - 1 - y, 0));
+        const unsigned char* p = image.at(x, y);
         n += p[0] < 200 || p[1] < 200 || p[2] < 200;
       }
     return n;
