@@ -137,9 +137,10 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
   value_header.insert(value_header.end(), t.columns.begin(), t.columns.end());
   write_csv_table(out.path() / "values.csv", value_header, value_rows);
   nlohmann::json figures = nlohmann::json::array();
-  if (display_available()) {  // the paper's distribution figure, one chart per region
+  if (display_available()) {  // the paper's distribution figure: one panel per block (region), dashed N(0,1)
     const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
                                       {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
+    std::vector<ChartPanel> panels;
     for (const Block& b : t.blocks) {
       std::vector<std::string> labels;
       std::vector<Eigen::VectorXd> columns;
@@ -147,14 +148,16 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
         labels.push_back(t.columns[static_cast<size_t>(c)]);
         columns.push_back(t.values.col(c));
       }
-      ChartOptions chart;
-      chart.title = b.name + ": standardised local eigenprojections";
-      chart.x_label = "value";
-      chart.y_label = "density";
-      const std::string name = "distribution_" + b.name + ".png";
-      render_line_chart_png(distribution_series(labels, columns, colours), out.path() / name, chart);
-      figures.push_back(name);
+      panels.push_back({b.name, distribution_series(labels, columns, colours)});
     }
+    ChartOptions panel;
+    panel.width = 420;
+    panel.height = 300;
+    panel.x_label = "standardised value";
+    panel.y_label = "density";
+    const int grid_columns = panels.size() <= 4 ? static_cast<int>(panels.size()) : panels.size() <= 9 ? 3 : 4;
+    render_line_chart_grid_png(panels, grid_columns, out.path() / "distribution_grid.png", panel);
+    figures.push_back("distribution_grid.png");
     // QQ plots of the four components that reject normality most (smallest Shapiro-Wilk p).
     std::vector<size_t> order(report.columns.size());
     std::iota(order.begin(), order.end(), 0);

@@ -161,9 +161,9 @@ int traversal_study(const std::vector<std::string>& args, const std::string& com
         field.values = distances.row(i).transpose().cast<double>();
         field.max = region_max;
         field.title = "distance";
-        cells.push_back({{shapes[static_cast<size_t>(2 * i + 1)], t.C, std::nullopt},
-                         {shapes[static_cast<size_t>(2 * i)], t.C, std::nullopt},
-                         {shapes.back(), Colours(), field}});
+        cells.push_back({{shapes[static_cast<size_t>(2 * i + 1)], t.C, std::nullopt, ""},
+                         {shapes[static_cast<size_t>(2 * i)], t.C, std::nullopt, ""},
+                         {shapes.back(), Colours(), field, ""}});
         grid.row_labels.push_back(regions[r] + "_" + std::to_string(k + 1));
       }
       grid.title = "traversals of the " + regions[r] + " latents";

@@ -1,6 +1,7 @@
 #include "viz/charts.h"
 
 #include <vtkAxis.h>
+#include <vtkChartMatrix.h>
 #include <vtkChartXY.h>
 #include <vtkContextScene.h>
 #include <vtkContextView.h>
@@ -13,6 +14,7 @@
 #include <vtkStringArray.h>
 #include <vtkTable.h>
 #include <vtkTextProperty.h>
+#include <vtkVector.h>
 
 #include <algorithm>
 #include <boost/math/distributions/normal.hpp>
@@ -97,25 +99,26 @@ vtkSmartPointer<vtkTable> xy_table(const std::vector<double>& x, const std::vect
   return table;
 }
 
-struct ChartWindow {
+void check_chart_size(int width, int height) {
+  if (width < 64 || height < 64 || width > 8192 || height > 8192) throw UsageError("chart size must be 64..8192 pixels");
+}
+
+// An offscreen context view on its own display connection (declared first: closed last).
+struct ChartCanvas {
   DisplayConnection display;
   vtkSmartPointer<vtkContextView> view = vtkSmartPointer<vtkContextView>::New();
-  vtkSmartPointer<vtkChartXY> chart = vtkSmartPointer<vtkChartXY>::New();
   std::vector<vtkSmartPointer<vtkTable>> tables;  // alive until rendered
 
-  explicit ChartWindow(const ChartOptions& o) {
-    if (o.width < 64 || o.height < 64 || o.width > 8192 || o.height > 8192) throw UsageError("chart size must be 64..8192 pixels");
+  ChartCanvas(int width, int height) {
+    check_chart_size(width, height);
     view->GetRenderWindow()->SetDisplayId(display.handle());
     view->GetRenderWindow()->SetOffScreenRendering(1);
-    view->GetRenderWindow()->SetSize(o.width, o.height);
+    view->GetRenderWindow()->SetSize(width, height);
     view->GetRenderWindow()->SetMultiSamples(0);
     view->GetRenderer()->SetBackground(1, 1, 1);
-    view->GetScene()->AddItem(chart);
-    chart->SetTitle(o.title);
-    chart->GetAxis(vtkAxis::BOTTOM)->SetTitle(o.x_label);
-    chart->GetAxis(vtkAxis::LEFT)->SetTitle(o.y_label);
   }
-  vtkPlot* add(vtkIdType type, const std::vector<double>& x, const std::vector<double>& y, const std::string& name, const Rgb& c) {
+  vtkPlot* add(vtkChart* chart, vtkIdType type, const std::vector<double>& x, const std::vector<double>& y, const std::string& name,
+               const Rgb& c) {
     tables.push_back(xy_table(x, y, name));
     vtkPlot* plot = chart->AddPlot(type);
     plot->SetInputData(tables.back(), 0, 1);
@@ -123,33 +126,68 @@ struct ChartWindow {
     plot->SetLabel(name);
     return plot;
   }
+  void add_lines(vtkChart* chart, const std::vector<ChartSeries>& series) {
+    for (const ChartSeries& s : series) {
+      vtkPlot* line = add(chart, s.points ? vtkChart::POINTS : vtkChart::LINE, s.x, s.y, s.label, s.colour);
+      line->SetWidth(s.points ? 1.0 : 2.0);
+      if (s.dashed) line->GetPen()->SetLineType(vtkPen::DASH_LINE);
+    }
+  }
   void write(const std::filesystem::path& png) {
     view->GetRenderWindow()->Render();
     write_window_png(view->GetRenderWindow(), png);
   }
 };
 
+void label_chart(vtkChart* chart, const std::string& title, const std::string& x_label, const std::string& y_label) {
+  chart->SetTitle(title);
+  chart->GetAxis(vtkAxis::BOTTOM)->SetTitle(x_label);
+  chart->GetAxis(vtkAxis::LEFT)->SetTitle(y_label);
+}
+
 }  // namespace
 
 void render_line_chart_png(const std::vector<ChartSeries>& series, const std::filesystem::path& png, const ChartOptions& options) {
-  ChartWindow w(options);
-  for (const ChartSeries& s : series) {
-    vtkPlot* line = w.add(s.points ? vtkChart::POINTS : vtkChart::LINE, s.x, s.y, s.label, s.colour);
-    line->SetWidth(s.points ? 1.0 : 2.0);
-    if (s.dashed) line->GetPen()->SetLineType(vtkPen::DASH_LINE);
+  ChartCanvas canvas(options.width, options.height);
+  auto chart = vtkSmartPointer<vtkChartXY>::New();
+  canvas.view->GetScene()->AddItem(chart);
+  label_chart(chart, options.title, options.x_label, options.y_label);
+  canvas.add_lines(chart, series);
+  chart->SetShowLegend(true);
+  canvas.write(png);
+}
+
+void render_line_chart_grid_png(const std::vector<ChartPanel>& panels, int columns, const std::filesystem::path& png,
+                                const ChartOptions& panel) {
+  if (panels.empty() || columns < 1) throw InputError(png.string() + ": a chart grid needs at least one panel and one column");
+  const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
+  check_chart_size(panel.width, panel.height);
+  ChartCanvas canvas(columns * panel.width, rows * panel.height);
+  auto matrix = vtkSmartPointer<vtkChartMatrix>::New();
+  canvas.view->GetScene()->AddItem(matrix);
+  matrix->SetSize(vtkVector2i(columns, rows));
+  matrix->SetGutter(vtkVector2f(40.0f, 64.0f));
+  for (size_t i = 0; i < panels.size(); ++i) {
+    const int c = static_cast<int>(i) % columns, r = rows - 1 - static_cast<int>(i) / columns;  // row 0 is the bottom
+    vtkChart* chart = matrix->GetChart(vtkVector2i(c, r));
+    label_chart(chart, panels[i].title, panel.x_label, panel.y_label);
+    canvas.add_lines(chart, panels[i].series);
+    chart->SetShowLegend(true);
   }
-  w.chart->SetShowLegend(true);
-  w.write(png);
+  canvas.write(png);
 }
 
 void render_bar_chart_png(const std::vector<std::string>& labels, const std::vector<double>& values, double threshold,
                           const std::filesystem::path& png, const ChartOptions& options) {
-  ChartWindow w(options);
+  ChartCanvas canvas(options.width, options.height);
+  auto chart = vtkSmartPointer<vtkChartXY>::New();
+  canvas.view->GetScene()->AddItem(chart);
+  label_chart(chart, options.title, options.x_label, options.y_label);
   std::vector<double> x(values.size());
   for (size_t i = 0; i < x.size(); ++i) x[i] = static_cast<double>(i);
-  w.add(vtkChart::BAR, x, values, options.y_label, {70, 110, 180});
+  canvas.add(chart, vtkChart::BAR, x, values, options.y_label, {70, 110, 180});
   if (threshold > 0) {
-    vtkPlot* line = w.add(vtkChart::LINE, {-0.5, values.size() - 0.5}, {threshold, threshold}, "threshold", {200, 30, 30});
+    vtkPlot* line = canvas.add(chart, vtkChart::LINE, {-0.5, values.size() - 0.5}, {threshold, threshold}, "threshold", {200, 30, 30});
     line->GetPen()->SetLineType(vtkPen::DASH_LINE);
     line->SetWidth(2.0);
   }
@@ -159,13 +197,13 @@ void render_bar_chart_png(const std::vector<std::string>& labels, const std::vec
     positions->InsertNextValue(static_cast<double>(i));
     names->InsertNextValue(labels[i]);
   }
-  vtkAxis* bottom = w.chart->GetAxis(vtkAxis::BOTTOM);
+  vtkAxis* bottom = chart->GetAxis(vtkAxis::BOTTOM);
   bottom->SetCustomTickPositions(positions, names);
   bottom->GetLabelProperties()->SetOrientation(90);
   bottom->GetLabelProperties()->SetJustificationToRight();
   bottom->SetRange(-0.5, values.size() - 0.5);
   bottom->SetBehavior(vtkAxis::FIXED);
-  w.write(png);
+  canvas.write(png);
 }
 
 }  // namespace ledvae

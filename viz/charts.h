@@ -40,6 +40,14 @@ std::vector<ChartSeries> qq_series(const std::vector<std::string>& labels, const
                                    const std::vector<Rgb>& colours);
 
 void render_line_chart_png(const std::vector<ChartSeries>& series, const std::filesystem::path& png, const ChartOptions& options);
+// Panels in a grid of `columns` (filled row by row from the top), each panel.width x panel.height with its
+// own title and legend; the axis labels of `panel` on every chart.
+struct ChartPanel {
+  std::string title;
+  std::vector<ChartSeries> series;
+};
+void render_line_chart_grid_png(const std::vector<ChartPanel>& panels, int columns, const std::filesystem::path& png,
+                                const ChartOptions& panel);
 // Bars (one per label) and a dashed horizontal line at `threshold` (not drawn when <= 0).
 void render_bar_chart_png(const std::vector<std::string>& labels, const std::vector<double>& values, double threshold,
                           const std::filesystem::path& png, const ChartOptions& options);

@@ -1,12 +1,10 @@
 #include "viz/charts.h"
 
 #include <gtest/gtest.h>
-#include <vtkImageData.h>
-#include <vtkPNGReader.h>
-#include <vtkSmartPointer.h>
 
 #include <cmath>
 
+#include "analysis/errors.h"
 #include "analysis/random.h"
 #include "test_support.h"
 #include "viz/display.h"
@@ -67,6 +65,20 @@ int decoded_non_white(const std::filesystem::path& png, int width, int height) {
       non_white += p[0] < 230 || p[1] < 230 || p[2] < 230;
     }
   return non_white;
+}
+
+TEST(Charts, GridOfPanelsHasColumnsTimesPanelSize) {
+  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
+  testing::ScratchDir dir;
+  const Eigen::VectorXd a = Eigen::VectorXd::LinSpaced(300, -2, 2);
+  std::vector<ChartPanel> panels;
+  for (int i = 0; i < 5; ++i) panels.push_back({"panel " + std::to_string(i), distribution_series({"a"}, {a}, {{200, 0, 0}})});
+  ChartOptions panel;
+  panel.width = 200;
+  panel.height = 150;
+  render_line_chart_grid_png(panels, 3, dir / "grid.png", panel);  // 5 panels in 3 columns: 2 rows
+  EXPECT_GT(decoded_non_white(dir / "grid.png", 600, 300), 600 * 300 / 50);
+  EXPECT_THROW(render_line_chart_grid_png({}, 3, dir / "none.png", panel), InputError);
 }
 
 TEST(Charts, LineAndBarChartsRenderAtTheRequestedSize) {
