@@ -97,6 +97,25 @@ void save_checkpoint(const fs::path& model_dir, LedVaeNetwork& net, torch::optim
   staged.commit();
 }
 
+std::string divergence_message(const fs::path& model_dir, int epoch, int iteration, int iterations, const StepLosses& l,
+                               int last_checkpoint, double lr) {
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "training diverged at epoch %d, iteration %d of %d: loss %g (reconstruction %g, KL %g, Laplacian %g, "
+                "LE encoder %g, LE generator %g). Nothing of this epoch was saved; ",
+                epoch, iteration, iterations, l.total.item<double>(), l.reconstruction.item<double>(), l.kl.item<double>(),
+                l.laplacian.item<double>(), l.le_encoder.item<double>(), l.le_generator.item<double>());
+  std::string m = model_dir.string() + ": " + text;
+  if (last_checkpoint > 0) {
+    m += "the checkpoint holds epoch " + std::to_string(last_checkpoint) + "";
+  } else {
+    m += "no checkpoint was written yet";
+  }
+  char advice[96];
+  std::snprintf(advice, sizeof advice, "; train again with a smaller --lr (this run: %g)", lr);
+  return m + advice;
+}
+
 }  // namespace
 
 TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
@@ -152,6 +171,7 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
 
   if (o.lr_decay_every < 0 || !(o.lr_decay_factor > 0 && o.lr_decay_factor <= 1))
     throw UsageError("--lr-decay: expected EVERY:FACTOR with EVERY >= 1 and 0 < FACTOR <= 1");
+  int last_checkpoint = first_epoch - 1;  // 0: none yet
   for (int epoch = first_epoch; epoch <= o.epochs; ++epoch) {
     const auto epoch_start = std::chrono::steady_clock::now();
     const double lr = o.lr_decay_every > 0 ? o.lr * std::pow(o.lr_decay_factor, (epoch - 1) / o.lr_decay_every) : o.lr;
@@ -168,15 +188,18 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
       const torch::Tensor x = batch_tensor(cache, order, static_cast<size_t>(it) * batch, batch, mean, stddev, device);
       const torch::Tensor noise = iteration_noise(o.seed, epoch, it, batch, latent).to(device);
       const StepLosses l = compute_losses(net, terms, x, noise, w);
+      const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
+      if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
+        throw DivergedError(divergence_message(model_dir, epoch, it + 1, report.iterations_per_epoch, l, last_checkpoint, o.lr));
       adam.zero_grad();
       backward_with_routing(net, l, w);
       adam.step();
-      row.train_total += l.total.item<double>();
+      row.train_total += total;
       row.train_reconstruction += l.reconstruction.item<double>();
       row.train_kl += l.kl.item<double>();
       row.train_laplacian += l.laplacian.item<double>();
       row.train_le_encoder += l.le_encoder.item<double>();
-      row.train_le_generator += l.le_generator.item<double>();
+      row.train_le_generator += le_generator;
       progress.advance();
     }
     progress.finish();
@@ -195,6 +218,10 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
         row.val_reconstruction += l.reconstruction.item<double>() * count / val.size();
       }
     }
+    if (!std::isfinite(row.val_total))
+      throw DivergedError(model_dir.string() + ": the validation loss of epoch " + std::to_string(epoch) +
+                          " is not finite although training was; nothing of this epoch was saved" +
+                          (last_checkpoint > 0 ? " (the checkpoint holds epoch " + std::to_string(last_checkpoint) + ")" : ""));
     row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
     log.push_back(row);
     report.epochs.push_back(row);
@@ -202,8 +229,10 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
     std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f, %.1fs\n", epoch, o.epochs,
                  row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator, row.val_total,
                  row.seconds);
-    if (epoch % std::max(1, o.checkpoint_every) == 0 || epoch == o.epochs)
+    if (epoch % std::max(1, o.checkpoint_every) == 0 || epoch == o.epochs) {
       save_checkpoint(model_dir, net, adam, hyper, epoch, log);
+      last_checkpoint = epoch;
+    }
   }
   net->to(torch::kCPU);
   save_atomically(*net, model_dir / "network.pt");

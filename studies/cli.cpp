@@ -53,6 +53,9 @@ int run_cli(int argc, char** argv) {
     } catch (const InputError& e) {
       std::cerr << "ledvae " << name << ": error: " << e.what() << "\n";
       return kExitInput;
+    } catch (const DivergedError& e) {
+      std::cerr << "ledvae " << name << ": diverged: " << e.what() << "\n";
+      return kExitDiverged;
     } catch (const std::exception& e) {
       std::cerr << "ledvae " << name << ": internal error: " << e.what() << "\n";
       return kExitInternal;

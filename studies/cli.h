@@ -7,7 +7,7 @@
 
 namespace ledvae {
 
-enum ExitCode { kExitOk = 0, kExitInternal = 1, kExitUsage = 2, kExitInput = 3 };
+enum ExitCode { kExitOk = 0, kExitInternal = 1, kExitUsage = 2, kExitInput = 3, kExitDiverged = 4 };
 
 struct Subcommand {
   std::string name;

@@ -276,6 +276,19 @@ TEST_F(TinyModel, StepDecayOfTheLearningRateIsLoggedAndResumed) {
   EXPECT_EQ(run_ledvae("train --model " + m.string() + " --epochs 4 --lr-decay 2:0.5 --resume").exit_code, 3);
 }
 
+// An absurd learning rate makes the loss non-finite within a few iterations: the run stops with exit 4 and
+// a message naming the epoch and iteration, and neither the weights nor the log take the diverged state.
+TEST_F(TinyModel, DivergenceStopsTrainingWithoutSavingTheDivergedState) {
+  const fs::path m = fresh_copy("diverge");
+  const std::string weights_before = read_file_bytes(m / "network.pt");
+  const auto r = run_ledvae("train --model " + m.string() + " --epochs 3 --batch-size 4 --lr 1e9 --checkpoint-every 1");
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("training diverged at epoch 1, iteration"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("smaller --lr"), std::string::npos) << r.output;
+  EXPECT_EQ(read_file_bytes(m / "network.pt"), weights_before);
+  EXPECT_FALSE(fs::exists(m / "checkpoint"));
+}
+
 TEST_F(TinyModel, LossesUseTheReferenceReductions) {
   const PreparedModel m = read_prepared_model(model());
   const LossTerms reference(m, torch::kCPU), paper(m, torch::kCPU, LossForm::Paper);
