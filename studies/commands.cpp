@@ -322,7 +322,6 @@ int demo_command(const std::vector<std::string>& args, const std::string& comman
                  "--match", "group=control", "--scan", (out / "patient" / "meshes" / "subject_00000.ply").string(), "--subject",
                  "patient", "--out", (results / "profile").string(), "--force", "--threads", thread_text},
                 command_line);
-  if (!display_available()) std::cout << "      no X display: figures skipped (run the demo under xvfb-run -a for them)\n";
   write_report({results / "compare", results / "profile", results / "traversals", results / "eigenprojections"}, out / "report.html", "ledvae demo", 60);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   std::printf("demo finished in %.1fs; model directory: %s; results: %s; report: %s\n", seconds, p.out.string().c_str(),

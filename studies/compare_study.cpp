@@ -261,6 +261,8 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
     chart.width = 720;
     render_bar_chart_png(names, minus_log_q, -std::log10(0.05), out.path() / "minus_log10_q.png", chart);
     summary["figures"] = {"minus_log10_q.png"};
+  } else {
+    record_figures_skipped(summary);
   }
 
   if (vm.count("model")) {

@@ -181,6 +181,7 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
   }
   nlohmann::json summary = study_provenance("eigenprojections", command_line);
   summary["figures"] = figures;
+  if (!display_available()) record_figures_skipped(summary);
   summary["model"] = fs::absolute(model_dir).lexically_normal().string();
   summary["source"] = source;
   summary["split"] = split;

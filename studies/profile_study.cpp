@@ -178,6 +178,8 @@ int profile_study(const std::vector<std::string>& args, const std::string& comma
     r.field = ScalarField{normal_displacement(decoded[0], mesh.V, normals), ColourMap::Diverging, 0.0, "scan - reference mean (units)"};
     render_mesh_png(shape, out.path() / "displacement.png", r);
     summary["figures"] = {"percentile.png", "displacement.png"};
+  } else {
+    record_figures_skipped(summary);
   }
   summary["model"] = fs::absolute(vm["model"].as<std::string>()).lexically_normal().string();
   summary["subject"] = subject_id;

@@ -199,6 +199,11 @@ void write_csv_table(const std::filesystem::path& path, const std::vector<std::s
   });
 }
 
+void record_figures_skipped(nlohmann::json& summary) {
+  summary["figures"] = "skipped: no X display";
+  std::fprintf(stderr, "figures skipped: no X display (run under xvfb-run -a to get them)\n");
+}
+
 nlohmann::json study_provenance(const std::string& study, const std::string& command_line) {
   return {{"study", study}, {"program", "ledvae " + std::string(kLedvaeVersion)}, {"command_line", command_line}};
 }

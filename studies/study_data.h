@@ -60,5 +60,7 @@ void write_csv_table(const std::filesystem::path& path, const std::vector<std::s
                      const std::vector<std::vector<std::string>>& rows);
 // Provenance block of every summary.json: program version, command line.
 nlohmann::json study_provenance(const std::string& study, const std::string& command_line);
+// Without an X display a study writes its numbers but no figures: summary.json and one line on stderr say so.
+void record_figures_skipped(nlohmann::json& summary);
 
 }  // namespace ledvae

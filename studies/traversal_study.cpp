@@ -202,7 +202,7 @@ int traversal_study(const std::vector<std::string>& args, const std::string& com
     summary["factors"] = fs::absolute(factors_csv).lexically_normal().string();
     summary["mean_own_region_factor_share"] = factor_share_sum / latents;
   }
-  if (!figures) summary["figures"] = "skipped: no X display";
+  if (!figures) record_figures_skipped(summary);
   summary["in_region_share_by_region"] = nlohmann::json::object();
   for (size_t r = 0; r < regions.size(); ++r) summary["in_region_share_by_region"][regions[r]] = region_share[r];
   write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
@@ -212,7 +212,6 @@ int traversal_study(const std::vector<std::string>& args, const std::string& com
   for (size_t r = 0; r < regions.size(); ++r) std::printf("  %-14s %.3f\n", regions[r].c_str(), region_share[r]);
   if (factor_fields.size())
     std::printf("true factors: mean share of each latent's factor movement in its own region's factors %.3f\n", factor_share_sum / latents);
-  if (!figures) std::printf("figures skipped: no X display (run under xvfb-run -a for the grids and the plot)\n");
   std::cout << "results: " << out.destination().string() << "\n";
   return 0;
 }

@@ -68,6 +68,13 @@ TEST(CompareStudy, FindsTheShiftedRegionAndIsReproducible) {
   const std::string first = read_file_bytes(dir / "out" / "results.csv");
   ASSERT_EQ(run_ledvae(args(dir, "--force --threads 1")).exit_code, 0);
   EXPECT_EQ(read_file_bytes(dir / "out" / "results.csv"), first);  // same seed, any thread count
+  // without a display: the same numbers, no figure, and summary.json and the output say why
+  const auto headless = run_ledvae(args(dir, "--force"), "env -u DISPLAY");
+  ASSERT_EQ(headless.exit_code, 0) << headless.output;
+  EXPECT_EQ(read_file_bytes(dir / "out" / "results.csv"), first);
+  EXPECT_FALSE(fs::exists(dir / "out" / "minus_log10_q.png"));
+  EXPECT_EQ(nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"))["figures"], "skipped: no X display");
+  EXPECT_NE(headless.output.find("figures skipped: no X display"), std::string::npos) << headless.output;
 }
 
 TEST(CompareStudy, ManovaAndMancovaRoutes) {
