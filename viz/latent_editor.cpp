@@ -223,6 +223,10 @@ void LatentEditor::reset() {
 
 void LatentEditor::toggle_heat_map() {
   heat_map_ = !heat_map_;
+  if (!heat_map_) {  // back to the region colours; update_shape() recolours only while the map is on
+    impl_->scene->clear_field();
+    impl_->scene->set_colours(model_.template_mesh.C);
+  }
   update_shape();
   render();
 }
@@ -265,9 +269,6 @@ void LatentEditor::update_shape() {
     field.values = (current_ - start_shape_).rowwise().norm();
     field.title = "distance from the start";
     impl_->scene->set_field(field);
-  } else {
-    impl_->scene->clear_field();
-    impl_->scene->set_colours(model_.template_mesh.C);
   }
 }
 

@@ -138,8 +138,9 @@ void MeshScene::set_text_size(int pixels) {
   bar_->GetLabelTextProperty()->SetFontSize(pixels);
 }
 
-void MeshScene::place_camera(CameraPreset preset) {
-  const Eigen::RowVector3d lo = mesh_.V.colwise().minCoeff(), hi = mesh_.V.colwise().maxCoeff();
+void MeshScene::place_camera(CameraPreset preset, const Vertices* framing) {
+  const Vertices& V = framing ? *framing : mesh_.V;
+  const Eigen::RowVector3d lo = V.colwise().minCoeff(), hi = V.colwise().maxCoeff();
   const Eigen::RowVector3d centre = (lo + hi) / 2;
   const double radius = (hi - lo).norm() / 2;
   Eigen::RowVector3d direction(0, 0, 1);

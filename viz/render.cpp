@@ -122,16 +122,17 @@ void render_grid_png(const Mesh& framing, const std::vector<std::vector<GridCell
   for (int r = 0; r < rows; ++r)
     for (int c = 0; c < static_cast<int>(cells[static_cast<size_t>(r)].size()); ++c) {
       const GridCell& cell = cells[static_cast<size_t>(r)][static_cast<size_t>(c)];
-      auto scene = std::make_unique<MeshScene>(framing, options.lighting);
+      if (cell.V.rows() != framing.V.rows())
+        throw InputError(png.string() + ": cell " + std::to_string(r) + "," + std::to_string(c) + " has " + std::to_string(cell.V.rows()) +
+                         " positions for a mesh of " + std::to_string(framing.V.rows()) + " vertices");
+      Mesh shown = framing;  // the cell's positions and colours on the grid's topology
+      shown.V = cell.V;
+      shown.C = cell.field ? Colours() : cell.C;
+      auto scene = std::make_unique<MeshScene>(shown, options.lighting);
+      scene->place_camera(options.camera, &framing.V);
+      if (cell.field) scene->set_field(*cell.field);
       scene->set_text_size(std::max(10, options.cell_height / 20));
       scene->compact_scalar_bar();
-      scene->place_camera(options.camera);
-      scene->set_positions(cell.V);
-      if (cell.field) {
-        scene->set_field(*cell.field);
-      } else {
-        scene->set_colours(cell.C);
-      }
       const double x0 = static_cast<double>(g.label_width + c * options.cell_width) / g.width;
       const double y0 = static_cast<double>((rows - r - 1) * options.cell_height) / g.height;
       scene->renderer()->SetViewport(x0, y0, x0 + static_cast<double>(options.cell_width) / g.width,
