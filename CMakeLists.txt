@@ -21,6 +21,8 @@ find_package(VTK 9 REQUIRED COMPONENTS
   ChartsCore ViewsContext2D RenderingContext2D RenderingContextOpenGL2)
 find_package(Torch REQUIRED)
 find_package(CGAL REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(Nettle REQUIRED IMPORTED_TARGET nettle)
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsShiftSolver.h REQUIRED)
 
 add_compile_options(-Wall -Wextra)
@@ -30,7 +32,9 @@ set(LEDVAE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with th
 add_subdirectory(analysis)
 add_subdirectory(encoder)
 add_subdirectory(viz)
+add_subdirectory(workflows)
 add_subdirectory(studies)
+add_subdirectory(cli)
 if(LEDVAE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

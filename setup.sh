@@ -14,7 +14,7 @@ build_dir="${BUILD_DIR:-build}"
 jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make pkg-config libtorch-dev libvtk9-dev libcgal-dev libspectra-dev libeigen3-dev
-          libboost-program-options-dev libgtest-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium)
+          libboost-program-options-dev libgtest-dev nettle-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -53,7 +53,7 @@ run_with_display() {
 }
 
 case "$action" in
-  demo) run_with_display "$build_dir/studies/ledvae" demo "$@" ;;
+  demo) run_with_display "$build_dir/cli/ledvae" demo "$@" ;;
   test) cd "$build_dir" && run_with_display ctest --output-on-failure -j "$jobs" "$@" ;;
   build) ;;
   *) echo "usage: ./setup.sh demo|test|build" >&2; exit 2 ;;

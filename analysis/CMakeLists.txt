@@ -1,9 +1,34 @@
-add_library(led_analysis alignment.cpp codes.cpp
-  stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp stats/mahalanobis.cpp stats/moments.cpp
-  stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp
-  coordinate_cache.cpp csv.cpp dataset.cpp dosage_table.cpp eigenbasis.cpp files.cpp graph.cpp laplacian.cpp
-  hierarchy.cpp local_eigenprojection.cpp mesh_io.cpp normals.cpp npy.cpp obj.cpp pca_model.cpp phantom.cpp ply.cpp
-  model_directory.cpp progress.cpp random.cpp spirals.cpp regions.cpp sha256.cpp synthetic_population.cpp template.cpp)
-target_include_directories(led_analysis PUBLIC ${PROJECT_SOURCE_DIR} ${SPECTRA_INCLUDE_DIR})
-target_link_libraries(led_analysis PUBLIC Eigen3::Eigen Threads::Threads nlohmann_json::nlohmann_json
-  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML CGAL::CGAL)
+# The analysis layers, lowest first; each library links only the ones above it in this file.
+#   core      errors, atomic files and staged folders, threads, progress, random streams, hashes
+#   geometry  mesh value type, graphs, Laplacians and eigenbases, normals, alignment, hierarchy, spirals
+#   io        CSV, NPY, mesh readers and writers (PLY, OBJ, VTK, VTP), codes and dosage tables
+#   stats     the statistics users publish (normality, group tests, association, multiplicity)
+#   shape     the method's shape model: template and regions, datasets and the coordinate cache,
+#             local eigenprojections, PCA models, the model directory format
+#   synthetic the phantom head and synthetic populations with known factors
+add_library(led_core core/files.cpp core/progress.cpp core/random.cpp core/hash.cpp)
+target_include_directories(led_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(led_core PUBLIC Threads::Threads PRIVATE PkgConfig::Nettle)
+
+add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry/graph.cpp geometry/hierarchy.cpp
+  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp)
+target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
+target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
+
+add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp)
+target_link_libraries(led_io PUBLIC led_geometry PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
+
+add_library(led_stats stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp
+  stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
+target_link_libraries(led_stats PUBLIC led_core Eigen3::Eigen)
+
+add_library(led_shape shape/coordinate_cache.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/model_directory.cpp
+  shape/pca_model.cpp shape/regions.cpp shape/template.cpp)
+target_link_libraries(led_shape PUBLIC led_io led_geometry nlohmann_json::nlohmann_json)
+
+add_library(led_synthetic synthetic/phantom.cpp synthetic/synthetic_population.cpp)
+target_link_libraries(led_synthetic PUBLIC led_shape)
+
+# Everything below encoder/ and viz/ in one name.
+add_library(led_analysis INTERFACE)
+target_link_libraries(led_analysis INTERFACE led_core led_geometry led_io led_stats led_shape led_synthetic)

@@ -2,7 +2,7 @@
 
 #include <chrono>
 
-#include "analysis/model_directory.h"
+#include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
 #include "encoder/runtime.h"
 #include "encoder/training_step.h"
@@ -11,7 +11,7 @@ namespace ledvae {
 
 NetworkTimings benchmark_network(const std::filesystem::path& model_dir, int batch, int iterations, int threads,
                                  int encode_meshes) {
-  configure_torch({"cpu", threads});
+  configure_torch({Device::Cpu, threads});
   const PreparedModel model = read_prepared_model(model_dir);
   TrainOptions options;
   options.batch_size = batch;

@@ -1,7 +1,7 @@
 #include "encoder/losses.h"
 
-#include "analysis/graph.h"
-#include "analysis/laplacian.h"
+#include "analysis/geometry/graph.h"
+#include "analysis/geometry/laplacian.h"
 
 namespace ledvae {
 

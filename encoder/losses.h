@@ -1,4 +1,4 @@
-// Training losses with the reference code's reductions (METHOD.md §6.1-6.3, §3.4), on standardised
+// Training losses with the reductions of the authors' reference code (Foti et al. 2023), on standardised
 // (B, N, 3) tensors; the paper's forms behind LossForm::Paper.
 //   reconstruction: mean over B*N*3 of squared error          (paper: (1/N) ||X'-X||_F^2 per sample)
 //   laplacian:      mean over B and N of ||(T X')_i||_2         (paper: (1/N) ||T X'||_F^2)
@@ -7,7 +7,7 @@
 #pragma once
 #include <torch/torch.h>
 
-#include "analysis/model_directory.h"
+#include "analysis/shape/model_directory.h"
 
 namespace ledvae {
 

@@ -1,12 +1,19 @@
 #include "encoder/model_config.h"
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 
+Arch parse_arch(const std::string& name) {
+  if (name == "led-vae") return Arch::LedVae;
+  if (name == "vae") return Arch::Vae;
+  throw UsageError("--arch '" + name + "': expected led-vae or vae");
+}
+
+const char* arch_name(Arch arch) { return arch == Arch::Vae ? "vae" : "led-vae"; }
+
 ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions& o) {
-  if (o.arch != "led-vae" && o.arch != "vae") throw UsageError("--arch '" + o.arch + "': expected led-vae or vae");
-  const bool led = o.arch == "led-vae";
+  const bool led = o.arch == Arch::LedVae;
   ModelConfig c;
   c.weights.alpha = o.alpha.value_or(led ? 50.0 : 1.0);
   c.weights.beta = o.beta.value_or(1e-4);
@@ -26,7 +33,7 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   c.shape.latent = model.manifest.at("latent_size").get<int>();
   c.shape.variational = true;
   c.paper_losses = o.paper_losses;
-  c.hyperparameters = {{"arch", o.arch}, {"epochs", o.epochs}, {"batch_size", o.batch_size}, {"lr", o.lr},
+  c.hyperparameters = {{"arch", arch_name(o.arch)}, {"epochs", o.epochs}, {"batch_size", o.batch_size}, {"lr", o.lr},
                        {"alpha", c.weights.alpha}, {"beta", c.weights.beta}, {"eta1", c.weights.eta1},
                        {"eta2", c.weights.eta2}, {"channels", c.shape.channels}, {"latent", c.shape.latent},
                        {"seed", o.seed}, {"losses", o.paper_losses ? "paper" : "reference"}};
@@ -37,31 +44,45 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   return c;
 }
 
+TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
+  TrainOptions o;
+  if (h.contains("arch")) {
+    try {
+      o.arch = parse_arch(h["arch"].get<std::string>());
+    } catch (const UsageError& e) {
+      throw InputError(std::string("recorded hyper-parameters: ") + e.what());
+    }
+  }
+  if (h.contains("epochs")) o.epochs = h["epochs"].get<int>();
+  if (h.contains("batch_size")) o.batch_size = h["batch_size"].get<int>();
+  if (h.contains("lr")) o.lr = h["lr"].get<double>();
+  if (h.contains("lr_decay_every")) o.lr_decay_every = h["lr_decay_every"].get<int>();
+  if (h.contains("lr_decay_factor")) o.lr_decay_factor = h["lr_decay_factor"].get<double>();
+  if (h.contains("alpha")) o.alpha = h["alpha"].get<double>();
+  if (h.contains("beta")) o.beta = h["beta"].get<double>();
+  if (h.contains("eta1")) o.eta1 = h["eta1"].get<double>();
+  if (h.contains("eta2")) o.eta2 = h["eta2"].get<double>();
+  if (h.contains("channels")) o.channels = h["channels"].get<std::vector<int>>();
+  if (h.contains("seed")) o.seed = h["seed"].get<std::uint64_t>();
+  if (h.contains("losses")) o.paper_losses = h["losses"].get<std::string>() == "paper";
+  return o;
+}
+
 ModelConfig model_config_from_manifest(const PreparedModel& model, const std::filesystem::path& model_dir) {
   if (!model.manifest.contains("training"))
-    throw InputError((model_dir / "model.json").string() + ": the model has not been trained (run `ledvae train`)");
+    throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": the model has not been trained (run `ledvae train`)");
   try {
     const nlohmann::json& t = model.manifest.at("training");
-    TrainOptions o;
-    o.arch = t.at("arch").get<std::string>();
-    o.epochs = t.at("epochs").get<int>();
-    o.batch_size = t.at("batch_size").get<int>();
-    o.lr = t.at("lr").get<double>();
-    o.alpha = t.at("alpha").get<double>();
-    o.beta = t.at("beta").get<double>();
-    if (o.arch == "led-vae") {
-      o.eta1 = t.at("eta1").get<double>();
-      o.eta2 = t.at("eta2").get<double>();
-    }
-    o.channels = t.at("channels").get<std::vector<int>>();
-    o.seed = t.at("seed").get<std::uint64_t>();
-    o.paper_losses = t.at("losses").get<std::string>() == "paper";
+    for (const char* key : {"arch", "epochs", "batch_size", "lr", "alpha", "beta", "channels", "seed", "losses", "latent"})
+      if (!t.contains(key)) throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training block without '" + key + "'");
+    TrainOptions o = train_options_from_hyperparameters(t);
+    if (o.arch != Arch::LedVae) o.eta1 = o.eta2 = std::nullopt;
     ModelConfig c = resolve_model_config(model, o);
     if (t.at("latent").get<int>() != c.shape.latent)
-      throw InputError((model_dir / "model.json").string() + ": training latent size differs from the region table");
+      throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training latent size differs from the region table");
     return c;
   } catch (const nlohmann::json::exception& e) {
-    throw InputError((model_dir / "model.json").string() + ": malformed training block: " + e.what());
+    throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": malformed training block: " + e.what());
   }
 }
 

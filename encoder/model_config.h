@@ -1,9 +1,9 @@
 // The network shape and loss weights of a model: from the train options (with the per-architecture
-// defaults of METHOD §6.9) when training, from model.json's "training" block when loading.
+// defaults of the reference UHM configs) when training, from model.json's "training" block when loading.
 #pragma once
 #include <nlohmann/json.hpp>
 
-#include "analysis/model_directory.h"
+#include "analysis/shape/model_directory.h"
 #include "encoder/network.h"
 #include "encoder/trainer.h"
 #include "encoder/training_step.h"

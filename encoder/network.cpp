@@ -1,6 +1,6 @@
 #include "encoder/network.h"
 
-#include "analysis/parallel.h"
+#include "analysis/core/parallel.h"
 
 namespace ledvae {
 
@@ -171,7 +171,7 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
     generator_convs->push_back(SpiralConv(from, shape.channels[l], model.spirals[l]));
   }
   output_conv = register_module("output_conv", SpiralConv(shape.channels[0], 3, model.spirals[0]));
-  // Xavier-uniform weights, zero biases (METHOD §5.4).
+  // Every parameter: xavier-uniform weights, zero biases (as the authors' reference implementation).
   for (auto& p : named_parameters()) {
     if (p.key().find("bias") != std::string::npos) torch::nn::init::zeros_(p.value());
     else torch::nn::init::xavier_uniform_(p.value());

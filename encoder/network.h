@@ -1,4 +1,4 @@
-// LibTorch networks of the LED-VAE (METHOD.md §5.2, §5.4). Tensors are (B, N, C), standardised.
+// LibTorch LED-VAE networks (SpiralNet++, Gong et al. 2019). Tensors are (B, N, C), standardised.
 // SpiralConv: gather x[:, spirals] -> (B, N, L*C_in), spiral-position-major, then one Linear.
 // Pool: out[:, r] = sum_k w[r, k] x[:, idx[r, k]] (D: one index with weight 1; U: three barycentric).
 // Internal to led_encoder (it includes torch): studies use the torch-free bundle and trainer headers.
@@ -7,7 +7,7 @@
 
 #include <vector>
 
-#include "analysis/model_directory.h"
+#include "analysis/shape/model_directory.h"
 
 namespace ledvae {
 

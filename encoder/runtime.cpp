@@ -7,7 +7,7 @@
 #include <sstream>
 #include <thread>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 
@@ -29,14 +29,17 @@ void configure_torch(const TorchRuntime& runtime) {
   keep_freed_memory();
   const int threads = runtime.threads > 0 ? runtime.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(threads);
-  if (runtime.device == "cpu") return;
-  if (runtime.device == "cuda") {
-    if (!torch::cuda::is_available())
-      throw UsageError("--device cuda: this LibTorch build has no CUDA support or no GPU is visible; use --device cpu");
-    return;
-  }
-  throw UsageError("--device '" + runtime.device + "': expected cpu or cuda");
+  if (runtime.device == Device::Cuda && !torch::cuda::is_available())
+    throw UsageError("--device cuda: this LibTorch build has no CUDA support or no GPU is visible; use --device cpu");
 }
+
+Device parse_device(const std::string& name) {
+  if (name == "cpu") return Device::Cpu;
+  if (name == "cuda") return Device::Cuda;
+  throw UsageError("--device '" + name + "': expected cpu or cuda");
+}
+
+const char* device_name(Device device) { return device == Device::Cuda ? "cuda" : "cpu"; }
 
 std::string torch_summary() {
   std::ostringstream out;

@@ -5,8 +5,12 @@
 
 namespace ledvae {
 
+enum class Device { Cpu, Cuda };
+Device parse_device(const std::string& name);  // "cpu" or "cuda"; UsageError naming --device otherwise
+const char* device_name(Device device);
+
 struct TorchRuntime {
-  std::string device = "cpu";
+  Device device = Device::Cpu;
   int threads = 0;
 };
 

@@ -2,7 +2,7 @@
 
 #include <map>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 

@@ -4,7 +4,8 @@
 
 #include <filesystem>
 
-#include "analysis/mesh.h"
+#include "analysis/core/files.h"
+#include "analysis/geometry/mesh.h"
 
 namespace ledvae {
 
@@ -14,11 +15,9 @@ Vertices tensor_to_vertices(const torch::Tensor& t);  // from (N, 3)
 // Saves a module (or optimiser) through a temporary file and a rename.
 template <typename Saveable>
 void save_atomically(const Saveable& object, const std::filesystem::path& path) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
   torch::serialize::OutputArchive archive;
   object.save(archive);
-  archive.save_to(tmp.string());
-  std::filesystem::rename(tmp, path);
+  replace_file_atomically(path, [&](const std::filesystem::path& tmp) { archive.save_to(tmp.string()); });
 }
 
 // Loads weights saved by save_atomically into a module built from model.json, checking that every

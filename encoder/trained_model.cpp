@@ -1,10 +1,10 @@
 #include "encoder/trained_model.h"
 
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/mesh_io.h"
-#include "analysis/model_directory.h"
-#include "analysis/sha256.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/shape/model_directory.h"
+#include "analysis/core/hash.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
 #include "encoder/runtime.h"
@@ -28,7 +28,7 @@ struct TrainedModel::Impl {
 TrainedModel::TrainedModel() : impl_(std::make_unique<Impl>()) {}
 TrainedModel::~TrainedModel() = default;
 
-std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, const std::string& device) {
+std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device device, int threads) {
   std::unique_ptr<TrainedModel> m(new TrainedModel());
   Impl& i = *m->impl_;
   i.model = read_prepared_model(dir);
@@ -40,10 +40,10 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, const std:
     throw InputError((dir / template_file).string() + ": SHA-256 " + i.sha + " differs from model.json's " + recorded +
                      " (the template was changed after prepare)");
   i.template_mesh = read_mesh(dir / template_file);
-  configure_torch({device, 0});
-  i.device = torch::Device(device == "cuda" ? torch::kCUDA : torch::kCPU);
+  configure_torch({device, threads});
+  i.device = torch::Device(device == Device::Cuda ? torch::kCUDA : torch::kCPU);
   i.net = LedVaeNetwork(i.model, i.config.shape);
-  const fs::path weights = dir / i.model.manifest.at("training").value("weights", std::string("network.pt"));
+  const fs::path weights = dir / i.model.manifest.at("training").value("weights", std::string(ModelDirectory::weights_name()));
   if (!fs::exists(weights)) throw InputError(weights.string() + ": no trained weights (run `ledvae train`)");
   load_weights(*i.net, weights);
   i.net->to(i.device);

@@ -7,15 +7,17 @@
 #include <string>
 #include <vector>
 
-#include "analysis/mesh.h"
+#include "analysis/geometry/mesh.h"
+#include "encoder/runtime.h"
 
 namespace ledvae {
 
 class TrainedModel {
  public:
   // InputError naming the file: not trained, weights that do not fit model.json, template.ply whose
-  // SHA-256 differs from model.json's.
-  static std::unique_ptr<TrainedModel> load(const std::filesystem::path& model_dir, const std::string& device = "cpu");
+  // SHA-256 differs from model.json's. Configures LibTorch for `device` with `threads` (0: all cores).
+  static std::unique_ptr<TrainedModel> load(const std::filesystem::path& model_dir, Device device = Device::Cpu,
+                                            int threads = 0);
   ~TrainedModel();
 
   // Raw (un-standardised) meshes in template correspondence -> mu (M x latent); sigma if asked.

@@ -7,13 +7,13 @@
 #include <chrono>
 #include <cstdio>
 
-#include "analysis/coordinate_cache.h"
-#include "analysis/csv.h"
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/model_directory.h"
-#include "analysis/progress.h"
-#include "analysis/random.h"
+#include "analysis/shape/coordinate_cache.h"
+#include "analysis/io/csv.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/shape/model_directory.h"
+#include "analysis/core/progress.h"
+#include "analysis/core/random.h"
 #include "encoder/model_config.h"
 #include "encoder/runtime.h"
 #include "encoder/torch_io.h"
@@ -24,15 +24,6 @@ namespace ledvae {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::vector<long long> split_indices(const fs::path& model_dir, const std::string& part) {
-  const CsvTable split = read_csv(model_dir / "split.csv");
-  const int column = split.column("split");
-  std::vector<long long> out;
-  for (size_t r = 0; r < split.rows.size(); ++r)
-    if (split.rows[r][column] == part) out.push_back(static_cast<long long>(r));
-  return out;
-}
 
 // A standardised batch (B, N, 3) from the memory-mapped cache.
 torch::Tensor batch_tensor(const CoordinateCache& cache, const std::vector<long long>& subjects, size_t first,
@@ -88,12 +79,12 @@ std::vector<EpochLog> log_from_json(const nlohmann::json& j) {
 
 void save_checkpoint(const fs::path& model_dir, LedVaeNetwork& net, torch::optim::Adam& adam,
                      const nlohmann::json& hyper, int epoch, const std::vector<EpochLog>& log) {
-  StagedDirectory staged(model_dir / "checkpoint", true);
-  save_atomically(*net, staged.path() / "network.pt");
-  save_atomically(adam, staged.path() / "optimizer.pt");
+  StagedDirectory staged(ModelDirectory(model_dir).checkpoint_folder(), true);
+  save_atomically(*net, ModelDirectory::checkpoint_weights(staged.path()));
+  save_atomically(adam, ModelDirectory::checkpoint_optimiser(staged.path()));
   nlohmann::json state = {{"epoch", epoch}, {"hyperparameters", hyper}, {"log", log_json(log)},
                           {"note", "the random state is a function of (seed, epoch, iteration): nothing else to save"}};
-  write_file_atomically(staged.path() / "state.json", [&](std::ostream& o) { o << write_json_text(state); });
+  write_file_atomically(ModelDirectory::checkpoint_state(staged.path()), [&](std::ostream& o) { o << write_json_text(state); });
   staged.commit();
 }
 
@@ -116,84 +107,119 @@ std::string divergence_message(const fs::path& model_dir, int epoch, int iterati
   return m + advice;
 }
 
-}  // namespace
+// The state of one training run: the model directory, the network, Adam, the loss terms and the data.
+class TrainingRun {
+ public:
+  TrainingRun(const fs::path& model_dir, const TrainOptions& o)
+      : o_(o), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
+        device_(o.device == Device::Cuda ? torch::kCUDA : torch::kCPU), train_(dir_.split("train").cache_rows),
+        val_(dir_.split("val").cache_rows), cache_(dir_.coordinates_file()), mean_(vertices_to_tensor(model_.mean)),
+        std_(vertices_to_tensor(model_.std)), net_(build_network()), adam_(net_->parameters(), torch::optim::AdamOptions(o.lr)),
+        terms_(model_, device_, config_.paper_losses ? LossForm::Paper : LossForm::Reference) {}
 
-TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
-  const auto start = std::chrono::steady_clock::now();
-  const PreparedModel model = read_prepared_model(model_dir);
-  const ModelConfig config = resolve_model_config(model, o);
-  configure_torch({o.device, o.threads});
-  const torch::Device device(o.device == "cuda" ? torch::kCUDA : torch::kCPU);
-  torch::manual_seed(o.seed);  // weight initialisation
+  TrainReport run() {
+    const auto start = std::chrono::steady_clock::now();
+    TrainReport report;
+    report.train_meshes = static_cast<int>(train_.size());
+    report.val_meshes = static_cast<int>(val_.size());
+    report.iterations_per_epoch = iterations_per_epoch();
+    std::vector<EpochLog> log;
+    report.first_epoch = o_.resume ? resume(log) + 1 : 1;
+    last_checkpoint_ = report.first_epoch - 1;  // 0: none yet
+    for (int epoch = report.first_epoch; epoch <= o_.epochs; ++epoch) {
+      const EpochLog row = run_epoch(epoch);
+      log.push_back(row);
+      report.epochs.push_back(row);
+      write_log(dir_.train_log_file(), log);
+      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f, %.1fs\n", epoch, o_.epochs,
+                   row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator, row.val_total,
+                   row.seconds);
+      if (epoch % std::max(1, o_.checkpoint_every) == 0 || epoch == o_.epochs) {
+        save_checkpoint(dir_.root(), net_, adam_, config_.hyperparameters, epoch, log);
+        last_checkpoint_ = epoch;
+      }
+    }
+    save_trained_model();
+    report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return report;
+  }
 
-  TrainReport report;
-  const std::vector<long long> train = split_indices(model_dir, "train"), val = split_indices(model_dir, "val");
-  report.train_meshes = static_cast<int>(train.size());
-  report.val_meshes = static_cast<int>(val.size());
-  const int batch = o.batch_size;
-  if (batch < 1) throw UsageError("--batch-size must be at least 1");
-  if (o.epochs < 1) throw UsageError("--epochs must be at least 1");
-  report.iterations_per_epoch = static_cast<int>(train.size()) / batch;
-  if (report.iterations_per_epoch == 0)
-    throw InputError(model_dir.string() + ": " + std::to_string(train.size()) + " training meshes, fewer than one batch of " +
-                     std::to_string(batch) + " (lower --batch-size)");
+ private:
+  void check_options() const {
+    if (o_.batch_size < 1) throw UsageError("--batch-size must be at least 1");
+    if (o_.epochs < 1) throw UsageError("--epochs must be at least 1");
+    if (o_.lr_decay_every < 0 || !(o_.lr_decay_factor > 0 && o_.lr_decay_factor <= 1))
+      throw UsageError("--lr-decay: expected EVERY:FACTOR with EVERY >= 1 and 0 < FACTOR <= 1");
+    if (iterations_per_epoch() == 0)
+      throw InputError(dir_.root().string() + ": " + std::to_string(train_.size()) + " training meshes, fewer than one batch of " +
+                       std::to_string(o_.batch_size) + " (lower --batch-size)");
+  }
+  int iterations_per_epoch() const { return static_cast<int>(train_.size()) / o_.batch_size; }
 
-  const CoordinateCache cache(model_dir / "coordinates.npy");
-  const torch::Tensor mean = vertices_to_tensor(model.mean), stddev = vertices_to_tensor(model.std);
-  LedVaeNetwork net(model, config.shape);
-  net->to(device);
-  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(o.lr));
-  const LossTerms terms(model, device, config.paper_losses ? LossForm::Paper : LossForm::Reference);
-  const nlohmann::json hyper = config.hyperparameters;
+  LedVaeNetwork build_network() const {
+    check_options();
+    configure_torch({o_.device, o_.threads});
+    torch::manual_seed(o_.seed);  // weight initialisation
+    LedVaeNetwork net(model_, config_.shape);
+    net->to(device_);
+    return net;
+  }
 
-  int first_epoch = 1;
-  std::vector<EpochLog> log;
-  if (o.resume) {
-    const fs::path state_file = model_dir / "checkpoint" / "state.json";
-    if (!fs::exists(state_file)) throw InputError(model_dir.string() + ": --resume, but there is no checkpoint/state.json");
+  // Loads the checkpoint into the network and Adam; returns its epoch and fills the log so far.
+  int resume(std::vector<EpochLog>& log) {
+    const fs::path state_file = ModelDirectory::checkpoint_state(dir_.checkpoint_folder());
+    if (!fs::exists(state_file)) throw InputError(dir_.root().string() + ": --resume, but there is no checkpoint/state.json");
     const nlohmann::json state = nlohmann::json::parse(read_file_bytes(state_file));
     const nlohmann::json& saved = state.at("hyperparameters");
+    const nlohmann::json& hyper = config_.hyperparameters;
     for (auto it = hyper.begin(); it != hyper.end(); ++it)
       if (it.key() != "epochs" && saved.value(it.key(), nlohmann::json()) != it.value())
         throw InputError(state_file.string() + ": --resume with a changed hyper-parameter: " + it.key() + " was " +
                          saved.value(it.key(), nlohmann::json()).dump() + ", now " + it.value().dump());
-    load_weights(*net, model_dir / "checkpoint" / "network.pt");
+    load_weights(*net_, ModelDirectory::checkpoint_weights(dir_.checkpoint_folder()));
     torch::serialize::InputArchive optimiser;
-    optimiser.load_from((model_dir / "checkpoint" / "optimizer.pt").string());
-    adam.load(optimiser);
-    first_epoch = state.at("epoch").get<int>() + 1;
+    optimiser.load_from(ModelDirectory::checkpoint_optimiser(dir_.checkpoint_folder()).string());
+    adam_.load(optimiser);
     log = log_from_json(state.at("log"));
-    std::fprintf(stderr, "resuming after epoch %d\n", first_epoch - 1);
+    const int epoch = state.at("epoch").get<int>();
+    std::fprintf(stderr, "resuming after epoch %d\n", epoch);
+    return epoch;
   }
-  report.first_epoch = first_epoch;
-  const LossWeights w = config.weights;
-  const int64_t latent = config.shape.latent;
 
-  if (o.lr_decay_every < 0 || !(o.lr_decay_factor > 0 && o.lr_decay_factor <= 1))
-    throw UsageError("--lr-decay: expected EVERY:FACTOR with EVERY >= 1 and 0 < FACTOR <= 1");
-  int last_checkpoint = first_epoch - 1;  // 0: none yet
-  for (int epoch = first_epoch; epoch <= o.epochs; ++epoch) {
+  EpochLog run_epoch(int epoch) {
     const auto epoch_start = std::chrono::steady_clock::now();
-    const double lr = o.lr_decay_every > 0 ? o.lr * std::pow(o.lr_decay_factor, (epoch - 1) / o.lr_decay_every) : o.lr;
-    for (auto& group : adam.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-    std::vector<long long> order = train;
-    Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(epoch));
-    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
-    net->train();
     EpochLog row;
     row.epoch = epoch;
-    row.lr = lr;
-    Progress progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o.epochs), report.iterations_per_epoch);
-    for (int it = 0; it < report.iterations_per_epoch; ++it) {
-      const torch::Tensor x = batch_tensor(cache, order, static_cast<size_t>(it) * batch, batch, mean, stddev, device);
-      const torch::Tensor noise = iteration_noise(o.seed, epoch, it, batch, latent).to(device);
-      const StepLosses l = compute_losses(net, terms, x, noise, w);
+    row.lr = o_.lr_decay_every > 0 ? o_.lr * std::pow(o_.lr_decay_factor, (epoch - 1) / o_.lr_decay_every) : o_.lr;
+    for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(row.lr);
+    train_pass(epoch, row);
+    validation_pass(row);
+    if (!std::isfinite(row.val_total))
+      throw DivergedError(dir_.root().string() + ": the validation loss of epoch " + std::to_string(epoch) +
+                          " is not finite although training was; nothing of this epoch was saved" +
+                          (last_checkpoint_ > 0 ? " (the checkpoint holds epoch " + std::to_string(last_checkpoint_) + ")" : ""));
+    row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
+    return row;
+  }
+
+  // The epoch's shuffle and each iteration's noise are functions of (seed, epoch, iteration).
+  void train_pass(int epoch, EpochLog& row) {
+    const int iterations = iterations_per_epoch(), batch = o_.batch_size;
+    std::vector<long long> order = train_;
+    Rng rng = Rng::stream(o_.seed, static_cast<std::uint64_t>(epoch));
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    net_->train();
+    ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
+    for (int it = 0; it < iterations; ++it) {
+      const torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
+      const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, batch, config_.shape.latent).to(device_);
+      const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights);
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
       if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
-        throw DivergedError(divergence_message(model_dir, epoch, it + 1, report.iterations_per_epoch, l, last_checkpoint, o.lr));
-      adam.zero_grad();
-      backward_with_routing(net, l, w);
-      adam.step();
+        throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, l, last_checkpoint_, o_.lr));
+      adam_.zero_grad();
+      backward_with_routing(net_, l, config_.weights);
+      adam_.step();
       row.train_total += total;
       row.train_reconstruction += l.reconstruction.item<double>();
       row.train_kl += l.kl.item<double>();
@@ -203,48 +229,53 @@ TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
       progress.advance();
     }
     progress.finish();
-    const double iterations = report.iterations_per_epoch;
-    row.train_total /= iterations; row.train_reconstruction /= iterations; row.train_kl /= iterations;
-    row.train_laplacian /= iterations; row.train_le_encoder /= iterations; row.train_le_generator /= iterations;
-    {
-      torch::NoGradGuard no_grad;
-      net->eval();
-      // Every validation mesh counts (the last batch may be partial), weighted by batch size.
-      for (size_t first = 0; first < val.size(); first += static_cast<size_t>(batch)) {
-        const size_t count = std::min(val.size() - first, static_cast<size_t>(batch));
-        const torch::Tensor x = batch_tensor(cache, val, first, count, mean, stddev, device);
-        const StepLosses l = compute_losses(net, terms, x, torch::Tensor(), w);
-        row.val_total += l.total.item<double>() * count / val.size();
-        row.val_reconstruction += l.reconstruction.item<double>() * count / val.size();
-      }
-    }
-    if (!std::isfinite(row.val_total))
-      throw DivergedError(model_dir.string() + ": the validation loss of epoch " + std::to_string(epoch) +
-                          " is not finite although training was; nothing of this epoch was saved" +
-                          (last_checkpoint > 0 ? " (the checkpoint holds epoch " + std::to_string(last_checkpoint) + ")" : ""));
-    row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - epoch_start).count();
-    log.push_back(row);
-    report.epochs.push_back(row);
-    write_log(model_dir / "train_log.csv", log);
-    std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f, %.1fs\n", epoch, o.epochs,
-                 row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator, row.val_total,
-                 row.seconds);
-    if (epoch % std::max(1, o.checkpoint_every) == 0 || epoch == o.epochs) {
-      save_checkpoint(model_dir, net, adam, hyper, epoch, log);
-      last_checkpoint = epoch;
+    const double n = iterations;
+    row.train_total /= n; row.train_reconstruction /= n; row.train_kl /= n;
+    row.train_laplacian /= n; row.train_le_encoder /= n; row.train_le_generator /= n;
+  }
+
+  // Every validation mesh counts (the last batch may be partial), weighted by batch size.
+  void validation_pass(EpochLog& row) {
+    torch::NoGradGuard no_grad;
+    net_->eval();
+    const size_t batch = static_cast<size_t>(o_.batch_size);
+    for (size_t first = 0; first < val_.size(); first += batch) {
+      const size_t count = std::min(val_.size() - first, batch);
+      const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
+      const StepLosses l = compute_losses(net_, terms_, x, torch::Tensor(), config_.weights);
+      row.val_total += l.total.item<double>() * count / val_.size();
+      row.val_reconstruction += l.reconstruction.item<double>() * count / val_.size();
     }
   }
-  net->to(torch::kCPU);
-  save_atomically(*net, model_dir / "network.pt");
-  nlohmann::json manifest = read_model_manifest(model_dir);
-  manifest["training"] = hyper;
-  manifest["training"]["epochs_completed"] = o.epochs;
-  manifest["training"]["weights"] = "network.pt";
-  manifest["training"]["log"] = "train_log.csv";
-  manifest["training"]["command"] = o.command_line;
-  write_file_atomically(model_dir / "model.json", [&](std::ostream& f) { f << write_json_text(manifest); });
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return report;
-}
+
+  void save_trained_model() {
+    net_->to(torch::kCPU);
+    save_atomically(*net_, dir_.weights_file());
+    nlohmann::json manifest = dir_.read_manifest();
+    manifest["training"] = config_.hyperparameters;
+    manifest["training"]["epochs_completed"] = o_.epochs;
+    manifest["training"]["weights"] = ModelDirectory::weights_name();
+    manifest["training"]["log"] = ModelDirectory::train_log_name();
+    manifest["training"]["command"] = o_.command_line;
+    dir_.write_manifest(manifest);
+  }
+
+  const TrainOptions& o_;
+  const ModelDirectory dir_;
+  const PreparedModel model_;
+  const ModelConfig config_;
+  const torch::Device device_;
+  const std::vector<long long> train_, val_;
+  const CoordinateCache cache_;
+  const torch::Tensor mean_, std_;
+  LedVaeNetwork net_;
+  torch::optim::Adam adam_;
+  const LossTerms terms_;
+  int last_checkpoint_ = 0;
+};
+
+}  // namespace
+
+TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) { return TrainingRun(model_dir, o).run(); }
 
 }  // namespace ledvae

@@ -3,26 +3,34 @@
 // model.json; checkpoints (weights, Adam state, epoch) in checkpoint/ every N epochs and at the end.
 #pragma once
 #include <cstdint>
+#include <nlohmann/json_fwd.hpp>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "encoder/runtime.h"
+
 namespace ledvae {
 
+// The trainable architectures: the LED-VAE, and the plain VAE (the same network, eta1 = eta2 = 0).
+enum class Arch { LedVae, Vae };
+Arch parse_arch(const std::string& name);  // "led-vae" or "vae"; UsageError naming --arch otherwise
+const char* arch_name(Arch arch);
+
 struct TrainOptions {
-  std::string arch = "led-vae";          // led-vae | vae
+  Arch arch = Arch::LedVae;
   int epochs = 40;
   int batch_size = 16;
   double lr = 1e-4;
   // Step decay (not in the reference): lr * factor^floor((epoch - 1) / every); every = 0 keeps lr fixed.
   int lr_decay_every = 0;
   double lr_decay_factor = 0.5;
-  std::optional<double> alpha, beta, eta1, eta2;  // defaults per arch (METHOD §6.9, UHM configs)
+  std::optional<double> alpha, beta, eta1, eta2;  // UHM defaults: led-vae 50, 1e-4, 1, 0.5; vae 1, 1e-4
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
   std::uint64_t seed = 1;
   int threads = 0;
-  std::string device = "cpu";
+  Device device = Device::Cpu;
   int checkpoint_every = 5;
   bool resume = false;
   bool paper_losses = false;             // the paper's loss forms instead of the reference code's
@@ -43,5 +51,9 @@ struct TrainReport {
 };
 
 TrainReport train_model(const std::filesystem::path& model_dir, const TrainOptions& options);
+
+// The options recorded as a checkpoint's or model.json's hyper-parameters (the inverse of what
+// training records; keys absent keep the defaults). nlohmann::json::exception on a mistyped value.
+TrainOptions train_options_from_hyperparameters(const nlohmann::json& hyperparameters);
 
 }  // namespace ledvae

@@ -1,4 +1,4 @@
-// One LED-VAE / VAE iteration (METHOD.md §3.5): losses of a batch and the backward with the routing
+// One LED-VAE / VAE iteration (Foti et al. 2023, Eq. 4): losses of a batch and the backward with the routing
 // L_LE(X, mu) -> encoder only, L_LE(X', mu.detach()) -> generator only (backward with the generator's
 // parameters as inputs, before the total), then one optimiser step over every parameter.
 #pragma once

@@ -8,7 +8,7 @@ set -euo pipefail
 out="${1:?usage: scripts/learning_experiment.sh OUT_DIR [EPOCHS]}"
 epochs="${2:-60}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/studies/ledvae}"
+ledvae="${LEDVAE:-$here/build/cli/ledvae}"
 templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
 mkdir -p "$out"
 cd "$out"

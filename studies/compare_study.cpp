@@ -1,224 +1,311 @@
-// `study compare`: per region (block of code columns) the group test, label-permutation p-values,
-// q-values across regions, per-latent Welch t / Cohen's d, and with --model decoded effect maps.
+#include "studies/compare_study.h"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cctype>
-#include <limits>
 #include <cstdio>
-#include <iostream>
-#include <map>
-#include <set>
+#include <limits>
+#include <memory>
 
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/model_directory.h"
-#include "analysis/normals.h"
-#include "analysis/parallel.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/parallel.h"
+#include "analysis/core/random.h"
+#include "analysis/geometry/normals.h"
 #include "analysis/stats/group_tests.h"
-#include "analysis/stats/multiplicity.h"
-#include "encoder/runtime.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
-#include "studies/options.h"
-#include "studies/studies.h"
 #include "studies/study_data.h"
 #include "viz/charts.h"
-#include "viz/display.h"
 #include "viz/render.h"
 
 namespace ledvae {
 
 namespace fs = std::filesystem;
+using nlohmann::json;
+
+// ---- summary.json -------------------------------------------------------------------------------
+
+namespace {
+double number_or_nan(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }  // NaN is written as null
+}  // namespace
+
+void to_json(json& j, const CompareRegionSummary& r) {
+  j = {{"region", r.region}, {"p", r.p}, {"q", r.q}, {"permutation_p", r.permutation_p ? json(*r.permutation_p) : json()}};
+}
+
+void from_json(const json& j, CompareRegionSummary& r) {
+  r.region = j.at("region").get<std::string>();
+  r.p = number_or_nan(j.at("p"));
+  r.q = number_or_nan(j.at("q"));
+  const json& perm = j.at("permutation_p");
+  r.permutation_p = perm.is_null() ? std::nullopt : std::optional<double>(perm.get<double>());
+}
+
+void to_json(json& j, const EffectMapSummary& m) {
+  j = {{"files", m.files}, {"peak_in_region_displacement", m.peak_in_region_displacement}, {"max_abs_displacement", m.max_abs_displacement}};
+  if (!m.figures.empty()) j["figures"] = m.figures;
+}
+
+void from_json(const json& j, EffectMapSummary& m) {
+  m.files = j.at("files").get<std::vector<std::string>>();
+  m.peak_in_region_displacement = j.at("peak_in_region_displacement").get<std::map<std::string, double>>();
+  m.max_abs_displacement = number_or_nan(j.at("max_abs_displacement"));
+  m.figures = j.contains("figures") ? j["figures"].get<std::vector<std::string>>() : std::vector<std::string>();
+}
+
+void to_json(json& j, const CompareSummary& s) {
+  j = s.header;
+  j["codes"] = s.codes;
+  j["subjects"] = s.subjects;
+  j["group"] = s.group;
+  j["reference"] = s.reference;
+  j["levels"] = s.levels;
+  j["covariates"] = s.covariates;
+  j["test"] = s.test;
+  j["permutations"] = s.permutations;
+  j["seed"] = s.seed;
+  j["adjustment"] = s.adjustment;
+  j["regions"] = s.regions;
+  j["significant_at_q_0.05"] = s.significant_at_q_0_05;
+  if (!s.model.empty()) {
+    j["effect_maps"] = s.effect_maps;
+    j["model"] = s.model;
+  }
+}
+
+void from_json(const json& j, CompareSummary& s) {
+  s.header = j.get<StudyHeader>();
+  s.codes = j.at("codes").get<std::string>();
+  s.subjects = j.at("subjects").get<std::string>();
+  s.group = j.at("group").get<std::string>();
+  s.reference = j.at("reference").get<std::string>();
+  s.levels = j.at("levels").get<std::map<std::string, int>>();
+  s.covariates = j.at("covariates").get<std::vector<std::string>>();
+  s.test = j.at("test").get<std::string>();
+  s.permutations = j.at("permutations").get<long>();
+  s.seed = j.at("seed").get<std::uint64_t>();
+  s.adjustment = j.at("adjustment").get<std::string>();
+  s.regions = j.at("regions").get<std::vector<CompareRegionSummary>>();
+  s.significant_at_q_0_05 = j.at("significant_at_q_0.05").get<std::vector<std::string>>();
+  s.model = j.value("model", "");
+  s.effect_maps = j.contains("effect_maps") ? j["effect_maps"].get<std::map<std::string, EffectMapSummary>>()
+                                            : std::map<std::string, EffectMapSummary>();
+}
+
+// ---- the study ----------------------------------------------------------------------------------
 
 namespace {
 
-Eigen::MatrixXd block_values(const NumericTable& t, const Block& b, const std::vector<size_t>& rows) {
+using Rows = std::vector<size_t>;
+
+Eigen::MatrixXd block_values(const NumericTable& t, const Block& b, const Rows& rows) {
   Eigen::MatrixXd Y(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(b.columns.size()));
   for (size_t i = 0; i < rows.size(); ++i)
     for (size_t k = 0; k < b.columns.size(); ++k) Y(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = t.values(static_cast<Eigen::Index>(rows[i]), b.columns[k]);
   return Y;
 }
 
-struct RegionResult {
-  std::string test;
-  double statistic = 0, f = 0, df1 = 0, df2 = 0, p = 1, permutation_p = std::nan("");
-  double wilks = std::nan(""), wilks_f = std::nan(""), wilks_p = std::nan(""), shrinkage = 0;
-  double q = 1, permutation_q = std::nan("");
-  double condition_number = 0;  // of the block's covariance: large values mean near-collinear latents
+// The group of every analysed subject, the levels and the reference.
+struct Groups {
+  std::vector<std::string> labels;  // per row of the code table
+  std::map<std::string, int> count;
+  std::vector<std::string> levels;  // sorted
+  std::string reference;
+  std::vector<std::string> others;      // the levels but the reference, sorted
+  std::map<std::string, Rows> rows_of;  // level -> rows of the code table
+  Rows all_rows;                        // 0 .. n-1
 };
 
-}  // namespace
+struct CompareData {
+  NumericTable codes;
+  CsvTable subjects;
+  Groups groups;
+  CovariateDesign covariates;
+  bool two_groups = false;  // two levels, no covariates: Hotelling's T^2
+};
 
-int compare_study(const std::vector<std::string>& args, const std::string& command_line) {
-  po::options_description o("options");
-  o.add_options()
-      ("codes", po::value<std::string>()->required(), "codes CSV (subject column + <region>_<k> columns), e.g. from ledvae encode")
-      ("subjects", po::value<std::string>()->required(), "subjects CSV with a `subject` column, the group column and any covariates")
-      ("group", po::value<std::string>()->required(), "column of --subjects holding the group labels")
-      ("reference", po::value<std::string>(), "reference group level (default: the first level in sorted order)")
-      ("covariates", po::value<std::string>()->default_value(""), "comma-separated covariate columns (numeric as is, others dummy-coded): MANCOVA")
-      ("permutations", po::value<long>()->default_value(9999), "label permutations per region (0: none); p = (b + 1) / (m + 1)")
-      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the permutations")
-      ("shrinkage", po::bool_switch(), "Ledoit-Wolf shrinkage of the pooled covariance (two groups, no covariates; read the permutation p)")
-      ("model", po::value<std::string>(), "trained model directory: also write decoded effect maps (effect_<level>.ply/.csv)")
-      ("out", po::value<std::string>()->default_value("results/compare"), "results folder")
-      ("force", po::bool_switch(), "replace --out if it exists")
-      ("adjust", po::value<std::string>()->default_value("bh"), "multiplicity adjustment across regions (and across latents): bh, by, holm, bonferroni")
-      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
-      ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda (for --model)");
-  po::variables_map vm;
-  if (!parse_options("study compare", "--codes codes.csv --subjects subjects.csv --group COLUMN [--reference LEVEL] [--covariates a,b] [--model MODEL_DIR]",
-                     "Per region: Hotelling's T^2 for two groups, one-way MANOVA (Pillai, Wilks) for more, the linear\n"
-                     "model codes ~ group + covariates (MANCOVA) with --covariates; a permutation p-value (labels, or\n"
-                     "Freedman-Lane residuals with covariates), q-values across regions, Welch t and Cohen's d per latent.",
-                     o, args, vm))
-    return 0;
-  const Adjustment adjustment = parse_adjustment(vm["adjust"].as<std::string>());
-  const long permutations = vm["permutations"].as<long>();
-  if (permutations < 0) throw UsageError("--permutations must be 0 or more");
-  const int threads = threads_option(vm);
-  const std::vector<std::string> covariates = split_list(vm["covariates"].as<std::string>());
-  const bool shrinkage = vm["shrinkage"].as<bool>();
-  StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
-
-  const NumericTable codes = read_numeric_table(vm["codes"].as<std::string>(), {}, true);
-  const CsvTable subjects = read_csv(vm["subjects"].as<std::string>());
-  const std::string group_name = vm["group"].as<std::string>();
-  const int group_col = subjects.column(group_name);
-  const std::vector<size_t> rows = match_subjects(subjects, codes.ids, codes.file);
-  require_no_constant_columns(codes);
-
-  std::vector<std::string> labels;
-  std::map<std::string, int> count;
+Groups read_groups(const CsvTable& subjects, const Rows& rows, const CompareOptions& o) {
+  const int group_col = subjects.column(o.group);
+  Groups g;
   for (size_t r : rows) {
     const std::string& label = subjects.rows[r][static_cast<size_t>(group_col)];
     if (is_missing_cell(label))
       throw InputError(subjects.file + ": line " + std::to_string(subjects.line_numbers[r]) + ": subject '" +
-                       subjects.rows[r][static_cast<size_t>(subjects.column("subject"))] + "' has no " + group_name + " label");
-    labels.push_back(label);
-    ++count[label];
+                       subjects.rows[r][static_cast<size_t>(subjects.column("subject"))] + "' has no " + o.group + " label");
+    g.labels.push_back(label);
+    ++g.count[label];
   }
-  if (count.size() < 2) throw InputError(subjects.file + ", column '" + group_name + "': only one group ('" + labels.front() + "')");
-  std::vector<std::string> levels;
-  for (const auto& [level, n] : count) levels.push_back(level);
-  std::string reference = levels.front();
-  if (vm.count("reference")) {
-    reference = vm["reference"].as<std::string>();
-    if (!count.count(reference)) throw UsageError("--reference '" + reference + "' is not a level of " + group_name);
+  if (g.count.size() < 2) throw InputError(subjects.file + ", column '" + o.group + "': only one group ('" + g.labels.front() + "')");
+  for (const auto& [level, n] : g.count) g.levels.push_back(level);
+  g.reference = g.levels.front();
+  if (o.reference) {
+    g.reference = *o.reference;
+    if (!g.count.count(g.reference)) throw UsageError("--reference '" + g.reference + "' is not a level of " + o.group);
   }
-  std::vector<std::string> others;
-  for (const auto& l : levels)
-    if (l != reference) others.push_back(l);
-  const bool two_groups = levels.size() == 2 && covariates.empty();
-  if (shrinkage && !two_groups) throw UsageError("--shrinkage applies to two groups without covariates");
+  for (const auto& l : g.levels)
+    if (l != g.reference) g.others.push_back(l);
+  for (size_t i = 0; i < g.labels.size(); ++i) {
+    g.all_rows.push_back(i);
+    g.rows_of[g.labels[i]].push_back(i);
+  }
+  return g;
+}
+
+// The per-region test needs more subjects per group than latents (unless the covariance is shrunk).
+void require_group_sizes(const CompareData& d, const CompareOptions& o) {
+  if (o.shrinkage && !d.two_groups) throw UsageError("--shrinkage applies to two groups without covariates");
   size_t widest = 0;
-  for (const Block& b : codes.blocks) widest = std::max(widest, b.columns.size());
-  if (!shrinkage)
-    for (const auto& [level, n] : count)
-      if (n < static_cast<int>(widest) + 1)
-        throw InputError("group '" + level + "' of " + group_name + " has " + std::to_string(n) + " subject(s); the per-region test on " +
-                         std::to_string(widest) + " latents needs at least " + std::to_string(widest + 1) + " per group");
+  for (const Block& b : d.codes.blocks) widest = std::max(widest, b.columns.size());
+  if (o.shrinkage) return;
+  for (const auto& [level, n] : d.groups.count)
+    if (n < static_cast<int>(widest) + 1)
+      throw InputError("group '" + level + "' of " + o.group + " has " + std::to_string(n) + " subject(s); the per-region test on " +
+                       std::to_string(widest) + " latents needs at least " + std::to_string(widest + 1) + " per group");
+}
 
-  const CovariateDesign cov = covariate_design(subjects, rows, covariates);
-  const Eigen::Index n = static_cast<Eigen::Index>(rows.size());
-  Eigen::MatrixXd X_reduced(n, 1 + cov.columns.cols()), X_full(n, 1 + cov.columns.cols() + static_cast<Eigen::Index>(others.size()));
-  X_reduced.col(0).setOnes();
-  X_reduced.rightCols(cov.columns.cols()) = cov.columns;
-  X_full.leftCols(X_reduced.cols()) = X_reduced;
-  for (size_t k = 0; k < others.size(); ++k)
-    for (Eigen::Index i = 0; i < n; ++i) X_full(i, X_reduced.cols() + static_cast<Eigen::Index>(k)) = labels[static_cast<size_t>(i)] == others[k];
+CompareData read_compare_data(const CompareOptions& o) {
+  CompareData d;
+  d.codes = read_numeric_table(o.codes, {}, true);
+  d.subjects = read_csv(o.subjects);
+  d.subjects.column(o.group);  // an unknown group column is refused before the subjects are matched
+  const Rows rows = match_subjects(d.subjects, d.codes.ids, d.codes.file);
+  require_no_constant_columns(d.codes);
+  d.groups = read_groups(d.subjects, rows, o);
+  d.two_groups = d.groups.levels.size() == 2 && o.covariates.empty();
+  require_group_sizes(d, o);
+  d.covariates = covariate_design(d.subjects, rows, o.covariates);
+  return d;
+}
 
-  std::vector<size_t> reference_rows, all_rows(static_cast<size_t>(n));
-  std::map<std::string, std::vector<size_t>> rows_of;
-  for (size_t i = 0; i < labels.size(); ++i) {
-    all_rows[i] = i;
-    rows_of[labels[i]].push_back(i);
+// The linear models of the MANOVA / MANCOVA: codes ~ 1 + covariates (reduced) against
+// codes ~ 1 + covariates + one indicator per non-reference level (full).
+struct Design {
+  Eigen::MatrixXd reduced, full;
+};
+
+Design group_design(const CompareData& d) {
+  const Eigen::MatrixXd& cov = d.covariates.columns;
+  const Groups& g = d.groups;
+  const Eigen::Index n = static_cast<Eigen::Index>(g.labels.size());
+  Design x{Eigen::MatrixXd(n, 1 + cov.cols()), Eigen::MatrixXd(n, 1 + cov.cols() + static_cast<Eigen::Index>(g.others.size()))};
+  x.reduced.col(0).setOnes();
+  x.reduced.rightCols(cov.cols()) = cov;
+  x.full.leftCols(x.reduced.cols()) = x.reduced;
+  for (size_t k = 0; k < g.others.size(); ++k)
+    for (Eigen::Index i = 0; i < n; ++i) x.full(i, x.reduced.cols() + static_cast<Eigen::Index>(k)) = g.labels[static_cast<size_t>(i)] == g.others[k];
+  return x;
+}
+
+double condition_number(Eigen::MatrixXd Y) {
+  Y.rowwise() -= Y.colwise().mean();
+  const Eigen::VectorXd l = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Y.transpose() * Y, Eigen::EigenvaluesOnly).eigenvalues();
+  return l.minCoeff() > 0 ? l.maxCoeff() / l.minCoeff() : std::numeric_limits<double>::infinity();
+}
+
+void set_test(CompareRegion& r, const std::string& test, double statistic, double f, double df1, double df2, double p) {
+  r.test = test;
+  r.statistic = statistic;
+  r.f = f;
+  r.df1 = df1;
+  r.df2 = df2;
+  r.p = p;
+}
+
+void hotelling_test(const CompareData& d, const Block& block, const CompareOptions& o, const PermutationOptions& po, CompareRegion& r) {
+  const Groups& g = d.groups;
+  const Eigen::MatrixXd a = block_values(d.codes, block, g.rows_of.at(g.others[0])), ref = block_values(d.codes, block, g.rows_of.at(g.reference));
+  const CovarianceMethod method = o.shrinkage ? CovarianceMethod::Shrinkage : CovarianceMethod::Pooled;
+  const HotellingResult h = hotelling_two_sample(a, ref, method);
+  set_test(r, o.shrinkage ? "hotelling-shrinkage" : "hotelling", h.t2, h.f, h.df1, h.df2, h.p_value);
+  r.shrinkage = h.shrinkage;
+  if (o.permutations > 0) r.permutation_p = hotelling_permutation(a, ref, method, po).p_value;
+}
+
+void pillai_test(const CompareData& d, const Block& block, const Design& x, const CompareOptions& o, const PermutationOptions& po,
+                 CompareRegion& r) {
+  const Eigen::MatrixXd Y = block_values(d.codes, block, d.groups.all_rows);
+  const LinearHypothesisResult h = multivariate_linear_hypothesis(Y, x.reduced, x.full);
+  set_test(r, o.covariates.empty() ? "manova-pillai" : "mancova-pillai", h.pillai, h.pillai_f, h.pillai_df1, h.pillai_df2, h.pillai_p);
+  r.wilks = h.wilks;
+  r.wilks_f = h.wilks_f;
+  r.wilks_p = h.wilks_p;
+  if (o.permutations > 0) r.permutation_p = linear_hypothesis_permutation(Y, x.reduced, x.full, po).p_value;
+}
+
+CompareRegion test_region(const CompareData& d, const Design& x, size_t b, const CompareOptions& o, int threads) {
+  const Block& block = d.codes.blocks[b];
+  CompareRegion r;
+  r.region = block.name;
+  r.latents = static_cast<int>(block.columns.size());
+  PermutationOptions po;
+  po.permutations = o.permutations;
+  po.seed = splitmix64(o.seed + b);
+  po.threads = threads;
+  po.progress_label = "permutations, " + block.name;
+  r.condition_number = condition_number(block_values(d.codes, block, d.groups.all_rows));
+  try {
+    if (d.two_groups) hotelling_test(d, block, o, po, r);
+    else pillai_test(d, block, x, o, po, r);
+  } catch (const InputError& e) {
+    throw InputError(d.codes.file + ", region '" + block.name + "': " + e.what());
   }
-  std::vector<RegionResult> results(codes.blocks.size());
-  for (size_t b = 0; b < codes.blocks.size(); ++b) {
-    const Block& block = codes.blocks[b];
-    RegionResult& r = results[b];
-    PermutationOptions po;
-    po.permutations = permutations;
-    po.seed = splitmix64(vm["seed"].as<std::uint64_t>() + b);
-    po.threads = threads;
-    po.progress_label = "permutations, " + block.name;
-    {
-      Eigen::MatrixXd Y = block_values(codes, block, all_rows);
-      Y.rowwise() -= Y.colwise().mean();
-      const Eigen::VectorXd l = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Y.transpose() * Y, Eigen::EigenvaluesOnly).eigenvalues();
-      r.condition_number = l.minCoeff() > 0 ? l.maxCoeff() / l.minCoeff() : std::numeric_limits<double>::infinity();
-    }
-    try {
-      if (two_groups) {
-        const Eigen::MatrixXd a = block_values(codes, block, rows_of[others[0]]), ref = block_values(codes, block, rows_of[reference]);
-        const CovarianceMethod method = shrinkage ? CovarianceMethod::Shrinkage : CovarianceMethod::Pooled;
-        const HotellingResult h = hotelling_two_sample(a, ref, method);
-        r.test = shrinkage ? "hotelling-shrinkage" : "hotelling";
-        r.statistic = h.t2;
-        r.f = h.f;
-        r.df1 = h.df1;
-        r.df2 = h.df2;
-        r.p = h.p_value;
-        r.shrinkage = h.shrinkage;
-        if (permutations > 0) r.permutation_p = hotelling_permutation(a, ref, method, po).p_value;
-      } else {
-        const Eigen::MatrixXd Y = block_values(codes, block, all_rows);
-        const LinearHypothesisResult h = multivariate_linear_hypothesis(Y, X_reduced, X_full);
-        r.test = covariates.empty() ? "manova-pillai" : "mancova-pillai";
-        r.statistic = h.pillai;
-        r.f = h.pillai_f;
-        r.df1 = h.pillai_df1;
-        r.df2 = h.pillai_df2;
-        r.p = h.pillai_p;
-        r.wilks = h.wilks;
-        r.wilks_f = h.wilks_f;
-        r.wilks_p = h.wilks_p;
-        if (permutations > 0) r.permutation_p = linear_hypothesis_permutation(Y, X_reduced, X_full, po).p_value;
-      }
-    } catch (const InputError& e) {
-      throw InputError(codes.file + ", region '" + block.name + "': " + e.what());
-    }
+  return r;
+}
+
+// q-values across regions, of the parametric and of the permutation p-values.
+void adjust_regions(std::vector<CompareRegion>& results, const CompareOptions& o) {
+  Eigen::VectorXd p(static_cast<Eigen::Index>(results.size())), pp(p.size());
+  for (size_t b = 0; b < results.size(); ++b) {
+    p[static_cast<Eigen::Index>(b)] = results[b].p;
+    pp[static_cast<Eigen::Index>(b)] = o.permutations > 0 ? results[b].permutation_p : 1.0;
   }
-  {
-    Eigen::VectorXd p(static_cast<Eigen::Index>(results.size())), pp(p.size());
-    for (size_t b = 0; b < results.size(); ++b) {
-      p[static_cast<Eigen::Index>(b)] = results[b].p;
-      pp[static_cast<Eigen::Index>(b)] = permutations > 0 ? results[b].permutation_p : 1.0;
-    }
-    const Eigen::VectorXd q = adjust_p_values(p, adjustment), pq = adjust_p_values(pp, adjustment);
-    for (size_t b = 0; b < results.size(); ++b) {
-      results[b].q = q[static_cast<Eigen::Index>(b)];
-      if (permutations > 0) results[b].permutation_q = pq[static_cast<Eigen::Index>(b)];
-    }
+  const Eigen::VectorXd q = adjust_p_values(p, o.adjustment), pq = adjust_p_values(pp, o.adjustment);
+  for (size_t b = 0; b < results.size(); ++b) {
+    results[b].q = q[static_cast<Eigen::Index>(b)];
+    if (o.permutations > 0) results[b].permutation_q = pq[static_cast<Eigen::Index>(b)];
   }
+}
+
+std::vector<CompareRegion> test_regions(const CompareData& d, const CompareOptions& o, int threads) {
+  const Design x = group_design(d);
+  std::vector<CompareRegion> results;
+  for (size_t b = 0; b < d.codes.blocks.size(); ++b) results.push_back(test_region(d, x, b, o, threads));
+  adjust_regions(results, o);
+  return results;
+}
+
+void write_results_table(const StudyOutput& out, const CompareData& d, const std::vector<CompareRegion>& results) {
   std::vector<std::string> header = {"region", "latents", "test"};
-  for (const auto& l : levels) header.push_back("n_" + l);
+  for (const auto& l : d.groups.levels) header.push_back("n_" + l);
   for (const char* h : {"statistic", "f", "df1", "df2", "p", "q", "permutation_p", "permutation_q", "wilks", "wilks_f", "wilks_p", "shrinkage", "condition_number"})
     header.push_back(h);
   std::vector<std::vector<std::string>> table;
-  for (size_t b = 0; b < results.size(); ++b) {
-    const RegionResult& r = results[b];
-    std::vector<std::string> row = {codes.blocks[b].name, std::to_string(codes.blocks[b].columns.size()), r.test};
-    for (const auto& l : levels) row.push_back(std::to_string(count[l]));
+  for (const CompareRegion& r : results) {
+    std::vector<std::string> row = {r.region, std::to_string(r.latents), r.test};
+    for (const auto& l : d.groups.levels) row.push_back(std::to_string(d.groups.count.at(l)));
     for (double v : {r.statistic, r.f, r.df1, r.df2, r.p, r.q, r.permutation_p, r.permutation_q, r.wilks, r.wilks_f, r.wilks_p, r.shrinkage, r.condition_number})
       row.push_back(format_number(v));
     table.push_back(row);
   }
-  write_csv_table(out.path() / "results.csv", header, table);
+  out.write_csv("results.csv", header, table);
+}
 
-  // Per latent, each level against the reference.
+Eigen::VectorXd column_values(const NumericTable& t, int column, const Rows& rows) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(rows.size()));
+  for (size_t i = 0; i < rows.size(); ++i) v[static_cast<Eigen::Index>(i)] = t.values(static_cast<Eigen::Index>(rows[i]), column);
+  return v;
+}
+
+// latents.csv: per latent, each level against the reference (Welch t, Cohen's d, q across all of them).
+void write_latent_table(const StudyOutput& out, const CompareData& d, Adjustment adjustment) {
+  const Groups& g = d.groups;
   std::vector<std::vector<std::string>> latent_rows;
   std::vector<WelchResult> welch;
-  for (const std::string& level : others)
-    for (const Block& block : codes.blocks)
+  for (const std::string& level : g.others)
+    for (const Block& block : d.codes.blocks)
       for (int c : block.columns) {
-        Eigen::VectorXd a(static_cast<Eigen::Index>(rows_of[level].size())), ref(static_cast<Eigen::Index>(rows_of[reference].size()));
-        for (size_t i = 0; i < rows_of[level].size(); ++i) a[static_cast<Eigen::Index>(i)] = codes.values(static_cast<Eigen::Index>(rows_of[level][i]), c);
-        for (size_t i = 0; i < rows_of[reference].size(); ++i) ref[static_cast<Eigen::Index>(i)] = codes.values(static_cast<Eigen::Index>(rows_of[reference][i]), c);
-        welch.push_back(welch_t(a, ref));
-        latent_rows.push_back({block.name, codes.columns[static_cast<size_t>(c)], level, reference});
+        welch.push_back(welch_t(column_values(d.codes, c, g.rows_of.at(level)), column_values(d.codes, c, g.rows_of.at(g.reference))));
+        latent_rows.push_back({block.name, d.codes.columns[static_cast<size_t>(c)], level, g.reference});
       }
   Eigen::VectorXd wp(static_cast<Eigen::Index>(welch.size()));
   for (size_t i = 0; i < welch.size(); ++i) wp[static_cast<Eigen::Index>(i)] = welch[i].p_value;
@@ -226,128 +313,167 @@ int compare_study(const std::vector<std::string>& args, const std::string& comma
   for (size_t i = 0; i < welch.size(); ++i)
     for (double v : {welch[i].mean_difference, welch[i].t, welch[i].df, welch[i].p_value, wq[static_cast<Eigen::Index>(i)], welch[i].cohens_d})
       latent_rows[i].push_back(format_number(v));
-  write_csv_table(out.path() / "latents.csv", {"region", "latent", "level", "reference", "difference", "welch_t", "df", "p", "q", "cohens_d"}, latent_rows);
+  out.write_csv("latents.csv", {"region", "latent", "level", "reference", "difference", "welch_t", "df", "p", "q", "cohens_d"}, latent_rows);
+}
 
-  nlohmann::json summary = study_provenance("compare", command_line);
-  summary["codes"] = codes.file;
-  summary["subjects"] = subjects.file;
-  summary["group"] = group_name;
-  summary["reference"] = reference;
-  summary["levels"] = nlohmann::json::object();
-  for (const auto& l : levels) summary["levels"][l] = count[l];
-  summary["covariates"] = cov.names;
-  summary["test"] = results.empty() ? "" : results.front().test;
-  summary["permutations"] = permutations;
-  summary["seed"] = vm["seed"].as<std::uint64_t>();
-  summary["adjustment"] = adjustment_name(adjustment);
-  nlohmann::json significant = nlohmann::json::array(), regions = nlohmann::json::array();
-  for (size_t b = 0; b < results.size(); ++b) {
-    regions.push_back({{"region", codes.blocks[b].name}, {"p", results[b].p}, {"q", results[b].q},
-                       {"permutation_p", permutations > 0 ? nlohmann::json(results[b].permutation_p) : nlohmann::json()}});
-    if (results[b].q < 0.05) significant.push_back(codes.blocks[b].name);
+void render_q_chart(StudyOutput& out, const std::vector<CompareRegion>& results) {
+  if (!out.figures_possible()) return;
+  std::vector<std::string> names;
+  std::vector<double> minus_log_q;
+  for (const CompareRegion& r : results) {
+    names.push_back(r.region);
+    minus_log_q.push_back(-std::log10(std::max(r.q, 1e-300)));
   }
-  summary["regions"] = regions;
-  summary["significant_at_q_0.05"] = significant;
-  if (display_available()) {
-    std::vector<std::string> names;
-    std::vector<double> minus_log_q;
-    for (size_t b = 0; b < results.size(); ++b) {
-      names.push_back(codes.blocks[b].name);
-      minus_log_q.push_back(-std::log10(std::max(results[b].q, 1e-300)));
-    }
-    ChartOptions chart;
-    chart.title = "group difference per region (dashed: q = 0.05)";
-    chart.y_label = "-log10 q";
-    chart.width = 720;
-    render_bar_chart_png(names, minus_log_q, -std::log10(0.05), out.path() / "minus_log10_q.png", chart);
-    summary["figures"] = {"minus_log10_q.png"};
-  } else {
-    record_figures_skipped(summary);
-  }
+  ChartOptions chart;
+  chart.title = "group difference per region (dashed: q = 0.05)";
+  chart.y_label = "-log10 q";
+  chart.width = 720;
+  render_bar_chart_png(names, minus_log_q, -std::log10(0.05), out.folder() / "minus_log10_q.png", chart);
+  out.add_figure("minus_log10_q.png");
+}
 
-  if (vm.count("model")) {
-    configure_torch({vm["device"].as<std::string>(), threads});
-    const auto model = TrainedModel::load(vm["model"].as<std::string>(), vm["device"].as<std::string>());
-    const std::vector<int> latent_cols = model_latent_columns(*model, codes);
-    const std::vector<std::string> vertex_region = vertex_regions(*model);
-    const Mesh& tmpl = model->template_mesh();
-    const Vertices normals = vertex_normals(tmpl.V, tmpl.F);
-    auto mean_code = [&](const std::vector<size_t>& members) {
-      Eigen::RowVectorXd m = Eigen::RowVectorXd::Zero(static_cast<Eigen::Index>(latent_cols.size()));
-      for (size_t i : members)
-        for (size_t k = 0; k < latent_cols.size(); ++k) m[static_cast<Eigen::Index>(k)] += codes.values(static_cast<Eigen::Index>(i), latent_cols[k]);
-      return Eigen::RowVectorXd(m / static_cast<double>(members.size()));
-    };
-    const Eigen::RowVectorXd ref_code = mean_code(rows_of[reference]);
-    nlohmann::json maps = nlohmann::json::object();
-    for (const std::string& level : others) {
-      const Eigen::RowVectorXd level_code = mean_code(rows_of[level]);
-      const int R = static_cast<int>(model->region_names().size()), kappa = model->kappa();
-      Eigen::MatrixXd batch(R + 2, ref_code.size());
-      batch.row(0) = ref_code;
-      batch.row(1) = level_code;
-      for (int r = 0; r < R; ++r) {
-        batch.row(2 + r) = ref_code;
-        batch.row(2 + r).segment(r * kappa, kappa) = level_code.segment(r * kappa, kappa);
-      }
-      const std::vector<Vertices> decoded = model->generate(batch);
-      std::vector<NamedField> fields = {{"displacement", normal_displacement(decoded[0], decoded[1], normals)}};
-      nlohmann::json peaks = nlohmann::json::object();
-      for (int r = 0; r < R; ++r) {
-        const Eigen::VectorXd d = normal_displacement(decoded[0], decoded[2 + static_cast<size_t>(r)], normals);
-        fields.push_back({"displacement_" + model->region_names()[static_cast<size_t>(r)], d});
-        double peak = 0;
-        for (int v : model->region_vertices()[static_cast<size_t>(r)]) peak = std::max(peak, std::fabs(d[v]));
-        peaks[model->region_names()[static_cast<size_t>(r)]] = peak;
-      }
-      Mesh shape = tmpl;
-      shape.V = decoded[0];
-      std::string stem = "effect_" + level;  // the level as a safe file name
-      for (char& ch : stem)
-        if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
-      write_displacement_files(out.path() / stem, shape, vertex_region, fields);
-      maps[level] = {{"files", {stem + ".ply", stem + ".csv"}}, {"peak_in_region_displacement", peaks},
-                     {"max_abs_displacement", fields[0].second.cwiseAbs().maxCoeff()}};
-      if (display_available()) {  // the whole difference, and each region's part on one colour scale
-        RenderOptions whole;
-        whole.width = 640;
-        whole.height = 560;
-        whole.field = ScalarField{fields[0].second, ColourMap::Diverging, 0.0, level + " - " + reference + " (units)"};
-        render_mesh_png(shape, out.path() / (stem + ".png"), whole);
-        double scale = 0;
-        for (size_t f = 1; f < fields.size(); ++f) scale = std::max(scale, fields[f].second.cwiseAbs().maxCoeff());
-        std::vector<std::vector<GridCell>> cells;
-        for (int r = 0; r < R; ++r) {
-          if (r % 4 == 0) cells.emplace_back();
-          const std::string& name = model->region_names()[static_cast<size_t>(r)];
-          char caption[96];
-          std::snprintf(caption, sizeof caption, "%s", name.c_str());
-          for (size_t b = 0; b < results.size(); ++b)
-            if (codes.blocks[b].name == name) std::snprintf(caption, sizeof caption, "%s  q = %.2g", name.c_str(), results[b].q);
-          cells.back().push_back({decoded[0], Colours(), ScalarField{fields[1 + static_cast<size_t>(r)].second, ColourMap::Diverging, scale, "units"},
-                                  caption});
-        }
-        GridOptions grid;
-        grid.title = level + " - " + reference + ": each region's code difference alone, decoded";
-        render_grid_png(shape, cells, out.path() / (stem + "_regions.png"), grid);
-        maps[level]["figures"] = {stem + ".png", stem + "_regions.png"};
-      }
-    }
-    summary["effect_maps"] = maps;
-    summary["model"] = fs::absolute(vm["model"].as<std::string>()).lexically_normal().string();
+CompareSummary compare_summary(const CompareData& d, const CompareOptions& o, const std::vector<CompareRegion>& results) {
+  CompareSummary s;
+  s.codes = d.codes.file;
+  s.subjects = d.subjects.file;
+  s.group = o.group;
+  s.reference = d.groups.reference;
+  s.levels = d.groups.count;
+  s.covariates = d.covariates.names;
+  s.test = results.empty() ? "" : results.front().test;
+  s.permutations = o.permutations;
+  s.seed = o.seed;
+  s.adjustment = adjustment_name(o.adjustment);
+  for (const CompareRegion& r : results) {
+    s.regions.push_back({r.region, r.p, r.q, o.permutations > 0 ? std::optional<double>(r.permutation_p) : std::nullopt});
+    if (r.q < 0.05) s.significant_at_q_0_05.push_back(r.region);
   }
-  write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
-  out.commit();
+  return s;
+}
 
-  std::printf("%s by %s (reference %s), %s%s, %ld permutations\n", codes.file.c_str(), group_name.c_str(), reference.c_str(),
-              results.empty() ? "" : results.front().test.c_str(), cov.names.empty() ? "" : (", covariates " + vm["covariates"].as<std::string>()).c_str(),
-              permutations);
-  std::printf("%-14s %12s %10s %10s %10s\n", "region", "statistic", "p", "perm p", "q");
-  for (size_t b = 0; b < results.size(); ++b)
-    std::printf("%-14s %12.4g %10.3g %10.3g %10.3g%s\n", codes.blocks[b].name.c_str(), results[b].statistic, results[b].p,
-                results[b].permutation_p, results[b].q, results[b].q < 0.05 ? "  *" : "");
-  std::cout << "results: " << out.destination().string() << "\n";
-  return 0;
+// ---- effect maps ---------------------------------------------------------------------------------
+
+struct EffectModel {
+  std::unique_ptr<TrainedModel> model;
+  std::vector<int> latent_columns;  // of the code table, in the model's latent order
+  std::vector<std::string> vertex_region;
+  Vertices normals;  // of the template
+};
+
+Eigen::RowVectorXd mean_code(const NumericTable& codes, const std::vector<int>& columns, const Rows& members) {
+  Eigen::RowVectorXd m = Eigen::RowVectorXd::Zero(static_cast<Eigen::Index>(columns.size()));
+  for (size_t i : members)
+    for (size_t k = 0; k < columns.size(); ++k) m[static_cast<Eigen::Index>(k)] += codes.values(static_cast<Eigen::Index>(i), columns[k]);
+  return m / static_cast<double>(members.size());
+}
+
+// Decoded: [0] the reference's mean code, [1] the level's, [2 + r] the reference's with region r's part from the level.
+std::vector<Vertices> decode_effect(const TrainedModel& model, const Eigen::RowVectorXd& ref_code, const Eigen::RowVectorXd& level_code) {
+  const int R = static_cast<int>(model.region_names().size()), kappa = model.kappa();
+  Eigen::MatrixXd batch(R + 2, ref_code.size());
+  batch.row(0) = ref_code;
+  batch.row(1) = level_code;
+  for (int r = 0; r < R; ++r) {
+    batch.row(2 + r) = ref_code;
+    batch.row(2 + r).segment(r * kappa, kappa) = level_code.segment(r * kappa, kappa);
+  }
+  return model.generate(batch);
+}
+
+std::string effect_stem(const std::string& level) {  // the level as a safe file name
+  std::string stem = "effect_" + level;
+  for (char& ch : stem)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') ch = '_';
+  return stem;
+}
+
+// The whole difference on the reference shape, and each region's part on one colour scale.
+void render_effect_figures(const fs::path& folder, const std::string& stem, const std::string& title, const Mesh& shape,
+                           const std::vector<NamedField>& fields, const std::vector<CompareRegion>& results, const TrainedModel& model) {
+  RenderOptions whole;
+  whole.width = 640;
+  whole.height = 560;
+  whole.field = ScalarField{fields[0].second, ColourMap::Diverging, 0.0, title + " (units)"};
+  render_mesh_png(shape, folder / (stem + ".png"), whole);
+  double scale = 0;
+  for (size_t f = 1; f < fields.size(); ++f) scale = std::max(scale, fields[f].second.cwiseAbs().maxCoeff());
+  std::vector<std::vector<GridCell>> cells;
+  for (size_t r = 0; r < model.region_names().size(); ++r) {
+    if (r % 4 == 0) cells.emplace_back();
+    const std::string& name = model.region_names()[r];
+    char caption[96];
+    std::snprintf(caption, sizeof caption, "%s", name.c_str());
+    for (const CompareRegion& result : results)
+      if (result.region == name) std::snprintf(caption, sizeof caption, "%s  q = %.2g", name.c_str(), result.q);
+    cells.back().push_back({shape.V, Colours(), ScalarField{fields[1 + r].second, ColourMap::Diverging, scale, "units"}, caption});
+  }
+  GridOptions grid;
+  grid.title = title + ": each region's code difference alone, decoded";
+  render_grid_png(shape, cells, folder / (stem + "_regions.png"), grid);
+}
+
+EffectMapSummary write_effect_map(StudyOutput& out, const EffectModel& m, const CompareData& d, const std::vector<CompareRegion>& results,
+                                  const std::string& level) {
+  const TrainedModel& model = *m.model;
+  const Groups& g = d.groups;
+  const std::vector<Vertices> decoded = decode_effect(model, mean_code(d.codes, m.latent_columns, g.rows_of.at(g.reference)),
+                                                      mean_code(d.codes, m.latent_columns, g.rows_of.at(level)));
+  std::vector<NamedField> fields = {{"displacement", normal_displacement(decoded[0], decoded[1], m.normals)}};
+  EffectMapSummary map;
+  for (size_t r = 0; r < model.region_names().size(); ++r) {
+    const Eigen::VectorXd dr = normal_displacement(decoded[0], decoded[2 + r], m.normals);
+    fields.push_back({"displacement_" + model.region_names()[r], dr});
+    double peak = 0;
+    for (int v : model.region_vertices()[r]) peak = std::max(peak, std::fabs(dr[v]));
+    map.peak_in_region_displacement[model.region_names()[r]] = peak;
+  }
+  Mesh shape = model.template_mesh();
+  shape.V = decoded[0];
+  const std::string stem = effect_stem(level);
+  write_displacement_files(out.folder() / stem, shape, m.vertex_region, fields);
+  map.files = {stem + ".ply", stem + ".csv"};
+  map.max_abs_displacement = fields[0].second.cwiseAbs().maxCoeff();
+  if (out.figures_possible()) {
+    render_effect_figures(out.folder(), stem, level + " - " + g.reference, shape, fields, results, model);
+    map.figures = {stem + ".png", stem + "_regions.png"};
+  }
+  return map;
+}
+
+void write_effect_maps(StudyOutput& out, const CompareOptions& o, int threads, const CompareData& d, const std::vector<CompareRegion>& results,
+                       CompareSummary& s) {
+  EffectModel m;
+  m.model = TrainedModel::load(*o.model, o.device, threads);
+  m.latent_columns = model_latent_columns(*m.model, d.codes);
+  m.vertex_region = vertex_regions(*m.model);
+  const Mesh& tmpl = m.model->template_mesh();
+  m.normals = vertex_normals(tmpl.V, tmpl.F);
+  for (const std::string& level : d.groups.others) s.effect_maps[level] = write_effect_map(out, m, d, results, level);
+  s.model = fs::absolute(*o.model).lexically_normal().string();
+}
+
+int resolved_threads(const CompareOptions& o) {
+  if (o.permutations < 0) throw UsageError("--permutations must be 0 or more");
+  return resolve_threads(o.threads);
+}
+
+}  // namespace
+
+CompareResult run_compare(const CompareOptions& options, const Progress&) {
+  const int threads = resolved_threads(options);
+  StudyOutput out(options.out, options.force, "compare", options.command_line);
+  const CompareData d = read_compare_data(options);
+  CompareResult result;
+  result.regions = test_regions(d, options, threads);
+  write_results_table(out, d, result.regions);
+  write_latent_table(out, d, options.adjustment);
+  result.summary = compare_summary(d, options, result.regions);
+  render_q_chart(out, result.regions);
+  if (options.model) write_effect_maps(out, options, threads, d, result.regions, result.summary);
+  result.summary.header = out.header();
+  out.commit(result.summary);
+  result.folder = out.destination();
+  return result;
 }
 
 }  // namespace ledvae

@@ -1,7 +1,7 @@
 #include "studies/effect_maps.h"
 
-#include "analysis/errors.h"
-#include "analysis/mesh_io.h"
+#include "analysis/core/errors.h"
+#include "analysis/io/mesh_io.h"
 #include "encoder/trained_model.h"
 
 namespace ledvae {

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "analysis/mesh.h"
+#include "analysis/geometry/mesh.h"
 #include "studies/study_data.h"
 
 namespace ledvae {

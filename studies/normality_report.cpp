@@ -1,9 +1,7 @@
 #include "studies/normality_report.h"
 
-#include <stdexcept>
-
-#include "analysis/errors.h"
-#include "analysis/parallel.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/parallel.h"
 
 namespace ledvae {
 
@@ -17,19 +15,12 @@ void adjust(std::vector<ColumnNormality>& c, Adjustment a, Get get, Set set) {
   for (size_t i = 0; i < c.size(); ++i) set(c[i], q[static_cast<Eigen::Index>(i)]);
 }
 
-}  // namespace
-
-NormalityReport normality_report(const NumericTable& table, Adjustment adjustment, int threads) {
-  NormalityReport r;
-  r.adjustment = adjustment;
-  const Eigen::Index rows = table.values.rows();
-  if (rows < 8)
-    throw InputError(table.file + ": " + std::to_string(rows) + " rows; the normality tests need at least 8 (20 or more for D'Agostino-Pearson)");
-  require_no_constant_columns(table);
-  r.columns.resize(static_cast<size_t>(table.values.cols()));
+// The univariate tests of every column, q-values within each test's family.
+std::vector<ColumnNormality> test_columns(const NumericTable& table, Adjustment adjustment, int threads) {
+  std::vector<ColumnNormality> columns(static_cast<size_t>(table.values.cols()));
   parallel_for(table.values.cols(), threads, [&](long long c) {
     const Eigen::VectorXd x = table.values.col(c);
-    ColumnNormality& out = r.columns[static_cast<size_t>(c)];
+    ColumnNormality& out = columns[static_cast<size_t>(c)];
     out.moments = moments(x);
     out.ks_distance = ks_distance_to_standard_normal(((x.array() - out.moments.mean) / out.moments.sd).matrix());
     out.shapiro = shapiro_wilk(x);
@@ -38,16 +29,22 @@ NormalityReport normality_report(const NumericTable& table, Adjustment adjustmen
     out.lilliefors = lilliefors(x);
     out.note = out.shapiro.note.empty() ? out.dagostino.note : out.shapiro.note;
   });
-  adjust(r.columns, adjustment, [](const ColumnNormality& c) { return c.shapiro.p_value; }, [](ColumnNormality& c, double q) { c.q_shapiro = q; });
-  adjust(r.columns, adjustment, [](const ColumnNormality& c) { return c.anderson.p_value; }, [](ColumnNormality& c, double q) { c.q_anderson = q; });
-  adjust(r.columns, adjustment, [](const ColumnNormality& c) { return c.dagostino.p_value; }, [](ColumnNormality& c, double q) { c.q_dagostino = q; });
-  adjust(r.columns, adjustment, [](const ColumnNormality& c) { return c.lilliefors.p_value; }, [](ColumnNormality& c, double q) { c.q_lilliefors = q; });
+  adjust(columns, adjustment, [](const ColumnNormality& c) { return c.shapiro.p_value; }, [](ColumnNormality& c, double q) { c.q_shapiro = q; });
+  adjust(columns, adjustment, [](const ColumnNormality& c) { return c.anderson.p_value; }, [](ColumnNormality& c, double q) { c.q_anderson = q; });
+  adjust(columns, adjustment, [](const ColumnNormality& c) { return c.dagostino.p_value; }, [](ColumnNormality& c, double q) { c.q_dagostino = q; });
+  adjust(columns, adjustment, [](const ColumnNormality& c) { return c.lilliefors.p_value; }, [](ColumnNormality& c, double q) { c.q_lilliefors = q; });
+  return columns;
+}
+
+// Mardia and Henze-Zirkler on every block of two or more columns (q-values not yet set).
+std::vector<BlockNormality> test_blocks(const NumericTable& table) {
+  std::vector<BlockNormality> blocks;
   for (const Block& b : table.blocks) {
     BlockNormality out;
     out.name = b.name;
     out.columns = static_cast<int>(b.columns.size());
     if (b.columns.size() >= 2) {
-      Eigen::MatrixXd X(rows, static_cast<Eigen::Index>(b.columns.size()));
+      Eigen::MatrixXd X(table.values.rows(), static_cast<Eigen::Index>(b.columns.size()));
       for (size_t k = 0; k < b.columns.size(); ++k) X.col(static_cast<Eigen::Index>(k)) = table.values.col(b.columns[k]);
       try {
         out.mardia = mardia(X);
@@ -57,33 +54,50 @@ NormalityReport normality_report(const NumericTable& table, Adjustment adjustmen
       }
       out.tested = true;
     }
-    r.blocks.push_back(out);
+    blocks.push_back(out);
   }
+  return blocks;
+}
+
+// q-values across the tested blocks, one family per test.
+void adjust_blocks(std::vector<BlockNormality>& blocks, Adjustment adjustment) {
   std::vector<size_t> tested;
-  for (size_t i = 0; i < r.blocks.size(); ++i)
-    if (r.blocks[i].tested) tested.push_back(i);
-  if (!tested.empty()) {
-    Eigen::VectorXd skew(static_cast<Eigen::Index>(tested.size())), kurt(skew.size()), hz(skew.size());
-    for (size_t k = 0; k < tested.size(); ++k) {
-      skew[static_cast<Eigen::Index>(k)] = r.blocks[tested[k]].mardia.skewness_p;
-      kurt[static_cast<Eigen::Index>(k)] = r.blocks[tested[k]].mardia.kurtosis_p;
-      hz[static_cast<Eigen::Index>(k)] = r.blocks[tested[k]].henze_zirkler.p_value;
-    }
-    const Eigen::VectorXd qs = adjust_p_values(skew, adjustment), qk = adjust_p_values(kurt, adjustment),
-                          qh = adjust_p_values(hz, adjustment);
-    for (size_t k = 0; k < tested.size(); ++k) {
-      r.blocks[tested[k]].q_mardia_skewness = qs[static_cast<Eigen::Index>(k)];
-      r.blocks[tested[k]].q_mardia_kurtosis = qk[static_cast<Eigen::Index>(k)];
-      r.blocks[tested[k]].q_henze_zirkler = qh[static_cast<Eigen::Index>(k)];
-    }
+  for (size_t i = 0; i < blocks.size(); ++i)
+    if (blocks[i].tested) tested.push_back(i);
+  if (tested.empty()) return;
+  Eigen::VectorXd skew(static_cast<Eigen::Index>(tested.size())), kurt(skew.size()), hz(skew.size());
+  for (size_t k = 0; k < tested.size(); ++k) {
+    skew[static_cast<Eigen::Index>(k)] = blocks[tested[k]].mardia.skewness_p;
+    kurt[static_cast<Eigen::Index>(k)] = blocks[tested[k]].mardia.kurtosis_p;
+    hz[static_cast<Eigen::Index>(k)] = blocks[tested[k]].henze_zirkler.p_value;
   }
+  const Eigen::VectorXd qs = adjust_p_values(skew, adjustment), qk = adjust_p_values(kurt, adjustment),
+                        qh = adjust_p_values(hz, adjustment);
+  for (size_t k = 0; k < tested.size(); ++k) {
+    blocks[tested[k]].q_mardia_skewness = qs[static_cast<Eigen::Index>(k)];
+    blocks[tested[k]].q_mardia_kurtosis = qk[static_cast<Eigen::Index>(k)];
+    blocks[tested[k]].q_henze_zirkler = qh[static_cast<Eigen::Index>(k)];
+  }
+}
+
+}  // namespace
+
+NormalityReport normality_report(const NumericTable& table, Adjustment adjustment, int threads) {
+  const Eigen::Index rows = table.values.rows();
+  if (rows < 8)
+    throw InputError(table.file + ": " + std::to_string(rows) + " rows; the normality tests need at least 8 (20 or more for D'Agostino-Pearson)");
+  require_no_constant_columns(table);
+  NormalityReport r;
+  r.adjustment = adjustment;
+  r.columns = test_columns(table, adjustment, threads);
+  r.blocks = test_blocks(table);
+  adjust_blocks(r.blocks, adjustment);
   return r;
 }
 
-void write_normality_tables(const std::filesystem::path& folder, const NumericTable& table, const NormalityReport& report,
-                            const std::vector<std::string>& leading_header,
-                            const std::vector<std::vector<std::string>>& leading_cells) {
-  std::vector<std::string> header = leading_header;
+void write_normality_tables(const StudyOutput& out, const NumericTable& table, const NormalityReport& report,
+                            const LeadingColumns& leading) {
+  std::vector<std::string> header = leading.header;
   for (const char* h : {"column", "n", "mean", "sd", "skewness", "excess_kurtosis", "ks_distance", "shapiro_w", "shapiro_p",
                         "shapiro_q", "anderson_a2", "anderson_p", "anderson_q", "dagostino_k2", "dagostino_p", "dagostino_q",
                         "lilliefors_d", "lilliefors_p", "lilliefors_q", "note"})
@@ -91,7 +105,7 @@ void write_normality_tables(const std::filesystem::path& folder, const NumericTa
   std::vector<std::vector<std::string>> rows;
   for (size_t c = 0; c < report.columns.size(); ++c) {
     const ColumnNormality& r = report.columns[c];
-    std::vector<std::string> row = leading_cells.empty() ? std::vector<std::string>{} : leading_cells[c];
+    std::vector<std::string> row = leading.cells.empty() ? std::vector<std::string>{} : leading.cells[c];
     row.push_back(table.columns[c]);
     row.push_back(std::to_string(r.moments.n));
     for (double v : {r.moments.mean, r.moments.sd, r.moments.skewness, r.moments.excess_kurtosis, r.ks_distance,
@@ -102,7 +116,7 @@ void write_normality_tables(const std::filesystem::path& folder, const NumericTa
     row.push_back(r.note);
     rows.push_back(row);
   }
-  write_csv_table(folder / "results.csv", header, rows);
+  out.write_csv("results.csv", header, rows);
   std::vector<std::vector<std::string>> block_rows;
   for (const BlockNormality& b : report.blocks) {
     std::vector<std::string> row = {b.name, std::to_string(b.columns)};
@@ -116,50 +130,78 @@ void write_normality_tables(const std::filesystem::path& folder, const NumericTa
     }
     block_rows.push_back(row);
   }
-  write_csv_table(folder / "blocks.csv",
-                  {"block", "columns", "mardia_skewness", "mardia_skewness_chi2", "mardia_skewness_df", "mardia_skewness_p",
-                   "mardia_skewness_q", "mardia_kurtosis", "mardia_kurtosis_z", "mardia_kurtosis_p", "mardia_kurtosis_q",
-                   "henze_zirkler", "henze_zirkler_p", "henze_zirkler_q"},
-                  block_rows);
+  out.write_csv("blocks.csv",
+                {"block", "columns", "mardia_skewness", "mardia_skewness_chi2", "mardia_skewness_df", "mardia_skewness_p",
+                 "mardia_skewness_q", "mardia_kurtosis", "mardia_kurtosis_z", "mardia_kurtosis_p", "mardia_kurtosis_q",
+                 "henze_zirkler", "henze_zirkler_p", "henze_zirkler_q"},
+                block_rows);
 }
 
-nlohmann::json normality_summary(const NumericTable& table, const NormalityReport& report, double q_threshold) {
-  int sw = 0, ad = 0, dp = 0, lf = 0, any = 0;
-  for (const ColumnNormality& c : report.columns) {
-    sw += c.q_shapiro < q_threshold;
-    ad += c.q_anderson < q_threshold;
-    dp += c.q_dagostino < q_threshold;
-    lf += c.q_lilliefors < q_threshold;
-    any += c.q_shapiro < q_threshold || c.q_anderson < q_threshold || c.q_dagostino < q_threshold || c.q_lilliefors < q_threshold;
+void to_json(nlohmann::json& j, const NormalityCounts& c) {
+  const auto& col = c.columns_rejecting;
+  j = {{"rows", c.rows},
+       {"columns", c.columns},
+       {"adjustment", adjustment_name(c.adjustment)},
+       {"q_threshold", c.q_threshold},
+       {"columns_rejecting", {{"shapiro_wilk", col.shapiro_wilk}, {"anderson_darling", col.anderson_darling},
+                              {"dagostino_pearson", col.dagostino_pearson}, {"lilliefors", col.lilliefors}, {"any", col.any}}},
+       {"blocks_tested", c.blocks_tested},
+       {"blocks_rejecting", {{"mardia", c.blocks_rejecting.mardia}, {"henze_zirkler", c.blocks_rejecting.henze_zirkler}}},
+       {"blocks_rejecting_names", c.blocks_rejecting_names},
+       {"largest_ks_distance", {{"column", c.largest_ks_column}, {"distance", c.largest_ks_distance}}},
+       {"skipped_columns", c.skipped_columns}};
+}
+
+void from_json(const nlohmann::json& j, NormalityCounts& c) {
+  c.rows = j.at("rows").get<long long>();
+  c.columns = j.at("columns").get<long long>();
+  c.adjustment = parse_adjustment(j.at("adjustment").get<std::string>());
+  c.q_threshold = j.at("q_threshold").get<double>();
+  const auto& col = j.at("columns_rejecting");
+  c.columns_rejecting.shapiro_wilk = col.at("shapiro_wilk").get<int>();
+  c.columns_rejecting.anderson_darling = col.at("anderson_darling").get<int>();
+  c.columns_rejecting.dagostino_pearson = col.at("dagostino_pearson").get<int>();
+  c.columns_rejecting.lilliefors = col.at("lilliefors").get<int>();
+  c.columns_rejecting.any = col.at("any").get<int>();
+  c.blocks_tested = j.at("blocks_tested").get<int>();
+  c.blocks_rejecting.mardia = j.at("blocks_rejecting").at("mardia").get<int>();
+  c.blocks_rejecting.henze_zirkler = j.at("blocks_rejecting").at("henze_zirkler").get<int>();
+  c.blocks_rejecting_names = j.at("blocks_rejecting_names").get<std::vector<std::string>>();
+  c.largest_ks_column = j.at("largest_ks_distance").at("column").get<std::string>();
+  c.largest_ks_distance = j.at("largest_ks_distance").at("distance").get<double>();
+  c.skipped_columns = j.at("skipped_columns").get<std::vector<std::string>>();
+}
+
+NormalityCounts normality_counts(const NumericTable& table, const NormalityReport& report, double q_threshold) {
+  NormalityCounts n;
+  n.rows = table.values.rows();
+  n.columns = table.values.cols();
+  n.adjustment = report.adjustment;
+  n.q_threshold = q_threshold;
+  auto& col = n.columns_rejecting;
+  for (size_t c = 0; c < report.columns.size(); ++c) {
+    const ColumnNormality& r = report.columns[c];
+    col.shapiro_wilk += r.q_shapiro < q_threshold;
+    col.anderson_darling += r.q_anderson < q_threshold;
+    col.dagostino_pearson += r.q_dagostino < q_threshold;
+    col.lilliefors += r.q_lilliefors < q_threshold;
+    col.any += r.q_shapiro < q_threshold || r.q_anderson < q_threshold || r.q_dagostino < q_threshold || r.q_lilliefors < q_threshold;
+    if (r.ks_distance > n.largest_ks_distance) {
+      n.largest_ks_distance = r.ks_distance;
+      n.largest_ks_column = table.columns[c];
+    }
   }
-  int tested = 0, mardia_rejects = 0, hz_rejects = 0;
-  nlohmann::json rejecting = nlohmann::json::array();
   for (const BlockNormality& b : report.blocks) {
     if (!b.tested) continue;
-    ++tested;
+    ++n.blocks_tested;
     const bool m = b.q_mardia_skewness < q_threshold || b.q_mardia_kurtosis < q_threshold;
     const bool h = b.q_henze_zirkler < q_threshold;
-    mardia_rejects += m;
-    hz_rejects += h;
-    if (m || h) rejecting.push_back(b.name);
+    n.blocks_rejecting.mardia += m;
+    n.blocks_rejecting.henze_zirkler += h;
+    if (m || h) n.blocks_rejecting_names.push_back(b.name);
   }
-  double worst_ks = 0;
-  std::string worst;
-  for (size_t c = 0; c < report.columns.size(); ++c)
-    if (report.columns[c].ks_distance > worst_ks) {
-      worst_ks = report.columns[c].ks_distance;
-      worst = table.columns[c];
-    }
-  return {{"rows", table.values.rows()},
-          {"columns", table.values.cols()},
-          {"adjustment", adjustment_name(report.adjustment)},
-          {"q_threshold", q_threshold},
-          {"columns_rejecting", {{"shapiro_wilk", sw}, {"anderson_darling", ad}, {"dagostino_pearson", dp}, {"lilliefors", lf}, {"any", any}}},
-          {"blocks_tested", tested},
-          {"blocks_rejecting", {{"mardia", mardia_rejects}, {"henze_zirkler", hz_rejects}}},
-          {"blocks_rejecting_names", rejecting},
-          {"largest_ks_distance", {{"column", worst}, {"distance", worst_ks}}},
-          {"skipped_columns", table.skipped}};
+  n.skipped_columns = table.skipped;
+  return n;
 }
 
 }  // namespace ledvae

@@ -1,122 +1,108 @@
 // `study eigenprojections` and `study normality`.
+#include "studies/normality_studies.h"
+
 #include <algorithm>
 #include <cstdio>
-#include <iostream>
+#include <functional>
 #include <numeric>
+#include <optional>
 #include <utility>
 
-#include "analysis/coordinate_cache.h"
-#include "analysis/csv.h"
-#include "analysis/dataset.h"
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/local_eigenprojection.h"
-#include "analysis/mesh_io.h"
-#include "analysis/model_directory.h"
-#include "analysis/parallel.h"
-#include "analysis/progress.h"
-#include "studies/normality_report.h"
-#include "studies/options.h"
-#include "studies/studies.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/parallel.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/shape/coordinate_cache.h"
+#include "analysis/shape/dataset.h"
+#include "analysis/shape/local_eigenprojection.h"
+#include "analysis/shape/model_directory.h"
 #include "viz/charts.h"
-#include "viz/display.h"
 
 namespace ledvae {
 
 namespace fs = std::filesystem;
 
+void to_json(nlohmann::json& j, const NormalitySummary& s) {
+  j = s.header;
+  if (s.header.study == "eigenprojections") {
+    j["model"] = s.model;
+    j["source"] = s.source;
+    j["split"] = s.split;
+  } else {
+    j.erase("figures");  // study normality draws none and never wrote the key
+    j["table"] = s.table;
+  }
+  j["normality"] = s.normality;
+}
+
+void from_json(const nlohmann::json& j, NormalitySummary& s) {
+  s = NormalitySummary();
+  s.header = j.get<StudyHeader>();
+  if (s.header.study == "eigenprojections") {
+    s.model = j.at("model").get<std::string>();
+    s.source = j.at("source").get<std::string>();
+    s.split = j.at("split").get<std::string>();
+  } else {
+    s.table = j.at("table").get<std::string>();
+  }
+  s.normality = j.at("normality").get<NormalityCounts>();
+}
+
 namespace {
 
-void add_common_options(po::options_description& o, const char* default_out) {
-  o.add_options()
-      ("out", po::value<std::string>()->default_value(default_out), "results folder (results.csv, blocks.csv, summary.json, ...)")
-      ("force", po::bool_switch(), "replace --out if it exists")
-      ("adjust", po::value<std::string>()->default_value("bh"), "multiplicity adjustment of the q-values: bh, by, holm or bonferroni")
-      ("q", po::value<double>()->default_value(0.05), "q-value threshold of the summary counts")
-      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
-}
-
-void print_headline(const nlohmann::json& s, const fs::path& out) {
-  const auto& c = s["columns_rejecting"];
-  std::cout << s["columns"].get<long>() << " columns x " << s["rows"].get<long>() << " rows; rejecting normality at q < "
-            << s["q_threshold"].get<double>() << ": Shapiro-Wilk " << c["shapiro_wilk"].get<int>() << ", Anderson-Darling "
-            << c["anderson_darling"].get<int>() << ", D'Agostino-Pearson " << c["dagostino_pearson"].get<int>()
-            << ", Lilliefors " << c["lilliefors"].get<int>() << "; blocks (Mardia / Henze-Zirkler): "
-            << s["blocks_rejecting"]["mardia"].get<int>() << " / " << s["blocks_rejecting"]["henze_zirkler"].get<int>()
-            << " of " << s["blocks_tested"].get<int>() << "\nresults: " << out.string() << "\n";
-}
-
-}  // namespace
-
-int eigenprojection_study(const std::vector<std::string>& args, const std::string& command_line) {
-  po::options_description o("options");
-  o.add_options()
-      ("model", po::value<std::string>()->required(), "model directory (ledvae prepare; training not needed)")
-      ("data", po::value<std::string>(), "a folder of meshes to study instead of the model's own dataset")
-      ("subjects", po::value<std::string>(), "a subjects CSV (subject,file) to study instead of the model's own dataset")
-      ("split", po::value<std::string>()->default_value("train"), "train, val, test or all (the model's own dataset only)");
-  add_common_options(o, "results/eigenprojections");
-  po::variables_map vm;
-  if (!parse_options("study eigenprojections", "--model MODEL_DIR [--data DIR | --subjects CSV] [--split train] [--out DIR]",
-                     "For every selected local eigenprojection component (region, rank, eigenvalue index): moments, the\n"
-                     "KS distance of the standardised values to N(0,1), Shapiro-Wilk, Anderson-Darling, D'Agostino-Pearson\n"
-                     "and Lilliefors with q-values; per region Mardia and Henze-Zirkler. values.csv holds the standardised\n"
-                     "projections themselves (one row per mesh), for figures.",
-                     o, args, vm))
-    return 0;
-  if (vm.count("data") && vm.count("subjects")) throw UsageError("give --data or --subjects, not both");
-  const fs::path model_dir = vm["model"].as<std::string>();
-  const Adjustment adjustment = parse_adjustment(vm["adjust"].as<std::string>());
-  const int threads = threads_option(vm);
-  StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
-  const PreparedModel model = read_prepared_model(model_dir);
-  const int n_vertices = static_cast<int>(model.mean.rows());
-
+// The meshes studied by `study eigenprojections`, with their ids and where they came from.
+struct MeshSample {
   std::vector<std::string> ids;
   std::vector<Vertices> meshes;
   std::string source, split = "all";
-  if (vm.count("data") || vm.count("subjects")) {
-    const Dataset d = vm.count("data") ? list_mesh_folder(vm["data"].as<std::string>()) : read_subjects_csv(vm["subjects"].as<std::string>());
-    source = d.source.string();
-    meshes.resize(d.entries.size());
-    Progress progress("reading meshes", static_cast<long long>(d.entries.size()));
-    parallel_for(static_cast<long long>(d.entries.size()), threads, [&](long long i) {
-      const Mesh m = read_mesh(d.entries[static_cast<size_t>(i)].file);
-      check_mesh_against_template(m, n_vertices, d.entries[static_cast<size_t>(i)].file.string());
-      meshes[static_cast<size_t>(i)] = m.V;
-      progress.advance();
-    });
-    progress.finish();
-    for (const auto& e : d.entries) ids.push_back(e.subject);
-  } else {
-    split = vm["split"].as<std::string>();
-    if (split != "train" && split != "val" && split != "test" && split != "all")
-      throw UsageError("--split must be train, val, test or all, not '" + split + "'");
-    const CsvTable table = read_csv(model_dir / "split.csv");
-    const int subject = table.column("subject"), part = table.column("split");
-    const CoordinateCache cache(model_dir / "coordinates.npy");
-    source = (model_dir / "coordinates.npy").string();
-    for (size_t r = 0; r < table.rows.size(); ++r)
-      if (split == "all" || table.rows[r][static_cast<size_t>(part)] == split) {
-        ids.push_back(table.rows[r][static_cast<size_t>(subject)]);
-        meshes.push_back(cache.subject(static_cast<long long>(r)));
-      }
-  }
+};
+
+MeshSample read_dataset_meshes(const Dataset& d, int n_vertices, int threads, const Progress& progress) {
+  MeshSample s;
+  s.source = d.source.string();
+  s.meshes.resize(d.entries.size());
+  std::optional<ProgressBar> bar;
+  if (progress.printing()) bar.emplace("reading meshes", static_cast<long long>(d.entries.size()));
+  parallel_for(static_cast<long long>(d.entries.size()), threads, [&](long long i) {
+    const DatasetEntry& e = d.entries[static_cast<size_t>(i)];
+    const Mesh m = read_mesh(e.file);
+    check_mesh_against_template(m, n_vertices, e.file.string());
+    s.meshes[static_cast<size_t>(i)] = m.V;
+    if (bar) bar->advance();
+  });
+  if (bar) bar->finish();
+  for (const auto& e : d.entries) s.ids.push_back(e.subject);
+  return s;
+}
+
+MeshSample read_model_meshes(const ModelDirectory& dir, const std::string& split) {
+  MeshSample s;
+  const SplitSubjects part = dir.split(split);
+  const CoordinateCache cache(dir.coordinates_file());
+  s.source = dir.coordinates_file().string();
+  s.split = split;
+  s.ids = part.names;
+  for (long long row : part.cache_rows) s.meshes.push_back(cache.subject(row));
+  return s;
+}
+
+MeshSample read_meshes(const EigenprojectionOptions& o, int n_vertices, int threads, const Progress& progress) {
+  if (!o.data.empty()) return read_dataset_meshes(list_mesh_folder(o.data), n_vertices, threads, progress);
+  if (!o.subjects.empty()) return read_dataset_meshes(read_subjects_csv(o.subjects), n_vertices, threads, progress);
+  return read_model_meshes(o.model_dir, o.split);
+}
+
+// One column per local eigenprojection component, named <region>_<rank>: the standardised projections
+// of every mesh's signed distances to the mean along the mean's normals.
+NumericTable eigenprojection_table(const PreparedModel& model, const MeshSample& sample, int threads) {
   NumericTable t;
-  t.file = source;
-  t.ids = ids;
-  std::vector<std::vector<std::string>> leading;
-  for (size_t r = 0; r < model.local_bases.size(); ++r) {
-    const LocalEigenbasis& b = model.local_bases[r];
-    for (Eigen::Index k = 0; k < b.basis.cols(); ++k) {
+  t.file = sample.source;
+  t.ids = sample.ids;
+  for (size_t r = 0; r < model.local_bases.size(); ++r)
+    for (Eigen::Index k = 0; k < model.local_bases[r].basis.cols(); ++k)
       t.columns.push_back(model.region_names[r] + "_" + std::to_string(k + 1));
-      leading.push_back({model.region_names[r], std::to_string(k + 1), std::to_string(b.selected[static_cast<size_t>(k)]),
-                         format_number(b.eigenvalues[k])});
-    }
-  }
-  t.values.resize(static_cast<Eigen::Index>(meshes.size()), static_cast<Eigen::Index>(t.columns.size()));
-  parallel_for(static_cast<long long>(meshes.size()), threads, [&](long long i) {
-    const Eigen::VectorXd sd = signed_distances(meshes[static_cast<size_t>(i)] - model.mean, model.normals);
+  t.values.resize(static_cast<Eigen::Index>(sample.meshes.size()), static_cast<Eigen::Index>(t.columns.size()));
+  parallel_for(static_cast<long long>(sample.meshes.size()), threads, [&](long long i) {
+    const Eigen::VectorXd sd = signed_distances(sample.meshes[static_cast<size_t>(i)] - model.mean, model.normals);
     Eigen::Index c = 0;
     for (const LocalEigenbasis& b : model.local_bases) {
       const Eigen::VectorXd z = project(b, sd);
@@ -125,98 +111,140 @@ int eigenprojection_study(const std::vector<std::string>& args, const std::strin
     }
   });
   t.blocks = blocks_from_column_names(t.columns);
-  const NormalityReport report = normality_report(t, adjustment, threads);
-  write_normality_tables(out.path(), t, report, {"region", "rank", "eigenvalue_index", "eigenvalue"}, leading);
-  std::vector<std::vector<std::string>> value_rows;
-  for (size_t i = 0; i < ids.size(); ++i) {
-    std::vector<std::string> row = {ids[i]};
-    for (Eigen::Index c = 0; c < t.values.cols(); ++c) row.push_back(format_number(t.values(static_cast<Eigen::Index>(i), c)));
-    value_rows.push_back(row);
-  }
-  std::vector<std::string> value_header = {"subject"};
-  value_header.insert(value_header.end(), t.columns.begin(), t.columns.end());
-  write_csv_table(out.path() / "values.csv", value_header, value_rows);
-  nlohmann::json figures = nlohmann::json::array();
-  if (display_available()) {  // the paper's distribution figure: one panel per block (region), dashed N(0,1)
-    const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189},
-                                      {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
-    std::vector<ChartPanel> panels;
-    for (const Block& b : t.blocks) {
-      std::vector<std::string> labels;
-      std::vector<Eigen::VectorXd> columns;
-      for (int c : b.columns) {
-        labels.push_back(t.columns[static_cast<size_t>(c)]);
-        columns.push_back(t.values.col(c));
-      }
-      panels.push_back({b.name, distribution_series(labels, columns, colours)});
-    }
-    ChartOptions panel;
-    panel.width = 420;
-    panel.height = 300;
-    panel.x_label = "standardised value";
-    panel.y_label = "density";
-    const int grid_columns = panels.size() <= 4 ? static_cast<int>(panels.size()) : panels.size() <= 9 ? 3 : 4;
-    render_line_chart_grid_png(panels, grid_columns, out.path() / "distribution_grid.png", panel);
-    figures.push_back("distribution_grid.png");
-    // QQ plots of the four components that reject normality most (smallest Shapiro-Wilk p).
-    std::vector<size_t> order(report.columns.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
-      return std::make_pair(report.columns[a].shapiro.p_value, a) < std::make_pair(report.columns[b].shapiro.p_value, b);
-    });
-    std::vector<std::string> labels;
-    std::vector<Eigen::VectorXd> columns;
-    for (size_t k = 0; k < order.size() && k < 4; ++k) {
-      char q[32];
-      std::snprintf(q, sizeof q, " (SW q %.3g)", report.columns[order[k]].q_shapiro);
-      labels.push_back(t.columns[order[k]] + q);
-      columns.push_back(t.values.col(static_cast<Eigen::Index>(order[k])));
-    }
-    ChartOptions chart;
-    chart.title = "normal QQ plots of the most non-normal components";
-    chart.x_label = "N(0,1) quantile";
-    chart.y_label = "standardised value";
-    render_line_chart_png(qq_series(labels, columns, colours), out.path() / "qq_worst.png", chart);
-    figures.push_back("qq_worst.png");
-  }
-  nlohmann::json summary = study_provenance("eigenprojections", command_line);
-  summary["figures"] = figures;
-  if (!display_available()) record_figures_skipped(summary);
-  summary["model"] = fs::absolute(model_dir).lexically_normal().string();
-  summary["source"] = source;
-  summary["split"] = split;
-  summary["normality"] = normality_summary(t, report, vm["q"].as<double>());
-  write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
-  out.commit();
-  print_headline(summary["normality"], out.destination());
-  return 0;
+  return t;
 }
 
-int normality_study(const std::vector<std::string>& args, const std::string& command_line) {
-  po::options_description o("options");
-  o.add_options()
-      ("table", po::value<std::string>()->required(), "CSV file; a `subject` column, if present, names the rows")
-      ("columns", po::value<std::string>()->default_value(""), "comma-separated columns to test (default: every numeric column)");
-  add_common_options(o, "results/normality");
-  po::variables_map vm;
-  if (!parse_options("study normality", "--table FILE.csv [--columns a,b,c] [--out DIR]",
-                     "Shapiro-Wilk, Anderson-Darling, D'Agostino-Pearson and Lilliefors per column with q-values; columns\n"
-                     "named <block>_<k> also form multivariate blocks tested with Mardia and Henze-Zirkler.",
-                     o, args, vm))
-    return 0;
-  const Adjustment adjustment = parse_adjustment(vm["adjust"].as<std::string>());
-  const int threads = threads_option(vm);
-  StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
-  const NumericTable t = read_numeric_table(vm["table"].as<std::string>(), split_list(vm["columns"].as<std::string>()), false);
-  const NormalityReport report = normality_report(t, adjustment, threads);
-  write_normality_tables(out.path(), t, report, {}, {});
-  nlohmann::json summary = study_provenance("normality", command_line);
-  summary["table"] = t.file;
-  summary["normality"] = normality_summary(t, report, vm["q"].as<double>());
-  write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
-  out.commit();
-  print_headline(summary["normality"], out.destination());
-  return 0;
+// results.csv's leading columns: region, rank, the eigenvalue index selected and its eigenvalue.
+LeadingColumns component_columns(const PreparedModel& model) {
+  LeadingColumns l;
+  l.header = {"region", "rank", "eigenvalue_index", "eigenvalue"};
+  for (size_t r = 0; r < model.local_bases.size(); ++r) {
+    const LocalEigenbasis& b = model.local_bases[r];
+    for (Eigen::Index k = 0; k < b.basis.cols(); ++k)
+      l.cells.push_back({model.region_names[r], std::to_string(k + 1), std::to_string(b.selected[static_cast<size_t>(k)]),
+                         format_number(b.eigenvalues[k])});
+  }
+  return l;
+}
+
+void write_values(const StudyOutput& out, const NumericTable& t) {
+  std::vector<std::vector<std::string>> rows;
+  for (size_t i = 0; i < t.ids.size(); ++i) {
+    std::vector<std::string> row = {t.ids[i]};
+    for (Eigen::Index c = 0; c < t.values.cols(); ++c) row.push_back(format_number(t.values(static_cast<Eigen::Index>(i), c)));
+    rows.push_back(row);
+  }
+  std::vector<std::string> header = {"subject"};
+  header.insert(header.end(), t.columns.begin(), t.columns.end());
+  out.write_csv("values.csv", header, rows);
+}
+
+const std::vector<Rgb>& series_colours() {
+  static const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},
+                                           {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
+  return colours;
+}
+
+// The paper's distribution figure: one panel per block (region), the densities of its components
+// against the dashed N(0,1).
+void render_distribution_grid(StudyOutput& out, const NumericTable& t) {
+  std::vector<ChartPanel> panels;
+  for (const Block& b : t.blocks) {
+    std::vector<std::string> labels;
+    std::vector<Eigen::VectorXd> columns;
+    for (int c : b.columns) {
+      labels.push_back(t.columns[static_cast<size_t>(c)]);
+      columns.push_back(t.values.col(c));
+    }
+    panels.push_back({b.name, distribution_series(labels, columns, series_colours())});
+  }
+  ChartOptions panel;
+  panel.width = 420;
+  panel.height = 300;
+  panel.x_label = "standardised value";
+  panel.y_label = "density";
+  const int grid_columns = panels.size() <= 4 ? static_cast<int>(panels.size()) : panels.size() <= 9 ? 3 : 4;
+  render_line_chart_grid_png(panels, grid_columns, out.folder() / "distribution_grid.png", panel);
+  out.add_figure("distribution_grid.png");
+}
+
+// Normal QQ plots of the four components that reject normality most (smallest Shapiro-Wilk p).
+void render_qq_worst(StudyOutput& out, const NumericTable& t, const NormalityReport& report) {
+  std::vector<size_t> order(report.columns.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return std::make_pair(report.columns[a].shapiro.p_value, a) < std::make_pair(report.columns[b].shapiro.p_value, b);
+  });
+  std::vector<std::string> labels;
+  std::vector<Eigen::VectorXd> columns;
+  for (size_t k = 0; k < order.size() && k < 4; ++k) {
+    char q[32];
+    std::snprintf(q, sizeof q, " (SW q %.3g)", report.columns[order[k]].q_shapiro);
+    labels.push_back(t.columns[order[k]] + q);
+    columns.push_back(t.values.col(static_cast<Eigen::Index>(order[k])));
+  }
+  ChartOptions chart;
+  chart.title = "normal QQ plots of the most non-normal components";
+  chart.x_label = "N(0,1) quantile";
+  chart.y_label = "standardised value";
+  render_line_chart_png(qq_series(labels, columns, series_colours()), out.folder() / "qq_worst.png", chart);
+  out.add_figure("qq_worst.png");
+}
+
+// What both studies do with their table: test it, write results.csv and blocks.csv, then the study's
+// own outputs (`extra`, may be empty), and commit summary.json with the header and counts filled in.
+using ExtraOutputs = std::function<void(StudyOutput&, const NormalityReport&)>;
+NormalityStudyResult test_and_commit(StudyOutput& out, const NumericTable& t, const NormalityTestOptions& o, int threads,
+                                     const LeadingColumns& leading, NormalitySummary summary, const ExtraOutputs& extra) {
+  NormalityStudyResult result;
+  result.report = normality_report(t, o.adjustment, threads);
+  write_normality_tables(out, t, result.report, leading);
+  if (extra) extra(out, result.report);
+  summary.header = out.header();
+  summary.normality = normality_counts(t, result.report, o.q);
+  out.commit(summary);
+  result.folder = out.destination();
+  result.summary = std::move(summary);
+  return result;
+}
+
+void check_eigenprojection_options(const EigenprojectionOptions& o) {
+  if (!o.data.empty() && !o.subjects.empty()) throw UsageError("give --data or --subjects, not both");
+  if (o.model_dir.empty()) throw UsageError("--model is required");
+  const bool own_dataset = o.data.empty() && o.subjects.empty();  // --split is ignored otherwise
+  if (own_dataset && o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
+    throw UsageError("--split must be train, val, test or all, not '" + o.split + "'");
+}
+
+}  // namespace
+
+NormalityStudyResult run_eigenprojection_study(const EigenprojectionOptions& o, const Progress& progress) {
+  check_eigenprojection_options(o);
+  const int threads = resolve_threads(o.threads);
+  StudyOutput out(o.out, o.force, "eigenprojections", o.command_line);
+  const PreparedModel model = read_prepared_model(o.model_dir);
+  const MeshSample sample = read_meshes(o, static_cast<int>(model.mean.rows()), threads, progress);
+  const NumericTable t = eigenprojection_table(model, sample, threads);
+  NormalitySummary summary;
+  summary.model = fs::absolute(o.model_dir).lexically_normal().string();
+  summary.source = sample.source;
+  summary.split = sample.split;
+  return test_and_commit(out, t, o, threads, component_columns(model), summary,
+                         [&](StudyOutput& folder, const NormalityReport& report) {
+                           write_values(folder, t);
+                           if (!folder.figures_possible()) return;
+                           render_distribution_grid(folder, t);
+                           render_qq_worst(folder, t, report);
+                         });
+}
+
+NormalityStudyResult run_normality_study(const NormalityOptions& o, const Progress&) {
+  const int threads = resolve_threads(o.threads);
+  StudyOutput out(o.out, o.force, "normality", o.command_line);
+  const NumericTable t = read_numeric_table(o.table, o.columns, false);
+  NormalitySummary summary;
+  summary.table = t.file;
+  return test_and_commit(out, t, o, threads, {}, summary, nullptr);
 }
 
 }  // namespace ledvae

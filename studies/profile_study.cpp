@@ -1,205 +1,276 @@
-// `study profile`: one subject's normative profile. The scan is encoded through the trained model
-// (optionally Procrustes-aligned to the model's mean shape first); per region its code is compared
-// with a reference cohort's codes (Mahalanobis distance, chi^2 and exact F percentiles, per-latent z),
-// and the scan's per-vertex displacement from the decoded reference-mean code is written for maps.
-#include <cstdio>
-#include <iostream>
+#include "studies/profile_study.h"
+
+#include <cmath>
 #include <memory>
 
-#include "analysis/alignment.h"
-#include "analysis/coordinate_cache.h"
-#include "analysis/csv.h"
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/mesh_io.h"
-#include "analysis/model_directory.h"
-#include "analysis/normals.h"
+#include "analysis/core/errors.h"
+#include "analysis/geometry/alignment.h"
+#include "analysis/geometry/normals.h"
+#include "analysis/io/csv.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/shape/coordinate_cache.h"
 #include "analysis/stats/mahalanobis.h"
-#include "encoder/runtime.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
-#include "studies/options.h"
-#include "studies/studies.h"
 #include "studies/study_data.h"
-#include "viz/display.h"
+#include "workflows/encode.h"
 #include "viz/render.h"
 
 namespace ledvae {
 
 namespace fs = std::filesystem;
 
+void to_json(nlohmann::json& j, const ProfileRegion& r) {
+  j = {{"region", r.region}, {"mahalanobis", r.mahalanobis}, {"chi2_percentile", r.chi2_percentile}, {"flag", r.flag}};
+}
+
+void from_json(const nlohmann::json& j, ProfileRegion& r) {
+  r.region = j.at("region").get<std::string>();
+  r.mahalanobis = j.at("mahalanobis").get<double>();
+  r.chi2_percentile = j.at("chi2_percentile").get<double>();
+  r.flag = j.at("flag").get<std::string>();
+}
+
+void to_json(nlohmann::json& j, const ProfileAlignment& a) {
+  j = {{"mode", a.mode}, {"rms_before", a.rms_before}, {"rms_after", a.rms_after}};
+}
+
+void from_json(const nlohmann::json& j, ProfileAlignment& a) {
+  a.mode = j.at("mode").get<std::string>();
+  a.rms_before = j.at("rms_before").get<double>();
+  a.rms_after = j.at("rms_after").get<double>();
+}
+
+void to_json(nlohmann::json& j, const ProfileSummary& s) {
+  j = s.header;
+  j["model"] = s.model;
+  j["subject"] = s.subject;
+  j["scan"] = s.scan;
+  j["reference"] = s.reference;
+  j["reference_n"] = s.reference_n;
+  j["match"] = s.match;
+  j["alignment"] = s.alignment;
+  j["regions"] = s.regions;
+  j["above_95th"] = s.above_95th;
+  j["above_99th"] = s.above_99th;
+}
+
+void from_json(const nlohmann::json& j, ProfileSummary& s) {
+  s.header = j.get<StudyHeader>();
+  s.model = j.at("model").get<std::string>();
+  s.subject = j.at("subject").get<std::string>();
+  s.scan = j.at("scan").get<std::string>();
+  s.reference = j.at("reference").get<std::string>();
+  s.reference_n = j.at("reference_n").get<std::size_t>();
+  s.match = j.at("match").get<std::string>();
+  s.alignment = j.at("alignment").get<ProfileAlignment>();
+  s.regions = j.at("regions").get<std::vector<ProfileRegion>>();
+  s.above_95th = j.at("above_95th").get<std::vector<std::string>>();
+  s.above_99th = j.at("above_99th").get<std::vector<std::string>>();
+}
+
 namespace {
 
-struct MatchRule {
-  std::string column, value;
+void check_options(const ProfileOptions& o) {
+  for (const MatchRule& r : o.match)
+    if (r.column.empty()) throw UsageError("--match '=" + r.value + "': expected column or column=value");
+  if (!o.match.empty() && o.reference_subjects.empty()) throw UsageError("--match needs --reference-subjects");
+}
+
+// Gives every bare rule the subject's own value in `subjects`; returns each rule's column there.
+std::vector<int> resolve_match(std::vector<MatchRule>& rules, const CsvTable& subjects, const std::string& subject_id) {
+  std::vector<int> cols;
+  for (MatchRule& r : rules) {
+    cols.push_back(subjects.column(r.column));
+    if (!r.value.empty()) continue;
+    const auto id_col = static_cast<size_t>(subjects.column("subject"));
+    for (size_t row = 0; row < subjects.rows.size() && r.value.empty(); ++row)
+      if (subjects.rows[row][id_col] == subject_id) r.value = subjects.rows[row][static_cast<size_t>(cols.back())];
+    if (r.value.empty())
+      throw InputError(subjects.file + ": --match " + r.column + " takes the value of subject '" + subject_id +
+                       "', which has no row (or an empty cell) there; give --subject or column=value");
+  }
+  return cols;
+}
+
+std::string match_text(const std::vector<MatchRule>& rules) {
+  std::string text;
+  for (const MatchRule& r : rules) text += (text.empty() ? "" : ",") + r.column + "=" + r.value;
+  return text;
+}
+
+struct ReferenceSelection {
+  std::vector<size_t> members;  // rows of the reference codes table
+  std::string match;            // the applied rules; empty without rules
 };
 
-// "sex=F,age_band" -> {sex, F}, {age_band, ""}: a bare column takes the subject's own value later.
-std::vector<MatchRule> parse_match(const std::string& text) {
-  std::vector<MatchRule> rules;
-  for (const std::string& item : split_list(text)) {
-    const size_t eq = item.find('=');
-    if (eq == 0) throw UsageError("--match '" + item + "': expected column or column=value");
-    rules.push_back(eq == std::string::npos ? MatchRule{item, ""} : MatchRule{item.substr(0, eq), item.substr(eq + 1)});
+// The reference rows that satisfy every rule, less the explicitly named subject.
+ReferenceSelection select_reference(const ProfileOptions& o, const NumericTable& reference, const std::string& subject_id) {
+  ReferenceSelection s;
+  std::vector<MatchRule> rules = o.match;
+  CsvTable subjects;
+  std::vector<size_t> rows;
+  std::vector<int> cols;
+  if (!rules.empty()) {
+    subjects = read_csv(o.reference_subjects);
+    rows = match_subjects(subjects, reference.ids, reference.file, true);
+    cols = resolve_match(rules, subjects, subject_id);
+    s.match = match_text(rules);
   }
-  return rules;
+  for (size_t i = 0; i < reference.ids.size(); ++i) {
+    bool keep = reference.ids[i] != o.subject;  // only an explicit subject id leaves the reference
+    for (size_t k = 0; k < rules.size() && keep; ++k) keep = subjects.rows[rows[i]][static_cast<size_t>(cols[k])] == rules[k].value;
+    if (keep) s.members.push_back(i);
+  }
+  return s;
+}
+
+void require_enough_reference(const ReferenceSelection& s, const std::string& reference_file, int kappa) {
+  if (static_cast<int>(s.members.size()) > kappa) return;
+  throw InputError(reference_file + ": " + std::to_string(s.members.size()) + " reference subject(s)" +
+                   (s.match.empty() ? "" : " match " + s.match) + "; a profile on " + std::to_string(kappa) +
+                   " latents per region needs at least " + std::to_string(kappa + 1));
+}
+
+Eigen::MatrixXd reference_codes(const NumericTable& reference, const std::vector<size_t>& members, const std::vector<int>& latent_cols) {
+  Eigen::MatrixXd codes(static_cast<Eigen::Index>(members.size()), static_cast<Eigen::Index>(latent_cols.size()));
+  for (size_t i = 0; i < members.size(); ++i)
+    for (size_t k = 0; k < latent_cols.size(); ++k)
+      codes(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = reference.values(static_cast<Eigen::Index>(members[i]), latent_cols[k]);
+  return codes;
+}
+
+std::string percentile_flag(double percentile) { return percentile > 99 ? "above_99th" : percentile > 95 ? "above_95th" : ""; }
+
+// Per region: the code's deviation from the reference cohort's codes of that region's latent slice.
+std::vector<ProfileRegionResult> region_deviations(const TrainedModel& model, const Eigen::MatrixXd& ref_codes,
+                                                   const Eigen::RowVectorXd& code, const std::string& reference_file) {
+  const int kappa = model.kappa();
+  std::vector<ProfileRegionResult> regions;
+  for (size_t r = 0; r < model.region_names().size(); ++r) {
+    const std::string& name = model.region_names()[r];
+    const Eigen::Index first = static_cast<Eigen::Index>(r) * kappa;
+    std::unique_ptr<ReferenceCohort> cohort;
+    try {
+      cohort = std::make_unique<ReferenceCohort>(ref_codes.middleCols(first, kappa));
+    } catch (const InputError& e) {
+      throw InputError(reference_file + ", region '" + name + "': " + e.what());
+    }
+    ProfileRegionResult x;
+    x.region = name;
+    x.code = code.segment(first, kappa).transpose();
+    const ReferenceCohort::Deviation d = cohort->deviation(x.code);
+    x.mahalanobis = d.distance;
+    x.d2 = d.d2;
+    x.chi2_percentile = d.chi2_percentile;
+    x.f_percentile = d.f_percentile;
+    x.flag = percentile_flag(d.chi2_percentile);
+    x.reference_mean = cohort->mean();
+    x.reference_sd = cohort->sd();
+    x.z = d.z;
+    regions.push_back(x);
+  }
+  return regions;
+}
+
+void write_tables(const StudyOutput& out, const std::vector<ProfileRegionResult>& regions, size_t reference_n) {
+  std::vector<std::vector<std::string>> region_rows, latent_rows;
+  for (const ProfileRegionResult& x : regions) {
+    region_rows.push_back({x.region, std::to_string(x.code.size()), std::to_string(reference_n), format_number(x.mahalanobis),
+                           format_number(x.d2), format_number(x.chi2_percentile), format_number(x.f_percentile), x.flag});
+    for (Eigen::Index k = 0; k < x.code.size(); ++k)
+      latent_rows.push_back({x.region, x.region + "_" + std::to_string(k + 1), format_number(x.code[k]),
+                             format_number(x.reference_mean[k]), format_number(x.reference_sd[k]), format_number(x.z[k])});
+  }
+  out.write_csv("results.csv", {"region", "latents", "reference_n", "mahalanobis", "d2", "chi2_percentile", "f_percentile", "flag"},
+                region_rows);
+  out.write_csv("latents.csv", {"region", "latent", "value", "reference_mean", "reference_sd", "z"}, latent_rows);
+}
+
+struct ProfileFields {
+  Mesh shape;                        // the template's faces and colours on the scan's vertices
+  Eigen::VectorXd percentile;        // per vertex: its region's chi^2 percentile (NaN outside regions)
+  Eigen::VectorXd scan_displacement; // per vertex: the scan's normal displacement from the decoded reference mean
+};
+
+// displacement.ply/.csv: the scan and its decoded code against the decoded reference-mean code.
+ProfileFields write_displacement(const StudyOutput& out, const TrainedModel& model, const Mesh& scan, const Eigen::MatrixXd& ref_codes,
+                                 const Eigen::RowVectorXd& code, const std::vector<ProfileRegionResult>& regions) {
+  Eigen::MatrixXd decode(2, code.size());
+  decode.row(0) = ref_codes.colwise().mean();
+  decode.row(1) = code;
+  const std::vector<Vertices> decoded = model.generate(decode);
+  const Mesh& tmpl = model.template_mesh();
+  const Vertices normals = vertex_normals(tmpl.V, tmpl.F);
+  ProfileFields f{tmpl, Eigen::VectorXd::Constant(tmpl.vertex_count(), std::nan("")), normal_displacement(decoded[0], scan.V, normals)};
+  f.shape.V = scan.V;
+  for (size_t r = 0; r < regions.size(); ++r)
+    for (int v : model.region_vertices()[r]) f.percentile[v] = regions[r].chi2_percentile;
+  write_displacement_files(out.folder() / "displacement", f.shape, vertex_regions(model),
+                           {{"scan_vs_reference_mean", f.scan_displacement},
+                            {"decoded_vs_reference_mean", normal_displacement(decoded[0], decoded[1], normals)},
+                            {"region_chi2_percentile", f.percentile}});
+  return f;
+}
+
+// The scan coloured by its regions' percentiles, and its displacement from the reference mean.
+void render_figures(StudyOutput& out, const ProfileFields& f) {
+  if (!out.figures_possible()) return;
+  RenderOptions r;
+  r.width = 640;
+  r.height = 560;
+  r.field = ScalarField{f.percentile, ColourMap::Sequential, 100.0, "region percentile"};
+  render_mesh_png(f.shape, out.folder() / "percentile.png", r);
+  out.add_figure("percentile.png");
+  r.field = ScalarField{f.scan_displacement, ColourMap::Diverging, 0.0, "scan - reference mean (units)"};
+  render_mesh_png(f.shape, out.folder() / "displacement.png", r);
+  out.add_figure("displacement.png");
+}
+
+ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, const std::string& subject_id, const std::string& reference_file,
+                            const ReferenceSelection& selection, const Alignment& alignment,
+                            const std::vector<ProfileRegionResult>& regions) {
+  ProfileSummary s;
+  s.header = out.header();
+  s.model = fs::absolute(o.model_dir).lexically_normal().string();
+  s.subject = subject_id;
+  s.scan = o.scan.string();
+  s.reference = reference_file;
+  s.reference_n = selection.members.size();
+  s.match = selection.match;
+  s.alignment = {align_mode_name(o.align), alignment.rms_before, alignment.rms_after};
+  for (const ProfileRegionResult& x : regions) {
+    s.regions.push_back({x.region, x.mahalanobis, x.chi2_percentile, x.flag});
+    if (x.chi2_percentile > 95) s.above_95th.push_back(x.region);
+    if (x.chi2_percentile > 99) s.above_99th.push_back(x.region);
+  }
+  return s;
 }
 
 }  // namespace
 
-int profile_study(const std::vector<std::string>& args, const std::string& command_line) {
-  po::options_description o("options");
-  o.add_options()
-      ("model", po::value<std::string>()->required(), "trained model directory")
-      ("reference", po::value<std::string>()->required(), "codes CSV of the reference cohort (ledvae encode)")
-      ("reference-subjects", po::value<std::string>(), "subjects CSV of the reference cohort, for --match")
-      ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects sharing these values: column=value, or a bare column for the --subject's own value in --reference-subjects (e.g. sex,age_band)")
-      ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
-      ("subject", po::value<std::string>(), "the subject's id (default: the scan's file stem); its own row in --reference-subjects, if any, gives bare --match values and is left out of the reference")
-      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)")
-      ("out", po::value<std::string>()->default_value("results/profile"), "results folder")
-      ("force", po::bool_switch(), "replace --out if it exists")
-      ("threads", po::value<int>()->default_value(0), "LibTorch threads (0: all cores)")
-      ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
-  po::variables_map vm;
-  if (!parse_options("study profile", "--model MODEL_DIR --reference codes.csv --scan FILE [--reference-subjects CSV --match sex=F] [--align rigid]",
-                     "Per region: the Mahalanobis distance of the subject's code from the reference cohort, its chi^2(kappa)\n"
-                     "percentile (and the exact F-based one for a new draw), per-latent z-scores, flags above the 95th and\n"
-                     "99th percentile; the per-vertex displacement of the scan from the decoded reference mean.",
-                     o, args, vm))
-    return 0;
-  const std::string align = vm["align"].as<std::string>();
-  if (align != "none" && align != "rigid" && align != "similarity") throw UsageError("--align '" + align + "': expected none, rigid or similarity");
-  std::vector<MatchRule> rules = parse_match(vm["match"].as<std::string>());
-  if (!rules.empty() && !vm.count("reference-subjects")) throw UsageError("--match needs --reference-subjects");
-  StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
-
-  configure_torch({vm["device"].as<std::string>(), threads_option(vm)});
-  const auto model = TrainedModel::load(vm["model"].as<std::string>(), vm["device"].as<std::string>());
-  const NumericTable reference = read_numeric_table(vm["reference"].as<std::string>(), {}, true);
+// The progress lines are left to the caller: the study prints nothing while it works.
+ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
+  check_options(o);
+  StudyOutput out(o.out, o.force, "profile", o.command_line);
+  const auto model = TrainedModel::load(o.model_dir, o.device, o.threads);
+  const NumericTable reference = read_numeric_table(o.reference, {}, true);
   const std::vector<int> latent_cols = model_latent_columns(*model, reference);
-  const fs::path scan = vm["scan"].as<std::string>();
-  const std::string subject_id = vm.count("subject") ? vm["subject"].as<std::string>() : scan.stem().string();
-  const std::string excluded = vm.count("subject") ? subject_id : std::string();  // only an explicit --subject leaves the reference
-  std::vector<size_t> members;
-  std::string match_text;
-  if (rules.empty()) {
-    for (size_t i = 0; i < reference.ids.size(); ++i)
-      if (reference.ids[i] != excluded) members.push_back(i);
-  } else {
-    const CsvTable subjects = read_csv(vm["reference-subjects"].as<std::string>());
-    const std::vector<size_t> rows = match_subjects(subjects, reference.ids, reference.file, true);
-    std::vector<int> cols;
-    for (MatchRule& r : rules) {
-      cols.push_back(subjects.column(r.column));
-      if (!r.value.empty()) continue;
-      const int id_col = subjects.column("subject");
-      for (size_t row = 0; row < subjects.rows.size() && r.value.empty(); ++row)
-        if (subjects.rows[row][static_cast<size_t>(id_col)] == subject_id) r.value = subjects.rows[row][static_cast<size_t>(cols.back())];
-      if (r.value.empty())
-        throw InputError(subjects.file + ": --match " + r.column + " takes the value of subject '" + subject_id +
-                         "', which has no row (or an empty cell) there; give --subject or column=value");
-    }
-    for (const MatchRule& r : rules) match_text += (match_text.empty() ? "" : ",") + r.column + "=" + r.value;
-    for (size_t i = 0; i < rows.size(); ++i) {
-      bool keep = reference.ids[i] != excluded;
-      for (size_t k = 0; k < rules.size(); ++k) keep = keep && subjects.rows[rows[i]][static_cast<size_t>(cols[k])] == rules[k].value;
-      if (keep) members.push_back(i);
-    }
-  }
-  const int kappa = model->kappa(), R = static_cast<int>(model->region_names().size());
-  if (static_cast<int>(members.size()) <= kappa)
-    throw InputError(reference.file + ": " + std::to_string(members.size()) + " reference subject(s)" +
-                     (rules.empty() ? "" : " match " + match_text) + "; a profile on " + std::to_string(kappa) +
-                     " latents per region needs at least " + std::to_string(kappa + 1));
+  const std::string subject_id = o.subject.empty() ? o.scan.stem().string() : o.subject;
+  const ReferenceSelection selection = select_reference(o, reference, subject_id);
+  require_enough_reference(selection, reference.file, model->kappa());
 
-  Mesh mesh = read_mesh(scan);
-  check_mesh_against_template(mesh, model->template_mesh().vertex_count(), scan.string());
-  Alignment alignment;
-  if (align != "none") {
-    alignment = procrustes(mesh.V, model->mean_shape(), align == "similarity");
-    mesh.V = apply_alignment(alignment, mesh.V);
-  }
-  const Eigen::MatrixXd code = model->encode({mesh.V});
-  Eigen::MatrixXd ref_codes(static_cast<Eigen::Index>(members.size()), static_cast<Eigen::Index>(latent_cols.size()));
-  for (size_t i = 0; i < members.size(); ++i)
-    for (size_t k = 0; k < latent_cols.size(); ++k) ref_codes(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = reference.values(static_cast<Eigen::Index>(members[i]), latent_cols[k]);
-
-  std::vector<std::vector<std::string>> region_rows, latent_rows;
-  nlohmann::json regions = nlohmann::json::array(), flagged95 = nlohmann::json::array(), flagged99 = nlohmann::json::array();
-  Eigen::VectorXd region_percentile(R);
-  for (int r = 0; r < R; ++r) {
-    const std::string& name = model->region_names()[static_cast<size_t>(r)];
-    std::unique_ptr<ReferenceCohort> cohort;
-    try {
-      cohort = std::make_unique<ReferenceCohort>(ref_codes.middleCols(r * kappa, kappa));
-    } catch (const InputError& e) {
-      throw InputError(reference.file + ", region '" + name + "': " + e.what());
-    }
-    const ReferenceCohort::Deviation d = cohort->deviation(code.row(0).segment(r * kappa, kappa).transpose());
-    region_percentile[r] = d.chi2_percentile;
-    const std::string flag = d.chi2_percentile > 99 ? "above_99th" : d.chi2_percentile > 95 ? "above_95th" : "";
-    if (d.chi2_percentile > 95) flagged95.push_back(name);
-    if (d.chi2_percentile > 99) flagged99.push_back(name);
-    region_rows.push_back({name, std::to_string(kappa), std::to_string(members.size()), format_number(d.distance), format_number(d.d2),
-                           format_number(d.chi2_percentile), format_number(d.f_percentile), flag});
-    regions.push_back({{"region", name}, {"mahalanobis", d.distance}, {"chi2_percentile", d.chi2_percentile}, {"flag", flag}});
-    for (int k = 0; k < kappa; ++k)
-      latent_rows.push_back({name, name + "_" + std::to_string(k + 1), format_number(code(0, r * kappa + k)),
-                             format_number(cohort->mean()[k]), format_number(cohort->sd()[k]), format_number(d.z[k])});
-  }
-  write_csv_table(out.path() / "results.csv",
-                  {"region", "latents", "reference_n", "mahalanobis", "d2", "chi2_percentile", "f_percentile", "flag"}, region_rows);
-  write_csv_table(out.path() / "latents.csv", {"region", "latent", "value", "reference_mean", "reference_sd", "z"}, latent_rows);
-
-  Eigen::MatrixXd decode(2, code.cols());
-  decode.row(0) = ref_codes.colwise().mean();
-  decode.row(1) = code.row(0);
-  const std::vector<Vertices> decoded = model->generate(decode);
-  const Mesh& tmpl = model->template_mesh();
-  const Vertices normals = vertex_normals(tmpl.V, tmpl.F);
-  const std::vector<std::string> vertex_region = vertex_regions(*model);
-  Eigen::VectorXd percentile_field = Eigen::VectorXd::Constant(tmpl.vertex_count(), std::nan(""));
-  for (int r = 0; r < R; ++r)
-    for (int v : model->region_vertices()[static_cast<size_t>(r)]) percentile_field[v] = region_percentile[r];
-  Mesh shape = tmpl;
-  shape.V = mesh.V;
-  write_displacement_files(out.path() / "displacement", shape, vertex_region,
-                           {{"scan_vs_reference_mean", normal_displacement(decoded[0], mesh.V, normals)},
-                            {"decoded_vs_reference_mean", normal_displacement(decoded[0], decoded[1], normals)},
-                            {"region_chi2_percentile", percentile_field}});
-  nlohmann::json summary = study_provenance("profile", command_line);
-  if (display_available()) {  // the scan coloured by its regions' percentiles, and its displacement from the reference mean
-    RenderOptions r;
-    r.width = 640;
-    r.height = 560;
-    r.field = ScalarField{percentile_field, ColourMap::Sequential, 100.0, "region percentile"};
-    render_mesh_png(shape, out.path() / "percentile.png", r);
-    r.field = ScalarField{normal_displacement(decoded[0], mesh.V, normals), ColourMap::Diverging, 0.0, "scan - reference mean (units)"};
-    render_mesh_png(shape, out.path() / "displacement.png", r);
-    summary["figures"] = {"percentile.png", "displacement.png"};
-  } else {
-    record_figures_skipped(summary);
-  }
-  summary["model"] = fs::absolute(vm["model"].as<std::string>()).lexically_normal().string();
-  summary["subject"] = subject_id;
-  summary["scan"] = scan.string();
-  summary["reference"] = reference.file;
-  summary["reference_n"] = members.size();
-  summary["match"] = match_text;
-  summary["alignment"] = {{"mode", align}, {"rms_before", alignment.rms_before}, {"rms_after", alignment.rms_after}};
-  summary["regions"] = regions;
-  summary["above_95th"] = flagged95;
-  summary["above_99th"] = flagged99;
-  write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
-  out.commit();
-  std::printf("%s against %zu reference subjects%s\n", summary["subject"].get<std::string>().c_str(), members.size(),
-              rules.empty() ? "" : (" (" + match_text + ")").c_str());
-  std::printf("%-14s %12s %12s  %s\n", "region", "Mahalanobis", "percentile", "flag");
-  for (const auto& row : region_rows)
-    std::printf("%-14s %12.2f %12.1f  %s\n", row[0].c_str(), std::stod(row[3]), std::stod(row[5]), row[7].c_str());
-  std::cout << "results: " << out.destination().string() << "\n";
-  return 0;
+  const AlignedScan scan = read_aligned_scan(*model, o.scan, o.align);
+  const Eigen::RowVectorXd code = model->encode({scan.mesh.V}).row(0);
+  const Eigen::MatrixXd ref_codes = reference_codes(reference, selection.members, latent_cols);
+  ProfileResult result;
+  result.regions = region_deviations(*model, ref_codes, code, reference.file);
+  write_tables(out, result.regions, selection.members.size());
+  render_figures(out, write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions));
+  result.summary = make_summary(out, o, subject_id, reference.file, selection, scan.alignment, result.regions);
+  out.commit(result.summary);
+  result.folder = out.destination();
+  return result;
 }
 
 }  // namespace ledvae

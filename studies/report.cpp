@@ -10,38 +10,24 @@
 #include <sstream>
 #include <utility>
 
-#include "analysis/csv.h"
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/model_directory.h"
-#include "studies/options.h"
+#include "analysis/io/csv.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/core/hash.h"
+#include "analysis/shape/model_directory.h"
 #include "studies/report.h"
+#include "studies/associate_study.h"
+#include "studies/compare_study.h"
+#include "studies/normality_studies.h"
+#include "studies/profile_study.h"
+#include "studies/study_output.h"
+#include "studies/traversal_study.h"
 #include "studies/study_data.h"
-#include "studies/version.h"
+#include "analysis/core/version.h"
 
 namespace ledvae {
 
 namespace fs = std::filesystem;
-
-std::string base64_encode(const std::string& bytes) {
-  static const char* table = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((bytes.size() + 2) / 3 * 4);
-  size_t i = 0;
-  for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
-                       static_cast<unsigned char>(bytes[i + 2]);
-    out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], table[v & 63]};
-  }
-  if (i + 1 == bytes.size()) {
-    const unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
-    out += {table[v >> 18], table[(v >> 12) & 63], '=', '='};
-  } else if (i + 2 == bytes.size()) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8);
-    out += {table[v >> 18], table[(v >> 12) & 63], table[(v >> 6) & 63], '='};
-  }
-  return out;
-}
 
 std::string html_escape(const std::string& text) {
   std::string out;
@@ -96,81 +82,110 @@ std::string utc_time(const fs::path& file) {
   return buffer;
 }
 
-// One line of headline numbers per study, from its summary.json.
-std::string headline(const nlohmann::json& s) {
-  const std::string study = s.value("study", "");
+std::string bold_list(const std::vector<std::string>& names) {
+  std::string list;
+  for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+  return list.empty() ? "none" : "<b>" + html_escape(list) + "</b>";
+}
+
+std::string number(double v) { return short_number(format_number(v)); }
+
+std::string headline(const NormalitySummary& s) {
+  const NormalityCounts& n = s.normality;
   std::ostringstream h;
-  if ((study == "eigenprojections" || study == "normality") && s.contains("normality")) {
-    const auto& n = s["normality"];
-    h << n["columns"] << " columns × " << n["rows"] << " rows; rejecting normality at q &lt; " << n["q_threshold"]
-      << ": Shapiro–Wilk " << n["columns_rejecting"]["shapiro_wilk"] << ", Anderson–Darling " << n["columns_rejecting"]["anderson_darling"]
-      << "; blocks (Mardia / Henze–Zirkler) " << n["blocks_rejecting"]["mardia"] << " / " << n["blocks_rejecting"]["henze_zirkler"]
-      << " of " << n["blocks_tested"];
-  } else if (study == "compare") {
-    h << "groups by <b>" << html_escape(s.value("group", "")) << "</b> (reference " << html_escape(s.value("reference", "")) << "), "
-      << html_escape(s.value("test", "")) << "; regions with q &lt; 0.05: ";
-    std::string list;
-    for (const auto& r : s["significant_at_q_0.05"]) list += (list.empty() ? "" : ", ") + r.get<std::string>();
-    h << (list.empty() ? "none" : "<b>" + html_escape(list) + "</b>");
-  } else if (study == "associate") {
-    h << s["tests"] << " region × variant tests, Bonferroni threshold " << short_number(format_number(s["bonferroni_threshold"].get<double>()))
-      << ": " << s["significant_bonferroni"] << " significant, " << s["significant_q_0.05"] << " at q &lt; 0.05";
-  } else if (study == "profile") {
-    h << html_escape(s.value("subject", "")) << " against " << s["reference_n"] << " reference subjects; above the 99th percentile: ";
-    std::string list;
-    for (const auto& r : s["above_99th"]) list += (list.empty() ? "" : ", ") + r.get<std::string>();
-    h << (list.empty() ? "none" : "<b>" + html_escape(list) + "</b>");
-  } else if (study == "traversals") {
-    h << "mean in-region share of a latent's displacement " << short_number(format_number(s["mean_in_region_share"].get<double>()))
-      << " (chance " << short_number(format_number(s["chance_share"].get<double>())) << ")";
-    if (s.contains("mean_own_region_factor_share"))
-      h << "; share of the true factors it moves that belong to its region "
-        << short_number(format_number(s["mean_own_region_factor_share"].get<double>()));
-  } else {
-    h << "results";
-  }
+  h << n.columns << " columns × " << n.rows << " rows; rejecting normality at q &lt; "
+    << nlohmann::json(n.q_threshold)  // as JSON prints it (shortest round trip)
+    << ": Shapiro–Wilk " << n.columns_rejecting.shapiro_wilk << ", Anderson–Darling " << n.columns_rejecting.anderson_darling
+    << "; blocks (Mardia / Henze–Zirkler) " << n.blocks_rejecting.mardia << " / " << n.blocks_rejecting.henze_zirkler
+    << " of " << n.blocks_tested;
   return h.str();
+}
+
+std::string headline(const CompareSummary& s) {
+  return "groups by <b>" + html_escape(s.group) + "</b> (reference " + html_escape(s.reference) + "), " + html_escape(s.test) +
+         "; regions with q &lt; 0.05: " + bold_list(s.significant_at_q_0_05);
+}
+
+std::string headline(const AssociateSummary& s) {
+  return std::to_string(s.tests) + " region × variant tests, Bonferroni threshold " + number(s.bonferroni_threshold) + ": " +
+         std::to_string(s.significant_bonferroni) + " significant, " + std::to_string(s.significant_q_0_05) + " at q &lt; 0.05";
+}
+
+std::string headline(const ProfileSummary& s) {
+  return html_escape(s.subject) + " against " + std::to_string(s.reference_n) + " reference subjects; above the 99th percentile: " +
+         bold_list(s.above_99th);
+}
+
+std::string headline(const TraversalSummary& s) {
+  std::string h = "mean in-region share of a latent's displacement " + number(s.mean_in_region_share) + " (chance " +
+                  number(s.chance_share) + ")";
+  if (s.mean_own_region_factor_share)
+    h += "; share of the true factors it moves that belong to its region " + number(*s.mean_own_region_factor_share);
+  return h;
+}
+
+// One line of headline numbers per study, read from its summary.json through the study's summary type.
+std::string headline(const nlohmann::json& s, const std::string& study) {
+  if (study == "eigenprojections" || study == "normality") return headline(s.get<NormalitySummary>());
+  if (study == "compare") return headline(s.get<CompareSummary>());
+  if (study == "associate") return headline(s.get<AssociateSummary>());
+  if (study == "profile") return headline(s.get<ProfileSummary>());
+  if (study == "traversals") return headline(s.get<TraversalSummary>());
+  return "results";
+}
+
+}  // namespace
+
+namespace {
+
+// The figures (embedded) and tables of one results folder.
+std::string folder_contents_html(const fs::path& folder, size_t max_rows) {
+  std::vector<fs::path> pngs, csvs;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (lower_extension(entry.path()) == "png") pngs.push_back(entry.path());
+    const std::string name = entry.path().filename().string();
+    if (name == "results.csv" || name == "blocks.csv" || name == "latents.csv" || name == "matrix.csv") csvs.push_back(entry.path());
+  }
+  std::sort(pngs.begin(), pngs.end());
+  std::sort(csvs.begin(), csvs.end(), [](const fs::path& a, const fs::path& b) {
+    return std::make_pair(a.filename() != "results.csv", a) < std::make_pair(b.filename() != "results.csv", b);
+  });
+  std::ostringstream body;
+  for (const fs::path& png : pngs)
+    body << "<figure><img alt=\"" << html_escape(png.filename().string()) << "\" src=\"data:image/png;base64,"
+         << base64_encode(read_file_bytes(png)) << "\"><figcaption>" << html_escape(png.filename().string()) << "</figcaption></figure>\n";
+  for (const fs::path& csv : csvs) body << csv_table_html(csv, max_rows);
+  return body.str();
+}
+
+struct ReportParts {
+  std::ostringstream body, head_lines, provenance;
+};
+
+void add_folder(const fs::path& folder, int index, size_t max_rows, ReportParts& parts) {
+  const nlohmann::json s = read_study_summary(folder);
+  StudyHeader header;
+  std::string line;
+  try {
+    header = s.get<StudyHeader>();
+    line = headline(s, header.study);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError((folder / "summary.json").string() + ": not a summary this program wrote (" + e.what() + ")");
+  }
+  const std::string anchor = "s" + std::to_string(index), name = html_escape(folder.filename().string());
+  parts.head_lines << "<li><a href=\"#" << anchor << "\">" << html_escape(header.study) << " — " << name << "</a>: " << line << "</li>\n";
+  parts.provenance << "<tr><td>" << html_escape(folder.string()) << "</td><td>" << html_escape(header.program) << "</td><td><code>"
+                   << html_escape(header.command_line) << "</code></td><td>" << utc_time(folder / "summary.json") << "</td></tr>\n";
+  parts.body << "<section id=\"" << anchor << "\"><h2>" << html_escape(header.study) << ": " << name << "</h2>\n<p>" << line << "</p>\n"
+             << folder_contents_html(folder, max_rows) << "</section>\n";
 }
 
 }  // namespace
 
 void write_report(const std::vector<fs::path>& folders, const fs::path& out, const std::string& title, size_t max_rows) {
-  std::ostringstream body, head_lines, provenance;
+  ReportParts parts;
   int index = 0;
-  for (const fs::path& folder : folders) {
-    const fs::path summary_file = folder / "summary.json";
-    if (!fs::exists(summary_file)) throw InputError(folder.string() + ": no summary.json (not a study results folder)");
-    nlohmann::json s;
-    try {
-      s = nlohmann::json::parse(read_file_bytes(summary_file));
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError(summary_file.string() + ": not valid JSON (" + e.what() + ")");
-    }
-    ++index;
-    const std::string study = s.value("study", "study");
-    const std::string anchor = "s" + std::to_string(index);
-    head_lines << "<li><a href=\"#" << anchor << "\">" << html_escape(study) << " — " << html_escape(folder.filename().string())
-               << "</a>: " << headline(s) << "</li>\n";
-    provenance << "<tr><td>" << html_escape(folder.string()) << "</td><td>" << html_escape(s.value("program", "")) << "</td><td><code>"
-               << html_escape(s.value("command_line", "")) << "</code></td><td>" << utc_time(summary_file) << "</td></tr>\n";
-    body << "<section id=\"" << anchor << "\"><h2>" << html_escape(study) << ": " << html_escape(folder.filename().string()) << "</h2>\n<p>"
-         << headline(s) << "</p>\n";
-    std::vector<fs::path> pngs, csvs;
-    for (const auto& entry : fs::directory_iterator(folder)) {
-      if (lower_extension(entry.path()) == "png") pngs.push_back(entry.path());
-      const std::string name = entry.path().filename().string();
-      if (name == "results.csv" || name == "blocks.csv" || name == "latents.csv" || name == "matrix.csv") csvs.push_back(entry.path());
-    }
-    std::sort(pngs.begin(), pngs.end());
-    std::sort(csvs.begin(), csvs.end(), [](const fs::path& a, const fs::path& b) {
-      return std::make_pair(a.filename() != "results.csv", a) < std::make_pair(b.filename() != "results.csv", b);
-    });
-    for (const fs::path& png : pngs)
-      body << "<figure><img alt=\"" << html_escape(png.filename().string()) << "\" src=\"data:image/png;base64,"
-           << base64_encode(read_file_bytes(png)) << "\"><figcaption>" << html_escape(png.filename().string()) << "</figcaption></figure>\n";
-    for (const fs::path& csv : csvs) body << csv_table_html(csv, max_rows);
-    body << "</section>\n";
-  }
+  for (const fs::path& folder : folders) add_folder(folder, ++index, max_rows, parts);
   write_file_atomically(out, [&](std::ostream& f) {
     f << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << html_escape(title) << "</title>\n<style>\n"
       << "body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222;line-height:1.4}"
@@ -179,30 +194,10 @@ void write_report(const std::vector<fs::path>& folders, const fs::path& out, con
          "th{background:#f3f3f3}caption{text-align:left;font-weight:bold;padding:.3em 0}figure{display:inline-block;margin:.5em}"
          "img{max-width:520px;border:1px solid #eee}code{font-size:.85em}.headline li{margin:.3em 0}\n"
       << "</style></head><body>\n<h1>" << html_escape(title) << "</h1>\n<h2>Headline numbers</h2>\n<ul class=\"headline\">\n"
-      << head_lines.str() << "</ul>\n" << body.str() << "<section><h2>Provenance</h2>\n<p>Report written by ledvae " << kLedvaeVersion
-      << ".</p>\n<table><thead><tr><th>results</th><th>program</th><th>command line</th><th>written</th></tr></thead><tbody>\n"
-      << provenance.str() << "</tbody></table></section>\n</body></html>\n";
+      << parts.head_lines.str() << "</ul>\n" << parts.body.str() << "<section><h2>Provenance</h2>\n<p>Report written by ledvae "
+      << kLedvaeVersion << ".</p>\n<table><thead><tr><th>results</th><th>program</th><th>command line</th><th>written</th></tr></thead><tbody>\n"
+      << parts.provenance.str() << "</tbody></table></section>\n</body></html>\n";
   });
-}
-
-int report_command(const std::vector<std::string>& args, const std::string&) {
-  po::options_description o("options");
-  o.add_options()
-      ("results", po::value<std::vector<std::string>>()->multitoken()->required(), "study results folders (ledvae study ... --out)")
-      ("out", po::value<std::string>()->default_value("report.html"), "HTML file to write")
-      ("title", po::value<std::string>()->default_value("ledvae report"), "page title")
-      ("max-rows", po::value<int>()->default_value(60), "rows shown of each table");
-  po::variables_map vm;
-  if (!parse_options("report", "--results DIR... [--out report.html]",
-                     "One self-contained HTML page (images embedded, no network) from study results folders: headline\n"
-                     "numbers first, a section per folder with its figures and tables, and the provenance.", o, args, vm))
-    return 0;
-  std::vector<fs::path> folders;
-  for (const auto& f : vm["results"].as<std::vector<std::string>>()) folders.emplace_back(f);
-  if (vm["max-rows"].as<int>() < 1) throw UsageError("--max-rows must be at least 1");
-  write_report(folders, vm["out"].as<std::string>(), vm["title"].as<std::string>(), static_cast<size_t>(vm["max-rows"].as<int>()));
-  std::cout << "report: " << vm["out"].as<std::string>() << " (" << folders.size() << " results folders)\n";
-  return 0;
 }
 
 }  // namespace ledvae

@@ -6,10 +6,8 @@
 
 namespace ledvae {
 
-std::string base64_encode(const std::string& bytes);
 std::string html_escape(const std::string& text);
 void write_report(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out, const std::string& title,
                   size_t max_rows);
-int report_command(const std::vector<std::string>& args, const std::string& command_line);
 
 }  // namespace ledvae

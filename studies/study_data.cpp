@@ -7,9 +7,8 @@
 #include <map>
 #include <set>
 
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "studies/version.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
 
 namespace ledvae {
 
@@ -167,19 +166,6 @@ void require_no_constant_columns(const NumericTable& table) {
 
 bool is_missing_cell(const std::string& cell) { return cell.empty() || cell == "NA" || cell == "NaN" || cell == "nan"; }
 
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (start <= text.size()) {
-    const size_t comma = text.find(',', start);
-    const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!item.empty()) out.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
 std::string format_number(double value) {
   if (std::isnan(value)) return "NA";
   char buffer[32];
@@ -197,15 +183,6 @@ void write_csv_table(const std::filesystem::path& path, const std::vector<std::s
       f << "\n";
     }
   });
-}
-
-void record_figures_skipped(nlohmann::json& summary) {
-  summary["figures"] = "skipped: no X display";
-  std::fprintf(stderr, "figures skipped: no X display (run under xvfb-run -a to get them)\n");
-}
-
-nlohmann::json study_provenance(const std::string& study, const std::string& command_line) {
-  return {{"study", study}, {"program", "ledvae " + std::string(kLedvaeVersion)}, {"command_line", command_line}};
 }
 
 }  // namespace ledvae

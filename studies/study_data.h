@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "analysis/csv.h"
+#include "analysis/io/csv.h"
 
 namespace ledvae {
 
@@ -53,14 +53,9 @@ CovariateDesign covariate_design(const CsvTable& subjects, const std::vector<siz
 // InputError naming the column if any column of `values` (rows given) is constant.
 void require_no_constant_columns(const NumericTable& table);
 
-std::vector<std::string> split_list(const std::string& comma_separated);
 bool is_missing_cell(const std::string& cell);  // empty, NA, NaN or nan
 std::string format_number(double value);  // %.10g; NaN -> NA
 void write_csv_table(const std::filesystem::path& path, const std::vector<std::string>& header,
                      const std::vector<std::vector<std::string>>& rows);
-// Provenance block of every summary.json: program version, command line.
-nlohmann::json study_provenance(const std::string& study, const std::string& command_line);
-// Without an X display a study writes its numbers but no figures: summary.json and one line on stderr say so.
-void record_figures_skipped(nlohmann::json& summary);
 
 }  // namespace ledvae

@@ -1,219 +1,289 @@
-// `study traversals`: the paper's qualitative disentanglement check made into numbers. For every latent
-// i, G(+r e_i) and G(-r e_i) from the zero code; the per-vertex distance between the two; the latents x
-// regions matrix of its mean over each region's vertices; and the share of a latent's total (sum over
-// regions of the mean distances) that falls in the region owning its latent slice.
-#include <Eigen/Cholesky>
-#include <cstdio>
-#include <iostream>
+#include "studies/traversal_study.h"
 
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/model_directory.h"
-#include "analysis/npy.h"
-#include "encoder/runtime.h"
+#include <Eigen/Cholesky>
+#include <cstdint>
+#include <cstdio>
+
+#include "analysis/core/errors.h"
+#include "analysis/io/npy.h"
+#include "analysis/shape/model_directory.h"
 #include "encoder/trained_model.h"
-#include "studies/options.h"
-#include "studies/studies.h"
 #include "studies/study_data.h"
-#include "studies/true_factors.h"
 #include "viz/charts.h"
-#include "viz/display.h"
 #include "viz/render.h"
+#include "workflows/true_factors.h"
 
 namespace ledvae {
 
 namespace fs = std::filesystem;
 
-int traversal_study(const std::vector<std::string>& args, const std::string& command_line) {
-  po::options_description o("options");
-  o.add_options()
-      ("model", po::value<std::string>()->required(), "trained model directory")
-      ("range", po::value<double>()->default_value(3.0), "traverse each latent from -range to +range (in code units)")
-      ("out", po::value<std::string>()->default_value("results/traversals"), "results folder")
-      ("factors", po::value<std::string>()->default_value(""),
-       "factors.csv of the population the model was trained on (ledvae synth): also report which true factors each latent moves")
-      ("figure-size", po::value<int>()->default_value(220), "pixel size of one render in the per-region grids")
-      ("force", po::bool_switch(), "replace --out if it exists")
-      ("threads", po::value<int>()->default_value(0), "LibTorch threads (0: all cores)")
-      ("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
-  po::variables_map vm;
-  if (!parse_options("study traversals", "--model MODEL_DIR [--range 3] [--factors factors.csv] [--out DIR]",
-                     "For each latent: the per-vertex distance between G(+range e_i) and G(-range e_i), its mean over\n"
-                     "every region (matrix.csv), and the share of that displacement inside the latent's own region\n"
-                     "(results.csv; summary.json holds the mean share). distances.npy (latents x vertices, float32)\n"
-                     "holds the fields for heat maps. With --factors, the traversal displacement is regressed on the\n"
-                     "true factors' displacement fields (fitted on the model's training meshes): factor_moves.csv\n"
-                     "gives each factor's change from -range to +range, results.csv the factor that moves most and\n"
-                     "the share of the movement (sum of squares) in the latent's own region's factors. With an X\n"
-                     "display: traversal_<region>.png (G(-range e_i), G(+range e_i) and the distance map per latent)\n"
-                     "and traversal_distances.png (the paper's traversal plot).",
-                     o, args, vm))
-    return 0;
-  const double range = vm["range"].as<double>();
-  if (!(range > 0)) throw UsageError("--range must be positive");
-  StagedDirectory out(vm["out"].as<std::string>(), vm["force"].as<bool>());
-  configure_torch({vm["device"].as<std::string>(), threads_option(vm)});
-  const fs::path model_dir = vm["model"].as<std::string>();
-  const auto model = TrainedModel::load(model_dir, vm["device"].as<std::string>());
-  const int latents = model->latent_size(), kappa = model->kappa();
-  const auto& regions = model->region_names();
-  const auto& members = model->region_vertices();
-  const int figure_size = vm["figure-size"].as<int>();
-  if (figure_size < 64 || figure_size > 2000) throw UsageError("--figure-size must be between 64 and 2000 pixels");
-  const fs::path factors_csv = vm["factors"].as<std::string>();
-  Eigen::MatrixXd codes = Eigen::MatrixXd::Zero(2 * latents + 1, latents);  // the last row: the zero code
+void to_json(nlohmann::json& j, const TraversalSummary& s) {
+  j = s.header;
+  j["model"] = s.model;
+  if (!s.arch.empty()) j["arch"] = s.arch;
+  j["range"] = s.range;
+  j["latents"] = s.latents;
+  j["chance_share"] = s.chance_share;
+  j["mean_in_region_share"] = s.mean_in_region_share;
+  if (!s.factors.empty()) j["factors"] = s.factors;
+  if (s.mean_own_region_factor_share) j["mean_own_region_factor_share"] = *s.mean_own_region_factor_share;
+  j["in_region_share_by_region"] = nlohmann::json::object();
+  for (const auto& [region, share] : s.in_region_share_by_region) j["in_region_share_by_region"][region] = share;
+}
+
+void from_json(const nlohmann::json& j, TraversalSummary& s) {
+  s.header = j.get<StudyHeader>();
+  s.model = j.at("model").get<std::string>();
+  s.arch = j.value("arch", "");
+  s.range = j.at("range").get<double>();
+  s.latents = j.at("latents").get<int>();
+  s.chance_share = j.at("chance_share").get<double>();
+  s.mean_in_region_share = j.at("mean_in_region_share").get<double>();
+  s.factors = j.value("factors", "");
+  s.mean_own_region_factor_share.reset();
+  if (j.contains("mean_own_region_factor_share")) s.mean_own_region_factor_share = j["mean_own_region_factor_share"].get<double>();
+  s.in_region_share_by_region = j.at("in_region_share_by_region").get<std::map<std::string, double>>();
+}
+
+namespace {
+
+void check_options(const TraversalOptions& o) {
+  if (!(o.range > 0)) throw UsageError("--range must be positive");
+  if (o.figure_size < 64 || o.figure_size > 2000) throw UsageError("--figure-size must be between 64 and 2000 pixels");
+}
+
+// G(+range e_i) at 2i, G(-range e_i) at 2i + 1, and last the zero code's shape.
+std::vector<Vertices> traversal_shapes(const TrainedModel& model, double range) {
+  const int latents = model.latent_size();
+  Eigen::MatrixXd codes = Eigen::MatrixXd::Zero(2 * latents + 1, latents);
   for (int i = 0; i < latents; ++i) {
     codes(2 * i, i) = range;
     codes(2 * i + 1, i) = -range;
   }
-  const std::vector<Vertices> shapes = model->generate(codes);
-  const int n = model->template_mesh().vertex_count();
+  return model.generate(codes);
+}
+
+// The true factors' displacement fields on the training split and the normal equations of the
+// least-squares regression of a displacement on them; empty without factors.
+struct FactorFit {
   TrueFactors truth;
-  Eigen::MatrixXd factor_fields;  // (3N) x factors
-  if (!factors_csv.empty()) {
-    const SplitSubjects train = model_split(model_dir, "train");
-    truth = read_true_factors(factors_csv, train.names);
-    factor_fields = factor_displacement_fields(model_dir, train, truth);
+  Eigen::MatrixXd fields;  // (3N) x factors, interleaved xyz
+  Eigen::LDLT<Eigen::MatrixXd> solver;
+  bool active() const { return fields.size() > 0; }
+};
+
+FactorFit fit_factors(const TraversalOptions& o) {
+  FactorFit fit;
+  if (o.factors.empty()) return fit;
+  const ModelDirectory dir(o.model_dir);
+  const SplitSubjects train = dir.split("train");
+  fit.truth = read_true_factors(o.factors, train.names);
+  fit.fields = factor_displacement_fields(dir, train, fit.truth);
+  if (fit.active()) fit.solver.compute(fit.fields.transpose() * fit.fields);
+  return fit;
+}
+
+LatentFactorMove factor_move(const FactorFit& fit, const Vertices& delta, const std::string& own_region) {
+  const Eigen::Map<const Eigen::VectorXd> flat(delta.data(), 3 * delta.rows());  // row-major: xyz interleaved
+  LatentFactorMove m;
+  m.change = fit.solver.solve(fit.fields.transpose() * flat);
+  Eigen::Index top = 0;
+  m.change.cwiseAbs().maxCoeff(&top);
+  double own_energy = 0;
+  for (Eigen::Index c = 0; c < m.change.size(); ++c)
+    if (fit.truth.names[static_cast<size_t>(c)].rfind(own_region + "_", 0) == 0) own_energy += m.change[c] * m.change[c];
+  const double energy = m.change.squaredNorm();
+  m.most_moved_factor = fit.truth.names[static_cast<size_t>(top)];
+  m.its_change = m.change[top];
+  m.its_share = energy > 0 ? m.change[top] * m.change[top] / energy : 0.0;
+  m.own_region_factor_share = energy > 0 ? own_energy / energy : 0.0;
+  return m;
+}
+
+// The mean of a per-vertex distance over each region's vertices (0 for an empty region).
+Eigen::RowVectorXd region_means(const Eigen::VectorXd& d, const std::vector<std::vector<int>>& members) {
+  Eigen::RowVectorXd means(static_cast<Eigen::Index>(members.size()));
+  for (size_t r = 0; r < members.size(); ++r) {
+    double sum = 0;
+    for (int v : members[r]) sum += d[v];
+    means[static_cast<Eigen::Index>(r)] = members[r].empty() ? 0.0 : sum / static_cast<double>(members[r].size());
   }
-  Eigen::LDLT<Eigen::MatrixXd> factor_solver;
-  if (factor_fields.size()) factor_solver.compute(factor_fields.transpose() * factor_fields);
-  Eigen::MatrixXd factor_moves(latents, factor_fields.cols());
-  std::vector<std::vector<std::string>> factor_rows;
-  double factor_share_sum = 0;
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> distances(latents, n);
-  Eigen::MatrixXd matrix(latents, static_cast<Eigen::Index>(regions.size()));
-  std::vector<std::vector<std::string>> rows, matrix_rows;
-  double share_sum = 0;
-  std::vector<double> region_share(regions.size(), 0.0);
+  return means;
+}
+
+LatentTraversal describe_latent(int i, int kappa, const std::vector<std::string>& regions, const Eigen::RowVectorXd& means,
+                                double max_distance) {
+  const int own = i / kappa;
+  LatentTraversal t;
+  t.region = regions[static_cast<size_t>(own)];
+  t.latent = t.region + "_" + std::to_string(i % kappa + 1);
+  t.own_region_mean_distance = means[own];
+  t.sum_of_region_means = means.sum();
+  t.in_region_share = t.sum_of_region_means > 0 ? means[own] / t.sum_of_region_means : 0.0;
+  Eigen::Index top = 0;
+  means.maxCoeff(&top);
+  t.most_moved_region = regions[static_cast<size_t>(top)];
+  t.max_distance = max_distance;
+  return t;
+}
+
+// Fills the result's distances, matrix and per-latent rows.
+void traverse_latents(const TrainedModel& model, const std::vector<Vertices>& shapes, const FactorFit& fit, TraversalResult& r) {
+  const int latents = model.latent_size();
+  r.regions = model.region_names();
+  r.distances.resize(latents, model.template_mesh().vertex_count());
+  r.matrix.resize(latents, static_cast<Eigen::Index>(r.regions.size()));
+  if (fit.active()) r.factor_names = fit.truth.names;
   for (int i = 0; i < latents; ++i) {
-    const Eigen::VectorXd d = (shapes[static_cast<size_t>(2 * i)] - shapes[static_cast<size_t>(2 * i + 1)]).rowwise().norm();
-    distances.row(i) = d.transpose().cast<float>();
-    for (size_t r = 0; r < regions.size(); ++r) {
-      double sum = 0;
-      for (int v : members[r]) sum += d[v];
-      matrix(i, static_cast<Eigen::Index>(r)) = members[r].empty() ? 0.0 : sum / static_cast<double>(members[r].size());
-    }
-    const int own = i / kappa;
-    const double total = matrix.row(i).sum();
-    const double share = total > 0 ? matrix(i, own) / total : 0.0;
-    Eigen::Index top = 0;
-    matrix.row(i).maxCoeff(&top);
-    share_sum += share;
-    region_share[static_cast<size_t>(own)] += share / kappa;
-    const std::string name = regions[static_cast<size_t>(own)] + "_" + std::to_string(i % kappa + 1);
-    std::vector<std::string> row = {name, regions[static_cast<size_t>(own)], format_number(matrix(i, own)), format_number(total),
-                                    format_number(share), regions[static_cast<size_t>(top)], format_number(d.maxCoeff())};
-    if (factor_fields.size()) {
-      const Vertices delta = shapes[static_cast<size_t>(2 * i)] - shapes[static_cast<size_t>(2 * i + 1)];
-      const Eigen::Map<const Eigen::VectorXd> flat(delta.data(), 3 * static_cast<Eigen::Index>(n));  // row-major: xyz interleaved
-      const Eigen::VectorXd beta = factor_solver.solve(factor_fields.transpose() * flat);
-      factor_moves.row(i) = beta.transpose();
-      Eigen::Index top_factor = 0;
-      beta.cwiseAbs().maxCoeff(&top_factor);
-      double own_energy = 0;
-      for (Eigen::Index c = 0; c < beta.size(); ++c)
-        if (truth.names[static_cast<size_t>(c)].rfind(regions[static_cast<size_t>(own)] + "_", 0) == 0) own_energy += beta[c] * beta[c];
-      const double energy = beta.squaredNorm();
-      const double own_share = energy > 0 ? own_energy / energy : 0.0;
-      factor_share_sum += own_share;
-      row.push_back(truth.names[static_cast<size_t>(top_factor)]);
-      row.push_back(format_number(beta[top_factor]));
-      row.push_back(format_number(energy > 0 ? beta[top_factor] * beta[top_factor] / energy : 0.0));
-      row.push_back(format_number(own_share));
-      std::vector<std::string> f = {name};
-      for (Eigen::Index c = 0; c < beta.size(); ++c) f.push_back(format_number(beta[c]));
+    const Vertices delta = shapes[static_cast<size_t>(2 * i)] - shapes[static_cast<size_t>(2 * i + 1)];
+    const Eigen::VectorXd d = delta.rowwise().norm();
+    r.distances.row(i) = d.transpose().cast<float>();
+    r.matrix.row(i) = region_means(d, model.region_vertices());
+    LatentTraversal t = describe_latent(i, model.kappa(), r.regions, r.matrix.row(i), d.maxCoeff());
+    if (fit.active()) t.factors = factor_move(fit, delta, t.region);
+    r.latents.push_back(t);
+  }
+}
+
+// results.csv, matrix.csv and (with factors) factor_moves.csv.
+void write_tables(const StudyOutput& out, const TraversalResult& r) {
+  std::vector<std::vector<std::string>> rows, matrix_rows, factor_rows;
+  for (size_t i = 0; i < r.latents.size(); ++i) {
+    const LatentTraversal& t = r.latents[i];
+    std::vector<std::string> row = {t.latent, t.region, format_number(t.own_region_mean_distance), format_number(t.sum_of_region_means),
+                                    format_number(t.in_region_share), t.most_moved_region, format_number(t.max_distance)};
+    if (t.factors) {
+      const LatentFactorMove& m = *t.factors;
+      for (const std::string& cell : {m.most_moved_factor, format_number(m.its_change), format_number(m.its_share),
+                                      format_number(m.own_region_factor_share)})
+        row.push_back(cell);
+      std::vector<std::string> f = {t.latent};
+      for (Eigen::Index c = 0; c < m.change.size(); ++c) f.push_back(format_number(m.change[c]));
       factor_rows.push_back(f);
     }
     rows.push_back(row);
-    std::vector<std::string> m = {name};
-    for (Eigen::Index r = 0; r < matrix.cols(); ++r) m.push_back(format_number(matrix(i, r)));
+    std::vector<std::string> m = {t.latent};
+    for (Eigen::Index c = 0; c < r.matrix.cols(); ++c) m.push_back(format_number(r.matrix(static_cast<Eigen::Index>(i), c)));
     matrix_rows.push_back(m);
   }
   std::vector<std::string> result_header = {"latent", "region", "own_region_mean_distance", "sum_of_region_means", "in_region_share",
                                             "most_moved_region", "max_distance"};
-  if (factor_fields.size()) {
+  if (!r.factor_names.empty()) {
     for (const char* c : {"most_moved_factor", "its_change", "its_share", "own_region_factor_share"}) result_header.push_back(c);
     std::vector<std::string> factor_header = {"latent"};
-    factor_header.insert(factor_header.end(), truth.names.begin(), truth.names.end());
-    write_csv_table(out.path() / "factor_moves.csv", factor_header, factor_rows);
+    factor_header.insert(factor_header.end(), r.factor_names.begin(), r.factor_names.end());
+    out.write_csv("factor_moves.csv", factor_header, factor_rows);
   }
-  write_csv_table(out.path() / "results.csv", result_header, rows);
+  out.write_csv("results.csv", result_header, rows);
   std::vector<std::string> header = {"latent"};
-  header.insert(header.end(), regions.begin(), regions.end());
-  write_csv_table(out.path() / "matrix.csv", header, matrix_rows);
-  const bool figures = display_available();
-  if (figures) {  // per region: G(-r e_i), G(+r e_i) in region colours and the distance map, one row per latent
-    const Mesh& t = model->template_mesh();
-    Mesh framing = t;
-    framing.V = shapes.back();
-    GridOptions grid;
-    grid.cell_width = grid.cell_height = figure_size;
-    char range_text[32];
-    std::snprintf(range_text, sizeof range_text, "%g", range);
-    grid.column_labels = {std::string("G(-") + range_text + " e_i)", std::string("G(+") + range_text + " e_i)", "distance"};
-    for (size_t r = 0; r < regions.size(); ++r) {
-      std::vector<std::vector<GridCell>> cells;
-      grid.row_labels.clear();
-      const double region_max = distances.middleRows(static_cast<Eigen::Index>(r) * kappa, kappa).maxCoeff();  // one scale per figure
-      for (int k = 0; k < kappa; ++k) {
-        const int i = static_cast<int>(r) * kappa + k;
-        ScalarField field;
-        field.values = distances.row(i).transpose().cast<double>();
-        field.max = region_max;
-        field.title = "distance";
-        cells.push_back({{shapes[static_cast<size_t>(2 * i + 1)], t.C, std::nullopt, ""},
-                         {shapes[static_cast<size_t>(2 * i)], t.C, std::nullopt, ""},
-                         {shapes.back(), Colours(), field, ""}});
-        grid.row_labels.push_back(regions[r] + "_" + std::to_string(k + 1));
-      }
-      grid.title = "traversals of the " + regions[r] + " latents";
-      render_grid_png(framing, cells, out.path() / ("traversal_" + regions[r] + ".png"), grid);
+  header.insert(header.end(), r.regions.begin(), r.regions.end());
+  out.write_csv("matrix.csv", header, matrix_rows);
+}
+
+// Per region: G(-r e_i), G(+r e_i) in region colours and the distance map, one row per latent.
+void render_region_grids(StudyOutput& out, const TrainedModel& model, const std::vector<Vertices>& shapes, const TraversalOptions& o,
+                         const TraversalResult& r) {
+  const Mesh& t = model.template_mesh();
+  const int kappa = model.kappa();
+  Mesh framing = t;
+  framing.V = shapes.back();
+  GridOptions grid;
+  grid.cell_width = grid.cell_height = o.figure_size;
+  char range_text[32];
+  std::snprintf(range_text, sizeof range_text, "%g", o.range);
+  grid.column_labels = {std::string("G(-") + range_text + " e_i)", std::string("G(+") + range_text + " e_i)", "distance"};
+  for (size_t region = 0; region < r.regions.size(); ++region) {
+    std::vector<std::vector<GridCell>> cells;
+    grid.row_labels.clear();
+    const double region_max = r.distances.middleRows(static_cast<Eigen::Index>(region) * kappa, kappa).maxCoeff();  // one scale per figure
+    for (int k = 0; k < kappa; ++k) {
+      const int i = static_cast<int>(region) * kappa + k;
+      ScalarField field;
+      field.values = r.distances.row(i).transpose().cast<double>();
+      field.max = region_max;
+      field.title = "distance";
+      cells.push_back({{shapes[static_cast<size_t>(2 * i + 1)], t.C, std::nullopt, ""},
+                       {shapes[static_cast<size_t>(2 * i)], t.C, std::nullopt, ""},
+                       {shapes.back(), Colours(), field, ""}});
+      grid.row_labels.push_back(r.latents[static_cast<size_t>(i)].latent);
     }
+    grid.title = "traversals of the " + r.regions[region] + " latents";
+    const std::string file = "traversal_" + r.regions[region] + ".png";
+    render_grid_png(framing, cells, out.folder() / file, grid);
+    out.add_figure(file);
   }
-  if (figures) {  // the paper's traversal plot: per region, mean distance against the latent index
-    const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189}, {140, 86, 75},
-                                      {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}, {0, 0, 0}, {120, 60, 160}};
-    std::vector<ChartSeries> series;
-    for (size_t r = 0; r < regions.size(); ++r) {
-      ChartSeries s{regions[r], {}, {}, colours[r % colours.size()], r >= colours.size(), false};
-      for (int i = 0; i < latents; ++i) {
-        s.x.push_back(i + 1);
-        s.y.push_back(matrix(i, static_cast<Eigen::Index>(r)));
-      }
-      series.push_back(s);
+}
+
+// The paper's traversal plot: per region, the mean distance against the latent index.
+void render_distance_chart(StudyOutput& out, const TraversalResult& r) {
+  const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189}, {140, 86, 75},
+                                    {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}, {0, 0, 0}, {120, 60, 160}};
+  std::vector<ChartSeries> series;
+  for (size_t region = 0; region < r.regions.size(); ++region) {
+    ChartSeries s{r.regions[region], {}, {}, colours[region % colours.size()], region >= colours.size(), false};
+    for (Eigen::Index i = 0; i < r.matrix.rows(); ++i) {
+      s.x.push_back(static_cast<double>(i + 1));
+      s.y.push_back(r.matrix(i, static_cast<Eigen::Index>(region)));
     }
-    ChartOptions chart;
-    chart.title = "mean distance between G(+r e_i) and G(-r e_i) per region";
-    chart.x_label = "latent i (kappa per region, in region order)";
-    chart.y_label = "mean distance";
-    chart.width = 900;
-    render_line_chart_png(series, out.path() / "traversal_distances.png", chart);
+    series.push_back(s);
   }
-  write_npy(out.path() / "distances.npy", distances.data(), {static_cast<std::int64_t>(latents), static_cast<std::int64_t>(n)});
-  nlohmann::json summary = study_provenance("traversals", command_line);
-  summary["model"] = fs::absolute(model_dir).lexically_normal().string();
-  const nlohmann::json manifest = read_model_manifest(model_dir);
-  if (manifest.contains("training") && manifest["training"].contains("arch")) summary["arch"] = manifest["training"]["arch"];
-  summary["range"] = range;
-  summary["latents"] = latents;
-  summary["chance_share"] = 1.0 / static_cast<double>(regions.size());
-  summary["mean_in_region_share"] = share_sum / latents;
-  if (factor_fields.size()) {
-    summary["factors"] = fs::absolute(factors_csv).lexically_normal().string();
-    summary["mean_own_region_factor_share"] = factor_share_sum / latents;
+  ChartOptions chart;
+  chart.title = "mean distance between G(+r e_i) and G(-r e_i) per region";
+  chart.x_label = "latent i (kappa per region, in region order)";
+  chart.y_label = "mean distance";
+  chart.width = 900;
+  render_line_chart_png(series, out.folder() / "traversal_distances.png", chart);
+  out.add_figure("traversal_distances.png");
+}
+
+TraversalSummary make_summary(const StudyOutput& out, const TraversalOptions& o, const TraversalResult& r, int kappa) {
+  TraversalSummary s;
+  s.header = out.header();
+  s.model = fs::absolute(o.model_dir).lexically_normal().string();
+  const nlohmann::json manifest = ModelDirectory(o.model_dir).read_manifest();
+  if (manifest.contains("training") && manifest["training"].contains("arch")) s.arch = manifest["training"]["arch"].get<std::string>();
+  s.range = o.range;
+  s.latents = static_cast<int>(r.latents.size());
+  s.chance_share = 1.0 / static_cast<double>(r.regions.size());
+  double share_sum = 0, factor_share_sum = 0;
+  std::vector<double> region_share(r.regions.size(), 0.0);
+  for (size_t i = 0; i < r.latents.size(); ++i) {
+    const LatentTraversal& t = r.latents[i];
+    share_sum += t.in_region_share;
+    region_share[i / static_cast<size_t>(kappa)] += t.in_region_share / kappa;
+    if (t.factors) factor_share_sum += t.factors->own_region_factor_share;
   }
-  if (!figures) record_figures_skipped(summary);
-  summary["in_region_share_by_region"] = nlohmann::json::object();
-  for (size_t r = 0; r < regions.size(); ++r) summary["in_region_share_by_region"][regions[r]] = region_share[r];
-  write_file_atomically(out.path() / "summary.json", [&](std::ostream& f) { f << write_json_text(summary); });
-  out.commit();
-  std::printf("%d latents traversed over +-%g: mean in-region share of the displacement %.3f (chance %.3f)\n", latents, range,
-              share_sum / latents, 1.0 / static_cast<double>(regions.size()));
-  for (size_t r = 0; r < regions.size(); ++r) std::printf("  %-14s %.3f\n", regions[r].c_str(), region_share[r]);
-  if (factor_fields.size())
-    std::printf("true factors: mean share of each latent's factor movement in its own region's factors %.3f\n", factor_share_sum / latents);
-  std::cout << "results: " << out.destination().string() << "\n";
-  return 0;
+  s.mean_in_region_share = share_sum / s.latents;
+  if (!r.factor_names.empty()) {
+    s.factors = fs::absolute(o.factors).lexically_normal().string();
+    s.mean_own_region_factor_share = factor_share_sum / s.latents;
+  }
+  for (size_t region = 0; region < r.regions.size(); ++region) s.in_region_share_by_region[r.regions[region]] = region_share[region];
+  return s;
+}
+
+}  // namespace
+
+// The progress lines are left to the caller: the study prints nothing while it works.
+TraversalResult run_traversals(const TraversalOptions& o, const Progress&) {
+  check_options(o);
+  StudyOutput out(o.out, o.force, "traversals", o.command_line);
+  const auto model = TrainedModel::load(o.model_dir, o.device, o.threads);
+  const std::vector<Vertices> shapes = traversal_shapes(*model, o.range);
+  const FactorFit fit = fit_factors(o);
+  TraversalResult result;
+  traverse_latents(*model, shapes, fit, result);
+  write_tables(out, result);
+  if (out.figures_possible()) {
+    render_region_grids(out, *model, shapes, o, result);
+    render_distance_chart(out, result);
+  }
+  write_npy(out.folder() / "distances.npy", result.distances.data(),
+            {static_cast<std::int64_t>(result.distances.rows()), static_cast<std::int64_t>(result.distances.cols())});
+  result.summary = make_summary(out, o, result, model->kappa());
+  out.commit(result.summary);
+  result.folder = out.destination();
+  return result;
 }
 
 }  // namespace ledvae

@@ -3,9 +3,17 @@ include(GoogleTest)
 file(GLOB LEDVAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*/*/*_test.cpp)
 add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} test_support.cpp)
 target_include_directories(ledvae_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ledvae_tests PRIVATE led_studies GTest::gtest GTest::gtest_main VTK::IOImage VTK::CommonDataModel VTK::RenderingCore
+target_link_libraries(ledvae_tests PRIVATE led_cli GTest::gtest GTest::gtest_main VTK::IOImage VTK::CommonDataModel VTK::RenderingCore
   VTK::InteractionWidgets)
 target_compile_definitions(ledvae_tests PRIVATE
   LEDVAE_SHARED_DIR="${LEDVAE_SHARED_DIR}" LEDVAE_BINARY="$<TARGET_FILE:ledvae>")
 add_dependencies(ledvae_tests ledvae)
-gtest_discover_tests(ledvae_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# Suites whose fixture is expensive (a trained model, the phantom pipeline) run as one ctest entry each,
+# so that the fixture is built once per process and shared by its tests; every other test is its own entry.
+set(LEDVAE_SHARED_FIXTURE_SUITES TinyModel StudyPipeline)
+list(JOIN LEDVAE_SHARED_FIXTURE_SUITES ".*:" excluded)
+gtest_discover_tests(ledvae_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${excluded}.*" PROPERTIES TIMEOUT 600)
+foreach(suite IN LISTS LEDVAE_SHARED_FIXTURE_SUITES)
+  add_test(NAME ${suite} COMMAND ledvae_tests --gtest_filter=${suite}.* --gtest_brief=0)
+  set_tests_properties(${suite} PROPERTIES TIMEOUT 1200)
+endforeach()

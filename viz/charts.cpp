@@ -20,7 +20,7 @@
 #include <boost/math/distributions/normal.hpp>
 #include <cmath>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 #include "viz/display.h"
 #include "viz/window_png.h"
 

@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <thread>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 

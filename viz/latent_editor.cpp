@@ -18,9 +18,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "analysis/errors.h"
-#include "analysis/mesh_io.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/core/random.h"
 #include "viz/display.h"
 #include "viz/mesh_scene.h"
 #include "viz/window_png.h"

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "analysis/mesh.h"
+#include "analysis/geometry/mesh.h"
 
 class vtkRenderWindow;
 class vtkRenderWindowInteractor;

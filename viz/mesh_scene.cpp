@@ -18,10 +18,22 @@
 
 #include <cmath>
 
-#include "analysis/errors.h"
-#include "analysis/normals.h"
+#include "analysis/core/errors.h"
+#include "analysis/geometry/normals.h"
 
 namespace ledvae {
+
+namespace {
+// A VTK array of 3-tuples, one per row of an N x 3 matrix (positions, normals, colours).
+template <class Array, class Matrix>
+vtkSmartPointer<Array> rows_as_tuples(const Matrix& M) {
+  auto array = vtkSmartPointer<Array>::New();
+  array->SetNumberOfComponents(3);
+  array->SetNumberOfTuples(M.rows());
+  for (Eigen::Index i = 0; i < M.rows(); ++i) array->SetTuple3(i, M(i, 0), M(i, 1), M(i, 2));
+  return array;
+}
+}  // namespace
 
 MeshScene::MeshScene(const Mesh& mesh, bool lighting) : mesh_(mesh) {
   auto points = vtkSmartPointer<vtkPoints>::New();
@@ -77,11 +89,7 @@ void MeshScene::set_positions(const Vertices& V) {
   for (Eigen::Index i = 0; i < V.rows(); ++i) points->SetPoint(i, V(i, 0), V(i, 1), V(i, 2));
   points->Modified();
   const Vertices normals = vertex_normals(V, mesh_.F);
-  auto normal_array = vtkSmartPointer<vtkDoubleArray>::New();
-  normal_array->SetNumberOfComponents(3);
-  normal_array->SetNumberOfTuples(V.rows());
-  for (Eigen::Index i = 0; i < V.rows(); ++i) normal_array->SetTuple3(i, normals(i, 0), normals(i, 1), normals(i, 2));
-  poly_->GetPointData()->SetNormals(normal_array);
+  poly_->GetPointData()->SetNormals(rows_as_tuples<vtkDoubleArray>(normals));
   poly_->Modified();
 }
 
@@ -94,11 +102,7 @@ void MeshScene::set_colours(const Colours& C) {
   } else {
     if (C.rows() != mesh_.V.rows())
       throw InputError("render: " + std::to_string(C.rows()) + " colours for a mesh of " + std::to_string(mesh_.V.rows()) + " vertices");
-    auto colours = vtkSmartPointer<vtkUnsignedCharArray>::New();
-    colours->SetNumberOfComponents(3);
-    colours->SetNumberOfTuples(C.rows());
-    for (Eigen::Index i = 0; i < C.rows(); ++i) colours->SetTuple3(i, C(i, 0), C(i, 1), C(i, 2));
-    poly_->GetPointData()->SetScalars(colours);
+    poly_->GetPointData()->SetScalars(rows_as_tuples<vtkUnsignedCharArray>(C));
     mapper->SetColorModeToDirectScalars();
     mapper->ScalarVisibilityOn();
   }

@@ -7,7 +7,7 @@
 #include <optional>
 #include <string>
 
-#include "analysis/mesh.h"
+#include "analysis/geometry/mesh.h"
 #include "viz/render.h"
 
 class vtkActor;

@@ -10,7 +10,7 @@
 #include <cmath>
 #include <memory>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 #include "viz/display.h"
 #include "viz/mesh_scene.h"
 #include "viz/window_png.h"

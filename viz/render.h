@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "analysis/mesh.h"
+#include "analysis/geometry/mesh.h"
 #include "viz/colour_maps.h"
 
 namespace ledvae {

@@ -9,7 +9,7 @@
 #include <system_error>
 #include <unistd.h>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 

@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 

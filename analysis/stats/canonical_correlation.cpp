@@ -1,10 +1,12 @@
 #include "analysis/stats/canonical_correlation.h"
 
+#include <tuple>
+
 #include <Eigen/QR>
 #include <Eigen/SVD>
 #include <cmath>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 #include "analysis/stats/f_tests.h"
 
 namespace ledvae {
@@ -55,10 +57,7 @@ std::vector<CanonicalDimensionTest> canonical_correlation_tests(const Eigen::Mat
     const double pk = p - static_cast<double>(k), qk = q - static_cast<double>(k);
     const double v = n - 1.5 - (p + q) / 2 + (pk - qk + 1) / 2;
     const RaoF f = rao_f(t.wilks, pk, qk, v);
-    t.f = f.f;
-    t.df1 = f.df1;
-    t.df2 = f.df2;
-    t.p_value = f.p_value;
+    std::tie(t.f, t.df1, t.df2, t.p_value) = std::tie(f.f, f.df1, f.df2, f.p_value);
   }
   return tests;
 }

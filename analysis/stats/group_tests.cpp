@@ -10,10 +10,10 @@
 #include <memory>
 #include <numeric>
 
-#include "analysis/errors.h"
-#include "analysis/parallel.h"
-#include "analysis/progress.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/parallel.h"
+#include "analysis/core/progress.h"
+#include "analysis/core/random.h"
 #include "analysis/stats/f_tests.h"
 #include "analysis/stats/moments.h"
 
@@ -164,8 +164,8 @@ PermutationResult permutation_test(long rows, const std::function<double(const s
   r.permutations = options.permutations;
   const double threshold = r.observed - 1e-12 * std::fabs(r.observed);
   std::vector<char> extreme(static_cast<size_t>(options.permutations), 0);
-  std::unique_ptr<Progress> progress;
-  if (!options.progress_label.empty()) progress = std::make_unique<Progress>(options.progress_label, options.permutations);
+  std::unique_ptr<ProgressBar> progress;
+  if (!options.progress_label.empty()) progress = std::make_unique<ProgressBar>(options.progress_label, options.permutations);
   parallel_for(options.permutations, options.threads, [&](long long i) {
     Rng rng = Rng::stream(options.seed, static_cast<std::uint64_t>(i));
     std::vector<int> order = identity;

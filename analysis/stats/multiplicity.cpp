@@ -5,7 +5,7 @@
 #include <numeric>
 #include <vector>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 

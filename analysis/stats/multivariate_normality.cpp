@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 #include "analysis/stats/moments.h"
 
 namespace ledvae {

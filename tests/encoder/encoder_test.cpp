@@ -8,17 +8,21 @@
 #include <sys/wait.h>
 #include <thread>
 
-#include "analysis/alignment.h"
-#include "analysis/codes.h"
-#include "analysis/csv.h"
-#include "analysis/files.h"
-#include "analysis/mesh_io.h"
-#include "analysis/model_directory.h"
+#include "analysis/geometry/alignment.h"
+#include "analysis/io/codes.h"
+#include "analysis/io/csv.h"
+#include "analysis/core/files.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
 #include "encoder/trained_model.h"
 #include "encoder/training_step.h"
+#include "analysis/core/parallel.h"
+#include "encoder/trainer.h"
 #include "test_support.h"
+#include "workflows/populations.h"
+#include "workflows/prepare.h"
 
 namespace ledvae {
 namespace {
@@ -43,15 +47,29 @@ class TinyModel : public ::testing::Test {
   static void build() {
     dir_ = new testing::ScratchDir();
     const auto ph = dir_->path() / "ph", pop = dir_->path() / "pop";
-    ASSERT_EQ(run_ledvae("phantom --vertices 1300 --out " + ph.string()).exit_code, 0);
-    ASSERT_EQ(run_ledvae("synth --template " + (ph / "phantom.ply").string() + " --palette " +
-                         (ph / "palette.csv").string() + " --subjects 40 --seed 2 --factors-per-region 3 --out " + pop.string()).exit_code, 0);
-    const auto r = run_ledvae("prepare --template " + (ph / "phantom.ply").string() + " --palette " +
-                              (ph / "palette.csv").string() + " --subjects " + (pop / "subjects.csv").string() +
-                              " --kappa 3 --eigen-k 3 --sampling 4,4 --split 80/10/10 --out " + model().string());
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    const auto t = run_ledvae("train --model " + model().string() + " --epochs 2 --batch-size 4 --checkpoint-every 1");
-    ASSERT_EQ(t.exit_code, 0) << t.output;
+    write_phantom(ph, 1300, false);
+    TemplateOptions palette;
+    palette.palette = ph / "palette.csv";
+    SynthOptions population;
+    population.subjects = 40;
+    population.seed = 2;
+    population.factors_per_region = 3;
+    write_synthetic_population(load_template(ph / "phantom.ply", palette), population, pop, false, hardware_threads());
+    PrepareOptions p;
+    p.template_file = ph / "phantom.ply";
+    p.template_options = palette;
+    p.subjects_csv = pop / "subjects.csv";
+    p.selection.kappa = 3;
+    p.eigen_k = 3;
+    p.sampling = {4, 4};
+    p.split = parse_split("80/10/10");
+    p.out = model();
+    prepare_model(p);
+    TrainOptions t;
+    t.epochs = 2;
+    t.batch_size = 4;
+    t.checkpoint_every = 1;
+    train_model(model(), t);
     ready_ = true;
   }
   static void TearDownTestSuite() {

@@ -1,5 +1,6 @@
-// `ledvae study associate`: a planted variant-region association is found with the p-value of the
-// equivalent regression F test (computed here independently, by least squares), nulls are not.
+// `study associate`: run_associate finds a planted variant-region association with the p-value of the
+// equivalent regression F test (computed here independently, by least squares), nulls are not; the
+// command refuses missing genotypes and bad dosages with exit 3.
 #include <gtest/gtest.h>
 
 #include <Eigen/QR>
@@ -7,9 +8,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "analysis/csv.h"
-#include "analysis/files.h"
-#include "analysis/random.h"
+#include "analysis/io/csv.h"
+#include "analysis/core/files.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/progress.h"
+#include "analysis/core/random.h"
+#include "studies/associate_study.h"
 #include "test_support.h"
 
 namespace ledvae {
@@ -23,12 +27,21 @@ double residual_sum_of_squares(const Eigen::MatrixXd& X, const Eigen::VectorXd& 
   return (y - X * beta).squaredNorm();
 }
 
-TEST(AssociateStudy, FindsThePlantedVariantWithTheRegressionFPValue) {
-  ScratchDir dir;
-  const int n = 300, variants = 40, kappa = 3;
+constexpr int n = 300, variants = 40, kappa = 3;
+
+// n subjects, three regions of kappa latents, `variants` dosages; jaw_1 carries variant 0, variant 1 is
+// monomorphic, one dosage of variant 2 is missing; every code drifts with age.
+struct Planted {
+  Eigen::MatrixXd codes, dosage;
+  Eigen::VectorXd age;
+};
+
+Planted write_planted_cohort(const std::filesystem::path& dir) {
   Rng rng(21);
-  Eigen::MatrixXd codes(n, 3 * kappa), dosage(n, variants);
-  Eigen::VectorXd age(n);
+  Planted d{Eigen::MatrixXd(n, 3 * kappa), Eigen::MatrixXd(n, variants), Eigen::VectorXd(n)};
+  Eigen::MatrixXd& codes = d.codes;
+  Eigen::MatrixXd& dosage = d.dosage;
+  Eigen::VectorXd& age = d.age;
   for (int s = 0; s < n; ++s) {
     age[s] = 30 + 20 * rng.uniform();
     for (int v = 0; v < variants; ++v) {
@@ -61,17 +74,46 @@ TEST(AssociateStudy, FindsThePlantedVariantWithTheRegressionFPValue) {
       subjects << 's' << s << ',' << age[s] << '\n';
     }
   }
-  const auto r = run_ledvae("study associate --codes " + (dir / "codes.csv").string() + " --genotypes " + (dir / "g.csv").string() +
-                            " --subjects " + (dir / "subjects.csv").string() + " --covariates age --chunk 7 --out " + (dir / "out").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  return d;
+}
+
+AssociateOptions planted_options(const ScratchDir& dir) {
+  AssociateOptions o;
+  o.codes = dir / "codes.csv";
+  o.genotypes = dir / "g.csv";
+  o.subjects = dir / "subjects.csv";
+  o.covariates = {"age"};
+  o.chunk = 7;
+  o.out = dir / "out";
+  return o;
+}
+
+TEST(AssociateStudy, FindsThePlantedVariantWithTheRegressionFPValue) {
+  ScratchDir dir;
+  const Planted d = write_planted_cohort(dir.path());
+  const Eigen::MatrixXd& codes = d.codes;
+  const Eigen::MatrixXd& dosage = d.dosage;
+  const Eigen::VectorXd& age = d.age;
+  const AssociateResult r = run_associate(planted_options(dir), Progress(false));
+  EXPECT_EQ(r.folder, dir / "out");
   const CsvTable t = read_csv(dir / "out" / "results.csv");
   ASSERT_EQ(t.rows.size(), 3u * (variants - 1));  // the monomorphic variant is skipped
-  const auto summary = nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"));
-  EXPECT_EQ(summary["monomorphic_variants_skipped"], 1);
-  EXPECT_EQ(summary["missing_dosages_imputed"], 1);
-  EXPECT_NEAR(summary["bonferroni_threshold"].get<double>(), 0.05 / (3.0 * (variants - 1)), 1e-15);
-  EXPECT_EQ(summary["top"][0]["region"], "jaw");
-  EXPECT_EQ(summary["top"][0]["variant"], "rs1000");
+  const AssociateSummary& summary = r.summary;
+  EXPECT_EQ(summary.monomorphic_variants_skipped, 1);
+  EXPECT_EQ(summary.missing_dosages_imputed, 1);
+  EXPECT_EQ(summary.tests, t.rows.size());
+  EXPECT_EQ(summary.subjects_analysed, n);
+  EXPECT_EQ(summary.covariates, std::vector<std::string>{"age"});
+  EXPECT_NEAR(summary.bonferroni_threshold, 0.05 / (3.0 * (variants - 1)), 1e-15);
+  ASSERT_FALSE(summary.top.empty());
+  EXPECT_EQ(summary.top[0].region, "jaw");
+  EXPECT_EQ(summary.top[0].variant, "rs1000");
+  // summary.json is the typed summary (no figures key: the study renders none), and reads back
+  const auto written = nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"));
+  EXPECT_EQ(written, nlohmann::json(summary));
+  EXPECT_EQ(nlohmann::json(written.get<AssociateSummary>()), written);
+  EXPECT_FALSE(written.contains("figures"));
+  EXPECT_EQ(written["top"][0]["variant"], "rs1000");
   // Independent check of every test of variant 0 and 3: the F test of the codes block in the
   // regression dosage ~ 1 + age + codes_w against dosage ~ 1 + age.
   int false_positives = 0;
@@ -97,6 +139,34 @@ TEST(AssociateStudy, FindsThePlantedVariantWithTheRegressionFPValue) {
   // Rows are variant-major: rs1000 x nose, jaw, ears.
   EXPECT_EQ(t.rows[1][0] + " " + t.rows[1][1], "jaw rs1000");
   EXPECT_LT(t.number(1, t.column("q")), 1e-6);
+}
+
+// The command: the same table whatever the chunk size, and its summary line.
+TEST(AssociateStudy, TheCommandWritesTheSameTableAndPrintsItsSummary) {
+  ScratchDir dir;
+  write_planted_cohort(dir.path());
+  ASSERT_EQ(run_associate(planted_options(dir), Progress(false)).summary.tests, 3u * (variants - 1));
+  const std::string first = read_file_bytes(dir / "out" / "results.csv");
+  const auto printed = run_ledvae("study associate --codes " + (dir / "codes.csv").string() + " --genotypes " + (dir / "g.csv").string() +
+                                  " --subjects " + (dir / "subjects.csv").string() + " --covariates age --force --out " + (dir / "out").string());
+  ASSERT_EQ(printed.exit_code, 0) << printed.output;
+  EXPECT_EQ(read_file_bytes(dir / "out" / "results.csv"), first);
+  EXPECT_NE(printed.output.find("3 regions x 40 variants (1 monomorphic skipped), 300 subjects: 117 tests in "), std::string::npos) << printed.output;
+  EXPECT_NE(printed.output.find("strongest: jaw x rs1000, r = "), std::string::npos) << printed.output;
+  EXPECT_NE(printed.output.find("results: " + (dir / "out").string() + "\n"), std::string::npos) << printed.output;
+}
+
+TEST(AssociateStudy, BadOptionsAreUsageErrors) {
+  ScratchDir dir;
+  AssociateOptions no_subjects, no_chunk;
+  no_subjects.codes = no_chunk.codes = dir / "codes.csv";
+  no_subjects.genotypes = no_chunk.genotypes = dir / "g.csv";
+  no_subjects.out = no_chunk.out = dir / "out";
+  no_subjects.covariates = {"age"};
+  no_chunk.chunk = 0;
+  EXPECT_THROW(run_associate(no_subjects, Progress(false)), UsageError);
+  EXPECT_THROW(run_associate(no_chunk, Progress(false)), UsageError);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 
 TEST(AssociateStudy, RefusesMissingGenotypesAndBadDosages) {

@@ -1,17 +1,21 @@
-// `ledvae study compare` on hand-made code tables: a known difference is found, bad input is refused
-// with exit 3 and no results folder, the files are reproducible.
+// `study compare` on hand-made code tables: run_compare finds a known difference and its files are
+// reproducible; the command refuses bad input with exit 3 (bad options: 2) and no results folder.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <nlohmann/json.hpp>
 
-#include "analysis/csv.h"
-#include "analysis/files.h"
-#include "analysis/random.h"
+#include "analysis/io/csv.h"
+#include "analysis/core/files.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/progress.h"
+#include "analysis/core/random.h"
+#include "studies/compare_study.h"
 #include "test_support.h"
 
 namespace ledvae {
@@ -48,45 +52,132 @@ std::string args(const ScratchDir& dir, const std::string& extra = "", const std
          " --group " + group + " --permutations 999 --out " + (dir / "out").string() + " " + extra;
 }
 
+CompareOptions options(const ScratchDir& dir) {
+  CompareOptions o;
+  o.codes = dir / "codes.csv";
+  o.subjects = dir / "subjects.csv";
+  o.group = "group";
+  o.permutations = 999;
+  o.out = dir / "out";
+  return o;
+}
+
 TEST(CompareStudy, FindsTheShiftedRegionAndIsReproducible) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 3);
-  const auto r = run_ledvae(args(dir));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CompareResult r = run_compare(options(dir), Progress(false));
+  ASSERT_EQ(r.regions.size(), 3u);
+  EXPECT_EQ(r.regions[1].region, "jaw");
+  EXPECT_LT(r.regions[1].q, 0.01);
+  EXPECT_LT(r.regions[1].permutation_p, 0.01);
+  EXPECT_GT(r.regions[0].q, 0.05);
+  EXPECT_GT(r.regions[2].q, 0.05);
+  EXPECT_EQ(r.regions[1].test, "hotelling");
+  EXPECT_EQ(r.summary.reference, "case");  // sorted levels: case < control
+  EXPECT_EQ(r.folder, dir / "out");
+  // the files hold the same numbers, and summary.json is the typed summary
   const CsvTable t = read_csv(dir / "out" / "results.csv");
   ASSERT_EQ(t.rows.size(), 3u);
   EXPECT_EQ(t.rows[1][0], "jaw");
-  EXPECT_LT(t.number(1, t.column("q")), 0.01);
-  EXPECT_LT(t.number(1, t.column("permutation_p")), 0.01);
-  EXPECT_GT(t.number(0, t.column("q")), 0.05);
-  EXPECT_GT(t.number(2, t.column("q")), 0.05);
+  EXPECT_NEAR(t.number(1, t.column("q")), r.regions[1].q, 1e-9 * r.regions[1].q);
+  EXPECT_NEAR(t.number(1, t.column("permutation_p")), r.regions[1].permutation_p, 1e-9 * r.regions[1].permutation_p);
   EXPECT_EQ(t.rows[1][t.column("test")], "hotelling");
   const auto summary = nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"));
-  EXPECT_EQ(summary["reference"], "case");  // sorted levels: case < control
+  EXPECT_EQ(summary["reference"], "case");
+  EXPECT_EQ(summary, nlohmann::json(r.summary));
+  EXPECT_EQ(nlohmann::json(summary.get<CompareSummary>()), summary);  // from_json reads back every key
+  EXPECT_FALSE(summary.contains("effect_maps"));
+  EXPECT_FALSE(summary.contains("model"));
   const CsvTable latents = read_csv(dir / "out" / "latents.csv");
   EXPECT_EQ(latents.rows.size(), 9u);
   const std::string first = read_file_bytes(dir / "out" / "results.csv");
-  ASSERT_EQ(run_ledvae(args(dir, "--force --threads 1")).exit_code, 0);
+  CompareOptions one_thread = options(dir);
+  one_thread.force = true;
+  one_thread.threads = 1;
+  EXPECT_EQ(run_compare(one_thread, Progress(false)).regions.size(), 3u);
   EXPECT_EQ(read_file_bytes(dir / "out" / "results.csv"), first);  // same seed, any thread count
-  // without a display: the same numbers, no figure, and summary.json and the output say why
+  // the command, without a display: the same numbers, no figure, and summary.json and the output say why
   const auto headless = run_ledvae(args(dir, "--force"), "env -u DISPLAY");
   ASSERT_EQ(headless.exit_code, 0) << headless.output;
   EXPECT_EQ(read_file_bytes(dir / "out" / "results.csv"), first);
   EXPECT_FALSE(fs::exists(dir / "out" / "minus_log10_q.png"));
   EXPECT_EQ(nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"))["figures"], "skipped: no X display");
   EXPECT_NE(headless.output.find("figures skipped: no X display"), std::string::npos) << headless.output;
+  EXPECT_NE(headless.output.find(", hotelling, 999 permutations\n"), std::string::npos) << headless.output;
+  EXPECT_NE(headless.output.find("\njaw "), std::string::npos) << headless.output;
+  EXPECT_NE(headless.output.find("results: " + (dir / "out").string() + "\n"), std::string::npos) << headless.output;
 }
 
 TEST(CompareStudy, ManovaAndMancovaRoutes) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 5);
-  const auto r = run_ledvae(args(dir, "--covariates age,sex --reference control"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  CompareOptions o = options(dir);
+  o.covariates = {"age", "sex"};
+  o.reference = "control";
+  const CompareResult r = run_compare(o, Progress(false));
+  ASSERT_EQ(r.regions.size(), 3u);
+  EXPECT_EQ(r.regions[1].test, "mancova-pillai");
+  EXPECT_LT(r.regions[1].q, 0.01);
+  EXPECT_EQ(r.summary.covariates, (std::vector<std::string>{"age", "sex=M"}));
+  EXPECT_EQ(r.summary.reference, "control");
   const CsvTable t = read_csv(dir / "out" / "results.csv");
   EXPECT_EQ(t.rows[1][t.column("test")], "mancova-pillai");
   EXPECT_LT(t.number(1, t.column("q")), 0.01);
   const auto summary = nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"));
   EXPECT_EQ(summary["covariates"], nlohmann::json({"age", "sex=M"}));
+  // the command prints the covariates as given
+  const auto printed = run_ledvae(args(dir, "--force --covariates age,sex --reference control"));
+  ASSERT_EQ(printed.exit_code, 0) << printed.output;
+  EXPECT_NE(printed.output.find("(reference control), mancova-pillai, covariates age,sex, 999 permutations"), std::string::npos)
+      << printed.output;
+}
+
+TEST(CompareStudy, BadOptionsAreUsageErrorsAndWriteNothing) {
+  ScratchDir dir;
+  write_cohort(dir.path(), 40, 50, 1.0, 3);
+  CompareOptions negative = options(dir), shrunk_mancova = options(dir), unknown_reference = options(dir);
+  negative.permutations = -1;
+  shrunk_mancova.shrinkage = true;
+  shrunk_mancova.covariates = {"age"};
+  unknown_reference.reference = "nobody";
+  EXPECT_THROW(run_compare(negative, Progress(false)), UsageError);
+  EXPECT_THROW(run_compare(shrunk_mancova, Progress(false)), UsageError);
+  EXPECT_THROW(run_compare(unknown_reference, Progress(false)), UsageError);
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const auto r = run_ledvae(args(dir, "--reference nobody"));
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--reference 'nobody' is not a level of group"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+// Every key of summary.json, the optional ones (effect maps, a null permutation p) included, reads back.
+TEST(CompareStudy, SummaryRoundTripsThroughJson) {
+  CompareSummary s;
+  s.header = {"compare", "ledvae 1.0", "ledvae study compare --codes c.csv", Figures{{"minus_log10_q.png"}, ""}};
+  s.codes = "c.csv";
+  s.subjects = "s.csv";
+  s.group = "group";
+  s.reference = "control";
+  s.levels = {{"case", 40}, {"control", 50}};
+  s.covariates = {"age", "sex=M"};
+  s.test = "hotelling";
+  s.permutations = 0;
+  s.seed = 7;
+  s.adjustment = "holm";
+  s.regions = {{"nose", 0.5, 0.75, std::nullopt}, {"jaw", 1e-5, 3e-5, 0.001}};
+  s.significant_at_q_0_05 = {"jaw"};
+  s.model = "/models/m";
+  s.effect_maps["case"] = {{"effect_case.ply", "effect_case.csv"}, {{"nose", 0.25}, {"jaw", 1.5}}, 1.75, {"effect_case.png", "effect_case_regions.png"}};
+  const nlohmann::json j = s;
+  EXPECT_TRUE(j["regions"][0]["permutation_p"].is_null());
+  EXPECT_EQ(j["significant_at_q_0.05"], nlohmann::json({"jaw"}));
+  EXPECT_EQ(j["effect_maps"]["case"]["peak_in_region_displacement"]["jaw"], 1.5);
+  const CompareSummary back = j.get<CompareSummary>();
+  EXPECT_EQ(nlohmann::json(back), j);
+  EXPECT_FALSE(back.regions[0].permutation_p.has_value());
+  EXPECT_EQ(back.regions[1].permutation_p, std::optional<double>(0.001));
+  EXPECT_EQ(back.effect_maps.at("case").figures.size(), 2u);
+  EXPECT_EQ(back.header.figures.files, std::vector<std::string>{"minus_log10_q.png"});
 }
 
 // ears_3 = ears_1 + ears_2 for every subject: the ears block's covariance is singular.
@@ -157,8 +248,13 @@ TEST(CompareStudy, ShrinkageRunsWhereThePooledCovarianceIsSingular) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 3);
   make_ears_collinear(dir.path());
-  const auto r = run_ledvae(args(dir, "--shrinkage"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  CompareOptions o = options(dir);
+  o.shrinkage = true;
+  const CompareResult r = run_compare(o, Progress(false));
+  ASSERT_EQ(r.regions.size(), 3u);
+  EXPECT_GT(r.regions[2].shrinkage, 0.0);
+  EXPECT_LT(r.regions[1].permutation_p, 0.01);
+  EXPECT_EQ(r.regions[1].test, "hotelling-shrinkage");
   const CsvTable res = read_csv(dir / "out" / "results.csv");
   EXPECT_GT(res.number(2, res.column("shrinkage")), 0.0);
   EXPECT_LT(res.number(1, res.column("permutation_p")), 0.01);

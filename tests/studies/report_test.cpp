@@ -11,8 +11,8 @@
 #include <fstream>
 #include <set>
 
-#include "analysis/files.h"
-#include "analysis/random.h"
+#include "analysis/core/files.h"
+#include "analysis/core/random.h"
 #include "test_support.h"
 #include "viz/display.h"
 
@@ -80,12 +80,7 @@ std::array<int, 2> png_size(const std::filesystem::path& file) {
   return {image.width, image.height};
 }
 
-TEST(Report, Base64MatchesRfc4648) {
-  EXPECT_EQ(base64_encode(""), "");
-  EXPECT_EQ(base64_encode("f"), "Zg==");
-  EXPECT_EQ(base64_encode("fo"), "Zm8=");
-  EXPECT_EQ(base64_encode("foo"), "Zm9v");
-  EXPECT_EQ(base64_encode("foobar"), "Zm9vYmFy");
+TEST(Report, HtmlEscape) {
   EXPECT_EQ(html_escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
 }
 

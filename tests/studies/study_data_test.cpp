@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "analysis/csv.h"
-#include "analysis/errors.h"
+#include "analysis/io/csv.h"
+#include "analysis/core/errors.h"
 #include "test_support.h"
 
 namespace ledvae {

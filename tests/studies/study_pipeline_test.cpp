@@ -1,18 +1,29 @@
-// End to end on the phantom: synth -> prepare -> train a LED-VAE -> encode cohorts -> study compare /
-// profile. The cohorts have a known shift in one region's true factors (nose, factor 1, +1.5 sd for the
-// cases); the second also has a confounder (age, older cases, acting on the forehead).
+// End to end on the phantom, through the workflow and study functions: synth -> prepare -> train a
+// LED-VAE -> encode cohorts -> compare / profile / traversals / the editor. The cohorts have a known
+// shift in one region's true factors (nose, factor 1, +1.5 sd for the cases); the second also has a
+// confounder (age, older cases, acting on the forehead). The fixture is built once per process and the
+// suite runs as one ctest entry (tests/CMakeLists.txt), so the model is trained once.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
 #include <nlohmann/json.hpp>
 
-#include "analysis/csv.h"
-#include "analysis/files.h"
-#include "analysis/mesh_io.h"
-#include "analysis/npy.h"
+#include "analysis/core/files.h"
+#include "analysis/core/parallel.h"
+#include "analysis/io/csv.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/io/npy.h"
+#include "encoder/trainer.h"
+#include "studies/compare_study.h"
+#include "studies/edit.h"
+#include "studies/profile_study.h"
+#include "studies/traversal_study.h"
 #include "test_support.h"
 #include "viz/display.h"
-#include "studies/edit.h"
+#include "workflows/encode.h"
+#include "workflows/generate.h"
+#include "workflows/populations.h"
+#include "workflows/prepare.h"
 #include <vtkCommand.h>
 #include <vtkCoordinate.h>
 #include <vtkRenderWindow.h>
@@ -34,27 +45,53 @@ class StudyPipeline : public ::testing::Test {
     if (!root_) build();
     ASSERT_TRUE(ready_) << "the suite's model could not be built (see the first failure)";
   }
+  static SynthOptions population(int subjects, std::uint64_t seed) {
+    SynthOptions s;
+    s.subjects = subjects;
+    s.seed = seed;
+    return s;
+  }
+  static void encode_cohort(const std::string& cohort) {
+    EncodeOptions e;
+    e.model_dir = dir() / "model";
+    e.scans = read_subjects_csv(dir() / cohort / "subjects.csv");
+    e.out = dir() / (cohort + ".csv");
+    encode_scans(e);
+  }
   static void build() {
     root_ = new testing::ScratchDir();
     const fs::path d = root_->path();
-    const std::string tmpl = (d / "ph" / "phantom.ply").string(), palette = (d / "ph" / "palette.csv").string();
-    const std::string synth = "synth --template " + tmpl + " --palette " + palette;
-    for (const std::string& command :
-         {"phantom --out " + (d / "ph").string(), synth + " --subjects 400 --seed 1 --out " + (d / "train").string(),
-          synth + " --subjects 160 --seed 22 --shift nose:1:1.5 --out " + (d / "plain").string(),
-          synth + " --subjects 160 --seed 23 --shift nose:1:1.5 --age-effect forehead:1:1.5 --age-case-shift 0.5 --out " +
-              (d / "confounded").string(),
-          synth + " --subjects 1 --seed 5 --shift nose:1:4 --out " + (d / "patient").string(),
-          "prepare --template " + tmpl + " --palette " + palette + " --eigen-k 30 --subjects " + (d / "train" / "subjects.csv").string() +
-              " --out " + (d / "model").string(),
-          "train --model " + (d / "model").string() + " --epochs 10 --batch-size 8 --lr 1e-3 --alpha 1",
-          "encode --model " + (d / "model").string() + " --subjects " + (d / "plain" / "subjects.csv").string() + " --out " +
-              (d / "plain.csv").string(),
-          "encode --model " + (d / "model").string() + " --subjects " + (d / "confounded" / "subjects.csv").string() + " --out " +
-              (d / "confounded.csv").string()}) {
-      const auto r = run_ledvae(command);
-      ASSERT_EQ(r.exit_code, 0) << command << "\n" << r.output;
-    }
+    const int threads = hardware_threads();
+    write_phantom(d / "ph", 5000, false);
+    TemplateOptions palette;
+    palette.palette = d / "ph" / "palette.csv";
+    const Template t = load_template(d / "ph" / "phantom.ply", palette);
+    write_synthetic_population(t, population(400, 1), d / "train", false, threads);
+    SynthOptions plain = population(160, 22), confounded = population(160, 23), patient = population(1, 5);
+    plain.shifts = confounded.shifts = {parse_factor_shift("nose:1:1.5", t, 5)};
+    // Cases are 10 years older on average and the forehead's factor 1 grows 2 sd per 10 years: a 2 sd
+    // group difference in the forehead that is age's, not the group's.
+    confounded.age_effects = {parse_factor_shift("forehead:1:2", t, 5)};
+    confounded.age_case_shift = 1.0;
+    patient.shifts = {parse_factor_shift("nose:1:4", t, 5)};
+    write_synthetic_population(t, plain, d / "plain", false, threads);
+    write_synthetic_population(t, confounded, d / "confounded", false, threads);
+    write_synthetic_population(t, patient, d / "patient", false, threads);
+    PrepareOptions p;
+    p.template_file = d / "ph" / "phantom.ply";
+    p.template_options = palette;
+    p.eigen_k = 30;
+    p.subjects_csv = d / "train" / "subjects.csv";
+    p.out = d / "model";
+    prepare_model(p);
+    TrainOptions train;
+    train.epochs = 10;
+    train.batch_size = 8;
+    train.lr = 1e-3;
+    train.alpha = 1.0;
+    train_model(p.out, train);
+    encode_cohort("plain");
+    encode_cohort("confounded");
     ready_ = true;
   }
   static void TearDownTestSuite() {
@@ -62,10 +99,46 @@ class StudyPipeline : public ::testing::Test {
     root_ = nullptr;
   }
   static fs::path dir() { return root_->path(); }
+  static fs::path model() { return dir() / "model"; }
+  static fs::path patient_scan() { return dir() / "patient" / "meshes" / "subject_00000.ply"; }
 
-  static std::string compare(const std::string& cohort, const std::string& out, const std::string& extra = "") {
-    return "study compare --codes " + (dir() / (cohort + ".csv")).string() + " --subjects " + (dir() / cohort / "subjects.csv").string() +
-           " --group group --reference control --permutations 999 --out " + (dir() / out).string() + " " + extra;
+  static CompareOptions compare(const std::string& cohort, const std::string& out) {
+    CompareOptions c;
+    c.codes = dir() / (cohort + ".csv");
+    c.subjects = dir() / cohort / "subjects.csv";
+    c.group = "group";
+    c.reference = "control";
+    c.permutations = 999;
+    c.out = dir() / out;
+    return c;
+  }
+  static ProfileOptions profile(const std::string& out) {
+    ProfileOptions o;
+    o.model_dir = model();
+    o.reference = dir() / "plain.csv";
+    o.reference_subjects = dir() / "plain" / "subjects.csv";
+    o.match = {{"group", "control"}};
+    o.scan = patient_scan();
+    o.out = dir() / out;
+    return o;
+  }
+  // The traversal study with the true factors, run once and shared.
+  static const TraversalResult& traversals() {
+    static const TraversalResult result = [] {
+      TraversalOptions o;
+      o.model_dir = model();
+      o.factors = dir() / "train" / "factors.csv";
+      o.out = dir() / "trav";
+      return run_traversals(o, Progress(false));
+    }();
+    return result;
+  }
+
+  static double q_of(const CompareResult& r, const std::string& region) {
+    for (const CompareRegion& c : r.regions)
+      if (c.region == region) return c.q;
+    ADD_FAILURE() << "no region " << region;
+    return 1;
   }
 
   // The shifted region (nose) has q < 0.01 and at least 90 % of the others q > 0.05.
@@ -91,7 +164,6 @@ class StudyPipeline : public ::testing::Test {
 testing::ScratchDir* StudyPipeline::root_ = nullptr;
 bool StudyPipeline::ready_ = false;
 
-// One test (ctest runs every test in its own process, so a fixture would train once per test).
 // `ledvae edit` on the trained phantom model, driven through the interactor under Xvfb: select the nose
 // with the keys, click its first latent slider towards +3; the vertices that move appreciably (more than
 // a quarter of the largest displacement; a 10-epoch model spills about a tenth of it into the
@@ -147,49 +219,57 @@ void check_editor_moves_only_the_nose(const fs::path& model_dir) {
   EXPECT_GT(fs::file_size(shot), 10000u);
 }
 
-TEST_F(StudyPipeline, CompareCovariatesProfileTraversalsAndTheEditorOnATrainedPhantomModel) {
-  SCOPED_TRACE("compare finds the shifted region and maps its effect");
-  {
-    const auto r = run_ledvae(compare("plain", "cmp", "--model " + (dir() / "model").string()));
-    ASSERT_EQ(r.exit_code, 0) << r.output;
-    expect_only_nose(read_csv(dir() / "cmp" / "results.csv"));
-    // The decoded group difference, region by region: the nose moves most, and outwards (+delta).
-    const auto summary = nlohmann::json::parse(read_file_bytes(dir() / "cmp" / "summary.json"));
-    const auto& peaks = summary["effect_maps"]["case"]["peak_in_region_displacement"];
-    std::string largest;
-    double best = -1;
-    for (auto it = peaks.begin(); it != peaks.end(); ++it)
-      if (it.value().get<double>() > best) {
-        best = it.value().get<double>();
-        largest = it.key();
-      }
-    EXPECT_EQ(largest, "nose");
-    const CsvTable map = read_csv(dir() / "cmp" / "effect_case.csv");
-    EXPECT_EQ(map.rows.size(), 5048u);
-    ASSERT_TRUE(fs::exists(dir() / "cmp" / "effect_case.ply"));
-  }
-  SCOPED_TRACE("covariates remove the confounded region");
-  {
-    const auto without = run_ledvae(compare("confounded", "raw"));
-    ASSERT_EQ(without.exit_code, 0) << without.output;
-    const CsvTable raw = read_csv(dir() / "raw" / "results.csv");
-    const auto with = run_ledvae(compare("confounded", "adjusted", "--covariates age"));
-    ASSERT_EQ(with.exit_code, 0) << with.output;
-    const CsvTable adjusted = read_csv(dir() / "adjusted" / "results.csv");
-    expect_only_nose(adjusted);
-    EXPECT_EQ(adjusted.rows[0][adjusted.column("test")], "mancova-pillai");
-    EXPECT_EQ(raw.rows.size(), adjusted.rows.size());
-  }
-  SCOPED_TRACE("profile: per-region Mahalanobis against the matched controls");
-  // Recomputed here from `ledvae encode`'s code of the same scan and the control rows of plain.csv.
-  const std::string scan = (dir() / "patient" / "meshes" / "subject_00000.ply").string();
-  const auto r = run_ledvae("study profile --model " + (dir() / "model").string() + " --reference " + (dir() / "plain.csv").string() +
-                            " --reference-subjects " + (dir() / "plain" / "subjects.csv").string() + " --match group=control --scan " + scan +
-                            " --out " + (dir() / "profile").string());
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  ASSERT_EQ(run_ledvae("encode --model " + (dir() / "model").string() + " --out " + (dir() / "patient.csv").string() + " " + scan).exit_code, 0);
+TEST_F(StudyPipeline, CompareFindsOnlyTheShiftedRegion) {
+  const CompareResult r = run_compare(compare("plain", "cmp_plain"), Progress(false));
+  expect_only_nose(read_csv(r.folder / "results.csv"));
+  EXPECT_EQ(r.summary.significant_at_q_0_05, std::vector<std::string>{"nose"});
+}
+
+TEST_F(StudyPipeline, EffectMapOfTheShiftMovesTheNoseMost) {
+  CompareOptions o = compare("plain", "cmp");
+  o.model = model();
+  const CompareResult r = run_compare(o, Progress(false));
+  // The decoded group difference, region by region: the nose moves most.
+  const auto summary = nlohmann::json::parse(read_file_bytes(r.folder / "summary.json"));
+  const auto& peaks = summary["effect_maps"]["case"]["peak_in_region_displacement"];
+  std::string largest;
+  double best = -1;
+  for (auto it = peaks.begin(); it != peaks.end(); ++it)
+    if (it.value().get<double>() > best) {
+      best = it.value().get<double>();
+      largest = it.key();
+    }
+  EXPECT_EQ(largest, "nose");
+  const CsvTable map = read_csv(r.folder / "effect_case.csv");
+  EXPECT_EQ(map.rows.size(), 5048u);
+  ASSERT_TRUE(fs::exists(r.folder / "effect_case.ply"));
+}
+
+TEST_F(StudyPipeline, CovariatesRemoveTheConfoundedRegion) {
+  // Without the covariate the confounded region (forehead, acting through the cases' older age) is
+  // found with the shifted one; with it, only the shifted region remains.
+  const CompareResult raw = run_compare(compare("confounded", "raw"), Progress(false));
+  EXPECT_LT(q_of(raw, "forehead"), 0.05) << "the confounder does not show without covariates";
+  EXPECT_LT(q_of(raw, "nose"), 0.01);
+  CompareOptions o = compare("confounded", "adjusted");
+  o.covariates = {"age"};
+  const CompareResult adjusted = run_compare(o, Progress(false));
+  expect_only_nose(read_csv(adjusted.folder / "results.csv"));
+  EXPECT_GT(q_of(adjusted, "forehead"), 0.05);
+  EXPECT_EQ(adjusted.regions[0].test, "mancova-pillai");
+  EXPECT_EQ(raw.regions.size(), adjusted.regions.size());
+}
+
+TEST_F(StudyPipeline, ProfileIsTheMahalanobisDistanceToTheMatchedControls) {
+  // Recomputed here from `encode`'s code of the same scan and the control rows of plain.csv.
+  const ProfileResult r = run_profile(profile("profile"), Progress(false));
+  EncodeOptions e;
+  e.model_dir = model();
+  e.scans = dataset_from_files({patient_scan().string()});
+  e.out = dir() / "patient.csv";
+  encode_scans(e);
   const CsvTable patient = read_csv(dir() / "patient.csv"), reference = read_csv(dir() / "plain.csv");
-  const CsvTable subjects = read_csv(dir() / "plain" / "subjects.csv"), t = read_csv(dir() / "profile" / "results.csv");
+  const CsvTable subjects = read_csv(dir() / "plain" / "subjects.csv"), t = read_csv(r.folder / "results.csv");
   std::vector<size_t> controls;
   for (size_t i = 0; i < reference.rows.size(); ++i)
     for (size_t j = 0; j < subjects.rows.size(); ++j)
@@ -212,66 +292,81 @@ TEST_F(StudyPipeline, CompareCovariatesProfileTraversalsAndTheEditorOnATrainedPh
     const double percentile = t.number(region, t.column("chi2_percentile"));
     EXPECT_EQ(t.rows[region][t.column("flag")], percentile > 99 ? "above_99th" : percentile > 95 ? "above_95th" : "");
   }
-  EXPECT_EQ(read_csv(dir() / "profile" / "latents.csv").rows.size(), 60u);
-  EXPECT_TRUE(fs::exists(dir() / "profile" / "displacement.ply"));
-  {
-    // A bare --match column takes the --subject's own value, and the subject leaves the reference.
-    const CsvTable plain = read_csv(dir() / "plain" / "subjects.csv");
-    const std::string group = plain.rows[3][plain.column("group")];
-    long same = 0;
-    for (const auto& row : plain.rows) same += row[static_cast<size_t>(plain.column("group"))] == group;
-    const auto own = run_ledvae("study profile --model " + (dir() / "model").string() + " --reference " + (dir() / "plain.csv").string() +
-                                " --reference-subjects " + (dir() / "plain" / "subjects.csv").string() + " --match group --subject " +
-                                plain.rows[3][0] + " --scan " + (dir() / "plain" / plain.rows[3][1]).string() + " --out " + (dir() / "own").string());
-    ASSERT_EQ(own.exit_code, 0) << own.output;
-    const CsvTable t = read_csv(dir() / "own" / "results.csv");
-    EXPECT_EQ(t.number(0, t.column("reference_n")), same - 1);
-    EXPECT_EQ(nlohmann::json::parse(read_file_bytes(dir() / "own" / "summary.json"))["match"], "group=" + group);
-  }
-  SCOPED_TRACE("traversals: per-latent displacement, checked against `ledvae generate --traverse`");
-  const auto tr = run_ledvae("study traversals --model " + (dir() / "model").string() + " --factors " +
-                             (dir() / "train" / "factors.csv").string() + " --out " + (dir() / "trav").string());
-  ASSERT_EQ(tr.exit_code, 0) << tr.output;
+  EXPECT_EQ(read_csv(r.folder / "latents.csv").rows.size(), 60u);
+  EXPECT_TRUE(fs::exists(r.folder / "displacement.ply"));
+}
+
+TEST_F(StudyPipeline, ProfileBareMatchTakesTheSubjectsOwnValueAndLeavesItOut) {
+  const CsvTable plain = read_csv(dir() / "plain" / "subjects.csv");
+  const std::string group = plain.rows[3][plain.column("group")];
+  long same = 0;
+  for (const auto& row : plain.rows) same += row[static_cast<size_t>(plain.column("group"))] == group;
+  ProfileOptions o = profile("own");
+  o.match = {{"group", ""}};
+  o.subject = plain.rows[3][0];
+  o.scan = dir() / "plain" / plain.rows[3][1];
+  const ProfileResult r = run_profile(o, Progress(false));
+  const CsvTable t = read_csv(r.folder / "results.csv");
+  EXPECT_EQ(t.number(0, t.column("reference_n")), same - 1);
+  EXPECT_EQ(nlohmann::json::parse(read_file_bytes(r.folder / "summary.json"))["match"], "group=" + group);
+}
+
+TEST_F(StudyPipeline, ProfileWithoutMatchingReferenceIsRefusedAndWritesNothing) {
+  const auto none = run_ledvae("study profile --model " + model().string() + " --reference " + (dir() / "plain.csv").string() +
+                               " --reference-subjects " + (dir() / "plain" / "subjects.csv").string() + " --match group=nobody --scan " +
+                               patient_scan().string() + " --out " + (dir() / "profile2").string());
+  EXPECT_EQ(none.exit_code, 3);
+  EXPECT_NE(none.output.find("0 reference subject(s) match group=nobody"), std::string::npos) << none.output;
+  EXPECT_FALSE(fs::exists(dir() / "profile2"));
+}
+
+TEST_F(StudyPipeline, TraversalDistancesAreThoseOfGenerateTraverse) {
+  const TraversalResult& r = traversals();
   if (display_available()) {
-    for (const std::string region : {"nose", "chin", "cranium"}) EXPECT_TRUE(fs::exists(dir() / "trav" / ("traversal_" + region + ".png"))) << region;
-    EXPECT_TRUE(fs::exists(dir() / "trav" / "traversal_distances.png"));
+    for (const std::string region : {"nose", "chin", "cranium"}) EXPECT_TRUE(fs::exists(r.folder / ("traversal_" + region + ".png"))) << region;
+    EXPECT_TRUE(fs::exists(r.folder / "traversal_distances.png"));
   }
-  const CsvTable moves = read_csv(dir() / "trav" / "factor_moves.csv");
+  const Eigen::MatrixXd distances = read_npy_matrix(r.folder / "distances.npy");
+  ASSERT_EQ(distances.rows(), 60);
+  GenerateOptions g;
+  g.model_dir = model();
+  g.out = dir() / "gen";
+  g.mode = GenerateMode::Traverse;
+  g.region = "nose";
+  g.latent = 2;
+  g.steps = 2;
+  run_generate(g);
+  const Vertices minus = read_mesh(dir() / "gen" / "traverse_nose_2_0.ply").V, plus = read_mesh(dir() / "gen" / "traverse_nose_2_1.ply").V;
+  const Eigen::VectorXd expected = (plus - minus).rowwise().norm();
+  const Eigen::Index nose_2 = 11 * 5 + 1;  // nose is the phantom's last region
+  const CsvTable latents = read_csv(r.folder / "results.csv");
+  EXPECT_EQ(latents.rows[static_cast<size_t>(nose_2)][0], "nose_2");
+  EXPECT_LT((distances.row(nose_2).transpose() - expected).cwiseAbs().maxCoeff(), 1e-5 * expected.maxCoeff() + 1e-6);
+}
+
+TEST_F(StudyPipeline, TraversalsStayMostlyInTheirRegionAndMoveItsTrueFactors) {
+  const TraversalResult& r = traversals();
+  const CsvTable moves = read_csv(r.folder / "factor_moves.csv");
   ASSERT_EQ(moves.rows.size(), 60u);
   ASSERT_EQ(moves.header.size(), 1u + 61u);  // latent, 12 x 5 factors and size
   EXPECT_EQ(moves.header.back(), "size");
-  const CsvTable latents = read_csv(dir() / "trav" / "results.csv");
+  const CsvTable latents = read_csv(r.folder / "results.csv");
   ASSERT_EQ(latents.rows.size(), 60u);
   for (size_t i = 0; i < latents.rows.size(); ++i) {
     const double share = latents.number(i, latents.column("in_region_share"));
     EXPECT_GE(share, 0.0);
     EXPECT_LE(share, 1.0);
   }
-  const auto traversal = nlohmann::json::parse(read_file_bytes(dir() / "trav" / "summary.json"));
+  const auto traversal = nlohmann::json::parse(read_file_bytes(r.folder / "summary.json"));
   EXPECT_GT(traversal["mean_in_region_share"].get<double>(), traversal["chance_share"].get<double>());
   // a latent's movement of the true factors falls mostly on its own region's 5 of the 61 (chance 0.08)
   EXPECT_GT(traversal["mean_own_region_factor_share"].get<double>(), 0.4) << traversal.dump();
-  const Eigen::MatrixXd distances = read_npy_matrix(dir() / "trav" / "distances.npy");
-  ASSERT_EQ(distances.rows(), 60);
-  ASSERT_EQ(run_ledvae("generate --model " + (dir() / "model").string() + " --traverse nose:2 --range -3:3 --steps 2 --out " +
-                       (dir() / "gen").string()).exit_code, 0);
-  const Vertices minus = read_mesh(dir() / "gen" / "traverse_nose_2_0.ply").V, plus = read_mesh(dir() / "gen" / "traverse_nose_2_1.ply").V;
-  const Eigen::VectorXd expected = (plus - minus).rowwise().norm();
-  const Eigen::Index nose_2 = 11 * 5 + 1;  // nose is the phantom's last region
-  EXPECT_EQ(latents.rows[static_cast<size_t>(nose_2)][0], "nose_2");
-  EXPECT_LT((distances.row(nose_2).transpose() - expected).cwiseAbs().maxCoeff(), 1e-5 * expected.maxCoeff() + 1e-6);
-  const auto none = run_ledvae("study profile --model " + (dir() / "model").string() + " --reference " + (dir() / "plain.csv").string() +
-                               " --reference-subjects " + (dir() / "plain" / "subjects.csv").string() + " --match group=nobody --scan " +
-                               (dir() / "patient" / "meshes" / "subject_00000.ply").string() + " --out " + (dir() / "profile2").string());
-  EXPECT_EQ(none.exit_code, 3);
-  EXPECT_NE(none.output.find("0 reference subject(s) match group=nobody"), std::string::npos) << none.output;
-  EXPECT_FALSE(fs::exists(dir() / "profile2"));
-  if (display_available()) {
-    SCOPED_TRACE("ledvae edit: a slider moves only its region");
-    check_editor_moves_only_the_nose(dir() / "model");
-  }
 }
 
+TEST_F(StudyPipeline, EditorSliderMovesOnlyItsRegion) {
+  if (!display_available()) GTEST_SKIP() << "needs an X display (xvfb-run -a)";
+  check_editor_moves_only_the_nose(model());
+}
 
 }  // namespace
 }  // namespace ledvae

@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "analysis/errors.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/random.h"
 #include "test_support.h"
 #include "viz/display.h"
 

@@ -9,8 +9,8 @@
 #include <vtkSliderRepresentation2D.h>
 #include <vtkSmartPointer.h>
 
-#include "analysis/mesh_io.h"
-#include "analysis/phantom.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/synthetic/phantom.h"
 #include "test_support.h"
 #include "viz/display.h"
 

@@ -4,9 +4,9 @@
 
 #include <map>
 
-#include "analysis/errors.h"
-#include "analysis/files.h"
-#include "analysis/phantom.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/synthetic/phantom.h"
 #include "test_support.h"
 #include "viz/display.h"
 

@@ -5,15 +5,15 @@
 #include <cmath>
 #include <cstdio>
 
-#include "analysis/errors.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/random.h"
 
 namespace ledvae {
 namespace {
 
 double relative(double value, double oracle) { return std::fabs(value - oracle) / std::fabs(oracle); }
 
-// spec/STATISTICS.md's Hotelling data.
+// The Hotelling oracle data (oracle values computed with SciPy 1.10.1).
 void hotelling_groups(Eigen::MatrixXd& a, Eigen::MatrixXd& b) {
   a.resize(12, 3);
   b.resize(10, 3);

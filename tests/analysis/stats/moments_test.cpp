@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "analysis/errors.h"
+#include "analysis/core/errors.h"
 
 namespace ledvae {
 namespace {

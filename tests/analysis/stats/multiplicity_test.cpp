@@ -6,8 +6,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "analysis/errors.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/random.h"
 
 namespace ledvae {
 namespace {
@@ -24,7 +24,7 @@ void expect_near_all(const Eigen::VectorXd& value, std::initializer_list<double>
   for (double o : oracle) EXPECT_NEAR(value[i++], o, tolerance) << "entry " << i;
 }
 
-// Oracles: spec/STATISTICS.md (BH) and R's p.adjust (tests/oracles/stats_oracles.R).
+// Oracles: SciPy 1.10.1 (BH) and R's p.adjust (tests/oracles/stats_oracles.R).
 TEST(Multiplicity, MatchesTheOracles) {
   expect_near_all(adjust_p_values(family(), Adjustment::BenjaminiHochberg),
                   {0.026667, 0.064, 0.06, 0.02, 0.228571, 0.5, 0.008, 0.065333}, 1e-6);

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "analysis/errors.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/random.h"
 
 namespace ledvae {
 namespace {

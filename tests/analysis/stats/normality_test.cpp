@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "analysis/errors.h"
-#include "analysis/random.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/random.h"
 
 namespace ledvae {
 namespace {
@@ -25,7 +25,7 @@ Eigen::VectorXd heights() {
 
 double relative(double value, double oracle) { return std::fabs(value - oracle) / std::fabs(oracle); }
 
-// Oracles: spec/STATISTICS.md (SciPy 1.10.1) and tests/oracles/stats_oracles.{py,R}. SciPy's swilk
+// Oracles: SciPy 1.10.1 and tests/oracles/stats_oracles.{py,R}. SciPy's swilk
 // runs in single precision, so its p-values carry ~1e-6 relative noise of their own.
 TEST(ShapiroWilk, MatchesTheSpecOracles) {
   const TestResult a = shapiro_wilk(heights());

@@ -1,0 +1,31 @@
+// The template's vertex graph: unique undirected edges from the faces (i < j, sorted) and the
+// one-ring adjacency in compressed form (neighbours of v sorted ascending). No weights.
+#pragma once
+#include <Eigen/Core>
+#include <vector>
+
+#include "analysis/geometry/mesh.h"
+
+namespace ledvae {
+
+using Edges = Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>;
+
+struct Adjacency {
+  std::vector<int> offsets;     // size N + 1
+  std::vector<int> neighbours;  // neighbours of v: [offsets[v], offsets[v+1])
+  int vertex_count() const { return static_cast<int>(offsets.size()) - 1; }
+  int degree(int v) const { return offsets[v + 1] - offsets[v]; }
+  const int* begin(int v) const { return neighbours.data() + offsets[v]; }
+  const int* end(int v) const { return neighbours.data() + offsets[v + 1]; }
+};
+
+// The three edges of every face, made undirected, sorted and de-duplicated (PyG FaceToEdge).
+Edges unique_edges(const Faces& faces);
+Adjacency adjacency_from_edges(const Edges& edges, int vertex_count);
+
+// Connected components of the subgraph induced by `vertices` (ascending global indices).
+// Returns one label per local index; components are numbered by their smallest local index.
+std::vector<int> subgraph_components(const std::vector<int>& vertices, const Adjacency& adjacency,
+                                     int* component_count);
+
+}  // namespace ledvae

@@ -1,0 +1,54 @@
+#include "analysis/io/codes.h"
+
+#include "analysis/io/csv.h"
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+
+namespace ledvae {
+
+std::vector<std::string> code_columns(const std::vector<std::string>& regions, int kappa, const std::string& suffix) {
+  std::vector<std::string> out;
+  for (const auto& r : regions)
+    for (int k = 1; k <= kappa; ++k) out.push_back(r + "_" + std::to_string(k) + suffix);
+  return out;
+}
+
+void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
+  const bool with_sigma = c.sigma.size() > 0;
+  write_file_atomically(path, [&](std::ostream& out) {
+    out << "subject,file";
+    for (const auto& name : code_columns(c.regions, c.kappa)) out << ',' << name;
+    if (with_sigma)
+      for (const auto& name : code_columns(c.regions, c.kappa, "_sigma")) out << ',' << name;
+    out << '\n';
+    out.precision(9);
+    for (Eigen::Index s = 0; s < c.mu.rows(); ++s) {
+      out << csv_escape(c.subjects[s]) << ',' << csv_escape(c.files[s]);
+      for (Eigen::Index j = 0; j < c.mu.cols(); ++j) out << ',' << c.mu(s, j);
+      if (with_sigma)
+        for (Eigen::Index j = 0; j < c.sigma.cols(); ++j) out << ',' << c.sigma(s, j);
+      out << '\n';
+    }
+  });
+}
+
+Codes read_codes_csv(const std::filesystem::path& path, const std::vector<std::string>& regions, int kappa) {
+  const CsvTable t = read_csv(path);
+  Codes c;
+  c.regions = regions;
+  c.kappa = kappa;
+  const int subject = t.column("subject");
+  const int file = t.find_column("file");
+  std::vector<int> columns;
+  for (const auto& name : code_columns(regions, kappa)) columns.push_back(t.column(name));
+  c.mu.resize(static_cast<Eigen::Index>(t.rows.size()), static_cast<Eigen::Index>(columns.size()));
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    c.subjects.push_back(t.rows[r][subject]);
+    c.files.push_back(file >= 0 ? t.rows[r][file] : "");
+    for (size_t j = 0; j < columns.size(); ++j) c.mu(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j)) = t.number(r, columns[j]);
+  }
+  if (t.rows.empty()) throw InputError(path.string() + ": no codes");
+  return c;
+}
+
+}  // namespace ledvae

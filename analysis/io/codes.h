@@ -1,0 +1,24 @@
+// Codes CSV: one row per subject, `subject,file,<region>_1..<region>_kappa` (mu), then
+// optionally `<region>_1_sigma..`; regions in latent order.
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace ledvae {
+
+struct Codes {
+  std::vector<std::string> subjects, files;
+  std::vector<std::string> regions;
+  int kappa = 0;
+  Eigen::MatrixXd mu;     // subjects x (regions * kappa)
+  Eigen::MatrixXd sigma;  // empty or like mu
+};
+
+std::vector<std::string> code_columns(const std::vector<std::string>& regions, int kappa, const std::string& suffix = "");
+void write_codes_csv(const std::filesystem::path& path, const Codes& codes);
+// Reads the mu columns for the given region layout; InputError naming the missing column or the cell.
+Codes read_codes_csv(const std::filesystem::path& path, const std::vector<std::string>& regions, int kappa);
+
+}  // namespace ledvae

@@ -1,0 +1,87 @@
+#include "analysis/io/mesh_io.h"
+
+#include <vtkCellArray.h>
+#include <vtkDataArray.h>
+#include <vtkIdList.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataReader.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkXMLPolyDataReader.h>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+
+namespace ledvae {
+
+Mesh read_vtk(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  if (!std::filesystem::is_regular_file(path)) throw InputError(file + ": cannot open file for reading");
+  vtkSmartPointer<vtkPolyData> poly;
+  if (lower_extension(path) == "vtp") {
+    auto reader = vtkSmartPointer<vtkXMLPolyDataReader>::New();
+    reader->SetFileName(file.c_str());
+    if (!reader->CanReadFile(file.c_str())) throw InputError(file + ": not a VTK XML PolyData file");
+    reader->Update();
+    if (reader->GetErrorCode() != 0) throw InputError(file + ": VTK could not read the file");
+    poly = reader->GetOutput();
+  } else {
+    auto reader = vtkSmartPointer<vtkPolyDataReader>::New();
+    reader->SetFileName(file.c_str());
+    if (!reader->IsFilePolyData()) throw InputError(file + ": not a VTK legacy POLYDATA file");
+    reader->Update();
+    if (reader->GetErrorCode() != 0) throw InputError(file + ": VTK could not read the file");
+    poly = reader->GetOutput();
+  }
+  if (!poly || poly->GetNumberOfPoints() == 0) throw InputError(file + ": no points in the file");
+  if (poly->GetNumberOfStrips() > 0 || poly->GetNumberOfLines() > 0)
+    throw InputError(file + ": contains strips or lines; only triangle meshes are supported");
+  Mesh mesh;
+  const vtkIdType n = poly->GetNumberOfPoints();
+  mesh.V.resize(n, 3);
+  for (vtkIdType i = 0; i < n; ++i) {
+    double p[3];
+    poly->GetPoint(i, p);
+    mesh.V.row(i) << p[0], p[1], p[2];
+  }
+  vtkCellArray* polys = poly->GetPolys();
+  mesh.F.resize(polys->GetNumberOfCells(), 3);
+  auto ids = vtkSmartPointer<vtkIdList>::New();
+  polys->InitTraversal();
+  for (vtkIdType f = 0; polys->GetNextCell(ids); ++f) {
+    if (ids->GetNumberOfIds() != 3)
+      throw InputError(file + ": face " + std::to_string(f) + " has " + std::to_string(ids->GetNumberOfIds()) +
+                       " vertices; only triangle meshes are supported");
+    for (int c = 0; c < 3; ++c) mesh.F(f, c) = static_cast<int>(ids->GetId(c));
+  }
+  vtkDataArray* scalars = poly->GetPointData()->GetScalars();
+  if (scalars && vtkUnsignedCharArray::SafeDownCast(scalars) &&
+      (scalars->GetNumberOfComponents() == 3 || scalars->GetNumberOfComponents() == 4)) {
+    mesh.C.resize(n, 4);
+    const int k = scalars->GetNumberOfComponents();
+    for (vtkIdType i = 0; i < n; ++i)
+      for (int c = 0; c < 4; ++c)
+        mesh.C(i, c) = c < k ? static_cast<std::uint8_t>(scalars->GetComponent(i, c)) : 255;
+  }
+  return mesh;
+}
+
+bool is_mesh_file(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  return ext == "ply" || ext == "obj" || ext == "vtk" || ext == "vtp";
+}
+
+Mesh read_mesh(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext == "ply") return read_ply(path);
+  if (ext == "obj") return read_obj(path);
+  if (ext == "vtk" || ext == "vtp") return read_vtk(path);
+  if (ext == "stl")
+    throw InputError(path.string() +
+                     ": STL stores a separate copy of every vertex per triangle, so it cannot carry the "
+                     "template's vertex correspondence; export the mesh as PLY or OBJ");
+  throw InputError(path.string() + ": unknown mesh format '" + ext + "' (expected ply, obj, vtk or vtp)");
+}
+
+}  // namespace ledvae

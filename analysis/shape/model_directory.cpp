@@ -1,0 +1,173 @@
+#include "analysis/shape/model_directory.h"
+
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/io/csv.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/io/npy.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+std::string write_json_text(const nlohmann::json& j) { return j.dump(2) + "\n"; }
+
+std::string ModelDirectory::template_name(const fs::path& source_template) {
+  const std::string ext = lower_extension(source_template);
+  return "template" + (ext.empty() ? std::string(".ply") : "." + ext);
+}
+
+fs::path ModelDirectory::template_file() const {
+  const nlohmann::json manifest = read_manifest();
+  try {
+    return root_ / manifest.at("template").at("file").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(manifest_file().string() + ": " + e.what());
+  }
+}
+
+bool ModelDirectory::exists() const { return fs::is_regular_file(manifest_file()); }
+
+void ModelDirectory::write_manifest(const nlohmann::json& manifest) const {
+  write_file_atomically(manifest_file(), [&](std::ostream& out) { out << write_json_text(manifest); });
+}
+
+SplitSubjects ModelDirectory::split(const std::string& part) const {
+  const CsvTable table = read_csv(split_file());
+  const int subject = table.column("subject"), file = table.find_column("file"), split = table.column("split");
+  SplitSubjects s;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    const std::string& p = table.rows[r][static_cast<size_t>(split)];
+    if (p != "train" && p != "val" && p != "test")
+      throw InputError(table.file + ": line " + std::to_string(table.line_numbers[r]) + ": split '" + p + "' (expected train, val or test)");
+    if (part != "all" && p != part) continue;
+    s.names.push_back(table.rows[r][static_cast<size_t>(subject)]);
+    s.files.push_back(file >= 0 ? table.rows[r][static_cast<size_t>(file)] : std::string());
+    s.cache_rows.push_back(static_cast<long long>(r));
+  }
+  return s;
+}
+
+void ModelDirectory::write_split(const Dataset& dataset, const std::vector<std::string>& parts) const {
+  write_file_atomically(split_file(), [&](std::ostream& out) {
+    out << "subject,file,split\n";
+    for (size_t i = 0; i < dataset.entries.size(); ++i)
+      out << csv_escape(dataset.entries[i].subject) << ',' << csv_escape(dataset.entries[i].relative) << ',' << parts[i] << '\n';
+  });
+}
+
+void write_prepared_model(const ModelDirectory& folder, const PreparedModel& m) {
+  write_npy_matrix<double>(folder.mean_file(), m.mean);
+  write_npy_matrix<double>(folder.std_file(), m.std);
+  write_npy_matrix<double>(folder.normals_file(), m.normals);
+  for (size_t r = 0; r < m.local_bases.size(); ++r) {
+    const LocalEigenbasis& b = m.local_bases[r];
+    const fs::path dir = folder.local_basis_folder(m.region_names[r]);
+    fs::create_directories(dir);
+    const std::vector<std::int64_t> vertices(b.vertices.begin(), b.vertices.end());
+    write_npy<std::int64_t>(dir / "vertices.npy", vertices.data(), {static_cast<std::int64_t>(vertices.size())});
+    const std::vector<std::int64_t> selected(b.selected.begin(), b.selected.end());
+    write_npy<std::int64_t>(dir / "selected.npy", selected.data(), {static_cast<std::int64_t>(selected.size())});
+    write_npy_matrix<double>(dir / "basis.npy", b.basis);
+    write_npy_matrix<double>(dir / "mean.npy", b.mean, true);
+    write_npy_matrix<double>(dir / "scale.npy", b.scale, true);
+    write_npy_matrix<double>(dir / "eigenvalues.npy", b.eigenvalues, true);
+  }
+  const fs::path h = folder.hierarchy_folder();
+  fs::create_directories(h);
+  for (size_t l = 0; l < m.hierarchy.levels.size(); ++l) {
+    const HierarchyLevel& level = m.hierarchy.levels[l];
+    const std::string s = std::to_string(l);
+    PlyWriteOptions ply;
+    ply.colours = false;
+    ply.double_precision = true;
+    write_ply(h / ("level_" + std::to_string(l + 1) + ".ply"), level.mesh, ply);
+    const std::vector<std::int64_t> kept(level.kept.begin(), level.kept.end());
+    write_npy<std::int64_t>(h / ("down_" + s + ".npy"), kept.data(), {static_cast<std::int64_t>(kept.size())});
+    std::vector<std::int64_t> indices;
+    std::vector<double> values;
+    for (int c = 0; c < level.up.outerSize(); ++c)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(level.up, c); it; ++it) {
+        indices.push_back(it.row());
+        indices.push_back(it.col());
+        values.push_back(it.value());
+      }
+    write_npy<std::int64_t>(h / ("up_" + s + "_indices.npy"), indices.data(), {static_cast<std::int64_t>(values.size()), 2});
+    write_npy<double>(h / ("up_" + s + "_values.npy"), values.data(), {static_cast<std::int64_t>(values.size())});
+  }
+  for (size_t l = 0; l < m.spirals.size(); ++l) {
+    const Eigen::Matrix<std::int64_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> s = m.spirals[l].cast<std::int64_t>();
+    write_npy<std::int64_t>(h / ("spirals_" + std::to_string(l) + ".npy"), s.data(), {s.rows(), s.cols()});
+  }
+  folder.write_manifest(m.manifest);
+}
+
+nlohmann::json ModelDirectory::read_manifest() const {
+  const fs::path file = manifest_file();
+  if (!fs::is_regular_file(file)) throw InputError(root_.string() + ": not a model directory (no model.json)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file_bytes(file));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(file.string() + ": malformed JSON: " + e.what());
+  }
+  if (!j.is_object() || j.value("format", "") != "ledvae-model")
+    throw InputError(file.string() + ": not a ledvae model.json");
+  if (j.value("format_version", 0) > kModelFormatVersion)
+    throw InputError(file.string() + ": format version " + std::to_string(j.value("format_version", 0)) +
+                     " is newer than this program understands (" + std::to_string(kModelFormatVersion) + ")");
+  return j;
+}
+
+PreparedModel read_prepared_model(const ModelDirectory& folder) {
+  PreparedModel m;
+  m.manifest = folder.read_manifest();
+  auto matrix = [&](const fs::path& file) { return read_npy_matrix(file); };
+  m.mean = matrix(folder.mean_file());
+  m.std = matrix(folder.std_file());
+  m.normals = matrix(folder.normals_file());
+  try {
+    for (const auto& region : m.manifest.at("regions")) {
+      const std::string name = region.at("name").get<std::string>();
+      const fs::path dir = folder.local_basis_folder(name);
+      LocalEigenbasis b;
+      for (auto v : read_npy_integers(dir / "vertices.npy")) b.vertices.push_back(static_cast<int>(v));
+      for (auto v : read_npy_integers(dir / "selected.npy")) b.selected.push_back(static_cast<int>(v));
+      b.basis = matrix(dir / "basis.npy");
+      b.mean = matrix(dir / "mean.npy").col(0);
+      b.scale = matrix(dir / "scale.npy").col(0);
+      b.eigenvalues = matrix(dir / "eigenvalues.npy").col(0);
+      if (b.basis.rows() != static_cast<Eigen::Index>(b.vertices.size()) || b.basis.cols() != b.mean.size() ||
+          b.scale.size() != b.mean.size())
+        throw InputError(dir.string() + ": array shapes disagree");
+      m.region_names.push_back(name);
+      m.local_bases.push_back(std::move(b));
+    }
+    const fs::path h = folder.hierarchy_folder();
+    const int levels = m.manifest.at("hierarchy").at("levels").get<int>();
+    m.hierarchy.meshes.push_back(read_mesh(folder.root() / m.manifest.at("template").at("file").get<std::string>()));
+    for (int l = 0; l < levels; ++l) {
+      const std::string s = std::to_string(l);
+      HierarchyLevel level;
+      level.mesh = read_mesh(h / ("level_" + std::to_string(l + 1) + ".ply"));
+      for (auto v : read_npy_integers(h / ("down_" + s + ".npy"))) level.kept.push_back(static_cast<int>(v));
+      const std::vector<std::int64_t> indices = read_npy_integers(h / ("up_" + s + "_indices.npy"));
+      const NpyArray values = read_npy(h / ("up_" + s + "_values.npy"));
+      if (indices.size() != 2 * values.values.size()) throw InputError(h.string() + ": up_" + s + " arrays disagree");
+      std::vector<Eigen::Triplet<double>> entries;
+      for (size_t k = 0; k < values.values.size(); ++k)
+        entries.emplace_back(static_cast<int>(indices[2 * k]), static_cast<int>(indices[2 * k + 1]), values.values[k]);
+      level.up.resize(m.hierarchy.meshes.back().vertex_count(), level.mesh.vertex_count());
+      level.up.setFromTriplets(entries.begin(), entries.end());
+      m.hierarchy.meshes.push_back(level.mesh);
+      m.hierarchy.levels.push_back(std::move(level));
+      const Eigen::MatrixXd spirals = read_npy_matrix(h / ("spirals_" + s + ".npy"));
+      m.spirals.push_back(spirals.cast<int>());
+    }
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(folder.manifest_file().string() + ": " + e.what());
+  }
+  return m;
+}
+
+}  // namespace ledvae

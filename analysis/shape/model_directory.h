@@ -1,0 +1,89 @@
+// The prepared part of a model directory: model.json (format version, template checksum, parameters,
+// region table with latent slices) and the arrays as .npy — normalisation mean.npy/std.npy (N x 3,
+// float64), normals.npy, and per region local_eigenbases/<name>/ with vertices.npy (int64), basis.npy
+// (N_w x kappa), mean.npy, scale.npy and eigenvalues.npy (kappa), selected.npy; and the pooling
+// hierarchy in hierarchy/: level_<l>.ply meshes, down_<l>.npy (kept indices), up_<l>_indices.npy
+// (nnz x 2 int64 row, column) with up_<l>_values.npy, spirals_<l>.npy.
+#pragma once
+#include <filesystem>
+#include <utility>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/shape/coordinate_cache.h"
+#include "analysis/shape/dataset.h"
+#include "analysis/geometry/hierarchy.h"
+#include "analysis/geometry/spirals.h"
+#include "analysis/shape/local_eigenprojection.h"
+#include "analysis/shape/template.h"
+
+namespace ledvae {
+
+constexpr int kModelFormatVersion = 1;
+
+// The subjects of one split part, in split.csv order, with their rows in coordinates.npy.
+struct SplitSubjects {
+  std::vector<std::string> names;
+  std::vector<std::string> files;
+  std::vector<long long> cache_rows;
+};
+
+// Every file name of the model directory format, and the readers of its small files. Nothing else
+// spells a name of the format. Paths are absolute or relative as the root was given.
+class ModelDirectory {
+ public:
+  ModelDirectory(std::filesystem::path root) : root_(std::move(root)) {}  // NOLINT(google-explicit-constructor): a path names a model directory
+  const std::filesystem::path& root() const { return root_; }
+
+  std::filesystem::path manifest_file() const { return root_ / "model.json"; }
+  std::filesystem::path split_file() const { return root_ / "split.csv"; }
+  std::filesystem::path coordinates_file() const { return root_ / "coordinates.npy"; }
+  std::filesystem::path mean_file() const { return root_ / "mean.npy"; }
+  std::filesystem::path std_file() const { return root_ / "std.npy"; }
+  std::filesystem::path normals_file() const { return root_ / "normals.npy"; }
+  std::filesystem::path local_basis_folder(const std::string& region) const { return root_ / "local_eigenbases" / region; }
+  std::filesystem::path hierarchy_folder() const { return root_ / "hierarchy"; }
+  // template.<ext of the source template> (a byte copy).
+  static std::string template_name(const std::filesystem::path& source_template);
+  std::filesystem::path template_file() const;  // from the manifest
+  std::filesystem::path weights_file() const { return root_ / weights_name(); }
+  std::filesystem::path train_log_file() const { return root_ / train_log_name(); }
+  std::filesystem::path checkpoint_folder() const { return root_ / "checkpoint"; }
+  // Inside a checkpoint folder (staged or committed): weights, optimiser state, state.json.
+  static std::filesystem::path checkpoint_weights(const std::filesystem::path& checkpoint) { return checkpoint / "network.pt"; }
+  static std::filesystem::path checkpoint_optimiser(const std::filesystem::path& checkpoint) { return checkpoint / "optimizer.pt"; }
+  static std::filesystem::path checkpoint_state(const std::filesystem::path& checkpoint) { return checkpoint / "state.json"; }
+  static const char* weights_name() { return "network.pt"; }
+  static const char* train_log_name() { return "train_log.csv"; }
+
+  bool exists() const;  // has a model.json
+  // model.json, checked (format, version); InputError naming the file otherwise.
+  nlohmann::json read_manifest() const;
+  void write_manifest(const nlohmann::json& manifest) const;  // atomically
+  // Part "train", "val", "test", or "all"; InputError naming split.csv when it is malformed.
+  SplitSubjects split(const std::string& part) const;
+  // split.csv: subject, file (relative to the dataset's source), part ("train", "val", "test") per entry.
+  void write_split(const Dataset& dataset, const std::vector<std::string>& parts) const;
+
+ private:
+  std::filesystem::path root_;
+};
+
+struct PreparedModel {
+  nlohmann::json manifest;                  // model.json
+  Vertices mean, std, normals;
+  std::vector<std::string> region_names;
+  std::vector<LocalEigenbasis> local_bases;
+  Hierarchy hierarchy;                      // hierarchy/level_<l>.ply, down_<l>.npy, up_<l>_*.npy
+  std::vector<Spirals> spirals;             // hierarchy/spirals_<l>.npy (int64, N_l x L), levels 0..L-1
+};
+
+// Writes the arrays and model.json into `folder` (which must exist); each file atomically.
+void write_prepared_model(const ModelDirectory& folder, const PreparedModel& model);
+// Reads and checks a model directory; InputError naming the file for anything missing or malformed.
+PreparedModel read_prepared_model(const ModelDirectory& folder);
+std::string write_json_text(const nlohmann::json& j);  // pretty, stable key order, trailing newline
+
+}  // namespace ledvae

@@ -1,0 +1,103 @@
+#include "analysis/synthetic/synthetic_population.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <numeric>
+
+#include "analysis/geometry/eigenbasis.h"
+#include "analysis/core/errors.h"
+#include "analysis/geometry/laplacian.h"
+#include "analysis/core/random.h"
+
+namespace ledvae {
+namespace {
+
+// Hops from each vertex to the nearest vertex outside `inside` (0 outside).
+std::vector<int> hops_to_outside(const std::vector<char>& inside, const Adjacency& adjacency) {
+  const int n = adjacency.vertex_count();
+  std::vector<int> hops(static_cast<size_t>(n), -1);
+  std::deque<int> queue;
+  for (int v = 0; v < n; ++v)
+    if (!inside[v]) { hops[v] = 0; queue.push_back(v); }
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (const int* u = adjacency.begin(v); u != adjacency.end(v); ++u)
+      if (hops[*u] < 0) { hops[*u] = hops[v] + 1; queue.push_back(*u); }
+  }
+  for (int& h : hops)
+    if (h < 0) h = n;  // a region that covers a whole component: no border to fade towards
+  return hops;
+}
+
+}  // namespace
+
+SyntheticPopulation design_population(const Template& t, const SynthOptions& o) {
+  const int n = t.vertex_count(), k = o.factors_per_region, regions = t.region_count();
+  if (k < 1) throw UsageError("--factors-per-region must be at least 1");
+  if (o.subjects < 1) throw UsageError("--subjects must be at least 1");
+  SyntheticPopulation p;
+  p.fields = Eigen::MatrixXd::Zero(3 * static_cast<Eigen::Index>(n), regions * k);
+  const Eigen::Vector3d lo = t.mesh.V.colwise().minCoeff(), hi = t.mesh.V.colwise().maxCoeff();
+  const double a = o.amplitude * (hi - lo).norm();
+  for (int r = 0; r < regions; ++r) {
+    const Region& region = t.regions()[r];
+    const int size = static_cast<int>(region.feature.size());
+    if (k > size - 1)
+      throw InputError("region '" + region.name + "' has " + std::to_string(size) + " vertices, too few for " +
+                       std::to_string(k) + " factors");
+    std::vector<char> inside(static_cast<size_t>(n), 0);
+    for (int v : region.feature) inside[v] = 1;
+    const std::vector<int> hops = hops_to_outside(inside, t.adjacency);
+    const Eigenbasis basis = laplacian_eigenbasis(kirchhoff_laplacian(region.feature, t.adjacency), k);
+    for (int j = 0; j < k; ++j) {
+      Eigen::VectorXd field(size);
+      for (int i = 0; i < size; ++i) {
+        const double x = std::min(1.0, hops[region.feature[i]] / static_cast<double>(o.fade_hops));
+        field[i] = basis.vectors(i, j) * x * x * (3 - 2 * x);
+      }
+      const double peak = field.cwiseAbs().maxCoeff();
+      if (peak > 0) field /= peak;
+      for (int i = 0; i < size; ++i)
+        p.fields.block<3, 1>(3 * region.feature[i], r * k + j) = a * field[i] * t.normals.row(region.feature[i]).transpose();
+      p.factor_names.push_back(region.name + "_" + std::to_string(j + 1));
+    }
+  }
+  p.factor_names.push_back("size");
+  p.is_case.assign(static_cast<size_t>(o.subjects), 0);
+  if (!o.shifts.empty()) {
+    std::vector<int> order(static_cast<size_t>(o.subjects));
+    std::iota(order.begin(), order.end(), 0);
+    Rng rng = Rng::stream(o.seed, ~0ULL);
+    for (int i = o.subjects - 1; i > 0; --i) std::swap(order[i], order[rng.below(static_cast<std::uint64_t>(i) + 1)]);
+    const int cases = static_cast<int>(std::lround(o.shift_fraction * o.subjects));
+    for (int i = 0; i < cases; ++i) p.is_case[order[i]] = 1;
+  }
+  p.factors.resize(o.subjects, regions * k + 1);
+  p.age.resize(o.subjects);
+  for (int s = 0; s < o.subjects; ++s) {
+    Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(s));
+    for (int c = 0; c < regions * k + 1; ++c) p.factors(s, c) = rng.normal();
+    if (p.is_case[s])
+      for (const FactorShift& shift : o.shifts) p.factors(s, shift.region * k + shift.factor) += shift.delta;
+    Rng age_rng = Rng::stream(o.seed, (1ULL << 40) + static_cast<std::uint64_t>(s));
+    const double standardised_age = age_rng.normal() + (p.is_case[s] ? o.age_case_shift : 0.0);
+    p.age[s] = 50.0 + 10.0 * standardised_age;
+    for (const FactorShift& effect : o.age_effects) p.factors(s, effect.region * k + effect.factor) += effect.delta * standardised_age;
+  }
+  return p;
+}
+
+Vertices synthesize_subject(const Template& t, const SyntheticPopulation& p, const SynthOptions& o, int s) {
+  const int n = t.vertex_count();
+  const Eigen::Index local = p.fields.cols();
+  const Eigen::VectorXd offset = p.fields * p.factors.row(s).head(local).transpose();
+  Vertices X = t.mesh.V + Eigen::Map<const Vertices>(offset.data(), n, 3);
+  const Eigen::RowVector3d centroid = t.mesh.V.colwise().mean();
+  const double scale = 1.0 + o.size_std * p.factors(s, local);
+  X = ((X.rowwise() - centroid) * scale).rowwise() + centroid;
+  return X;
+}
+
+}  // namespace ledvae

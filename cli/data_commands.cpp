@@ -1,0 +1,280 @@
+// The commands that make and look at data: phantom, synth, sample, prepare, render, info.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "analysis/io/csv.h"
+#include "analysis/core/errors.h"
+#include "analysis/io/mesh_io.h"
+#include "encoder/runtime.h"
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "cli/registry.h"
+#include "workflows/populations.h"
+#include "workflows/prepare.h"
+#include "analysis/core/version.h"
+#include "viz/display.h"
+#include "viz/render.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+void add_template_options(po::options_description& o) {
+  o.add_options()
+      ("template", po::value<std::string>()->required(), "segmented template mesh (PLY/OBJ/VTK/VTP) with RGBA region colours")
+      ("palette", po::value<std::string>()->default_value(""), "region names: CSV name,red,green,blue (default: region_00, region_01, ...)")
+      ("labels", po::value<std::string>()->default_value(""), "per-vertex regions instead of colours: CSV vertex,region")
+      ("include-contours", po::bool_switch(), "add each colour's contour vertices to its region (needed for the FLAME template with K = 45)");
+}
+
+TemplateOptions template_options(const po::variables_map& vm) {
+  TemplateOptions t;
+  t.palette = vm["palette"].as<std::string>();
+  t.labels = vm["labels"].as<std::string>();
+  t.include_contours = vm["include-contours"].as<bool>();
+  return t;
+}
+
+}  // namespace
+
+int phantom_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("out", po::value<std::string>()->required(), "output folder: phantom.ply (coloured template) and palette.csv")
+      ("vertices", po::value<int>()->default_value(5000), "approximate vertex count (the phantom has 6 n^2 + 2)")
+      ("force", po::bool_switch(), "replace a non-empty output folder");
+  po::variables_map vm;
+  if (!parse_options("phantom", "--out DIR [--vertices 5000]",
+                     "Writes the built-in procedural head template with 12 named, coloured regions.", o, args, vm))
+    return kExitOk;
+  const int n = write_phantom(vm["out"].as<std::string>(), vm["vertices"].as<int>(), vm["force"].as<bool>());
+  std::cout << "phantom with " << n << " vertices written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int synth_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  add_template_options(o);
+  o.add_options()
+      ("out", po::value<std::string>()->required(), "output folder: meshes/, factors.csv, subjects.csv, synth.json")
+      ("subjects", po::value<int>()->default_value(100), "number of subjects")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "random seed (same seed, same meshes)")
+      ("factors-per-region", po::value<int>()->default_value(5), "true shape factors per region (below kappa, the codes of a region are rank-deficient)")
+      ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
+      ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
+      ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
+      ("shift", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta to factor k (1-based) of that region for the cases; repeatable")
+      ("shift-fraction", po::value<double>()->default_value(0.5), "share of subjects that are cases when --shift is given")
+      ("age-effect", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta per 10 years of age to factor k of that region; repeatable")
+      ("age-case-shift", po::value<double>()->default_value(0.0), "cases are older by this many 10-year units (a confounder with --age-effect)")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
+      ("force", po::bool_switch(), "replace a non-empty output folder");
+  po::variables_map vm;
+  if (!parse_options("synth", "--template T.ply [--palette P.csv] --out DIR --subjects N --seed S [...]",
+                     "Writes a Gaussian shape population with known per-region factors (ground truth for\n"
+                     "disentanglement) and optional group shifts (a cohort with a known local difference).",
+                     o, args, vm))
+    return kExitOk;
+  const Template t = load_template(vm["template"].as<std::string>(), template_options(vm));
+  SynthOptions s;
+  s.subjects = vm["subjects"].as<int>();
+  s.seed = vm["seed"].as<std::uint64_t>();
+  s.factors_per_region = vm["factors-per-region"].as<int>();
+  s.amplitude = vm["amplitude"].as<double>();
+  s.size_std = vm["size-std"].as<double>();
+  s.fade_hops = vm["fade-hops"].as<int>();
+  s.shift_fraction = vm["shift-fraction"].as<double>();
+  if (s.fade_hops < 1) throw UsageError("--fade-hops must be at least 1");
+  if (!(s.shift_fraction > 0 && s.shift_fraction < 1)) throw UsageError("--shift-fraction must be in (0, 1)");
+  if (vm.count("shift"))
+    for (const auto& text : vm["shift"].as<std::vector<std::string>>())
+      s.shifts.push_back(parse_factor_shift(text, t, s.factors_per_region));
+  if (vm.count("age-effect"))
+    for (const auto& text : vm["age-effect"].as<std::vector<std::string>>())
+      s.age_effects.push_back(parse_factor_shift(text, t, s.factors_per_region, "age-effect"));
+  s.age_case_shift = vm["age-case-shift"].as<double>();
+  write_synthetic_population(t, s, vm["out"].as<std::string>(), vm["force"].as<bool>(), threads_option(vm));
+  std::cout << s.subjects << " subjects with " << t.region_count() * s.factors_per_region + 1
+            << " true factors written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int sample_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("pca-model", po::value<std::string>()->required(), "folder with mean.ply, components.npy (C x 3N) and variances.npy (C)")
+      ("out", po::value<std::string>()->required(), "output folder for sample_00000.ply, ...")
+      ("subjects", po::value<int>()->default_value(100), "number of samples")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "random seed")
+      ("std-scale", po::value<double>()->default_value(1.0), "scale s of the standard deviations")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")
+      ("force", po::bool_switch(), "replace a non-empty output folder");
+  po::variables_map vm;
+  if (!parse_options("sample", "--pca-model DIR --out DIR --subjects N --seed S [--std-scale s]",
+                     "Samples a PCA shape model: x = mean + sum_c eps_c sqrt(lambda_c) s component_c.", o, args, vm))
+    return kExitOk;
+  write_pca_samples(vm["pca-model"].as<std::string>(), vm["out"].as<std::string>(), vm["subjects"].as<int>(),
+                    vm["seed"].as<std::uint64_t>(), vm["std-scale"].as<double>(), vm["force"].as<bool>(),
+                    threads_option(vm));
+  std::cout << vm["subjects"].as<int>() << " samples written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+namespace {
+
+void add_prepare_options(po::options_description& o) {
+  o.add_options()
+      ("kappa", po::value<int>()->default_value(5), "latent variables per region (selected eigenvectors)")
+      ("eigen-k", po::value<int>()->default_value(50), "eigenvectors computed per region (K; clamped to N_region - 1)")
+      ("split", po::value<std::string>()->default_value("89/5/6"), "train/val/test percentages (by sorted index mod 100)")
+      ("first-kappa", po::bool_switch(), "ablation: take the first kappa eigenvectors instead of the max-variance ones")
+      ("no-standardise", po::bool_switch(), "ablation: do not standardise the eigenprojections (m* = 0, s* = 1)")
+      ("remove-first", po::value<int>()->default_value(0), "drop this many lowest eigenvectors before selection")
+      ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "pooling factor of each hierarchy level (quadric edge collapse)")
+      ("spiral-length", po::value<int>()->default_value(9), "spiral length L (vertices per spiral)")
+      ("dilation", po::value<int>()->default_value(1), "spiral dilation d (every d-th of the first L*d)")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
+}
+
+PrepareOptions prepare_options(const po::variables_map& vm) {
+  PrepareOptions p;
+  p.eigen_k = vm["eigen-k"].as<int>();
+  p.selection.kappa = vm["kappa"].as<int>();
+  p.selection.max_variance = !vm["first-kappa"].as<bool>();
+  p.selection.standardise = !vm["no-standardise"].as<bool>();
+  p.selection.remove_first = vm["remove-first"].as<int>();
+  p.split = parse_split(vm["split"].as<std::string>());
+  p.threads = threads_option(vm);
+  if (p.eigen_k < 1) throw UsageError("--eigen-k must be at least 1");
+  if (p.selection.kappa < 1) throw UsageError("--kappa must be at least 1");
+  if (p.selection.remove_first < 0) throw UsageError("--remove-first must be non-negative");
+  p.sampling = parse_int_list(vm["sampling"].as<std::string>(), "--sampling", 1);
+  p.spiral_length = vm["spiral-length"].as<int>();
+  p.dilation = vm["dilation"].as<int>();
+  if (p.spiral_length < 1 || p.dilation < 1) throw UsageError("--spiral-length and --dilation must be at least 1");
+  return p;
+}
+
+}  // namespace
+
+int prepare_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o("options");
+  add_template_options(o);
+  o.add_options()
+      ("data", po::value<std::string>(), "folder of meshes in template correspondence (recursive)")
+      ("subjects", po::value<std::string>(), "or a subjects CSV with columns subject,file[,...]")
+      ("out", po::value<std::string>()->required(), "model directory to write")
+      ("force", po::bool_switch(), "replace a model directory prepared from another template or parameters");
+  add_prepare_options(o);
+  po::variables_map vm;
+  if (!parse_options("prepare", "--template T.ply [--palette P.csv] (--data DIR | --subjects CSV) --out MODEL_DIR [...]",
+                     "Computes the local eigenbases of every region, the split, the normalisation and the\n"
+                     "coordinate cache, and writes the model directory.", o, args, vm))
+    return kExitOk;
+  if (vm.count("data") == vm.count("subjects")) throw UsageError("give exactly one of --data and --subjects");
+  PrepareOptions p = prepare_options(vm);
+  p.template_file = vm["template"].as<std::string>();
+  p.template_options = template_options(vm);
+  if (vm.count("data")) p.data_folder = vm["data"].as<std::string>();
+  else p.subjects_csv = vm["subjects"].as<std::string>();
+  p.out = vm["out"].as<std::string>();
+  p.force = vm["force"].as<bool>();
+  p.command_line = command_line;
+  const PrepareReport report = prepare_model(p);
+  std::cout << format_prepare_summary(report) << "model directory: " << p.out.string() << "\n";
+  return kExitOk;
+}
+
+namespace {
+
+// The mesh with faces (and colours) from `faces_from` when given, for vertex-only meshes.
+Mesh mesh_to_render(const std::string& file, const std::string& faces_from) {
+  Mesh mesh = read_mesh(file);
+  if (!faces_from.empty()) {
+    const Mesh t = read_mesh(faces_from);
+    if (t.vertex_count() != mesh.vertex_count())
+      throw InputError(file + ": has " + std::to_string(mesh.vertex_count()) + " vertices, the template has " +
+                       std::to_string(t.vertex_count()));
+    mesh.F = t.F;
+    if (!mesh.has_colours()) mesh.C = t.C;
+  }
+  if (mesh.face_count() == 0) throw InputError(file + ": has no faces (give --faces-from TEMPLATE)");
+  return mesh;
+}
+
+// FILE.csv:COLUMN, one row per vertex (NA allowed), titled by the column.
+ScalarField field_from_csv(const std::string& spec, int vertex_count) {
+  const size_t colon = spec.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size())
+    throw UsageError("--field '" + spec + "': expected FILE.csv:COLUMN");
+  const CsvTable table = read_csv(spec.substr(0, colon));
+  const int column = table.column(spec.substr(colon + 1));
+  if (static_cast<int>(table.rows.size()) != vertex_count)
+    throw InputError(table.file + ": " + std::to_string(table.rows.size()) + " rows for a mesh of " + std::to_string(vertex_count) +
+                     " vertices (one row per vertex expected)");
+  ScalarField field;
+  field.values.resize(vertex_count);
+  for (size_t i = 0; i < table.rows.size(); ++i) {
+    const std::string& cell = table.rows[i][static_cast<size_t>(column)];
+    field.values[static_cast<Eigen::Index>(i)] = cell == "NA" ? std::nan("") : table.number(i, column);
+  }
+  field.title = spec.substr(colon + 1);
+  return field;
+}
+
+}  // namespace
+
+int render_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("mesh", po::value<std::string>()->required(), "mesh to render (its vertex colours are used when present)")
+      ("faces-from", po::value<std::string>()->default_value(""), "take the faces (and colours) from this template, for vertex-only meshes")
+      ("out", po::value<std::string>()->required(), "PNG file to write")
+      ("width", po::value<int>()->default_value(800), "image width in pixels")
+      ("height", po::value<int>()->default_value(800), "image height in pixels")
+      ("camera", po::value<std::string>()->default_value("three-quarter"), "front, left, right or three-quarter")
+      ("field", po::value<std::string>(), "FILE.csv:COLUMN — colour by a per-vertex field (one row per vertex, e.g. a study's effect_*.csv)")
+      ("colour-map", po::value<std::string>()->default_value("diverging"), "sequential (0..max, distances) or diverging (-max..max, signed)")
+      ("max", po::value<double>()->default_value(0), "end of the colour scale (0: the field's largest magnitude)")
+      ("title", po::value<std::string>()->default_value(""), "scalar bar title with units (default: the column name)");
+  po::variables_map vm;
+  if (!parse_options("render", "--mesh FILE --out FILE.png [--camera three-quarter] [--field effect.csv:displacement]",
+                     "Renders a mesh offscreen with its region colours, or a per-vertex field through a colour map with a\n"
+                     "scalar bar (needs an X display: xvfb-run -a).", o, args, vm))
+    return kExitOk;
+  RenderOptions r;
+  r.width = vm["width"].as<int>();
+  r.height = vm["height"].as<int>();
+  if (r.width < 16 || r.height < 16 || r.width > 8192 || r.height > 8192)
+    throw UsageError("--width and --height must be between 16 and 8192");
+  r.camera = parse_camera_preset(vm["camera"].as<std::string>());
+  const Mesh mesh = mesh_to_render(vm["mesh"].as<std::string>(), vm["faces-from"].as<std::string>());
+  if (vm.count("field")) {
+    r.field = field_from_csv(vm["field"].as<std::string>(), mesh.vertex_count());
+    r.field->map = parse_colour_map(vm["colour-map"].as<std::string>());
+    r.field->max = vm["max"].as<double>();
+    if (!vm["title"].as<std::string>().empty()) r.field->title = vm["title"].as<std::string>();
+  }
+  render_mesh_png(mesh, vm["out"].as<std::string>(), r);
+  std::cout << "rendered " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int info_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  add_threads_option(o, "LibTorch intra-op threads (0: all cores)");
+  add_device_option(o);
+  po::variables_map vm;
+  if (!parse_options("info", "[--threads N] [--device cpu]", "Prints the program version and its numeric back ends.", o,
+                     args, vm))
+    return kExitOk;
+  configure_torch({device_option(vm), threads_option(vm)});
+  std::cout << "ledvae " << kLedvaeVersion << "\n" << torch_summary() << "\n";
+  return kExitOk;
+}
+
+
+}  // namespace ledvae

@@ -1,0 +1,281 @@
+// The commands that run a network: train, encode, generate, evaluate, edit.
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/shape/model_directory.h"
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "encoder/trainer.h"
+#include "studies/edit.h"
+#include "workflows/encode.h"
+#include "workflows/evaluate.h"
+#include "workflows/generate.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// With --resume, every hyper-parameter not given on the command line is the checkpoint's (the trainer
+// still refuses explicit values that differ from it, naming them).
+void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::path& state_file, TrainOptions& t) {
+  if (!fs::exists(state_file)) return;  // the trainer reports the missing checkpoint
+  TrainOptions saved;
+  try {
+    saved = train_options_from_hyperparameters(nlohmann::json::parse(read_file_bytes(state_file)).at("hyperparameters"));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(state_file.string() + ": not a checkpoint state (" + e.what() + ")");
+  }
+  auto defaulted = [&](const char* option) { return !vm.count(option) || vm[option].defaulted(); };
+  if (defaulted("arch")) t.arch = saved.arch;
+  if (defaulted("batch-size")) t.batch_size = saved.batch_size;
+  if (defaulted("lr")) t.lr = saved.lr;
+  if (defaulted("alpha")) t.alpha = saved.alpha;
+  if (defaulted("beta")) t.beta = saved.beta;
+  if (defaulted("eta1")) t.eta1 = saved.eta1;
+  if (defaulted("eta2")) t.eta2 = saved.eta2;
+  if (defaulted("channels")) t.channels = saved.channels;
+  if (defaulted("paper-losses")) t.paper_losses = saved.paper_losses;
+  if (defaulted("seed")) t.seed = saved.seed;
+  if (defaulted("lr-decay")) {
+    t.lr_decay_every = saved.lr_decay_every;
+    t.lr_decay_factor = saved.lr_decay_factor;
+  }
+  if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
+}
+
+TrainOptions train_options(const po::variables_map& vm, const std::string& command_line) {
+  TrainOptions t;
+  t.arch = parse_arch(vm["arch"].as<std::string>());
+  t.epochs = vm["epochs"].as<int>();
+  t.batch_size = vm["batch-size"].as<int>();
+  t.lr = vm["lr"].as<double>();
+  if (!vm["lr-decay"].as<std::string>().empty())
+    std::tie(t.lr_decay_every, t.lr_decay_factor) = parse_every_factor(vm["lr-decay"].as<std::string>(), "--lr-decay");
+  if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
+  if (vm.count("beta")) t.beta = vm["beta"].as<double>();
+  if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();
+  if (vm.count("eta2")) t.eta2 = vm["eta2"].as<double>();
+  t.channels = parse_int_list(vm["channels"].as<std::string>(), "--channels", 1, true);
+  t.paper_losses = vm["paper-losses"].as<bool>();
+  t.seed = vm["seed"].as<std::uint64_t>();
+  t.checkpoint_every = vm["checkpoint-every"].as<int>();
+  t.resume = vm["resume"].as<bool>();
+  t.threads = threads_option(vm);
+  t.device = device_option(vm);
+  t.command_line = command_line;
+  if (t.resume) inherit_checkpoint_hyperparameters(vm, ModelDirectory::checkpoint_state(ModelDirectory(vm["model"].as<std::string>()).checkpoint_folder()), t);
+  return t;
+}
+
+}  // namespace
+
+int train_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "model directory written by `ledvae prepare`")
+      ("arch", po::value<std::string>()->default_value("led-vae"), "led-vae, or vae (the same network with eta1 = eta2 = 0)")
+      ("epochs", po::value<int>()->default_value(40), "training epochs")
+      ("batch-size", po::value<int>()->default_value(16), "meshes per batch (the last partial batch is dropped)")
+      ("lr", po::value<double>()->default_value(1e-4), "Adam learning rate")
+      ("lr-decay", po::value<std::string>()->default_value(""), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs (default: fixed)")
+      ("alpha", po::value<double>(), "Laplacian smoothing weight (default: 50 for led-vae, 1 for vae)")
+      ("beta", po::value<double>(), "KL weight (default 1e-4)")
+      ("eta1", po::value<double>(), "local eigenprojection weight, encoder term (default 1)")
+      ("eta2", po::value<double>(), "local eigenprojection weight, generator term (default 0.5)")
+      ("channels", po::value<std::string>()->default_value(""), "channels per level, e.g. 32,32,32,64 (default: 32 per level, 64 at the coarsest)")
+      ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the initialisation, the shuffling and the noise")
+      ("checkpoint-every", po::value<int>()->default_value(5), "epochs between checkpoints (also written at the end)")
+      ("resume", po::bool_switch(), "continue from checkpoint/ with its hyper-parameters (any given must match; --epochs may grow)");
+  add_threads_option(o, "LibTorch threads (0: all cores)");
+  add_device_option(o);
+  po::variables_map vm;
+  if (!parse_options("train", "--model MODEL_DIR [--arch led-vae|vae] [--epochs 40] [...]",
+                     "Trains the LED-VAE of a prepared model directory; writes network.pt, train_log.csv,\n"
+                     "checkpoint/ and a training block in model.json.", o, args, vm))
+    return 0;
+  const TrainOptions t = train_options(vm, command_line);
+  const TrainReport r = train_model(vm["model"].as<std::string>(), t);
+  const EpochLog& last = r.epochs.empty() ? EpochLog{} : r.epochs.back();
+  std::printf("trained %s: %d train / %d val meshes, %d iterations per epoch, epochs %d-%d in %.1fs; "
+              "last epoch train %.5f, val %.5f (reconstruction %.5f)\n",
+              arch_name(t.arch), r.train_meshes, r.val_meshes, r.iterations_per_epoch, r.first_epoch, t.epochs, r.seconds,
+              last.train_total, last.val_total, last.val_reconstruction);
+  return 0;
+}
+
+int encode_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("scans", po::value<std::string>(), "folder of scans (recursive)")
+      ("subjects", po::value<std::string>(), "or a subjects CSV subject,file,...")
+      ("files", po::value<std::vector<std::string>>()->multitoken(), "or scan files (also accepted as plain arguments)")
+      ("out", po::value<std::string>()->required(), "codes CSV to write")
+      ("align", po::value<std::string>()->default_value("none"), "none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape")
+      ("with-sigma", po::bool_switch(), "also write the posterior standard deviations (<region>_<k>_sigma)")
+      ("skip-bad", po::bool_switch(), "skip unreadable or mismatched scans, listing them in rejected.csv beside --out")
+      ("template", po::value<std::string>()->default_value(""), "the scans' template: refused if it is not the model's");
+  add_threads_option(o, "LibTorch threads (0: all cores)");
+  add_device_option(o);
+  po::positional_options_description positional;
+  positional.add("files", -1);  // plain arguments are scan files
+  po::variables_map vm;
+  if (!parse_options("encode", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out codes.csv [...]",
+                     "Encodes scans in template correspondence into per-region codes.", o, args, vm, &positional))
+    return 0;
+  const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
+  const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
+  if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
+  EncodeOptions e;
+  e.model_dir = vm["model"].as<std::string>();
+  if (vm.count("scans")) e.scans = list_mesh_folder(vm["scans"].as<std::string>());
+  else if (vm.count("subjects")) e.scans = read_subjects_csv(vm["subjects"].as<std::string>());
+  else e.scans = dataset_from_files(files);
+  e.out = vm["out"].as<std::string>();
+  e.align = parse_align_mode(vm["align"].as<std::string>());
+  e.with_sigma = vm["with-sigma"].as<bool>();
+  e.skip_bad = vm["skip-bad"].as<bool>();
+  e.template_file = vm["template"].as<std::string>();
+  e.threads = threads_option(vm);
+  e.device = device_option(vm);
+  const EncodeReport r = encode_scans(e);
+  std::printf("encoded %d scans (%d rejected) into %s in %.2fs", r.encoded, r.rejected, e.out.string().c_str(), r.seconds);
+  if (e.align != AlignMode::None)
+    std::printf("; alignment RMS residual %.4g -> %.4g (raw units)", r.mean_residual_before, r.mean_residual_after);
+  std::printf("\n");
+  return 0;
+}
+
+namespace {
+
+void set_traversal(const po::variables_map& vm, GenerateOptions& g) {
+  const std::string spec = vm["traverse"].as<std::string>();
+  const size_t colon = spec.find(':');
+  g.mode = GenerateMode::Traverse;
+  g.region = spec.substr(0, colon);
+  g.latent = colon == std::string::npos ? 0 : parse_int(spec.substr(colon + 1), "--traverse k");
+  if (colon != std::string::npos && g.latent < 1) throw UsageError("--traverse: k must be at least 1");
+  std::tie(g.lo, g.hi) = parse_range(vm["range"].as<std::string>(), "--range");
+  g.steps = vm["steps"].as<int>();
+}
+
+}  // namespace
+
+int generate_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("out", po::value<std::string>()->required(), "output folder for the PLY meshes")
+      ("random", po::value<int>(), "N random meshes from z ~ N(0, t^2 I)")
+      ("truncation", po::value<double>()->default_value(0.8), "t, the standard deviation of random codes")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the random codes")
+      ("codes", po::value<std::string>(), "or decode the codes of a codes CSV (one mesh per subject)")
+      ("traverse", po::value<std::string>(), "or REGION[:k]: vary latent k (1-based; all of the region's when omitted) from the zero code")
+      ("range", po::value<std::string>()->default_value("-3:3"), "traversal range lo:hi")
+      ("steps", po::value<int>()->default_value(7), "traversal steps")
+      ("colour", po::bool_switch(), "write the template's region colours into the meshes");
+  add_force_option(o, "replace a non-empty output folder");
+  add_device_option(o);
+  po::variables_map vm;
+  if (!parse_options("generate", "--model MODEL_DIR --out DIR (--random N [--truncation 0.8] | --codes codes.csv | --traverse REGION[:k])",
+                     "Decodes codes into meshes.", o, args, vm))
+    return 0;
+  if (vm.count("random") + vm.count("codes") + vm.count("traverse") != 1)
+    throw UsageError("give exactly one of --random, --codes and --traverse");
+  GenerateOptions g;
+  g.model_dir = vm["model"].as<std::string>();
+  g.out = vm["out"].as<std::string>();
+  if (vm.count("random")) {
+    g.mode = GenerateMode::Random;
+    g.random = vm["random"].as<int>();
+  } else if (vm.count("codes")) {
+    g.mode = GenerateMode::Codes;
+    g.codes = vm["codes"].as<std::string>();
+  } else {
+    set_traversal(vm, g);
+  }
+  g.truncation = vm["truncation"].as<double>();
+  g.seed = vm["seed"].as<std::uint64_t>();
+  g.colour = vm["colour"].as<bool>();
+  g.force = vm["force"].as<bool>();
+  g.device = device_option(vm);
+  const GenerateResult r = run_generate(g);
+  std::printf("%zu meshes written to %s\n", r.names.size(), g.out.string().c_str());
+  return 0;
+}
+
+int evaluate_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("split", po::value<std::string>()->default_value("test"), "train, val or test meshes of the model's dataset")
+      ("factors", po::value<std::string>()->default_value(""), "factors.csv of a synthetic population (ledvae synth)")
+      ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file");
+  add_device_option(o);
+  po::variables_map vm;
+  if (!parse_options("evaluate", "--model MODEL_DIR [--split test] [--factors factors.csv]",
+                     "Reconstruction error on a split, and (with --factors) the correlation of the codes with the\n"
+                     "true per-region factors.", o, args, vm))
+    return 0;
+  EvaluateOptions e{vm["model"].as<std::string>(), vm["split"].as<std::string>(), vm["factors"].as<std::string>(), device_option(vm)};
+  if (e.split != "train" && e.split != "val" && e.split != "test") throw UsageError("--split must be train, val or test, not '" + e.split + "'");
+  const EvaluateResult r = run_evaluate(e);
+  std::printf("%s split, %zu meshes: mean reconstruction error %.5g (template units), mean distance to the mean "
+              "shape %.5g, ratio %.3f\n", r.split.c_str(), r.meshes, r.reconstruction_error, r.mean_distance_to_mean_shape,
+              r.relative_error);
+  if (!e.factors.empty()) {
+    std::printf("%-12s %10s %14s %14s\n", "region", "CCA(own)", "mean|r| own", "mean|r| other");
+    for (const RegionFactorCarry& c : r.factors)
+      std::printf("%-12s %10.3f %14.3f %14.3f\n", c.region.c_str(), c.cca_own, c.mean_abs_corr_own, c.mean_abs_corr_other);
+    std::printf("%-12s %10.3f %14.3f %14.3f\n", "mean", r.mean_cca_own, r.mean_abs_corr_own, r.mean_abs_corr_other);
+  }
+  const std::string json = vm["json"].as<std::string>();
+  if (!json.empty()) write_file_atomically(json, [&](std::ostream& out) { out << write_json_text(evaluation_json(r)); });
+  return 0;
+}
+
+int edit_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("codes", po::value<std::string>()->default_value(""), "start from a subject's code in this codes CSV (ledvae encode)")
+      ("subject", po::value<std::string>()->default_value(""), "the subject of --codes (default: its only row)")
+      ("truncation", po::value<double>()->default_value(0.8, "0.8"), "standard deviation of the random codes (key r)")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the random codes")
+      ("range", po::value<double>()->default_value(3.0), "the latent sliders span -range..range")
+      ("save-to", po::value<std::string>()->default_value("."), "folder for saved meshes (key s) and screenshots (key p)")
+      ("width", po::value<int>()->default_value(1100), "window width in pixels")
+      ("height", po::value<int>()->default_value(800), "window height in pixels");
+  add_threads_option(o, "LibTorch threads (0: all cores)");
+  add_device_option(o);
+  po::variables_map vm;
+  if (!parse_options("edit", "--model MODEL_DIR [--codes codes.csv --subject ID]",
+                     "An interactive window with the generated head: pick a region (slider, or keys n / b) and move its\n"
+                     "kappa latents with the sliders. Keys: r random code, 0 back to the start, h heat map of the\n"
+                     "distance from the starting shape, s save the mesh as PLY, p save a screenshot, q quit. Starts\n"
+                     "from the zero code, or from a subject's code. Needs an X display.",
+                     o, args, vm))
+    return 0;
+  EditOptions e;
+  e.model_dir = vm["model"].as<std::string>();
+  e.codes = vm["codes"].as<std::string>();
+  e.subject = vm["subject"].as<std::string>();
+  e.editor.width = vm["width"].as<int>();
+  e.editor.height = vm["height"].as<int>();
+  e.editor.truncation = vm["truncation"].as<double>();
+  e.editor.slider_range = vm["range"].as<double>();
+  e.editor.seed = vm["seed"].as<std::uint64_t>();
+  e.editor.save_folder = vm["save-to"].as<std::string>();
+  e.threads = threads_option(vm);
+  e.device = device_option(vm);
+  run_edit(e);
+  return 0;
+}
+
+}  // namespace ledvae

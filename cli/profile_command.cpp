@@ -1,0 +1,75 @@
+// `ledvae study profile`: options onto ProfileOptions, run_profile, the per-region table on stdout.
+#include <cstdio>
+#include <iostream>
+
+#include "analysis/core/errors.h"
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "studies/profile_study.h"
+
+namespace ledvae {
+
+namespace {
+
+// "sex=F,age_band" -> {sex, F}, {age_band, ""}: a bare column takes the subject's own value.
+std::vector<MatchRule> parse_match(const std::string& text) {
+  std::vector<MatchRule> rules;
+  for (const std::string& item : parse_name_list(text)) {
+    const size_t eq = item.find('=');
+    if (eq == 0) throw UsageError("--match '" + item + "': expected column or column=value");
+    rules.push_back(eq == std::string::npos ? MatchRule{item, ""} : MatchRule{item.substr(0, eq), item.substr(eq + 1)});
+  }
+  return rules;
+}
+
+void print_profile(const ProfileResult& result) {
+  const ProfileSummary& s = result.summary;
+  std::printf("%s against %zu reference subjects%s\n", s.subject.c_str(), s.reference_n,
+              s.match.empty() ? "" : (" (" + s.match + ")").c_str());
+  std::printf("%-14s %12s %12s  %s\n", "region", "Mahalanobis", "percentile", "flag");
+  for (const ProfileRegionResult& r : result.regions)
+    std::printf("%-14s %12.2f %12.1f  %s\n", r.region.c_str(), r.mahalanobis, r.chi2_percentile, r.flag.c_str());
+  std::cout << "results: " << result.folder.string() << "\n";
+}
+
+}  // namespace
+
+int profile_study_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("reference", po::value<std::string>()->required(), "codes CSV of the reference cohort (ledvae encode)")
+      ("reference-subjects", po::value<std::string>(), "subjects CSV of the reference cohort, for --match")
+      ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects sharing these values: column=value, or a bare column for the --subject's own value in --reference-subjects (e.g. sex,age_band)")
+      ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
+      ("subject", po::value<std::string>(), "the subject's id (default: the scan's file stem); its own row in --reference-subjects, if any, gives bare --match values and is left out of the reference")
+      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)");
+  add_out_option(o, "results/profile");
+  add_force_option(o);
+  add_threads_option(o, "LibTorch threads (0: all cores)");
+  add_device_option(o);
+  po::variables_map vm;
+  if (!parse_options("study profile", "--model MODEL_DIR --reference codes.csv --scan FILE [--reference-subjects CSV --match sex=F] [--align rigid]",
+                     "Per region: the Mahalanobis distance of the subject's code from the reference cohort, its chi^2(kappa)\n"
+                     "percentile (and the exact F-based one for a new draw), per-latent z-scores, flags above the 95th and\n"
+                     "99th percentile; the per-vertex displacement of the scan from the decoded reference mean.",
+                     o, args, vm))
+    return 0;
+  ProfileOptions p;
+  p.model_dir = vm["model"].as<std::string>();
+  p.reference = vm["reference"].as<std::string>();
+  if (vm.count("reference-subjects")) p.reference_subjects = vm["reference-subjects"].as<std::string>();
+  p.match = parse_match(vm["match"].as<std::string>());
+  p.scan = vm["scan"].as<std::string>();
+  if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
+  p.align = parse_align_mode(vm["align"].as<std::string>());
+  p.out = vm["out"].as<std::string>();
+  p.force = vm["force"].as<bool>();
+  p.threads = threads_option(vm);
+  p.device = device_option(vm);
+  p.command_line = command_line;
+  print_profile(run_profile(p, Progress()));
+  return 0;
+}
+
+}  // namespace ledvae

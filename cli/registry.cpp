@@ -1,0 +1,124 @@
+#include "cli/registry.h"
+
+#include <iostream>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/progress.h"
+#include "analysis/core/version.h"
+#include "cli/commands.h"
+
+namespace ledvae {
+
+const std::vector<CommandEntry>& command_registry() {
+  static const std::vector<CommandEntry> registry = {
+      {"", "demo", "run the whole chain on the built-in phantom (no input needed)", demo_command},
+      {"", "phantom", "write the built-in procedural head template", phantom_command},
+      {"", "synth", "synthetic population with known per-region factors on a template", synth_command},
+      {"", "sample", "sample a PCA shape model", sample_command},
+      {"", "prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
+      {"", "train", "train the LED-VAE (or plain VAE) of a prepared model directory", train_command},
+      {"", "encode", "scans -> per-region codes CSV through a trained model", encode_command},
+      {"", "generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
+      {"", "evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},
+      {"", "render", "render a mesh with its region colours to PNG", render_command},
+      {"", "edit", "interactive latent editor: a region's sliders move its part of the generated head", edit_command},
+      {"", "info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
+      {"", "study", "statistical studies: eigenprojections, normality, compare, associate, profile, traversals", nullptr},
+      {"", "report", "one self-contained HTML page from study results folders", report_command},
+      {"", "bench", "benchmark the eigendecomposition and prepare on a template", bench_command},
+      {"study", "eigenprojections", "distributions and normality of the local eigenprojections of a model's meshes", eigenprojection_study_command},
+      {"study", "normality", "the same normality tests on any numeric columns of a CSV", normality_study_command},
+      {"study", "compare", "per-region group comparison of codes (Hotelling / MANOVA / MANCOVA, permutations, effect maps)", compare_study_command},
+      {"study", "associate", "per-region canonical correlation of codes with genotype dosages", associate_study_command},
+      {"study", "profile", "one subject's normative profile against a reference cohort", profile_study_command},
+      {"study", "traversals", "per-latent traversals of the generator: displacement per region, in-region share", traversal_study_command},
+  };
+  return registry;
+}
+
+namespace {
+
+void print_usage(std::ostream& out, const std::string& group) {
+  if (group.empty())
+    out << "usage: ledvae [--quiet] <command> [options]\n\n"
+           "Shape analysis with the local-eigenprojection disentangled VAE (LED-VAE).\n\ncommands:\n";
+  else
+    out << "usage: ledvae " << group << " <kind> [options]   (ledvae " << group << " <kind> --help for its options)\n\nkinds:\n";
+  const size_t width = group.empty() ? 10 : 18;
+  for (const CommandEntry& c : command_registry()) {
+    if (c.group != group) continue;
+    out << "  " << c.name << std::string(c.name.size() < width ? width - c.name.size() : 1, ' ') << c.summary << "\n";
+  }
+  if (group.empty())
+    out << "\n`ledvae <command> --help` documents every option of a command and its default.\n"
+           "global options: --help, --version, --quiet (no progress output)\n"
+           "exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data, 4 training diverged\n";
+}
+
+const CommandEntry* find_command(const std::string& group, const std::string& name) {
+  for (const CommandEntry& c : command_registry())
+    if (c.group == group && c.name == name) return &c;
+  return nullptr;
+}
+
+int run_guarded(const std::string& name, CommandFunction run, const std::vector<std::string>& args, const std::string& command_line) {
+  try {
+    return run(args, command_line);
+  } catch (const UsageError& e) {
+    std::cerr << "ledvae " << name << ": " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const InputError& e) {
+    std::cerr << "ledvae " << name << ": error: " << e.what() << "\n";
+    return kExitInput;
+  } catch (const DivergedError& e) {
+    std::cerr << "ledvae " << name << ": diverged: " << e.what() << "\n";
+    return kExitDiverged;
+  } catch (const std::exception& e) {
+    std::cerr << "ledvae " << name << ": internal error: " << e.what() << "\n";
+    return kExitInternal;
+  }
+}
+
+}  // namespace
+
+int run_cli(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  std::string command_line = "ledvae";
+  for (const auto& a : args) command_line += " " + a;
+  size_t first = 0;
+  while (first < args.size() && args[first].rfind("-", 0) == 0) {
+    const std::string& a = args[first];
+    if (a == "--help" || a == "-h") { print_usage(std::cout, ""); return kExitOk; }
+    if (a == "--version") { std::cout << "ledvae " << kLedvaeVersion << "\n"; return kExitOk; }
+    if (a == "--quiet" || a == "-q") { set_progress_enabled(false); ++first; continue; }
+    std::cerr << "ledvae: unknown global option '" << a << "'\n";
+    print_usage(std::cerr, "");
+    return kExitUsage;
+  }
+  if (first >= args.size()) {
+    print_usage(std::cerr, "");
+    return kExitUsage;
+  }
+  const CommandEntry* command = find_command("", args[first]);
+  if (!command) {
+    std::cerr << "ledvae: unknown command '" << args[first] << "'\n";
+    print_usage(std::cerr, "");
+    return kExitUsage;
+  }
+  std::vector<std::string> rest(args.begin() + static_cast<long>(first) + 1, args.end());
+  if (command->run) return run_guarded(command->name, command->run, rest, command_line);
+  const std::string& group = command->name;  // a group: the next word names the kind
+  if (rest.empty() || rest[0] == "--help" || rest[0] == "-h") {
+    print_usage(rest.empty() ? std::cerr : std::cout, group);
+    return rest.empty() ? kExitUsage : kExitOk;
+  }
+  const CommandEntry* kind = find_command(group, rest[0]);
+  if (!kind) {
+    print_usage(std::cerr, group);
+    std::cerr << "ledvae " << group << ": unknown " << group << " '" << rest[0] << "'\n";
+    return kExitUsage;
+  }
+  return run_guarded(group + " " + kind->name, kind->run, std::vector<std::string>(rest.begin() + 1, rest.end()), command_line);
+}
+
+}  // namespace ledvae

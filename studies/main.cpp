@@ -1,3 +1,0 @@
-#include "studies/cli.h"
-
-int main(int argc, char** argv) { return ledvae::run_cli(argc, argv); }

@@ -1,0 +1,93 @@
+// `study profile`: one subject's normative profile. The scan is encoded through the trained model
+// (optionally Procrustes-aligned to the model's mean shape first); per region its code is compared
+// with a reference cohort's codes (Mahalanobis distance, chi^2 and exact F percentiles, per-latent z),
+// and the scan's per-vertex displacement from the decoded reference-mean code is written for maps.
+// Results folder: results.csv (per region), latents.csv (per latent), displacement.ply/.csv,
+// percentile.png and displacement.png (with a display), summary.json (ProfileSummary).
+#pragma once
+#include <Eigen/Core>
+#include <cstddef>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "analysis/core/progress.h"
+#include "analysis/geometry/alignment.h"
+#include "studies/study_output.h"
+#include "encoder/runtime.h"
+
+namespace ledvae {
+
+// Restricts the reference to subjects whose `column` (of the reference subjects CSV) equals `value`;
+// an empty value takes the profiled subject's own value from that table.
+struct MatchRule {
+  std::string column, value;
+};
+
+struct ProfileOptions {
+  std::filesystem::path model_dir;
+  std::filesystem::path reference;           // codes CSV of the reference cohort (ledvae encode)
+  std::filesystem::path reference_subjects;  // subjects CSV of the reference cohort; needed by `match`
+  std::vector<MatchRule> match;              // all must hold
+  std::filesystem::path scan;                // the subject's mesh, in the model's template correspondence
+  // The subject's id; empty: the scan's file stem. Only an explicit id leaves the reference (and gives
+  // bare match values from its own row).
+  std::string subject;
+  AlignMode align = AlignMode::None;
+  std::filesystem::path out = "results/profile";
+  bool force = false;                        // replace `out` if it exists
+  int threads = 0;                           // LibTorch threads (0: all cores)
+  Device device = Device::Cpu;
+  std::string command_line;                  // for provenance
+};
+
+// One entry of summary.json's "regions".
+struct ProfileRegion {
+  std::string region;
+  double mahalanobis = 0, chi2_percentile = 0;
+  std::string flag;  // "", "above_95th" or "above_99th"
+};
+
+// summary.json's "alignment": the Procrustes mode and the RMS vertex distance to the mean shape.
+struct ProfileAlignment {
+  std::string mode = "none";
+  double rms_before = 0, rms_after = 0;
+};
+
+struct ProfileSummary {
+  StudyHeader header;
+  std::string model;      // absolute, normalised
+  std::string subject, scan, reference;
+  std::size_t reference_n = 0;
+  std::string match;      // the applied rules, "column=value,..."; empty without rules
+  ProfileAlignment alignment;
+  std::vector<ProfileRegion> regions;
+  std::vector<std::string> above_95th, above_99th;  // region names
+};
+void to_json(nlohmann::json& j, const ProfileRegion& r);
+void from_json(const nlohmann::json& j, ProfileRegion& r);
+void to_json(nlohmann::json& j, const ProfileAlignment& a);
+void from_json(const nlohmann::json& j, ProfileAlignment& a);
+void to_json(nlohmann::json& j, const ProfileSummary& s);
+void from_json(const nlohmann::json& j, ProfileSummary& s);
+
+// One region's row of results.csv and its latents' rows of latents.csv.
+struct ProfileRegionResult {
+  std::string region;
+  double mahalanobis = 0, d2 = 0, chi2_percentile = 0, f_percentile = 0;
+  std::string flag;
+  Eigen::VectorXd code, reference_mean, reference_sd, z;  // kappa each
+};
+
+struct ProfileResult {
+  ProfileSummary summary;
+  std::vector<ProfileRegionResult> regions;  // model region order
+  std::filesystem::path folder;              // the committed results folder
+};
+
+// UsageError for a bad option value (align, match without reference_subjects); InputError for bad data
+// (an existing out without force, files, too few reference subjects, a singular reference covariance).
+ProfileResult run_profile(const ProfileOptions& options, const Progress& progress);
+
+}  // namespace ledvae

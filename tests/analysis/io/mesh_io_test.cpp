@@ -1,0 +1,187 @@
+#include "analysis/io/mesh_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "analysis/core/errors.h"
+#include "test_support.h"
+
+namespace ledvae {
+namespace {
+
+using testing::ScratchDir;
+using testing::write_text;
+
+// A unit tetrahedron, 4 vertices in a fixed order, with distinct colours.
+Mesh tetrahedron() {
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  m.F.resize(4, 3);
+  m.F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3;
+  m.C.resize(4, 4);
+  m.C << 255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 128, 10, 20, 30, 255;
+  return m;
+}
+
+template <typename T>
+void put(std::string& s, T v, bool big) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  if (big) std::reverse(b, b + sizeof(T));
+  s.append(b, sizeof(T));
+}
+
+// Binary PLY written byte by byte here (not by our writer), in either endianness and with
+// double coordinates and uint indices.
+std::string binary_ply(bool big) {
+  std::string s = std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") +
+                  " 1.0\nelement vertex 4\nproperty double x\nproperty double y\nproperty double z\n"
+                  "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                  "element face 4\nproperty list uchar uint vertex_indices\nend_header\n";
+  const Mesh m = tetrahedron();
+  for (int v = 0; v < 4; ++v) {
+    for (int c = 0; c < 3; ++c) put<double>(s, m.V(v, c) + 0.125, big);
+    for (int c = 0; c < 3; ++c) put<std::uint8_t>(s, m.C(v, c), big);
+  }
+  for (int f = 0; f < 4; ++f) {
+    put<std::uint8_t>(s, 3, big);
+    for (int c = 0; c < 3; ++c) put<std::uint32_t>(s, static_cast<std::uint32_t>(m.F(f, c)), big);
+  }
+  return s;
+}
+
+TEST(PlyReader, BinaryLittleAndBigEndianAgree) {
+  for (bool big : {false, true}) {
+    const Mesh m = parse_ply(binary_ply(big), "t.ply");
+    const Mesh t = tetrahedron();
+    ASSERT_EQ(m.vertex_count(), 4);
+    EXPECT_TRUE(m.V.isApprox((t.V.array() + 0.125).matrix()));
+    EXPECT_EQ(m.F, t.F);
+    ASSERT_TRUE(m.has_colours());
+    for (int v = 0; v < 4; ++v) {
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(m.C(v, c), t.C(v, c));
+      EXPECT_EQ(m.C(v, 3), 255);  // no alpha in the file
+    }
+  }
+}
+
+TEST(PlyReader, AsciiWithAlphaAndExtraElements) {
+  const std::string text =
+      "ply\nformat ascii 1.0\ncomment hi\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty uchar alpha\nproperty float quality\n"
+      "element face 1\nproperty list uchar int vertex_indices\nelement edge 1\nproperty int vertex1\nproperty int vertex2\n"
+      "end_header\n0 0 0 1 2 3 4 0.5\n1 0 0 5 6 7 8 0.5\n0 1 0 9 10 11 12 0.5\n3 2 1 0\n0 1\n";
+  const Mesh m = parse_ply(text, "a.ply");
+  ASSERT_EQ(m.vertex_count(), 3);
+  EXPECT_EQ(m.F(0, 0), 2);
+  EXPECT_EQ(m.F(0, 2), 0);
+  EXPECT_EQ(m.C(2, 3), 12);
+  EXPECT_EQ(m.V(1, 0), 1.0);
+}
+
+TEST(PlyReader, RefusesNonTriangleNamingTheFace) {
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n4 0 1 3 2\n";
+  try {
+    parse_ply(text, "quad.ply");
+    FAIL() << "a quad was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("quad.ply: face 1 has 4 vertices"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PlyReader, TruncatedFileNamesWhatIsMissing) {
+  std::string bytes = binary_ply(false);
+  bytes.resize(bytes.size() - 7);
+  try {
+    parse_ply(bytes, "cut.ply");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cut.ply: file is truncated: face 3 of 4"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_ply("ply\nformat ascii 1.0\nelement vertex 2\n", "h.ply"), InputError);
+  EXPECT_THROW(parse_ply("solid x\n", "h.ply"), InputError);
+}
+
+TEST(PlyReader, RejectsOutOfRangeIndices) {
+  const std::string text =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n";
+  EXPECT_THROW(parse_ply(text, "i.ply"), InputError);
+}
+
+TEST(PlyWriter, RoundTripsBinaryAndAsciiWithScalars) {
+  ScratchDir dir;
+  const Mesh t = tetrahedron();
+  PlyWriteOptions o;
+  o.scalars.push_back({"displacement", Eigen::Vector4d(0.5, -1, 2, 0)});
+  write_ply(dir / "b.ply", t, o);
+  o.binary = false;
+  o.double_precision = true;
+  write_ply(dir / "a.ply", t, o);
+  for (const char* name : {"b.ply", "a.ply"}) {
+    const Mesh m = read_ply(dir / name);
+    EXPECT_EQ(m.V, t.V) << name;
+    EXPECT_EQ(m.F, t.F) << name;
+    EXPECT_EQ(m.C, t.C) << name;
+  }
+  // No temporary files are left behind.
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) files += e.is_regular_file();
+  EXPECT_EQ(files, 2);
+}
+
+TEST(ObjReader, IgnoresTexturesAndNormalsAndKeepsVertexOrder) {
+  ScratchDir dir;
+  write_text(dir / "m.obj",
+             "# comment\nv 0 0 0\nvt 0.5 0.5\nv 1 0 0\nvn 0 0 1\nv 0 1 0\nv 0 0 1\n"
+             "f 1/1/1 3/1/1 2/1/1\nf 1//1 2//1 4//1\nf -4 -1 -2\nf 2 3 4\n");
+  const Mesh m = read_obj(dir / "m.obj");
+  const Mesh t = tetrahedron();
+  EXPECT_EQ(m.V, t.V);
+  EXPECT_EQ(m.F, t.F);
+  write_obj(dir / "w.obj", t);
+  EXPECT_EQ(read_obj(dir / "w.obj").F, t.F);
+  write_text(dir / "q.obj", "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n");
+  try {
+    read_obj(dir / "q.obj");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 5: face 0 has 4 vertices"), std::string::npos) << e.what();
+  }
+}
+
+TEST(VtkReader, LegacyAndXmlPolyData) {
+  ScratchDir dir;
+  write_text(dir / "m.vtk",
+             "# vtk DataFile Version 3.0\ntetra\nASCII\nDATASET POLYDATA\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n"
+             "POLYGONS 4 16\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n");
+  write_text(dir / "m.vtp",
+             "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+             "<PolyData><Piece NumberOfPoints=\"4\" NumberOfPolys=\"4\">\n"
+             "<Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 0 0 1 0 0 0 1</DataArray></Points>\n"
+             "<Polys><DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 2 1 0 1 3 0 3 2 1 2 3</DataArray>\n"
+             "<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">3 6 9 12</DataArray></Polys>\n"
+             "</Piece></PolyData></VTKFile>\n");
+  const Mesh t = tetrahedron();
+  for (const char* name : {"m.vtk", "m.vtp"}) {
+    const Mesh m = read_mesh(dir / name);
+    EXPECT_EQ(m.V, t.V) << name;
+    EXPECT_EQ(m.F, t.F) << name;
+  }
+}
+
+TEST(MeshReader, RefusesStlAndUnknownFormats) {
+  ScratchDir dir;
+  write_text(dir / "m.stl", "solid x\nendsolid x\n");
+  EXPECT_THROW(read_mesh(dir / "m.stl"), InputError);
+  EXPECT_THROW(read_mesh(dir / "m.xyz"), InputError);
+  EXPECT_THROW(read_mesh(dir / "missing.ply"), InputError);
+}
+
+}  // namespace
+}  // namespace ledvae

@@ -1,0 +1,102 @@
+#include "analysis/shape/local_eigenprojection.h"
+
+#include <gtest/gtest.h>
+
+#include "analysis/geometry/laplacian.h"
+#include "analysis/synthetic/phantom.h"
+#include "analysis/core/random.h"
+#include "analysis/shape/template.h"
+
+namespace ledvae {
+namespace {
+
+struct Fixture {
+  Template t = make_template(make_phantom(5000).mesh, {}, "phantom");
+  std::vector<std::vector<int>> vertices;
+  std::vector<Eigenbasis> bases;
+  Fixture() {
+    for (const auto& r : t.regions()) {
+      vertices.push_back(r.feature);
+      bases.push_back(laplacian_eigenbasis(kirchhoff_laplacian(r.feature, t.adjacency), 12));
+    }
+  }
+  // A displacement along the template normals with per-vertex amplitudes a.
+  Vertices along_normals(const Eigen::VectorXd& a) const { return t.normals.array().colwise() * a.array(); }
+};
+
+TEST(SignedDistance, SignFollowsTheNormalAndMagnitudeIsTheLength) {
+  Vertices n(3, 3), d(3, 3);
+  n << 0, 0, 1, 1, 0, 0, 0, 1, 0;
+  d << 3, 0, 4, -1, 0, 0, 1, 0, 0;  // +5 along, -1 against, perpendicular
+  const Eigen::VectorXd sd = signed_distances(d, n);
+  EXPECT_DOUBLE_EQ(sd[0], 5.0);
+  EXPECT_DOUBLE_EQ(sd[1], -1.0);
+  EXPECT_DOUBLE_EQ(sd[2], 0.0);  // sign(0) = 0
+}
+
+TEST(LocalEigenprojection, LinearInNormalDisplacementsAndZeroAtTheMean) {
+  Fixture f;
+  Rng rng(3);
+  Eigen::VectorXd a(f.t.vertex_count()), b(f.t.vertex_count());
+  for (int i = 0; i < a.size(); ++i) { a[i] = rng.normal(); b[i] = rng.normal(); }
+  LocalEigenbasis raw;
+  raw.vertices = f.vertices[0];
+  raw.basis = f.bases[0].vectors;
+  raw.mean = Eigen::VectorXd::Zero(12);
+  raw.scale = Eigen::VectorXd::Ones(12);
+  auto p = [&](const Vertices& d) { return project(raw, signed_distances(d, f.t.normals)); };
+  const Eigen::VectorXd combined = p(f.along_normals(2.0 * a - 0.5 * b));
+  EXPECT_LT((combined - (2.0 * p(f.along_normals(a)) - 0.5 * p(f.along_normals(b)))).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(p(Vertices::Zero(f.t.vertex_count(), 3)), Eigen::VectorXd::Zero(12));
+}
+
+TEST(LocalEigenprojection, FitStandardisesAndOrdersByVariance) {
+  Fixture f;
+  LocalEigenbasisFitter fitter(f.vertices, f.bases, f.t.normals);
+  Rng rng(11);
+  std::vector<Vertices> training;
+  for (int s = 0; s < 60; ++s) {
+    Eigen::VectorXd a = Eigen::VectorXd::Zero(f.t.vertex_count());
+    for (size_t r = 0; r < f.vertices.size(); ++r)
+      for (int j = 0; j < 12; ++j) {
+        const double amplitude = rng.normal() * (0.2 + 0.1 * j);  // later eigenvectors vary more
+        for (size_t i = 0; i < f.vertices[r].size(); ++i) a[f.vertices[r][i]] += amplitude * f.bases[r].vectors(i, j);
+      }
+    training.push_back(f.along_normals(a));
+    fitter.add(training.back());
+  }
+  std::vector<std::string> names;
+  for (const auto& r : f.t.regions()) names.push_back(r.name);
+  std::vector<RegionFitReport> reports;
+  ComponentSelection selection;
+  const auto bases = fitter.finish(selection, names, &reports);
+  for (size_t r = 0; r < bases.size(); ++r) {
+    Eigen::VectorXd sum = Eigen::VectorXd::Zero(5), sum_sq = Eigen::VectorXd::Zero(5);
+    for (const auto& d : training) {
+      const Eigen::VectorXd z = project(bases[r], signed_distances(d, f.t.normals));
+      sum += z;
+      sum_sq += z.cwiseAbs2();
+    }
+    const Eigen::VectorXd mean = sum / 60.0;
+    const Eigen::VectorXd var = (sum_sq - 60.0 * mean.cwiseAbs2()) / 59.0;
+    EXPECT_LT(mean.cwiseAbs().maxCoeff(), 1e-9) << names[r];
+    EXPECT_LT((var.array() - 1.0).abs().maxCoeff(), 1e-9) << names[r];
+    for (int j = 0; j + 1 < 5; ++j)
+      EXPECT_GE(reports[r].component_variance[bases[r].selected[j]],
+                reports[r].component_variance[bases[r].selected[j + 1]]);
+    // The most variable component is ranked first among all K.
+    Eigen::Index best;
+    reports[r].component_variance.maxCoeff(&best);
+    EXPECT_EQ(bases[r].selected[0], best);
+  }
+  ComponentSelection ablation;
+  ablation.max_variance = false;
+  ablation.standardise = false;
+  const auto plain = fitter.finish(ablation, names);
+  EXPECT_EQ(plain[0].selected, (std::vector<int>{0, 1, 2, 3, 4}));
+  EXPECT_EQ(plain[0].mean, Eigen::VectorXd::Zero(5));
+  EXPECT_EQ(plain[0].scale, Eigen::VectorXd::Ones(5));
+}
+
+}  // namespace
+}  // namespace ledvae

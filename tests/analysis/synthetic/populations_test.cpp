@@ -1,0 +1,139 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <map>
+#include <set>
+
+#include "analysis/io/csv.h"
+#include "analysis/core/errors.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/io/npy.h"
+#include "analysis/shape/pca_model.h"
+#include "analysis/synthetic/phantom.h"
+#include "analysis/core/random.h"
+#include "analysis/synthetic/synthetic_population.h"
+#include "analysis/shape/template.h"
+#include "test_support.h"
+
+namespace ledvae {
+namespace {
+
+TEST(Random, MersenneTwisterStreamIsTheStandardOne) {
+  // The C++ standard fixes the 10000th output of mt19937_64 seeded with 5489.
+  std::mt19937_64 reference;
+  reference.discard(9999);
+  EXPECT_EQ(reference(), 9981545732273789042ULL);
+  Rng rng(1);
+  double sum = 0, sum_sq = 0;
+  const int n = 200000;
+  for (int i = 0; i < n; ++i) {
+    const double x = rng.normal();
+    sum += x;
+    sum_sq += x * x;
+  }
+  EXPECT_NEAR(sum / n, 0.0, 0.01);               // 4.5 standard errors
+  EXPECT_NEAR(sum_sq / n, 1.0, 0.015);
+  EXPECT_NE(Rng::stream(1, 0).next(), Rng::stream(1, 1).next());
+  EXPECT_EQ(Rng::stream(1, 7).next(), Rng::stream(1, 7).next());
+}
+
+TEST(Phantom, ClosedOutwardHeadWithTwelveNamedRegions) {
+  const Phantom p = make_phantom(5000);
+  EXPECT_EQ(p.mesh.vertex_count(), 6 * 29 * 29 + 2);
+  // Closed 2-manifold: every edge in exactly two faces, Euler characteristic 2.
+  std::map<std::pair<int, int>, int> directed;
+  for (int f = 0; f < p.mesh.face_count(); ++f)
+    for (int c = 0; c < 3; ++c) ++directed[{p.mesh.F(f, c), p.mesh.F(f, (c + 1) % 3)}];
+  for (const auto& [e, n] : directed) {
+    EXPECT_EQ(n, 1);
+    EXPECT_EQ(directed.count({e.second, e.first}), 1u);
+  }
+  EXPECT_EQ(p.mesh.vertex_count() - static_cast<int>(directed.size() / 2) + p.mesh.face_count(), 2);
+  // Outward orientation: positive signed volume.
+  double volume = 0;
+  for (int f = 0; f < p.mesh.face_count(); ++f)
+    volume += p.mesh.V.row(p.mesh.F(f, 0)).dot(p.mesh.V.row(p.mesh.F(f, 1)).cross(p.mesh.V.row(p.mesh.F(f, 2)))) / 6;
+  EXPECT_GT(volume, 1.0);
+  Template t = make_template(p.mesh, {}, "phantom");
+  EXPECT_EQ(t.region_count(), 12);
+  for (const auto& r : t.regions()) EXPECT_GE(r.feature.size(), 40u);
+  // Head-like proportions: taller than wide, the nose is the front-most point.
+  const Eigen::RowVector3d lo = p.mesh.V.colwise().minCoeff(), hi = p.mesh.V.colwise().maxCoeff();
+  EXPECT_GT(hi.y() - lo.y(), hi.x() - lo.x());
+  Eigen::Index front;
+  p.mesh.V.col(2).maxCoeff(&front);
+  const auto& nose = p.palette[3];
+  EXPECT_EQ(nose.name, "nose");
+  EXPECT_EQ(p.mesh.C(front, 0), nose.rgb[0]);
+}
+
+TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {
+  const Phantom p = make_phantom(2000);
+  const Template t = make_template(p.mesh, {}, "phantom");
+  SynthOptions o;
+  o.subjects = 400;
+  o.seed = 5;
+  o.factors_per_region = 3;
+  o.shifts.push_back({2, 0, 1.5});
+  const SyntheticPopulation pop = design_population(t, o);
+  ASSERT_EQ(pop.fields.cols(), t.region_count() * 3);
+  for (int r = 0; r < t.region_count(); ++r) {
+    std::set<int> inside(t.regions()[r].feature.begin(), t.regions()[r].feature.end());
+    for (int j = 0; j < 3; ++j) {
+      const Eigen::VectorXd field = pop.fields.col(3 * r + j);
+      double outside = 0;
+      for (int v = 0; v < t.vertex_count(); ++v)
+        if (!inside.count(v)) outside += field.segment<3>(3 * v).norm();
+      EXPECT_EQ(outside, 0.0);
+      EXPECT_GT(field.norm(), 0.0);
+    }
+  }
+  // Half are cases; their shifted factor has mean ~1.5 more than the controls'.
+  double case_mean = 0, control_mean = 0;
+  int cases = 0;
+  for (int s = 0; s < o.subjects; ++s) {
+    (pop.is_case[s] ? case_mean : control_mean) += pop.factors(s, 6);
+    cases += pop.is_case[s];
+  }
+  EXPECT_EQ(cases, 200);
+  EXPECT_NEAR(case_mean / 200 - control_mean / 200, 1.5, 0.35);
+  // The subject is the template plus the factor-weighted fields, scaled about the centroid.
+  SynthOptions no_size = o;
+  no_size.size_std = 0;
+  const Vertices x = synthesize_subject(t, pop, no_size, 17);
+  const Eigen::VectorXd expected = pop.fields * pop.factors.row(17).head(pop.fields.cols()).transpose();
+  EXPECT_LT((Eigen::Map<const Eigen::VectorXd>(Vertices(x - t.mesh.V).data(), x.size()) - expected).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(design_population(t, o).factors, pop.factors);
+}
+
+TEST(PcaModel, SamplesHaveTheModelsVariance) {
+  testing::ScratchDir dir;
+  Mesh mean;
+  mean.V = Vertices::Random(4, 3);
+  mean.F.resize(2, 3);
+  mean.F << 0, 1, 2, 0, 2, 3;
+  write_ply(dir / "mean.ply", mean, PlyWriteOptions{true, false, true, {}});
+  Eigen::MatrixXd components = Eigen::MatrixXd::Zero(2, 12);
+  components(0, 0) = 1;             // vertex 0, x
+  components(1, 5) = components(1, 8) = std::sqrt(0.5);  // vertex 1 z and vertex 2 z
+  write_npy_matrix<double>(dir / "components.npy", components);
+  write_npy_matrix<double>(dir / "variances.npy", Eigen::Vector2d(4.0, 0.25), true);
+  const PcaModel model = load_pca_model(dir.path());
+  const int n = 20000;
+  double s0 = 0, s1 = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vertices x = sample_pca_model(model, 9, static_cast<std::uint64_t>(i), 2.0);
+    const Vertices d = x - model.mean.V;
+    s0 += d(0, 0) * d(0, 0);
+    s1 += d(1, 2) * d(1, 2);
+    EXPECT_NEAR(d(1, 2), d(2, 2), 1e-12);
+    EXPECT_EQ(d(3, 1), 0.0);
+  }
+  EXPECT_NEAR(s0 / n, 4.0 * 4.0, 16.0 * 0.05);         // lambda s^2
+  EXPECT_NEAR(s1 / n, 0.25 * 4.0 * 0.5, 0.5 * 0.05);
+  write_npy_matrix<double>(dir / "variances.npy", Eigen::Vector3d(1, 1, 1), true);
+  EXPECT_THROW(load_pca_model(dir.path()), InputError);
+}
+
+}  // namespace
+}  // namespace ledvae

@@ -1,0 +1,47 @@
+// `ledvae encode`: scans -> codes CSV through a trained model, with validation, optional Procrustes
+// alignment to the model's mean shape, and --skip-bad (rejected scans listed in rejected.csv).
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "analysis/geometry/alignment.h"
+#include "analysis/geometry/mesh.h"
+#include "analysis/shape/dataset.h"
+#include "encoder/runtime.h"
+
+namespace ledvae {
+
+class TrainedModel;
+
+struct EncodeOptions {
+  std::filesystem::path model_dir;
+  Dataset scans;
+  std::filesystem::path out;          // codes.csv
+  AlignMode align = AlignMode::None;
+  bool with_sigma = false;
+  bool skip_bad = false;
+  std::filesystem::path template_file; // optional: the scans' template, checked against the model's
+  Device device = Device::Cpu;
+  int threads = 0;
+};
+
+struct EncodeReport {
+  int encoded = 0, rejected = 0;
+  double mean_residual_before = 0, mean_residual_after = 0;  // alignment RMS, raw units
+  double seconds = 0;
+};
+
+EncodeReport encode_scans(const EncodeOptions& options);
+
+// A scan read and checked against the model's template (InputError naming the file), then aligned to
+// the model's mean shape as asked (identity, rms 0, without alignment).
+struct AlignedScan {
+  Mesh mesh;
+  Alignment alignment;
+};
+AlignedScan read_aligned_scan(const TrainedModel& model, const std::filesystem::path& file, AlignMode align);
+// A Dataset from files given on the command line (subject = file stem).
+Dataset dataset_from_files(const std::vector<std::string>& files);
+
+}  // namespace ledvae

@@ -1,0 +1,50 @@
+// `ledvae prepare`: template + dataset -> model directory (normalisation, split, local eigenbases).
+#pragma once
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "analysis/shape/dataset.h"
+#include "analysis/shape/local_eigenprojection.h"
+#include "analysis/shape/template.h"
+
+namespace ledvae {
+
+struct PrepareOptions {
+  std::filesystem::path template_file;
+  TemplateOptions template_options;
+  std::filesystem::path data_folder;   // one of these two
+  std::filesystem::path subjects_csv;
+  std::filesystem::path out;
+  int eigen_k = 50;
+  ComponentSelection selection;
+  SplitPercentages split;
+  std::vector<int> sampling = {4, 4, 4, 4};  // pooling factor per hierarchy level
+  int spiral_length = 9;
+  int dilation = 1;
+  bool force = false;
+  int threads = 0;  // 0 = all cores
+  std::string command_line;
+};
+
+struct RegionSummary {
+  std::string name;
+  int vertices = 0, components = 0, eigen_k = 0;
+  bool clamped = false;
+  std::vector<int> selected;
+  std::vector<double> eigenvalues;
+  double share_of_k = 0;      // selected variance / variance of all K projections
+  double share_of_region = 0; // selected variance / total signed-distance variance of the region
+};
+
+struct PrepareReport {
+  int subjects = 0, train = 0, val = 0, test = 0;
+  double eigen_seconds = 0, read_seconds = 0, fit_seconds = 0, hierarchy_seconds = 0, total_seconds = 0;
+  std::vector<int> level_vertices;  // template, then each coarser level
+  std::vector<RegionSummary> regions;
+};
+
+PrepareReport prepare_model(const PrepareOptions& options);
+std::string format_prepare_summary(const PrepareReport& report);
+
+}  // namespace ledvae
