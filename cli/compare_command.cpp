@@ -58,6 +58,8 @@ void print_compare(const CompareResult& r, const std::string& covariate_text) {
   for (const CompareRegion& region : r.regions)
     std::printf("%-14s %12.4g %10.3g %10.3g %10.3g%s\n", region.region.c_str(), region.statistic, region.p, region.permutation_p, region.q,
                 region.q < 0.05 ? "  *" : "");
+  if (s.p_values == "permutation")
+    std::printf("p and q are permutation p-values: with a shrunk covariance T^2 does not follow the F distribution\n");
   std::cout << "results: " << r.folder.string() << "\n";
 }
 

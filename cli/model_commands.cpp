@@ -119,7 +119,8 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
       ("out", po::value<std::string>()->required(), "codes CSV to write")
       ("align", po::value<std::string>()->default_value("none"), "none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape")
       ("with-sigma", po::bool_switch(), "also write the posterior standard deviations (<region>_<k>_sigma)")
-      ("skip-bad", po::bool_switch(), "skip unreadable or mismatched scans, listing them in rejected.csv beside --out")
+      ("skip-bad", po::bool_switch(), "skip unreadable, mismatched or out-of-distribution scans, listing them in rejected.csv beside --out")
+      ("allow-outliers", po::bool_switch(), "encode scans that look out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing them; the screening column marks them")
       ("template", po::value<std::string>()->default_value(""), "the scans' template: refused if it is not the model's");
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
@@ -141,11 +142,14 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   e.align = parse_align_mode(vm["align"].as<std::string>());
   e.with_sigma = vm["with-sigma"].as<bool>();
   e.skip_bad = vm["skip-bad"].as<bool>();
+  e.allow_outliers = vm["allow-outliers"].as<bool>();
   e.template_file = vm["template"].as<std::string>();
   e.threads = threads_option(vm);
   e.device = device_option(vm);
   const EncodeReport r = encode_scans(e);
   std::printf("encoded %d scans (%d rejected) into %s in %.2fs", r.encoded, r.rejected, e.out.string().c_str(), r.seconds);
+  if (r.unusual + r.outliers_allowed > 0)
+    std::printf("; screening: %d unusual, %d outliers allowed (see the screening column)", r.unusual, r.outliers_allowed);
   if (e.align != AlignMode::None)
     std::printf("; alignment RMS residual %.4g -> %.4g (raw units)", r.mean_residual_before, r.mean_residual_after);
   std::printf("\n");

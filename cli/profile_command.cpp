@@ -26,9 +26,18 @@ void print_profile(const ProfileResult& result) {
   const ProfileSummary& s = result.summary;
   std::printf("%s against %zu reference subjects%s\n", s.subject.c_str(), s.reference_n,
               s.match.empty() ? "" : (" (" + s.match + ")").c_str());
-  std::printf("%-14s %12s %12s  %s\n", "region", "Mahalanobis", "percentile", "flag");
+  std::printf("%-14s %12s %12s %10s  %s\n", "region", "Mahalanobis", "percentile", "Holm p", "flag");
   for (const ProfileRegionResult& r : result.regions)
-    std::printf("%-14s %12.2f %12.1f  %s\n", r.region.c_str(), r.mahalanobis, r.chi2_percentile, r.flag.c_str());
+    std::printf("%-14s %12.2f %12.1f %10.3g  %s%s\n", r.region.c_str(), r.mahalanobis, r.percentile, r.holm_p, r.flag.c_str(),
+                r.deviates ? " deviates" : "");
+  const ProfileOmnibus& all = s.omnibus;
+  if (all.computed)
+    std::printf("all %d latents: Mahalanobis %.2f, percentile %.1f\n", all.latents, all.mahalanobis, all.percentile);
+  else
+    std::printf("all %d latents: %s\n", all.latents, all.note.c_str());
+  if (s.screening != "ok") std::printf("screening: %s\n", s.screening.c_str());
+  std::printf("percentiles are exact for a new draw from the reference (F); a region deviates when its Holm-adjusted p "
+              "across the regions is below 0.05\n");
   std::cout << "results: " << result.folder.string() << "\n";
 }
 
@@ -43,7 +52,8 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
       ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects sharing these values: column=value, or a bare column for the --subject's own value in --reference-subjects (e.g. sex,age_band)")
       ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
       ("subject", po::value<std::string>(), "the subject's id (default: the scan's file stem); its own row in --reference-subjects, if any, gives bare --match values and is left out of the reference")
-      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)");
+      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)")
+      ("allow-outliers", po::bool_switch(), "profile a scan that looks out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing it");
   add_out_option(o, "results/profile");
   add_force_option(o);
   add_threads_option(o, "LibTorch threads (0: all cores)");
@@ -63,6 +73,7 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
   p.scan = vm["scan"].as<std::string>();
   if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
   p.align = parse_align_mode(vm["align"].as<std::string>());
+  p.allow_outliers = vm["allow-outliers"].as<bool>();
   p.out = vm["out"].as<std::string>();
   p.force = vm["force"].as<bool>();
   p.threads = threads_option(vm);

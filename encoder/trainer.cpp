@@ -111,11 +111,15 @@ std::string divergence_message(const fs::path& model_dir, int epoch, int iterati
 class TrainingRun {
  public:
   TrainingRun(const fs::path& model_dir, const TrainOptions& o)
-      : o_(o), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
+      : o_(o), lock_(model_dir), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
         device_(o.device == Device::Cuda ? torch::kCUDA : torch::kCPU), train_(dir_.split("train").cache_rows),
         val_(dir_.split("val").cache_rows), cache_(dir_.coordinates_file()), mean_(vertices_to_tensor(model_.mean)),
         std_(vertices_to_tensor(model_.std)), net_(build_network()), adam_(net_->parameters(), torch::optim::AdamOptions(o.lr)),
-        terms_(model_, device_, config_.paper_losses ? LossForm::Paper : LossForm::Reference) {}
+        terms_(model_, device_, config_.paper_losses ? LossForm::Paper : LossForm::Reference) {
+    // What a killed run (kill -9) left: temporary files, and a checkpoint caught between its renames.
+    remove_stale_temporaries(dir_.root());
+    recover_interrupted_writes(dir_.checkpoint_folder());
+  }
 
   TrainReport run() {
     const auto start = std::chrono::steady_clock::now();
@@ -261,6 +265,7 @@ class TrainingRun {
   }
 
   const TrainOptions& o_;
+  const DestinationLock lock_;  // one process trains (or prepares) a model directory at a time
   const ModelDirectory dir_;
   const PreparedModel model_;
   const ModelConfig config_;

@@ -65,6 +65,7 @@ void to_json(json& j, const CompareSummary& s) {
   j["permutations"] = s.permutations;
   j["seed"] = s.seed;
   j["adjustment"] = s.adjustment;
+  j["p_values"] = s.p_values;
   j["regions"] = s.regions;
   j["significant_at_q_0.05"] = s.significant_at_q_0_05;
   if (!s.model.empty()) {
@@ -85,6 +86,7 @@ void from_json(const json& j, CompareSummary& s) {
   s.permutations = j.at("permutations").get<long>();
   s.seed = j.at("seed").get<std::uint64_t>();
   s.adjustment = j.at("adjustment").get<std::string>();
+  s.p_values = j.value("p_values", "parametric");
   s.regions = j.at("regions").get<std::vector<CompareRegionSummary>>();
   s.significant_at_q_0_05 = j.at("significant_at_q_0.05").get<std::vector<std::string>>();
   s.model = j.value("model", "");
@@ -219,6 +221,8 @@ void hotelling_test(const CompareData& d, const Block& block, const CompareOptio
   set_test(r, o.shrinkage ? "hotelling-shrinkage" : "hotelling", h.t2, h.f, h.df1, h.df2, h.p_value);
   r.shrinkage = h.shrinkage;
   if (o.permutations > 0) r.permutation_p = hotelling_permutation(a, ref, method, po).p_value;
+  // With a shrunk covariance T^2 no longer follows the F distribution: the permutation p is the p-value.
+  if (o.shrinkage) r.p = r.permutation_p;
 }
 
 void pillai_test(const CompareData& d, const Block& block, const Design& x, const CompareOptions& o, const PermutationOptions& po,
@@ -341,6 +345,7 @@ CompareSummary compare_summary(const CompareData& d, const CompareOptions& o, co
   s.levels = d.groups.count;
   s.covariates = d.covariates.names;
   s.test = results.empty() ? "" : results.front().test;
+  s.p_values = o.shrinkage ? "permutation" : "parametric";
   s.permutations = o.permutations;
   s.seed = o.seed;
   s.adjustment = adjustment_name(o.adjustment);
@@ -454,6 +459,9 @@ void write_effect_maps(StudyOutput& out, const CompareOptions& o, int threads, c
 
 int resolved_threads(const CompareOptions& o) {
   if (o.permutations < 0) throw UsageError("--permutations must be 0 or more");
+  if (o.shrinkage && o.permutations < 1)
+    throw UsageError("--shrinkage needs --permutations: with a shrunk covariance the F distribution does not hold, so its p-values are "
+                     "permutation p-values");
   return resolve_threads(o.threads);
 }
 

@@ -79,6 +79,9 @@ struct CompareSummary {
   long permutations = 0;
   std::uint64_t seed = 1;
   std::string adjustment;  // bh, by, holm or bonferroni
+  // "parametric" (F), or "permutation" with shrinkage, where the F distribution does not hold and the
+  // p (and q) columns are the permutation p-values.
+  std::string p_values = "parametric";
   std::vector<CompareRegionSummary> regions;
   std::vector<std::string> significant_at_q_0_05;  // key "significant_at_q_0.05"
   std::string model;  // absolute model directory; empty: no model, and no "model"/"effect_maps" keys

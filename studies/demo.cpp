@@ -157,7 +157,9 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   prof.match = {{"group", "control"}};
   prof.scan = p.patient / "meshes" / "subject_00000.ply";
   prof.subject = "patient";
-  progress.step("      regions above the 99th percentile: " + joined(run_profile(prof, progress).summary.above_99th));
+  const ProfileSummary profile = run_profile(prof, progress).summary;
+  progress.step("      regions above the 99th percentile: " + joined(profile.above_99th) + "; deviating (Holm, 5 %): " +
+                joined(profile.deviating));
   return {cmp.out, prof.out, trav.out, eig.out};
 }
 

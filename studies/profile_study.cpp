@@ -14,6 +14,7 @@
 #include "studies/effect_maps.h"
 #include "studies/study_data.h"
 #include "workflows/encode.h"
+#include "workflows/scan_screening.h"
 #include "viz/render.h"
 
 namespace ledvae {
@@ -21,14 +22,37 @@ namespace ledvae {
 namespace fs = std::filesystem;
 
 void to_json(nlohmann::json& j, const ProfileRegion& r) {
-  j = {{"region", r.region}, {"mahalanobis", r.mahalanobis}, {"chi2_percentile", r.chi2_percentile}, {"flag", r.flag}};
+  j = {{"region", r.region}, {"mahalanobis", r.mahalanobis}, {"percentile", r.percentile}, {"p", r.p}, {"holm_p", r.holm_p},
+       {"deviates", r.deviates}, {"flag", r.flag}, {"chi2_percentile", r.chi2_percentile}};
 }
 
 void from_json(const nlohmann::json& j, ProfileRegion& r) {
   r.region = j.at("region").get<std::string>();
   r.mahalanobis = j.at("mahalanobis").get<double>();
-  r.chi2_percentile = j.at("chi2_percentile").get<double>();
+  r.percentile = j.at("percentile").get<double>();
+  r.p = j.at("p").get<double>();
+  r.holm_p = j.at("holm_p").get<double>();
+  r.deviates = j.at("deviates").get<bool>();
   r.flag = j.at("flag").get<std::string>();
+  r.chi2_percentile = j.at("chi2_percentile").get<double>();
+}
+
+void to_json(nlohmann::json& j, const ProfileOmnibus& o) {
+  j = {{"latents", o.latents}, {"note", o.note}};
+  for (const auto& [key, value] : {std::pair<const char*, double>{"mahalanobis", o.mahalanobis}, {"percentile", o.percentile}, {"p", o.p},
+                                   {"chi2_percentile", o.chi2_percentile}})
+    j[key] = o.computed ? nlohmann::json(value) : nlohmann::json();
+}
+
+void from_json(const nlohmann::json& j, ProfileOmnibus& o) {
+  o.latents = j.at("latents").get<int>();
+  o.note = j.at("note").get<std::string>();
+  o.computed = !j.at("p").is_null();
+  if (!o.computed) return;
+  o.mahalanobis = j.at("mahalanobis").get<double>();
+  o.percentile = j.at("percentile").get<double>();
+  o.p = j.at("p").get<double>();
+  o.chi2_percentile = j.at("chi2_percentile").get<double>();
 }
 
 void to_json(nlohmann::json& j, const ProfileAlignment& a) {
@@ -53,6 +77,10 @@ void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j["regions"] = s.regions;
   j["above_95th"] = s.above_95th;
   j["above_99th"] = s.above_99th;
+  j["deviating_holm_0.05"] = s.deviating;
+  j["multiplicity"] = "holm across regions, familywise 5 %";
+  j["omnibus"] = s.omnibus;
+  j["screening"] = s.screening;
 }
 
 void from_json(const nlohmann::json& j, ProfileSummary& s) {
@@ -67,6 +95,9 @@ void from_json(const nlohmann::json& j, ProfileSummary& s) {
   s.regions = j.at("regions").get<std::vector<ProfileRegion>>();
   s.above_95th = j.at("above_95th").get<std::vector<std::string>>();
   s.above_99th = j.at("above_99th").get<std::vector<std::string>>();
+  s.deviating = j.at("deviating_holm_0.05").get<std::vector<std::string>>();
+  s.omnibus = j.at("omnibus").get<ProfileOmnibus>();
+  s.screening = j.at("screening").get<std::string>();
 }
 
 namespace {
@@ -163,33 +194,59 @@ std::vector<ProfileRegionResult> region_deviations(const TrainedModel& model, co
     x.mahalanobis = d.distance;
     x.d2 = d.d2;
     x.chi2_percentile = d.chi2_percentile;
-    x.f_percentile = d.f_percentile;
-    x.flag = percentile_flag(d.chi2_percentile);
+    x.percentile = d.f_percentile;
+    x.p = d.p_value;
+    x.flag = percentile_flag(x.percentile);
     x.reference_mean = cohort->mean();
     x.reference_sd = cohort->sd();
     x.z = d.z;
     regions.push_back(x);
   }
+  Eigen::VectorXd p(static_cast<Eigen::Index>(regions.size()));
+  for (size_t r = 0; r < regions.size(); ++r) p[static_cast<Eigen::Index>(r)] = regions[r].p;
+  const RegionFlags flags = flag_deviating_regions(p);
+  for (size_t r = 0; r < regions.size(); ++r) {
+    regions[r].holm_p = flags.holm_p[static_cast<Eigen::Index>(r)];
+    regions[r].deviates = flags.deviates[r];
+  }
   return regions;
+}
+
+ProfileOmnibus omnibus_deviation(const Eigen::MatrixXd& ref_codes, const Eigen::RowVectorXd& code) {
+  ProfileOmnibus o;
+  o.latents = static_cast<int>(code.size());
+  if (ref_codes.rows() <= code.size() + 1) {
+    o.note = "needs more reference subjects (" + std::to_string(ref_codes.rows()) + ") than latents (" + std::to_string(code.size()) + ")";
+    return o;
+  }
+  try {
+    const ReferenceCohort::Deviation d = ReferenceCohort(ref_codes).deviation(code.transpose());
+    o = {o.latents, true, d.distance, d.f_percentile, d.p_value, d.chi2_percentile, "all latents against the reference, exact F"};
+  } catch (const InputError& e) {
+    o.note = std::string("not computed: ") + e.what();
+  }
+  return o;
 }
 
 void write_tables(const StudyOutput& out, const std::vector<ProfileRegionResult>& regions, size_t reference_n) {
   std::vector<std::vector<std::string>> region_rows, latent_rows;
   for (const ProfileRegionResult& x : regions) {
     region_rows.push_back({x.region, std::to_string(x.code.size()), std::to_string(reference_n), format_number(x.mahalanobis),
-                           format_number(x.d2), format_number(x.chi2_percentile), format_number(x.f_percentile), x.flag});
+                           format_number(x.d2), format_number(x.percentile), format_number(x.p), format_number(x.holm_p),
+                           x.deviates ? "yes" : "no", x.flag, format_number(x.chi2_percentile)});
     for (Eigen::Index k = 0; k < x.code.size(); ++k)
       latent_rows.push_back({x.region, x.region + "_" + std::to_string(k + 1), format_number(x.code[k]),
                              format_number(x.reference_mean[k]), format_number(x.reference_sd[k]), format_number(x.z[k])});
   }
-  out.write_csv("results.csv", {"region", "latents", "reference_n", "mahalanobis", "d2", "chi2_percentile", "f_percentile", "flag"},
+  out.write_csv("results.csv", {"region", "latents", "reference_n", "mahalanobis", "d2", "percentile", "p", "holm_p",
+                                "deviates_holm_0.05", "flag", "chi2_percentile"},
                 region_rows);
   out.write_csv("latents.csv", {"region", "latent", "value", "reference_mean", "reference_sd", "z"}, latent_rows);
 }
 
 struct ProfileFields {
   Mesh shape;                        // the template's faces and colours on the scan's vertices
-  Eigen::VectorXd percentile;        // per vertex: its region's chi^2 percentile (NaN outside regions)
+  Eigen::VectorXd percentile;        // per vertex: its region's exact percentile (NaN outside regions)
   Eigen::VectorXd scan_displacement; // per vertex: the scan's normal displacement from the decoded reference mean
 };
 
@@ -205,11 +262,11 @@ ProfileFields write_displacement(const StudyOutput& out, const TrainedModel& mod
   ProfileFields f{tmpl, Eigen::VectorXd::Constant(tmpl.vertex_count(), std::nan("")), normal_displacement(decoded[0], scan.V, normals)};
   f.shape.V = scan.V;
   for (size_t r = 0; r < regions.size(); ++r)
-    for (int v : model.region_vertices()[r]) f.percentile[v] = regions[r].chi2_percentile;
+    for (int v : model.region_vertices()[r]) f.percentile[v] = regions[r].percentile;
   write_displacement_files(out.folder() / "displacement", f.shape, vertex_regions(model),
                            {{"scan_vs_reference_mean", f.scan_displacement},
                             {"decoded_vs_reference_mean", normal_displacement(decoded[0], decoded[1], normals)},
-                            {"region_chi2_percentile", f.percentile}});
+                            {"region_percentile", f.percentile}});
   return f;
 }
 
@@ -240,9 +297,10 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
   s.match = selection.match;
   s.alignment = {align_mode_name(o.align), alignment.rms_before, alignment.rms_after};
   for (const ProfileRegionResult& x : regions) {
-    s.regions.push_back({x.region, x.mahalanobis, x.chi2_percentile, x.flag});
-    if (x.chi2_percentile > 95) s.above_95th.push_back(x.region);
-    if (x.chi2_percentile > 99) s.above_99th.push_back(x.region);
+    s.regions.push_back({x.region, x.mahalanobis, x.percentile, x.p, x.holm_p, x.chi2_percentile, x.flag, x.deviates});
+    if (x.percentile > 95) s.above_95th.push_back(x.region);
+    if (x.percentile > 99) s.above_99th.push_back(x.region);
+    if (x.deviates) s.deviating.push_back(x.region);
   }
   return s;
 }
@@ -262,12 +320,18 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
 
   const AlignedScan scan = read_aligned_scan(*model, o.scan, o.align);
   const Eigen::RowVectorXd code = model->encode({scan.mesh.V}).row(0);
+  const Screening screening = screen_scan(screening_reference(*model, o.model_dir), scan.raw_size, scan.mesh.V,
+                                          o.align == AlignMode::Similarity, code);
+  if (screening.verdict == "outlier" && !o.allow_outliers)
+    throw InputError(o.scan.string() + ": refused as out of distribution: " + screening.reason + " (--allow-outliers profiles it anyway)");
   const Eigen::MatrixXd ref_codes = reference_codes(reference, selection.members, latent_cols);
   ProfileResult result;
   result.regions = region_deviations(*model, ref_codes, code, reference.file);
   write_tables(out, result.regions, selection.members.size());
   render_figures(out, write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions));
   result.summary = make_summary(out, o, subject_id, reference.file, selection, scan.alignment, result.regions);
+  result.summary.omnibus = omnibus_deviation(ref_codes, code);
+  result.summary.screening = screening_note(screening, o.allow_outliers);
   out.commit(result.summary);
   result.folder = out.destination();
   return result;

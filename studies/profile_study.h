@@ -35,6 +35,7 @@ struct ProfileOptions {
   // bare match values from its own row).
   std::string subject;
   AlignMode align = AlignMode::None;
+  bool allow_outliers = false;               // profile a scan the screening calls an outlier (workflows/scan_screening.h)
   std::filesystem::path out = "results/profile";
   bool force = false;                        // replace `out` if it exists
   int threads = 0;                           // LibTorch threads (0: all cores)
@@ -42,11 +43,22 @@ struct ProfileOptions {
   std::string command_line;                  // for provenance
 };
 
-// One entry of summary.json's "regions".
+// One entry of summary.json's "regions". The percentile and p are exact for a new draw from the
+// reference (F distribution); holm_p adjusts p across the regions, and `deviates` is holm_p < 0.05, so
+// that a subject from the reference distribution has at most a 5 % chance of any region deviating.
 struct ProfileRegion {
   std::string region;
-  double mahalanobis = 0, chi2_percentile = 0;
-  std::string flag;  // "", "above_95th" or "above_99th"
+  double mahalanobis = 0, percentile = 0, p = 1, holm_p = 1, chi2_percentile = 0;
+  std::string flag;  // by the exact percentile, per region: "", "above_95th" or "above_99th"
+  bool deviates = false;
+};
+
+// All latents at once against the reference (needs more reference subjects than latents).
+struct ProfileOmnibus {
+  int latents = 0;
+  bool computed = false;  // false: too few reference subjects (note says so); JSON values null
+  double mahalanobis = 0, percentile = 0, p = 1, chi2_percentile = 0;
+  std::string note;
 };
 
 // summary.json's "alignment": the Procrustes mode and the RMS vertex distance to the mean shape.
@@ -63,10 +75,15 @@ struct ProfileSummary {
   std::string match;      // the applied rules, "column=value,..."; empty without rules
   ProfileAlignment alignment;
   std::vector<ProfileRegion> regions;
-  std::vector<std::string> above_95th, above_99th;  // region names
+  std::vector<std::string> above_95th, above_99th;  // region names, by the exact percentile
+  std::vector<std::string> deviating;               // region names, Holm across regions at 5 %
+  ProfileOmnibus omnibus;
+  std::string screening;  // "ok", or the verdict and what was measured
 };
 void to_json(nlohmann::json& j, const ProfileRegion& r);
 void from_json(const nlohmann::json& j, ProfileRegion& r);
+void to_json(nlohmann::json& j, const ProfileOmnibus& o);
+void from_json(const nlohmann::json& j, ProfileOmnibus& o);
 void to_json(nlohmann::json& j, const ProfileAlignment& a);
 void from_json(const nlohmann::json& j, ProfileAlignment& a);
 void to_json(nlohmann::json& j, const ProfileSummary& s);
@@ -75,8 +92,9 @@ void from_json(const nlohmann::json& j, ProfileSummary& s);
 // One region's row of results.csv and its latents' rows of latents.csv.
 struct ProfileRegionResult {
   std::string region;
-  double mahalanobis = 0, d2 = 0, chi2_percentile = 0, f_percentile = 0;
+  double mahalanobis = 0, d2 = 0, percentile = 0, p = 1, holm_p = 1, chi2_percentile = 0;
   std::string flag;
+  bool deviates = false;
   Eigen::VectorXd code, reference_mean, reference_sd, z;  // kappa each
 };
 

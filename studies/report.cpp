@@ -113,7 +113,7 @@ std::string headline(const AssociateSummary& s) {
 
 std::string headline(const ProfileSummary& s) {
   return html_escape(s.subject) + " against " + std::to_string(s.reference_n) + " reference subjects; above the 99th percentile: " +
-         bold_list(s.above_99th);
+         bold_list(s.above_99th) + "; deviating (Holm across regions, 5 %): " + bold_list(s.deviating);
 }
 
 std::string headline(const TraversalSummary& s) {

@@ -1,15 +1,21 @@
 #include "test_support.h"
 
+#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <csignal>
+#include <thread>
 #include <cstdio>
 #include <fstream>
 
 #include <vtkImageData.h>
 #include <vtkPNGReader.h>
 #include <vtkSmartPointer.h>
+
+extern char** environ;
 
 namespace ledvae::testing {
 
@@ -42,6 +48,22 @@ CommandResult run_ledvae(const std::string& arguments, const std::string& env_pr
   const int status = ::pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s) {
+  std::vector<std::string> all = {LEDVAE_BINARY, "--quiet"};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, LEDVAE_BINARY, nullptr, nullptr, argv.data(), environ) != 0) return false;
+  bool held = false;
+  for (int i = 0; i < static_cast<int>(timeout_s * 500) && !(held = ready()); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return held;
 }
 
 void write_text(const std::filesystem::path& path, const std::string& text) {

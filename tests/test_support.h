@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,10 @@ struct CommandResult {
 CommandResult run_ledvae(const std::string& arguments, const std::string& env_prefix = "");
 
 void write_text(const std::filesystem::path& path, const std::string& text);
+
+// Starts `ledvae --quiet <args...>` in the background, waits until `ready()` holds (polled every 2 ms,
+// at most `timeout_s`), then kills it with SIGKILL and reaps it. Returns whether `ready()` held first.
+bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s = 60);
 
 // A decoded PNG (through VTK's reader): RGB(A) bytes, rows from the top of the image.
 struct PngImage {

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "analysis/geometry/alignment.h"
+#include "workflows/scan_screening.h"
 #include "analysis/io/codes.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/io/csv.h"
@@ -24,14 +25,73 @@ Dataset dataset_from_files(const std::vector<std::string>& files) {
 }
 
 AlignedScan read_aligned_scan(const TrainedModel& model, const fs::path& file, AlignMode align) {
-  AlignedScan s{read_mesh(file), Alignment()};
+  AlignedScan s{read_mesh(file), Alignment(), 0};
   check_mesh_against_template(s.mesh, model.template_mesh().vertex_count(), file.string());
+  s.raw_size = vertex_spread(s.mesh.V);
   if (align != AlignMode::None) {
     s.alignment = procrustes(s.mesh.V, model.mean_shape(), align == AlignMode::Similarity);
     s.mesh.V = apply_alignment(s.alignment, s.mesh.V);
   }
   return s;
 }
+
+namespace {
+
+struct ReadScans {
+  std::vector<Vertices> meshes;  // aligned as asked
+  std::vector<double> raw_sizes;
+  std::vector<size_t> kept;      // dataset entries of meshes
+  std::vector<std::pair<size_t, std::string>> rejected;
+};
+
+ReadScans read_scans(const EncodeOptions& o, const TrainedModel& model, EncodeReport& report) {
+  ReadScans r;
+  for (size_t i = 0; i < o.scans.entries.size(); ++i) {
+    const DatasetEntry& e = o.scans.entries[i];
+    try {
+      AlignedScan scan = read_aligned_scan(model, e.file, o.align);
+      report.mean_residual_before += scan.alignment.rms_before;
+      report.mean_residual_after += scan.alignment.rms_after;
+      r.meshes.push_back(std::move(scan.mesh.V));
+      r.raw_sizes.push_back(scan.raw_size);
+      r.kept.push_back(i);
+    } catch (const InputError& error) {
+      if (!o.skip_bad) throw;
+      r.rejected.emplace_back(i, error.what());
+    }
+  }
+  if (r.meshes.empty()) throw InputError("no scan could be encoded (" + std::to_string(r.rejected.size()) + " rejected)");
+  return r;
+}
+
+// Screens every encoded scan; outliers are refused (InputError), rejected with --skip-bad, or kept
+// and marked with --allow-outliers. Returns the rows of `scans.meshes` to keep.
+std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const TrainedModel& model, ReadScans& scans, const Eigen::MatrixXd& mu,
+                                       Codes& codes, EncodeReport& report) {
+  const ScreeningReference reference = screening_reference(model, o.model_dir);
+  std::vector<Eigen::Index> rows;
+  for (size_t k = 0; k < scans.kept.size(); ++k) {
+    const Eigen::Index row = static_cast<Eigen::Index>(k);
+    const Screening s = screen_scan(reference, scans.raw_sizes[k], scans.meshes[k], o.align == AlignMode::Similarity, mu.row(row));
+    const DatasetEntry& e = o.scans.entries[scans.kept[k]];
+    if (s.verdict == "outlier" && !o.allow_outliers) {
+      const std::string why = e.file.string() + ": refused as out of distribution: " + s.reason + " (--allow-outliers encodes it anyway)";
+      if (!o.skip_bad) throw InputError(why);
+      scans.rejected.emplace_back(scans.kept[k], why);
+      continue;
+    }
+    report.unusual += s.verdict == "unusual";
+    report.outliers_allowed += s.verdict == "outlier";
+    rows.push_back(row);
+    codes.subjects.push_back(e.subject);
+    codes.files.push_back(e.relative);
+    codes.screening.push_back(screening_note(s, o.allow_outliers));
+  }
+  if (rows.empty()) throw InputError("no scan could be encoded (" + std::to_string(scans.rejected.size()) + " rejected)");
+  return rows;
+}
+
+}  // namespace
 
 EncodeReport encode_scans(const EncodeOptions& o) {
   const auto start = std::chrono::steady_clock::now();
@@ -42,45 +102,28 @@ EncodeReport encode_scans(const EncodeOptions& o) {
       throw InputError(o.template_file.string() + ": SHA-256 " + sha + " differs from the model's template (" +
                        model->template_sha256() + "); these scans belong to another template");
   }
-  std::vector<Vertices> meshes;
-  std::vector<size_t> kept;
-  std::vector<std::pair<size_t, std::string>> rejected;
   EncodeReport report;
-  for (size_t i = 0; i < o.scans.entries.size(); ++i) {
-    const DatasetEntry& e = o.scans.entries[i];
-    try {
-      AlignedScan scan = read_aligned_scan(*model, e.file, o.align);
-      report.mean_residual_before += scan.alignment.rms_before;
-      report.mean_residual_after += scan.alignment.rms_after;
-      meshes.push_back(std::move(scan.mesh.V));
-      kept.push_back(i);
-    } catch (const InputError& error) {
-      if (!o.skip_bad) throw;
-      rejected.emplace_back(i, error.what());
-    }
-  }
-  if (meshes.empty()) throw InputError("no scan could be encoded (" + std::to_string(rejected.size()) + " rejected)");
+  ReadScans scans = read_scans(o, *model, report);
+  Eigen::MatrixXd sigma;
+  const Eigen::MatrixXd mu = model->encode(scans.meshes, o.with_sigma ? &sigma : nullptr);
   Codes codes;
   codes.regions = model->region_names();
   codes.kappa = model->kappa();
-  codes.mu = model->encode(meshes, o.with_sigma ? &codes.sigma : nullptr);
-  for (size_t i : kept) {
-    codes.subjects.push_back(o.scans.entries[i].subject);
-    codes.files.push_back(o.scans.entries[i].relative);
-  }
+  const std::vector<Eigen::Index> rows = screen_codes(o, *model, scans, mu, codes, report);
+  codes.mu = mu(rows, Eigen::all);
+  if (o.with_sigma) codes.sigma = sigma(rows, Eigen::all);
   write_codes_csv(o.out, codes);
-  if (!rejected.empty())
+  if (!scans.rejected.empty())
     write_file_atomically(o.out.parent_path() / "rejected.csv", [&](std::ostream& f) {
       f << "subject,file,reason\n";
-      for (const auto& [i, why] : rejected)
-        f << csv_escape(o.scans.entries[i].subject) << ',' << csv_escape(o.scans.entries[i].relative) << ','
-          << csv_escape(why) << '\n';
+      for (const auto& [i, why] : scans.rejected)
+        f << csv_escape(o.scans.entries[i].subject) << ',' << csv_escape(o.scans.entries[i].relative) << ',' << csv_escape(why) << '\n';
     });
-  report.encoded = static_cast<int>(meshes.size());
-  report.rejected = static_cast<int>(rejected.size());
+  report.encoded = static_cast<int>(rows.size());
+  report.rejected = static_cast<int>(scans.rejected.size());
   if (o.align != AlignMode::None) {
-    report.mean_residual_before /= report.encoded;
-    report.mean_residual_after /= report.encoded;
+    report.mean_residual_before /= static_cast<double>(scans.kept.size());
+    report.mean_residual_after /= static_cast<double>(scans.kept.size());
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

@@ -21,6 +21,7 @@ struct EncodeOptions {
   AlignMode align = AlignMode::None;
   bool with_sigma = false;
   bool skip_bad = false;
+  bool allow_outliers = false;         // encode scans the screening calls outliers (marked in the CSV)
   std::filesystem::path template_file; // optional: the scans' template, checked against the model's
   Device device = Device::Cpu;
   int threads = 0;
@@ -28,6 +29,7 @@ struct EncodeOptions {
 
 struct EncodeReport {
   int encoded = 0, rejected = 0;
+  int unusual = 0, outliers_allowed = 0;  // screening verdicts among the encoded
   double mean_residual_before = 0, mean_residual_after = 0;  // alignment RMS, raw units
   double seconds = 0;
 };
@@ -39,6 +41,7 @@ EncodeReport encode_scans(const EncodeOptions& options);
 struct AlignedScan {
   Mesh mesh;
   Alignment alignment;
+  double raw_size = 0;  // RMS distance of the vertices as read to their centroid (workflows/scan_screening.h)
 };
 AlignedScan read_aligned_scan(const TrainedModel& model, const std::filesystem::path& file, AlignMode align);
 // A Dataset from files given on the command line (subject = file stem).

@@ -3,6 +3,7 @@
 #pragma once
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <string>
 
@@ -20,11 +21,37 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
 // temporary file, which is then renamed onto `path`.
 void replace_file_atomically(const fs::path& path, const std::function<void(const fs::path& temporary)>& write);
 
+// An advisory lock (flock) on a destination, held by one process at a time: a lock file
+// `.<name>.lock` beside it, holding the owner's pid, removed on release. A second process that asks
+// for the same destination is refused (InputError naming the owner) instead of interleaving its
+// writes. The lock dies with its process, so a killed run never blocks the next one.
+class DestinationLock {
+ public:
+  explicit DestinationLock(const fs::path& destination);
+  DestinationLock(const DestinationLock&) = delete;
+  DestinationLock& operator=(const DestinationLock&) = delete;
+  ~DestinationLock();
+
+ private:
+  fs::path file_;
+  int fd_ = -1;
+};
+
+// What a killed run (kill -9) left beside or inside `folder`'s parent for this destination: staged
+// folders and temporary files of processes that are gone are removed, and a previous output that was
+// moved aside mid-commit (`.<name>.old-*` while the destination is missing) is put back. Call it while
+// holding the destination's lock.
+void recover_interrupted_writes(const fs::path& destination);
+// Temporary files of dead processes inside a folder (a model directory after a killed `train`).
+void remove_stale_temporaries(const fs::path& folder);
+
 // A folder built under a temporary name beside its destination and moved into place by commit().
-// Destroying it without commit() removes everything written so far.
+// Destroying it without commit() removes everything written so far. Holds the destination's lock
+// from construction to destruction, and first recovers what an interrupted run left.
 class StagedDirectory {
  public:
-  // Refuses (InputError) a destination that exists and is not empty unless replace_existing.
+  // Refuses (InputError) a destination that exists and is not empty unless replace_existing, and a
+  // destination another process is writing.
   StagedDirectory(fs::path destination, bool replace_existing);
   StagedDirectory(const StagedDirectory&) = delete;
   StagedDirectory& operator=(const StagedDirectory&) = delete;
@@ -36,6 +63,7 @@ class StagedDirectory {
 
  private:
   fs::path destination_;
+  std::unique_ptr<DestinationLock> lock_;
   fs::path staging_;
   bool committed_ = false;
 };

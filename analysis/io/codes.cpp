@@ -20,6 +20,7 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
     for (const auto& name : code_columns(c.regions, c.kappa)) out << ',' << name;
     if (with_sigma)
       for (const auto& name : code_columns(c.regions, c.kappa, "_sigma")) out << ',' << name;
+    if (!c.screening.empty()) out << ",screening";
     out << '\n';
     out.precision(9);
     for (Eigen::Index s = 0; s < c.mu.rows(); ++s) {
@@ -27,6 +28,7 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
       for (Eigen::Index j = 0; j < c.mu.cols(); ++j) out << ',' << c.mu(s, j);
       if (with_sigma)
         for (Eigen::Index j = 0; j < c.sigma.cols(); ++j) out << ',' << c.sigma(s, j);
+      if (!c.screening.empty()) out << ',' << csv_escape(c.screening[static_cast<size_t>(s)]);
       out << '\n';
     }
   });

@@ -1,5 +1,6 @@
 // Codes CSV: one row per subject, `subject,file,<region>_1..<region>_kappa` (mu), then
-// optionally `<region>_1_sigma..`; regions in latent order.
+// optionally `<region>_1_sigma..`, then optionally `screening` (text: ok, unusual: ..., outlier ...);
+// regions in latent order.
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
@@ -14,6 +15,7 @@ struct Codes {
   int kappa = 0;
   Eigen::MatrixXd mu;     // subjects x (regions * kappa)
   Eigen::MatrixXd sigma;  // empty or like mu
+  std::vector<std::string> screening;  // empty, or per subject the text of the last column, `screening`
 };
 
 std::vector<std::string> code_columns(const std::vector<std::string>& regions, int kappa, const std::string& suffix = "");

@@ -8,6 +8,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/stats/moments.h"
+#include "analysis/stats/multiplicity.h"
 
 namespace ledvae {
 
@@ -34,9 +35,22 @@ ReferenceCohort::Deviation ReferenceCohort::deviation(const Eigen::VectorXd& x) 
   d.distance = std::sqrt(d.d2);
   const double p = static_cast<double>(x.size()), n = static_cast<double>(n_);
   d.chi2_percentile = 100.0 * boost::math::cdf(boost::math::chi_squared(p), d.d2);
-  d.f_percentile = 100.0 * boost::math::cdf(boost::math::fisher_f(p, n - p), d.d2 * n * (n - p) / (p * (n * n - 1)));
+  const boost::math::fisher_f f(p, n - p);
+  const double statistic = d.d2 * n * (n - p) / (p * (n * n - 1));
+  d.f_percentile = 100.0 * boost::math::cdf(f, statistic);
+  d.p_value = boost::math::cdf(boost::math::complement(f, statistic));
   d.z = diff.cwiseQuotient(sd_);
   return d;
+}
+
+RegionFlags flag_deviating_regions(const Eigen::VectorXd& p_values, double alpha) {
+  RegionFlags flags;
+  flags.holm_p = adjust_p_values(p_values, Adjustment::Holm);
+  for (Eigen::Index r = 0; r < flags.holm_p.size(); ++r) {
+    flags.deviates.push_back(flags.holm_p[r] < alpha);
+    flags.any = flags.any || flags.deviates.back();
+  }
+  return flags;
 }
 
 }  // namespace ledvae

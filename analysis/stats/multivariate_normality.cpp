@@ -38,7 +38,11 @@ MardiaResult mardia(const Eigen::MatrixXd& X) {
   MardiaResult r;
   r.skewness = D.array().cube().sum() / (n * n);
   r.kurtosis = D.diagonal().array().square().mean();
-  r.skewness_statistic = n * r.skewness / 6.0;
+  // Below 20 observations the skewness statistic gets Mardia's small-sample factor k (as R MVN::mardia):
+  // k = (p + 1)(n + 1)(n + 3) / (n ((n + 1)(p + 1) - 6)).
+  const double k = n < 20 ? (p + 1) * (n + 1) * (n + 3) / (n * ((n + 1) * (p + 1) - 6)) : 1.0;
+  r.small_sample = n < 20;
+  r.skewness_statistic = n * k * r.skewness / 6.0;
   r.skewness_df = p * (p + 1) * (p + 2) / 6.0;
   r.skewness_p = boost::math::cdf(boost::math::complement(boost::math::chi_squared(r.skewness_df), r.skewness_statistic));
   r.kurtosis_z = (r.kurtosis - p * (p + 2)) * std::sqrt(n / (8 * p * (p + 2)));

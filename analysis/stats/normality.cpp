@@ -15,6 +15,24 @@ const boost::math::normal standard_normal;
 
 double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
 double normal_upper(double z) { return 0.5 * std::erfc(z / std::sqrt(2.0)); }
+
+// log Phi(z) without underflow: directly down to z = -20 (erfc is then about 1e-89, still full
+// precision), below that log phi(z) + log of Mills' ratio, Phi(z) / phi(z) = 1 / (x + 1 / (x + 2 / (x + ...)))
+// with x = -z, by the modified Lentz continued fraction (it converges in a few terms for x >= 20).
+double log_normal_cdf(double z) {
+  if (z >= -20) return std::log(normal_cdf(z));
+  const double x = -z, tiny = 1e-300;
+  double f = x, c = x, d = 0;
+  for (int k = 1; k < 200; ++k) {
+    d = x + k * d;
+    d = 1 / (std::fabs(d) < tiny ? tiny : d);
+    c = x + k / c;
+    const double delta = c * d;
+    f *= delta;
+    if (std::fabs(delta - 1) < 1e-16) break;
+  }
+  return -0.5 * z * z - 0.5 * std::log(2 * M_PI) - std::log(f);
+}
 double normal_quantile(double p) { return boost::math::quantile(standard_normal, p); }
 
 // c[0] + c[1] x + c[2] x^2 + ...
@@ -134,7 +152,7 @@ AndersonDarlingResult anderson_darling(const Eigen::Ref<const Eigen::VectorXd>& 
   double h = 0;
   for (long i = 0; i < n; ++i) {
     const double lower = (v[i] - mom.mean) / mom.sd, upper = (v[n - 1 - i] - mom.mean) / mom.sd;
-    h += (2.0 * (i + 1) - 1.0) * (std::log(normal_cdf(lower)) + std::log(normal_upper(upper)));
+    h += (2.0 * (i + 1) - 1.0) * (log_normal_cdf(lower) + log_normal_cdf(-upper));
   }
   AndersonDarlingResult r;
   r.a2 = -an - h / an;

@@ -218,6 +218,34 @@ TEST(Procrustes, RecoversAKnownSimilarity) {
   EXPECT_GT(rigid.rms_after, 0.1);
 }
 
+// A scan in the wrong units (x1000) is refused before its code is trusted, naming the factor; with
+// --allow-outliers it is encoded and marked, with --skip-bad listed in rejected.csv; training scans pass.
+TEST_F(TinyModel, OutOfDistributionScansAreRefusedOrMarked) {
+  const fs::path out = dir_->path() / "ood.csv", scaled = dir_->path() / "in_mm.ply";
+  Mesh m = read_mesh(mesh(5));
+  m.V *= 1000.0;
+  write_ply(scaled, m);
+  const std::string encode = "encode --model " + model().string() + " --out " + out.string() + " ";
+  auto r = run_ledvae(encode + scaled.string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("in_mm.ply: refused as out of distribution"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("x1000 (millimetres against metres?)"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  r = run_ledvae(encode + "--allow-outliers " + scaled.string() + " " + mesh(6).string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CsvTable codes = read_csv(out);
+  ASSERT_EQ(codes.rows.size(), 2u);
+  EXPECT_EQ(codes.rows[0][codes.column("screening")].rfind("outlier (allowed): ", 0), 0u) << codes.rows[0][codes.column("screening")];
+  EXPECT_EQ(codes.rows[1][codes.column("screening")], "ok");
+  r = run_ledvae(encode + "--skip-bad " + scaled.string() + " " + mesh(6).string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_csv(out).rows.size(), 1u);
+  EXPECT_NE(read_file_bytes(dir_->path() / "rejected.csv").find("x1000"), std::string::npos);
+  // With a similarity alignment the unit factor is absorbed and the scan encodes like the original.
+  r = run_ledvae(encode + "--align similarity " + scaled.string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST_F(TinyModel, BadScansAndModelsAreRefusedNamingTheProblem) {
   const fs::path out = dir_->path() / "bad.csv";
   Mesh m = read_mesh(mesh(3));
@@ -334,26 +362,34 @@ TEST_F(TinyModel, LossesUseTheReferenceReductions) {
   EXPECT_NEAR(zero[0][0].item<double>(), -m.local_bases[0].mean[0] / m.local_bases[0].scale[0], 1e-5);
 }
 
+// Two processes training (or preparing) one model directory: the second is refused, never interleaved.
+TEST_F(TinyModel, ASecondTrainingOfTheSameModelIsRefused) {
+  const fs::path busy = fresh_copy("busy");
+  const DestinationLock first(busy);
+  const auto r = run_ledvae("train --model " + busy.string() + " --epochs 1 --batch-size 4");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find(busy.string() + ": another ledvae process (pid"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(busy / "checkpoint"));
+}
+
 TEST_F(TinyModel, ResumeAfterKillNineReachesTheUninterruptedState) {
   const fs::path straight = fresh_copy("k_straight"), killed = fresh_copy("k_killed");
   const std::string common = " --epochs 4 --batch-size 4 --checkpoint-every 1 --threads 2";
   ASSERT_EQ(run_ledvae("train --model " + straight.string() + common).exit_code, 0);
   // Start the same run, kill -9 it once its first checkpoint exists, then resume.
-  std::vector<std::string> args = {LEDVAE_BINARY, "--quiet", "train", "--model", killed.string(), "--epochs", "4",
-                                   "--batch-size", "4", "--checkpoint-every", "1", "--threads", "2"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid;
-  ASSERT_EQ(posix_spawn(&pid, LEDVAE_BINARY, nullptr, nullptr, argv.data(), environ), 0);
-  for (int i = 0; i < 600 && !fs::exists(killed / "checkpoint" / "state.json"); ++i)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(fs::exists(killed / "checkpoint" / "state.json"));
+  ASSERT_TRUE(testing::kill_ledvae_when({"train", "--model", killed.string(), "--epochs", "4", "--batch-size", "4", "--checkpoint-every", "1",
+                                         "--threads", "2"},
+                                        [&] { return fs::exists(killed / "checkpoint" / "state.json"); }, 30));
   const auto r = run_ledvae("train --model " + killed.string() + common + " --resume");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Nothing the killed run was writing is left behind: no temporary files, no staged checkpoint, no lock.
+  for (const fs::path& folder : {killed, killed.parent_path()})
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      const std::string name = entry.path().filename().string();
+      EXPECT_TRUE(name.find(".tmp-") == std::string::npos && name.find(".partial-") == std::string::npos &&
+                  name.find(".lock") == std::string::npos)
+          << entry.path();
+    }
   const auto a = TrainedModel::load(straight), b = TrainedModel::load(killed);
   const std::vector<Vertices> meshes = {read_mesh(mesh(7)).V, read_mesh(mesh(8)).V};
   EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);

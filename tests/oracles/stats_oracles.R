@@ -19,6 +19,8 @@ D <- dif %*% solve(S) %*% t(dif)
 g1p <- sum(D^3) / n^2
 g2p <- sum(diag(D^2)) / n
 skew <- n * g1p / 6
+# MVN applies a small-sample factor below n = 20 (not used here: n = 40; the n = 15 case is in
+# stats_oracles.py): k <- ((p + 1) * (n + 1) * (n + 3)) / (n * ((n + 1) * (p + 1) - 6)); skew <- n * k * g1p / 6
 df <- p * (p + 1) * (p + 2) / 6
 kurt <- (g2p - p * (p + 2)) * sqrt(n / (8 * p * (p + 2)))
 cat("mardia", format(c(g1p, skew, pchisq(skew, df, lower.tail = FALSE), g2p, kurt, 2 * (1 - pnorm(abs(kurt)))), digits = 12), "\n")

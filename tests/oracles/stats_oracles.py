@@ -55,3 +55,19 @@ from sklearn.covariance import ledoit_wolf
 C = R - R.mean(0)
 cov, shrink = ledoit_wolf(C, assume_centered=True)
 show("ledoit-wolf intensity cov00 cov01", shrink, cov[0, 0], cov[0, 1])
+
+# Mardia's skewness with MVN's small-sample factor (n < 20): rows i = 0..14 of the multivariate data.
+i = np.arange(15)
+X15 = np.column_stack([np.sin(i), np.cos(1.3 * i) + 0.2 * np.sin(i), ((7 * i) % 11) / 11])
+n15, p15 = X15.shape
+S15 = np.cov(X15, rowvar=False) * (n15 - 1) / n15
+dif15 = X15 - X15.mean(axis=0)
+D15 = dif15 @ np.linalg.solve(S15, dif15.T)
+g1p15 = (D15 ** 3).sum() / n15 ** 2
+k15 = ((p15 + 1) * (n15 + 1) * (n15 + 3)) / (n15 * ((n15 + 1) * (p15 + 1) - 6))
+small15 = n15 * k15 * g1p15 / 6
+print("mardia n=15: g1p %.12g small-sample skew %.12g p %.12g" % (g1p15, small15, stats.chi2.sf(small15, p15 * (p15 + 1) * (p15 + 2) / 6)))
+
+# Anderson-Darling with a value about 40 sd out (log-space CDF terms).
+x_extreme = np.concatenate([np.log(np.arange(1, 1601)), [1000.0]])
+print("anderson extreme A2 %.12g" % stats.anderson(x_extreme, "norm").statistic)

@@ -13,6 +13,7 @@
 #include "analysis/io/csv.h"
 #include "analysis/core/files.h"
 #include "analysis/core/errors.h"
+#include "analysis/core/files.h"
 #include "analysis/core/progress.h"
 #include "analysis/core/random.h"
 #include "studies/compare_study.h"
@@ -244,6 +245,38 @@ TEST(CompareStudy, BadInputIsRefusedWithExit3AndNothingWritten) {
   }
 }
 
+// A second process writing the same results folder is refused; a study killed with -9 mid-run leaves
+// nothing that stops the same command, which then writes the complete folder and no stale files.
+TEST(CompareStudy, ConcurrentWritersAreRefusedAndAKilledRunRecovers) {
+  ScratchDir dir;
+  write_cohort(dir.path(), 40, 50, 1.0, 3);
+  {
+    const DestinationLock other(dir / "out");
+    const auto r = run_ledvae(args(dir));
+    EXPECT_EQ(r.exit_code, 3) << r.output;
+    EXPECT_NE(r.output.find("another ledvae process (pid"), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const std::vector<std::string> slow = {"study", "compare", "--codes", (dir / "codes.csv").string(), "--subjects",
+                                         (dir / "subjects.csv").string(), "--group", "group", "--permutations", "50000000",
+                                         "--out", (dir / "out").string()};
+  auto staged = [&] {
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      if (e.path().filename().string().rfind(".out.partial-", 0) == 0) return true;
+    return false;
+  };
+  ASSERT_TRUE(testing::kill_ledvae_when(slow, staged, 30));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  const auto r = run_ledvae(args(dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "out" / "summary.json"));
+  EXPECT_EQ(read_csv(dir / "out" / "results.csv").rows.size(), 3u);
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name.find(".partial-") == std::string::npos && name.find(".lock") == std::string::npos) << name;
+  }
+}
+
 TEST(CompareStudy, ShrinkageRunsWhereThePooledCovarianceIsSingular) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 3);
@@ -255,6 +288,12 @@ TEST(CompareStudy, ShrinkageRunsWhereThePooledCovarianceIsSingular) {
   EXPECT_GT(r.regions[2].shrinkage, 0.0);
   EXPECT_LT(r.regions[1].permutation_p, 0.01);
   EXPECT_EQ(r.regions[1].test, "hotelling-shrinkage");
+  // The p (and so q) column is the permutation p: T^2 of a shrunk covariance has no F distribution.
+  for (const CompareRegion& region : r.regions) EXPECT_EQ(region.p, region.permutation_p) << region.region;
+  EXPECT_EQ(r.summary.p_values, "permutation");
+  o.permutations = 0;
+  o.force = true;
+  EXPECT_THROW(run_compare(o, Progress(false)), UsageError);
   const CsvTable res = read_csv(dir / "out" / "results.csv");
   EXPECT_GT(res.number(2, res.column("shrinkage")), 0.0);
   EXPECT_LT(res.number(1, res.column("permutation_p")), 0.01);

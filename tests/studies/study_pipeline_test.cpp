@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <boost/math/distributions/fisher_f.hpp>
 #include <nlohmann/json.hpp>
 
 #include "analysis/core/files.h"
@@ -287,11 +289,39 @@ TEST_F(StudyPipeline, ProfileIsTheMahalanobisDistanceToTheMatchedControls) {
     const Eigen::MatrixXd C = R.rowwise() - mean;
     const Eigen::MatrixXd S = C.transpose() * C / static_cast<double>(controls.size() - 1);
     const Eigen::VectorXd d = x - mean.transpose();
-    EXPECT_NEAR(t.number(region, t.column("d2")), d.dot(S.ldlt().solve(d)), 1e-6) << t.rows[region][0];
+    const double d2 = d.dot(S.ldlt().solve(d)), n = static_cast<double>(controls.size());
+    EXPECT_NEAR(t.number(region, t.column("d2")), d2, 1e-6) << t.rows[region][0];
     EXPECT_EQ(t.number(region, t.column("reference_n")), 80);
-    const double percentile = t.number(region, t.column("chi2_percentile"));
+    // The exact percentile for a new draw: d2 n (n - 5) / (5 (n^2 - 1)) ~ F(5, n - 5); flags follow it.
+    const double exact = 100 * boost::math::cdf(boost::math::fisher_f(5, n - 5), d2 * n * (n - 5) / (5 * (n * n - 1)));
+    const double percentile = t.number(region, t.column("percentile"));
+    EXPECT_NEAR(percentile, exact, 1e-6) << t.rows[region][0];
+    EXPECT_LT(percentile, t.number(region, t.column("chi2_percentile")) + 1e-9);  // chi^2 overstates it at n = 80
     EXPECT_EQ(t.rows[region][t.column("flag")], percentile > 99 ? "above_99th" : percentile > 95 ? "above_95th" : "");
   }
+  // Holm across the 12 regions, recomputed from the exact p-values: sorted ascending, (m - j) p_(j)
+  // with a running maximum; a region deviates when it is below 0.05.
+  std::vector<std::pair<double, size_t>> sorted;
+  for (size_t region = 0; region < t.rows.size(); ++region) {
+    EXPECT_NEAR(t.number(region, t.column("p")), 1 - t.number(region, t.column("percentile")) / 100, 1e-9);
+    sorted.emplace_back(t.number(region, t.column("p")), region);
+  }
+  std::sort(sorted.begin(), sorted.end());
+  double running = 0;
+  std::vector<std::string> deviating;
+  for (size_t j = 0; j < sorted.size(); ++j) {
+    running = std::max(running, std::min(1.0, static_cast<double>(sorted.size() - j) * sorted[j].first));
+    EXPECT_NEAR(t.number(sorted[j].second, t.column("holm_p")), running, 1e-8);
+    EXPECT_EQ(t.rows[sorted[j].second][t.column("deviates_holm_0.05")], running < 0.05 ? "yes" : "no");
+  }
+  for (size_t region = 0; region < t.rows.size(); ++region)
+    if (t.rows[region][t.column("deviates_holm_0.05")] == "yes") deviating.push_back(t.rows[region][0]);
+  EXPECT_EQ(r.summary.deviating, deviating);
+  // All 60 latents at once against the 80 controls.
+  ASSERT_TRUE(r.summary.omnibus.computed) << r.summary.omnibus.note;
+  EXPECT_EQ(r.summary.omnibus.latents, 60);
+  EXPECT_GT(r.summary.omnibus.mahalanobis, 0);
+  EXPECT_NEAR(r.summary.omnibus.p, 1 - r.summary.omnibus.percentile / 100, 1e-9);
   EXPECT_EQ(read_csv(r.folder / "latents.csv").rows.size(), 60u);
   EXPECT_TRUE(fs::exists(r.folder / "displacement.ply"));
 }

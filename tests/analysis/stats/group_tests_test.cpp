@@ -182,6 +182,29 @@ TEST(Calibration, HotellingFAndPermutationHoldTheirLevel) {
   EXPECT_LE(freedman_lane_rejected / 200.0, 0.085);
 }
 
+// Where shrinkage is needed (8 latents, groups of 5: the pooled covariance is singular) T^2 of the shrunk
+// covariance has no F distribution, but its permutation p-value keeps the level.
+TEST(Calibration, ShrinkageHotellingPermutationHoldsItsLevel) {
+  const int sets = 500;
+  int f_rejected = 0, permutation_rejected = 0;
+  for (int s = 0; s < sets; ++s) {
+    Rng rng = Rng::stream(4242, static_cast<std::uint64_t>(s));
+    Eigen::MatrixXd a(5, 8), b(5, 8);
+    for (Eigen::Index i = 0; i < a.size(); ++i) a.data()[i] = rng.normal();
+    for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = rng.normal();
+    const HotellingResult h = hotelling_two_sample(a, b, CovarianceMethod::Shrinkage);
+    f_rejected += h.p_value < 0.05;
+    PermutationOptions o;
+    o.permutations = 199;
+    o.seed = static_cast<std::uint64_t>(s);
+    permutation_rejected += hotelling_permutation(a, b, CovarianceMethod::Shrinkage, o).p_value <= 0.05;
+  }
+  std::printf("null rejection at 0.05 with shrinkage: F %.3f (not a valid p-value here), permutation %.3f\n",
+              f_rejected / double(sets), permutation_rejected / double(sets));
+  EXPECT_GE(permutation_rejected / double(sets), 0.03);
+  EXPECT_LE(permutation_rejected / double(sets), 0.07);
+}
+
 TEST(Calibration, HotellingDetectsAShift) {
   int rejected = 0;
   for (int s = 0; s < 100; ++s) {

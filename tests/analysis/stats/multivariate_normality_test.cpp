@@ -19,6 +19,17 @@ Eigen::MatrixXd oracle_rows() {
 
 double relative(double value, double oracle) { return std::fabs(value - oracle) / std::fabs(oracle); }
 
+// Below n = 20 the skewness statistic carries MVN's small-sample factor k (here 1152 / 870).
+// Oracle: tests/oracles/stats_oracles.py (NumPy + SciPy 1.10.1, MVN 5.9's formulas), rows 0..14.
+TEST(Mardia, AppliesTheSmallSampleFactorBelowTwentyObservations) {
+  const MardiaResult r = mardia(oracle_rows().topRows(15));
+  EXPECT_TRUE(r.small_sample);
+  EXPECT_LT(relative(r.skewness, 1.34518999209), 1e-9);
+  EXPECT_LT(relative(r.skewness_statistic, 4.45304273245), 1e-9);
+  EXPECT_LT(relative(r.skewness_p, 0.924604305876), 1e-8);
+  EXPECT_FALSE(mardia(oracle_rows().topRows(20)).small_sample);
+}
+
 // Oracle: tests/oracles/stats_oracles.R (MVN 5.9's formulas in R 4.2).
 TEST(Mardia, MatchesTheROracle) {
   const MardiaResult r = mardia(oracle_rows());

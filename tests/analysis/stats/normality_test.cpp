@@ -64,6 +64,18 @@ TEST(AndersonDarling, MatchesTheSpecOracle) {
   EXPECT_LT(relative(r.p_value, 0.004610479), 1e-6);
 }
 
+// One value 40 sd out (ln 1..1600 and 1000): the CDF terms must be summed in log space, or log(Phi(-40))
+// underflows to -inf. Oracle: scipy.stats.anderson (SciPy 1.10.1, norm.logcdf / logsf).
+TEST(AndersonDarling, StaysFiniteAndExactFortySdOut) {
+  Eigen::VectorXd x(1601);
+  for (int i = 0; i < 1600; ++i) x[i] = std::log(i + 1.0);
+  x[1600] = 1000;
+  const AndersonDarlingResult r = anderson_darling(x);
+  ASSERT_TRUE(std::isfinite(r.a2));
+  EXPECT_NEAR(r.a2, 568.650801705, 568.650801705 * 1e-9);
+  EXPECT_LT(r.p_value, 1e-20);
+}
+
 TEST(DAgostinoPearson, MatchesTheSpecOracle) {
   const TestResult r = dagostino_pearson(log_one_to(30));
   EXPECT_LT(relative(r.statistic, 10.243893), 1e-6);
