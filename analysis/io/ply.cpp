@@ -123,6 +123,28 @@ class PlyBody {
 
 }  // namespace
 
+// Every element's count against the bytes after the header, before anything is allocated: binary
+// records take at least their fixed sizes (a list at least its count), ASCII ones two characters a
+// value. A count that needs more than twice the file is a corrupt header, not a reason to allocate; a
+// shortfall below that is left to the body's reader, which names the element and record that is cut.
+void require_room_for_elements(const std::vector<PlyElement>& elements, PlyFormat format, size_t available, const std::string& file) {
+  long double needed = 0;
+  for (const PlyElement& e : elements) {
+    long double record = 0;
+    for (const PlyProperty& p : e.properties)
+      record += format == PlyFormat::Ascii ? 2 : type_size(p.is_list ? p.count_type : p.type);
+    needed += record * static_cast<long double>(e.count);
+  }
+  if (needed > 2.0L * static_cast<long double>(available) + 4096) {
+    std::string counts;
+    for (const PlyElement& e : elements) counts += (counts.empty() ? "" : ", ") + std::to_string(e.count) + " " + e.name;
+    char bytes_needed[64];
+    std::snprintf(bytes_needed, sizeof bytes_needed, "%.3Lg", needed);
+    throw InputError(file + ": the header declares " + counts + ", which need at least " + bytes_needed + " bytes, but only " +
+                     std::to_string(available) + " follow the header (a corrupt count, or a truncated file)");
+  }
+}
+
 Mesh parse_ply(const std::string& bytes, const std::string& file) {
   // ---- header
   size_t pos = 0;
@@ -185,6 +207,7 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
     }
   }
   if (!have_format) throw InputError(file + ": PLY header has no format line");
+  require_room_for_elements(elements, format, bytes.size() - pos, file);
 
   // ---- body
   Mesh mesh;

@@ -107,6 +107,26 @@ TEST(PlyReader, TruncatedFileNamesWhatIsMissing) {
   EXPECT_THROW(parse_ply("solid x\n", "h.ply"), InputError);
 }
 
+// A header that claims far more vertices than the file could hold is refused before any allocation
+// (it used to end in std::bad_alloc, exit 1).
+TEST(PlyReader, RefusesCountsTheFileCannotHold) {
+  testing::ScratchDir dir;
+  testing::write_text(dir / "huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\nproperty float x\n"
+                                        "property float y\nproperty float z\nelement face 0\nproperty list uchar int vertex_indices\n"
+                                        "end_header\n" + std::string(36, '\0'));
+  try {
+    read_mesh(dir / "huge.ply");
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("huge.ply: the header declares 1000000000000 vertex, 0 face, which need at least 1.2e+13 bytes, "
+                                         "but only 36 follow the header"),
+              std::string::npos)
+        << e.what();
+  }
+  const auto r = testing::run_ledvae("render --mesh " + (dir / "huge.ply").string() + " --out " + (dir / "x.png").string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+}
+
 TEST(PlyReader, RejectsOutOfRangeIndices) {
   const std::string text =
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
