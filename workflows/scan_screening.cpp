@@ -46,11 +46,14 @@ std::string screening_note(const Screening& s, bool allowed) {
 
 ScreeningReference screening_reference(const TrainedModel& model, const std::filesystem::path& model_dir) {
   const ModelDirectory dir(model_dir);
-  const SplitSubjects train = dir.split("train");
-  const CoordinateCache cache(dir.coordinates_file());
   ScreeningReference r;
   r.mean_shape = model.mean_shape();
   r.mean_size = vertex_spread(r.mean_shape);
+  // A model directory without its coordinate cache (deleted to save space) keeps the size and code
+  // checks; the distance check needs the training meshes.
+  if (!std::filesystem::exists(dir.coordinates_file())) return r;
+  const SplitSubjects train = dir.split("train");
+  const CoordinateCache cache(dir.coordinates_file());
   std::vector<double> distances;
   const size_t step = std::max<size_t>(1, train.cache_rows.size() / 2000);  // at most about 2,000 meshes
   for (size_t i = 0; i < train.cache_rows.size(); i += step)

@@ -22,7 +22,8 @@ struct ScreeningLimits {
   double unusual_code = 5.0, outlier_code = 10.0;  // largest |mu|
 };
 
-// The training split's RMS distances to the mean shape, from the model's coordinate cache.
+// The training split's RMS distances to the mean shape, from the model's coordinate cache (without
+// the cache largest_training_rms is 0 and the distance is not checked).
 struct ScreeningReference {
   Vertices mean_shape;
   double mean_size = 0;            // of the mean shape

@@ -246,6 +246,22 @@ TEST_F(TinyModel, OutOfDistributionScansAreRefusedOrMarked) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
 }
 
+// Without its coordinate cache (deleted to save space) a model still encodes, and still refuses the
+// wrong units: only the distance to the training meshes goes unchecked.
+TEST_F(TinyModel, ScreeningWithoutTheCoordinateCacheKeepsTheSizeCheck) {
+  const fs::path lean = fresh_copy("lean"), scaled = dir_->path() / "lean_mm.ply";
+  fs::remove(ModelDirectory(lean).coordinates_file());
+  Mesh m = read_mesh(mesh(5));
+  const std::string encode = "encode --model " + lean.string() + " --out " + (dir_->path() / "lean.csv").string() + " ";
+  auto r = run_ledvae(encode + mesh(5).string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  m.V *= 1000.0;
+  write_ply(scaled, m);
+  r = run_ledvae(encode + scaled.string());
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("x1000"), std::string::npos) << r.output;
+}
+
 TEST_F(TinyModel, BadScansAndModelsAreRefusedNamingTheProblem) {
   const fs::path out = dir_->path() / "bad.csv";
   Mesh m = read_mesh(mesh(3));
