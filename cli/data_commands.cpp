@@ -66,6 +66,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
       ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
+      ("tangential", po::value<double>()->default_value(0.0), "each factor also moves its region tangentially, with a "
+       "pattern of its own, this many times its normal peak (0: along the normals only; real faces: about 2)")
       ("shift", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta to factor k (1-based) of that region for the cases; repeatable")
       ("shift-fraction", po::value<double>()->default_value(0.5), "share of subjects that are cases when --shift is given")
       ("age-effect", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta per 10 years of age to factor k of that region; repeatable")
@@ -86,6 +88,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
   s.amplitude = vm["amplitude"].as<double>();
   s.size_std = vm["size-std"].as<double>();
   s.fade_hops = vm["fade-hops"].as<int>();
+  s.tangential = vm["tangential"].as<double>();
+  if (!(s.tangential >= 0)) throw UsageError("--tangential must be non-negative");
   s.shift_fraction = vm["shift-fraction"].as<double>();
   if (s.fade_hops < 1) throw UsageError("--fade-hops must be at least 1");
   if (!(s.shift_fraction > 0 && s.shift_fraction < 1)) throw UsageError("--shift-fraction must be in (0, 1)");
@@ -129,6 +133,11 @@ void add_prepare_options(po::options_description& o) {
   o.add_options()
       ("kappa", po::value<int>()->default_value(5), "latent variables per region (selected eigenvectors)")
       ("eigen-k", po::value<int>()->default_value(50), "eigenvectors computed per region (K; clamped to N_region - 1)")
+      ("signed-distance", po::value<std::string>()->default_value(signed_distance_name(PrepareOptions().signed_distance)),
+       "field whose local eigenprojections are the targets: norm (the paper's sign(<d,n>)|d|), normal (<d,n>) or xyz "
+       "(the three coordinates of d, kappa chosen per region across them by variance); see the README")
+      ("mm-per-unit", po::value<double>(), "millimetres per template unit, recorded in model.json (1000 for FLAME and STAR, "
+       "which are in metres; 1 for millimetres); studies that speak in mm need it")
       ("split", po::value<std::string>()->default_value("89/5/6"), "train/val/test percentages (by sorted index mod 100)")
       ("first-kappa", po::bool_switch(), "ablation: take the first kappa eigenvectors instead of the max-variance ones")
       ("no-standardise", po::bool_switch(), "ablation: do not standardise the eigenprojections (m* = 0, s* = 1)")
@@ -146,6 +155,11 @@ PrepareOptions prepare_options(const po::variables_map& vm) {
   p.selection.max_variance = !vm["first-kappa"].as<bool>();
   p.selection.standardise = !vm["no-standardise"].as<bool>();
   p.selection.remove_first = vm["remove-first"].as<int>();
+  p.signed_distance = parse_signed_distance(vm["signed-distance"].as<std::string>());
+  if (vm.count("mm-per-unit")) {
+    p.mm_per_unit = vm["mm-per-unit"].as<double>();
+    if (!(*p.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
+  }
   p.split = parse_split(vm["split"].as<std::string>());
   p.threads = threads_option(vm);
   if (p.eigen_k < 1) throw UsageError("--eigen-k must be at least 1");

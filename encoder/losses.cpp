@@ -34,13 +34,17 @@ LossTerms::LossTerms(const PreparedModel& model, const torch::Device& device, Lo
   normals_ = to_tensor(model.normals, device);
   regions_ = static_cast<int>(model.local_bases.size());
   kappa_ = regions_ ? static_cast<int>(model.local_bases[0].basis.cols()) : 0;
-  torch::Tensor projection = torch::zeros({n, regions_ * kappa_});
+  variant_ = model.signed_distance;
+  const int channels = channel_count(variant_);
+  torch::Tensor projection = torch::zeros({n * channels, regions_ * kappa_});  // row i * C + c: channel c of vertex i
   torch::Tensor mean = torch::zeros({regions_ * kappa_}), scale = torch::ones({regions_ * kappa_});
   auto p = projection.accessor<float, 2>();
   for (int r = 0; r < regions_; ++r) {
     const LocalEigenbasis& b = model.local_bases[r];
     for (size_t i = 0; i < b.vertices.size(); ++i)
-      for (int k = 0; k < kappa_; ++k) p[b.vertices[i]][r * kappa_ + k] = static_cast<float>(b.basis(static_cast<Eigen::Index>(i), k));
+      for (int k = 0; k < kappa_; ++k)
+        p[b.vertices[i] * channels + component_channel(b, k)][r * kappa_ + k] =
+            static_cast<float>(b.basis(static_cast<Eigen::Index>(i), k));
     for (int k = 0; k < kappa_; ++k) {
       mean[r * kappa_ + k] = b.mean[k];
       scale[r * kappa_ + k] = b.scale[k];
@@ -70,11 +74,17 @@ torch::Tensor LossTerms::kl(const torch::Tensor& mu, const torch::Tensor& logvar
 }
 
 torch::Tensor LossTerms::eigenprojections(const torch::Tensor& x) const {
-  const torch::Tensor diff = x * sigma_;                                  // X - M, raw units
-  const torch::Tensor along = (diff * normals_).sum(2);
-  const torch::Tensor length = torch::linalg_vector_norm(diff, 2, {2}, false, c10::nullopt);
-  const torch::Tensor sd = torch::sign(along) * length;                   // (B, N)
-  return (torch::mm(sd, projection_) - mean_) / scale_;
+  const torch::Tensor diff = x * sigma_;  // X - M, raw units
+  torch::Tensor field;                    // (B, N * C), the displacement field of signed_distance.h
+  if (variant_ == SignedDistance::Xyz) {
+    field = diff.reshape({diff.size(0), -1});
+  } else {
+    const torch::Tensor along = (diff * normals_).sum(2);
+    field = variant_ == SignedDistance::Normal
+                ? along
+                : torch::sign(along) * torch::linalg_vector_norm(diff, 2, {2}, false, c10::nullopt);
+  }
+  return (torch::mm(field, projection_) - mean_) / scale_;
 }
 
 torch::Tensor LossTerms::local_eigenprojection(const torch::Tensor& z, const torch::Tensor& x) const {

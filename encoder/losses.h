@@ -20,7 +20,8 @@ class LossTerms {
   torch::Tensor reconstruction(const torch::Tensor& output, const torch::Tensor& target) const;
   torch::Tensor laplacian(const torch::Tensor& output) const;
   torch::Tensor kl(const torch::Tensor& mu, const torch::Tensor& logvar) const;
-  // Standardised local eigenprojections zhat(X) of standardised meshes X: (B, F*kappa).
+  // Standardised local eigenprojections zhat(X) of standardised meshes X: (B, F*kappa), of the model's
+  // displacement field (signed_distance.h).
   torch::Tensor eigenprojections(const torch::Tensor& x) const;
   torch::Tensor local_eigenprojection(const torch::Tensor& z, const torch::Tensor& x) const;
   // The same against precomputed targets zhat.
@@ -33,7 +34,8 @@ class LossTerms {
   torch::Tensor tutte_;        // sparse N x N
   torch::Tensor sigma_;        // (N, 3) training std
   torch::Tensor normals_;      // (N, 3)
-  torch::Tensor projection_;   // (N, F*kappa): U*_w placed on each region's rows and columns
+  SignedDistance variant_ = SignedDistance::Norm;
+  torch::Tensor projection_;   // (N*C, F*kappa): U*_w placed on each region's rows (channel c_j) and columns
   torch::Tensor mean_, scale_; // (F*kappa)
   int regions_ = 0, kappa_ = 0;
 };

@@ -92,7 +92,7 @@ MeshSample read_meshes(const EigenprojectionOptions& o, int n_vertices, int thre
 }
 
 // One column per local eigenprojection component, named <region>_<rank>: the standardised projections
-// of every mesh's signed distances to the mean along the mean's normals.
+// of every mesh's displacement field (the model's signed distance) from the mean, along the template normals.
 NumericTable eigenprojection_table(const PreparedModel& model, const MeshSample& sample, int threads) {
   NumericTable t;
   t.file = sample.source;
@@ -102,13 +102,8 @@ NumericTable eigenprojection_table(const PreparedModel& model, const MeshSample&
       t.columns.push_back(model.region_names[r] + "_" + std::to_string(k + 1));
   t.values.resize(static_cast<Eigen::Index>(sample.meshes.size()), static_cast<Eigen::Index>(t.columns.size()));
   parallel_for(static_cast<long long>(sample.meshes.size()), threads, [&](long long i) {
-    const Eigen::VectorXd sd = signed_distances(sample.meshes[static_cast<size_t>(i)] - model.mean, model.normals);
-    Eigen::Index c = 0;
-    for (const LocalEigenbasis& b : model.local_bases) {
-      const Eigen::VectorXd z = project(b, sd);
-      t.values.block(i, c, 1, z.size()) = z.transpose();
-      c += z.size();
-    }
+    const Vertices d = sample.meshes[static_cast<size_t>(i)] - model.mean;
+    t.values.row(i) = project_all(model.local_bases, displacement_field(d, model.normals, model.signed_distance)).transpose();
   });
   t.blocks = blocks_from_column_names(t.columns);
   return t;

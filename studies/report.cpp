@@ -20,6 +20,7 @@
 #include "studies/compare_study.h"
 #include "studies/normality_studies.h"
 #include "studies/profile_study.h"
+#include "studies/signed_distance_study.h"
 #include "studies/study_output.h"
 #include "studies/traversal_study.h"
 #include "studies/study_data.h"
@@ -124,6 +125,14 @@ std::string headline(const TraversalSummary& s) {
   return h;
 }
 
+std::string headline(const SignedDistanceSummary& s) {
+  std::string h = "linear read-out of the test shapes (PCA " + number(s.pca_readout_error) + ")";
+  for (const VariantMeasures& v : s.variants)
+    h += "; <b>" + html_escape(v.variant) + "</b> " + number(v.readout_error) + ", Shapiro–Wilk rejects " +
+         std::to_string(v.shapiro_rejections) + " of " + std::to_string(v.components) + ", retest " + number(v.retest_mean_sd) + " sd";
+  return h;
+}
+
 // One line of headline numbers per study, read from its summary.json through the study's summary type.
 std::string headline(const nlohmann::json& s, const std::string& study) {
   if (study == "eigenprojections" || study == "normality") return headline(s.get<NormalitySummary>());
@@ -131,6 +140,7 @@ std::string headline(const nlohmann::json& s, const std::string& study) {
   if (study == "associate") return headline(s.get<AssociateSummary>());
   if (study == "profile") return headline(s.get<ProfileSummary>());
   if (study == "traversals") return headline(s.get<TraversalSummary>());
+  if (study == "signed-distance") return headline(s.get<SignedDistanceSummary>());
   return "results";
 }
 

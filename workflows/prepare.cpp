@@ -32,6 +32,8 @@ nlohmann::json parameter_block(const PrepareOptions& o) {
   p["max_variance"] = o.selection.max_variance;
   p["standardise"] = o.selection.standardise;
   p["remove_first"] = o.selection.remove_first;
+  p["signed_distance"] = signed_distance_name(o.signed_distance);
+  if (o.mm_per_unit) p["mm_per_unit"] = *o.mm_per_unit;
   p["include_contours"] = o.template_options.include_contours;
   p["split"] = o.split.text();
   p["sampling"] = o.sampling;
@@ -122,7 +124,7 @@ std::vector<LocalEigenbasis> fit_local_eigenbases(const PrepareOptions& o, const
     region_vertices.push_back(r.feature);
     names.push_back(r.name);
   }
-  LocalEigenbasisFitter fitter(region_vertices, std::move(bases), t.normals);
+  LocalEigenbasisFitter fitter(region_vertices, std::move(bases), t.normals, o.signed_distance);
   {
     const CoordinateCache coordinates(dir.coordinates_file());
     ProgressBar progress("fitting local eigenprojections", report.train);
@@ -175,6 +177,7 @@ nlohmann::json region_table(const PrepareOptions& o, const Template& t, const Pr
                      {"eigen_k", s.eigen_k},
                      {"latent_slice", {r * o.selection.kappa, (r + 1) * o.selection.kappa}},
                      {"selected", s.selected},
+                     {"channels", b.channels},
                      {"eigenvalues", s.eigenvalues},
                      {"variance_share_of_k", s.share_of_k},
                      {"variance_share_of_region", s.share_of_region},
@@ -240,6 +243,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   auto fit_start = Clock::now();
   std::vector<RegionFitReport> fit_reports;
   PreparedModel model;
+  model.signed_distance = o.signed_distance;
   model.local_bases = fit_local_eigenbases(o, t, std::move(bases), dir, is_train, stats.mean, report, fit_reports);
   report.fit_seconds = seconds_since(fit_start);
   auto hierarchy_start = Clock::now();

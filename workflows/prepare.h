@@ -1,6 +1,7 @@
 // `ledvae prepare`: template + dataset -> model directory (normalisation, split, local eigenbases).
 #pragma once
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,8 @@ struct PrepareOptions {
   std::filesystem::path out;
   int eigen_k = 50;
   ComponentSelection selection;
+  std::optional<double> mm_per_unit;  // recorded as parameters.mm_per_unit when known
+  SignedDistance signed_distance = SignedDistance::Xyz;  // chosen by the measurements in the README
   SplitPercentages split;
   std::vector<int> sampling = {4, 4, 4, 4};  // pooling factor per hierarchy level
   int spiral_length = 9;

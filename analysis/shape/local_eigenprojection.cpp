@@ -8,52 +8,62 @@
 
 namespace ledvae {
 
-Eigen::VectorXd signed_distances(const Vertices& d, const Vertices& normals) {
-  Eigen::VectorXd sd(d.rows());
-  for (Eigen::Index i = 0; i < d.rows(); ++i) {
-    const double along = d.row(i).dot(normals.row(i));
-    const double sign = along > 0 ? 1.0 : (along < 0 ? -1.0 : 0.0);
-    sd[i] = sign * d.row(i).norm();
-  }
-  return sd;
-}
-
 namespace {
-Eigen::VectorXd gather(const Eigen::VectorXd& full, const std::vector<int>& vertices) {
-  Eigen::VectorXd out(static_cast<Eigen::Index>(vertices.size()));
-  for (size_t i = 0; i < vertices.size(); ++i) out[static_cast<Eigen::Index>(i)] = full[vertices[i]];
+Eigen::MatrixXd gather(const Eigen::MatrixXd& full, const std::vector<int>& vertices) {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(vertices.size()), full.cols());
+  for (size_t i = 0; i < vertices.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = full.row(vertices[i]);
   return out;
 }
 }  // namespace
 
-Eigen::VectorXd project(const LocalEigenbasis& b, const Eigen::VectorXd& sd) {
-  return ((b.basis.transpose() * gather(sd, b.vertices)) - b.mean).cwiseQuotient(b.scale);
+Eigen::VectorXd project(const LocalEigenbasis& b, const Eigen::MatrixXd& field) {
+  const Eigen::MatrixXd local = gather(field, b.vertices);
+  Eigen::VectorXd p(b.basis.cols());
+  for (Eigen::Index j = 0; j < p.size(); ++j) {
+    p[j] = b.basis.col(j).dot(local.col(component_channel(b, static_cast<int>(j))));
+  }
+  return (p - b.mean).cwiseQuotient(b.scale);
+}
+
+Eigen::VectorXd project_all(const std::vector<LocalEigenbasis>& bases, const Eigen::MatrixXd& field) {
+  Eigen::Index size = 0;
+  for (const LocalEigenbasis& b : bases) size += b.basis.cols();
+  Eigen::VectorXd z(size);
+  Eigen::Index at = 0;
+  for (const LocalEigenbasis& b : bases) {
+    z.segment(at, b.basis.cols()) = project(b, field);
+    at += b.basis.cols();
+  }
+  return z;
 }
 
 LocalEigenbasisFitter::LocalEigenbasisFitter(std::vector<std::vector<int>> region_vertices,
-                                             std::vector<Eigenbasis> bases, Vertices normals)
-    : vertices_(std::move(region_vertices)), bases_(std::move(bases)), normals_(std::move(normals)) {
+                                             std::vector<Eigenbasis> bases, Vertices normals, SignedDistance variant)
+    : vertices_(std::move(region_vertices)), bases_(std::move(bases)), normals_(std::move(normals)), variant_(variant) {
+  const Eigen::Index c = channel_count(variant_);
   for (size_t r = 0; r < vertices_.size(); ++r) {
     const Eigen::Index k = bases_[r].vectors.cols(), n = static_cast<Eigen::Index>(vertices_[r].size());
-    sum_.push_back(Eigen::VectorXd::Zero(k));
-    sum_sq_.push_back(Eigen::VectorXd::Zero(k));
-    vertex_sum_.push_back(Eigen::VectorXd::Zero(n));
-    vertex_sum_sq_.push_back(Eigen::VectorXd::Zero(n));
+    sum_.push_back(Eigen::VectorXd::Zero(k * c));
+    sum_sq_.push_back(Eigen::VectorXd::Zero(k * c));
+    vertex_sum_.push_back(Eigen::MatrixXd::Zero(n, c));
+    vertex_sum_sq_.push_back(Eigen::MatrixXd::Zero(n, c));
   }
 }
 
 // Sums of (x - first sample) are exact enough in double and cheap; the first sample is the shift.
 void LocalEigenbasisFitter::add(const Vertices& displacement) {
-  const Eigen::VectorXd sd = signed_distances(displacement, normals_);
+  const Eigen::MatrixXd field = displacement_field(displacement, normals_, variant_);
   const bool first = count_ == 0;
   for (size_t r = 0; r < vertices_.size(); ++r) {
-    const Eigen::VectorXd local = gather(sd, vertices_[r]);
-    const Eigen::VectorXd p = bases_[r].vectors.transpose() * local;
+    const Eigen::MatrixXd local = gather(field, vertices_[r]);
+    const Eigen::MatrixXd by_channel = bases_[r].vectors.transpose() * local;  // K x C
+    const Eigen::VectorXd p = Eigen::Map<const Eigen::VectorXd>(by_channel.data(), by_channel.size());  // channel-major
     if (first) {
       shift_.push_back(p);
       vertex_shift_.push_back(local);
     }
-    const Eigen::VectorXd dp = p - shift_[r], dl = local - vertex_shift_[r];
+    const Eigen::VectorXd dp = p - shift_[r];
+    const Eigen::MatrixXd dl = local - vertex_shift_[r];
     sum_[r] += dp;
     sum_sq_[r] += dp.cwiseAbs2();
     vertex_sum_[r] += dl;
@@ -84,8 +94,12 @@ std::vector<LocalEigenbasis> LocalEigenbasisFitter::finish(const ComponentSelect
     const Eigen::VectorXd variance =
         ((sum_sq_[r] - sum_[r].cwiseAbs2() / n) / (n - 1)).cwiseMax(0.0);
     const Eigen::VectorXd stddev = variance.cwiseSqrt();
-    std::vector<int> order(static_cast<size_t>(available));
-    std::iota(order.begin(), order.end(), selection.remove_first);
+    // Candidates c * K + k (channel c, eigenvector k >= remove_first), in ascending eigenvalue order and
+    // x, y, z within one eigenvalue; max variance ranks them by the std of their training projections.
+    const int channels = channel_count(variant_);
+    std::vector<int> order;
+    for (int k = selection.remove_first; k < K; ++k)
+      for (int c = 0; c < channels; ++c) order.push_back(c * K + k);
     if (selection.max_variance)
       std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return stddev[a] > stddev[b]; });
     LocalEigenbasis b;
@@ -96,10 +110,11 @@ std::vector<LocalEigenbasis> LocalEigenbasisFitter::finish(const ComponentSelect
     b.scale.resize(kappa);
     b.eigenvalues.resize(kappa);
     for (int j = 0; j < kappa; ++j) {
-      const int c = order[j];
-      b.selected.push_back(c);
-      b.basis.col(j) = full.vectors.col(c);
-      b.eigenvalues[j] = full.eigenvalues[c];
+      const int c = order[j], k = c % K;
+      b.selected.push_back(k);
+      b.channels.push_back(c / K);
+      b.basis.col(j) = full.vectors.col(k);
+      b.eigenvalues[j] = full.eigenvalues[k];
       b.mean[j] = selection.standardise ? mean[c] : 0.0;
       b.scale[j] = selection.standardise ? (stddev[c] > 0 ? stddev[c] : 1.0) : 1.0;
     }
@@ -108,7 +123,7 @@ std::vector<LocalEigenbasis> LocalEigenbasisFitter::finish(const ComponentSelect
       report.component_variance = variance;
       report.total_variance =
           ((vertex_sum_sq_[r] - vertex_sum_[r].cwiseAbs2() / n) / (n - 1)).cwiseMax(0.0).sum();
-      for (int c : b.selected) report.selected_variance += variance[c];
+      for (int j = 0; j < kappa; ++j) report.selected_variance += variance[b.channels[j] * K + b.selected[j]];
       reports->push_back(report);
     }
     out.push_back(std::move(b));

@@ -1,6 +1,6 @@
-// Signed distances, local eigenprojections and their fit on a training split (Foti et al. 2023).
-// sd_i = sign(<d_i, n_i>) * |d_i| with d = X - M in raw units and n the template normals (sign(0) = 0);
-// z_w = (U*_w^T sd[w] - m*_w) / s*_w, U*_w of shape N_w x kappa, m* and s* of length kappa.
+// Local eigenprojections and their fit on a training split (Foti et al. 2023), of a displacement field
+// F (N x C, signed_distance.h) in raw units: component j of region w projects channel c_j of F,
+// z_wj = (u_wj^T F[w, c_j] - m*_wj) / s*_wj, with u_wj a column of U*_w (N_w x kappa), m*, s* of length kappa.
 #pragma once
 #include <Eigen/Core>
 #include <string>
@@ -8,10 +8,9 @@
 
 #include "analysis/geometry/eigenbasis.h"
 #include "analysis/geometry/mesh.h"
+#include "analysis/shape/signed_distance.h"
 
 namespace ledvae {
-
-Eigen::VectorXd signed_distances(const Vertices& displacement, const Vertices& normals);
 
 struct LocalEigenbasis {
   std::vector<int> vertices;      // the region's vertices, ascending global indices
@@ -19,11 +18,18 @@ struct LocalEigenbasis {
   Eigen::VectorXd mean;           // m*, kappa
   Eigen::VectorXd scale;          // s*, kappa (unbiased std of the training projections)
   std::vector<int> selected;      // kappa column indices into the ascending-eigenvalue basis
+  std::vector<int> channels;      // kappa channels of the field (all 0 for a one-channel field)
   Eigen::VectorXd eigenvalues;    // kappa eigenvalues of the selected columns
 };
 
-// Standardised local eigenprojection of one region from a full-length (N) signed-distance vector.
-Eigen::VectorXd project(const LocalEigenbasis& basis, const Eigen::VectorXd& signed_distance);
+// The field channel of component j (0 where channels is empty: a one-channel field).
+inline int component_channel(const LocalEigenbasis& b, int j) { return b.channels.empty() ? 0 : b.channels[static_cast<size_t>(j)]; }
+
+// Standardised local eigenprojection of one region from a full-length (N x C) displacement field.
+Eigen::VectorXd project(const LocalEigenbasis& basis, const Eigen::MatrixXd& field);
+
+// All regions' projections, concatenated in region order (F * kappa).
+Eigen::VectorXd project_all(const std::vector<LocalEigenbasis>& bases, const Eigen::MatrixXd& field);
 
 struct ComponentSelection {
   int kappa = 5;
@@ -34,8 +40,8 @@ struct ComponentSelection {
 
 // Per-region statistics of the training projections on all K eigenvectors, for the summary.
 struct RegionFitReport {
-  Eigen::VectorXd component_variance;  // K, unbiased
-  double total_variance = 0;           // sum over the region's vertices of var(sd_i)
+  Eigen::VectorXd component_variance;  // K * C (channel-major), unbiased
+  double total_variance = 0;           // sum over the region's vertices and channels of var(F_ic)
   double selected_variance = 0;        // sum over the kappa selected components
 };
 
@@ -43,7 +49,7 @@ struct RegionFitReport {
 class LocalEigenbasisFitter {
  public:
   LocalEigenbasisFitter(std::vector<std::vector<int>> region_vertices, std::vector<Eigenbasis> bases,
-                        Vertices normals);
+                        Vertices normals, SignedDistance variant = SignedDistance::Norm);
   void add(const Vertices& displacement);
   long long count() const { return count_; }
   // InputError if fewer than two training meshes or kappa exceeds a region's K.
@@ -54,10 +60,12 @@ class LocalEigenbasisFitter {
   std::vector<std::vector<int>> vertices_;
   std::vector<Eigenbasis> bases_;
   Vertices normals_;
+  SignedDistance variant_;
   long long count_ = 0;
-  std::vector<Eigen::VectorXd> sum_, sum_sq_;            // per region, K: projections (shifted)
-  std::vector<Eigen::VectorXd> vertex_sum_, vertex_sum_sq_;  // per region, N_w: signed distances
-  std::vector<Eigen::VectorXd> shift_, vertex_shift_;    // first sample, for numerically stable sums
+  std::vector<Eigen::VectorXd> sum_, sum_sq_;                // per region, K * C: projections (shifted)
+  std::vector<Eigen::MatrixXd> vertex_sum_, vertex_sum_sq_;  // per region, N_w x C: the field
+  std::vector<Eigen::VectorXd> shift_;                       // first sample, for numerically stable sums
+  std::vector<Eigen::MatrixXd> vertex_shift_;
 };
 
 }  // namespace ledvae

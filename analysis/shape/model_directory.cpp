@@ -1,5 +1,7 @@
 #include "analysis/shape/model_directory.h"
 
+#include <algorithm>
+
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/io/csv.h"
@@ -68,6 +70,10 @@ void write_prepared_model(const ModelDirectory& folder, const PreparedModel& m) 
     write_npy<std::int64_t>(dir / "vertices.npy", vertices.data(), {static_cast<std::int64_t>(vertices.size())});
     const std::vector<std::int64_t> selected(b.selected.begin(), b.selected.end());
     write_npy<std::int64_t>(dir / "selected.npy", selected.data(), {static_cast<std::int64_t>(selected.size())});
+    if (channel_count(m.signed_distance) > 1) {
+      const std::vector<std::int64_t> channels(b.channels.begin(), b.channels.end());
+      write_npy<std::int64_t>(dir / "channels.npy", channels.data(), {static_cast<std::int64_t>(channels.size())});
+    }
     write_npy_matrix<double>(dir / "basis.npy", b.basis);
     write_npy_matrix<double>(dir / "mean.npy", b.mean, true);
     write_npy_matrix<double>(dir / "scale.npy", b.scale, true);
@@ -127,6 +133,13 @@ PreparedModel read_prepared_model(const ModelDirectory& folder) {
   m.std = matrix(folder.std_file());
   m.normals = matrix(folder.normals_file());
   try {
+    const std::string variant = m.manifest.at("parameters").value("signed_distance", std::string("norm"));
+    try {
+      m.signed_distance = parse_signed_distance(variant);
+    } catch (const UsageError&) {
+      throw InputError(folder.manifest_file().string() + ": unknown signed_distance '" + variant + "'");
+    }
+    const int field_channels = channel_count(m.signed_distance);
     for (const auto& region : m.manifest.at("regions")) {
       const std::string name = region.at("name").get<std::string>();
       const fs::path dir = folder.local_basis_folder(name);
@@ -137,6 +150,14 @@ PreparedModel read_prepared_model(const ModelDirectory& folder) {
       b.mean = matrix(dir / "mean.npy").col(0);
       b.scale = matrix(dir / "scale.npy").col(0);
       b.eigenvalues = matrix(dir / "eigenvalues.npy").col(0);
+      if (field_channels > 1)
+        for (auto v : read_npy_integers(dir / "channels.npy")) b.channels.push_back(static_cast<int>(v));
+      else
+        b.channels.assign(b.selected.size(), 0);
+      if (b.channels.size() != b.selected.size() ||
+          std::any_of(b.channels.begin(), b.channels.end(), [&](int c) { return c < 0 || c >= field_channels; }))
+        throw InputError(dir.string() + ": channels.npy does not match selected.npy and a " +
+                         std::to_string(field_channels) + "-channel " + variant + " field");
       if (b.basis.rows() != static_cast<Eigen::Index>(b.vertices.size()) || b.basis.cols() != b.mean.size() ||
           b.scale.size() != b.mean.size())
         throw InputError(dir.string() + ": array shapes disagree");

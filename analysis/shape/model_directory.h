@@ -21,7 +21,7 @@
 
 namespace ledvae {
 
-constexpr int kModelFormatVersion = 1;
+constexpr int kModelFormatVersion = 2;  // 2: parameters.signed_distance, <region>/channels.npy
 
 // The subjects of one split part, in split.csv order, with their rows in coordinates.npy.
 struct SplitSubjects {
@@ -75,7 +75,8 @@ struct PreparedModel {
   nlohmann::json manifest;                  // model.json
   Vertices mean, std, normals;
   std::vector<std::string> region_names;
-  std::vector<LocalEigenbasis> local_bases;
+  std::vector<LocalEigenbasis> local_bases;  // <region>/channels.npy only for a multi-channel field
+  SignedDistance signed_distance = SignedDistance::Norm;  // parameters.signed_distance; absent = norm (format 1)
   Hierarchy hierarchy;                      // hierarchy/level_<l>.ply, down_<l>.npy, up_<l>_*.npy
   std::vector<Spirals> spirals;             // hierarchy/spirals_<l>.npy (int64, N_l x L), levels 0..L-1
 };

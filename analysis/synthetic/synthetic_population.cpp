@@ -5,6 +5,8 @@
 #include <deque>
 #include <numeric>
 
+#include <Eigen/Geometry>
+
 #include "analysis/geometry/eigenbasis.h"
 #include "analysis/core/errors.h"
 #include "analysis/geometry/laplacian.h"
@@ -31,6 +33,26 @@ std::vector<int> hops_to_outside(const std::vector<char>& inside, const Adjacenc
   return hops;
 }
 
+// Eigenvector j of a region faded to zero at its border (smoothstep over fade_hops), peak |value| 1.
+Eigen::VectorXd faded_profile(const Eigenbasis& basis, int j, const std::vector<int>& feature, const std::vector<int>& hops,
+                              int fade_hops) {
+  Eigen::VectorXd field(static_cast<Eigen::Index>(feature.size()));
+  for (Eigen::Index i = 0; i < field.size(); ++i) {
+    const double x = std::min(1.0, hops[feature[static_cast<size_t>(i)]] / static_cast<double>(fade_hops));
+    field[i] = basis.vectors(i, j) * x * x * (3 - 2 * x);
+  }
+  const double peak = field.cwiseAbs().maxCoeff();
+  if (peak > 0) field /= peak;
+  return field;
+}
+
+// The unit projection of `direction` onto the plane normal to `normal` (another axis where they align).
+Eigen::Vector3d tangent_direction(const Eigen::Vector3d& normal, const Eigen::Vector3d& direction) {
+  Eigen::Vector3d t = direction - direction.dot(normal) * normal;
+  if (t.norm() < 1e-6 * direction.norm()) t = normal.unitOrthogonal();
+  return t.normalized();
+}
+
 }  // namespace
 
 SyntheticPopulation design_population(const Template& t, const SynthOptions& o) {
@@ -50,17 +72,24 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
     std::vector<char> inside(static_cast<size_t>(n), 0);
     for (int v : region.feature) inside[v] = 1;
     const std::vector<int> hops = hops_to_outside(inside, t.adjacency);
-    const Eigenbasis basis = laplacian_eigenbasis(kirchhoff_laplacian(region.feature, t.adjacency), k);
+    const bool tangential = o.tangential != 0;
+    if (tangential && 2 * k > size - 1)
+      throw InputError("region '" + region.name + "' has " + std::to_string(size) + " vertices, too few for " +
+                       std::to_string(k) + " factors with a tangential part (" + std::to_string(2 * k) + " eigenvectors)");
+    const Eigenbasis basis = laplacian_eigenbasis(kirchhoff_laplacian(region.feature, t.adjacency), tangential ? 2 * k : k);
     for (int j = 0; j < k; ++j) {
-      Eigen::VectorXd field(size);
-      for (int i = 0; i < size; ++i) {
-        const double x = std::min(1.0, hops[region.feature[i]] / static_cast<double>(o.fade_hops));
-        field[i] = basis.vectors(i, j) * x * x * (3 - 2 * x);
-      }
-      const double peak = field.cwiseAbs().maxCoeff();
-      if (peak > 0) field /= peak;
+      const Eigen::VectorXd along_normal = faded_profile(basis, j, region.feature, hops, o.fade_hops);
       for (int i = 0; i < size; ++i)
-        p.fields.block<3, 1>(3 * region.feature[i], r * k + j) = a * field[i] * t.normals.row(region.feature[i]).transpose();
+        p.fields.block<3, 1>(3 * region.feature[i], r * k + j) = a * along_normal[i] * t.normals.row(region.feature[i]).transpose();
+      if (tangential) {
+        const Eigen::VectorXd across = faded_profile(basis, k + j, region.feature, hops, o.fade_hops);
+        Rng rng = Rng::stream(o.seed, (1ULL << 41) + static_cast<std::uint64_t>(r * k + j));
+        const Eigen::Vector3d direction(rng.normal(), rng.normal(), rng.normal());
+        for (int i = 0; i < size; ++i) {
+          const int v = region.feature[i];
+          p.fields.block<3, 1>(3 * v, r * k + j) += a * o.tangential * across[i] * tangent_direction(t.normals.row(v).transpose(), direction);
+        }
+      }
       p.factor_names.push_back(region.name + "_" + std::to_string(j + 1));
     }
   }

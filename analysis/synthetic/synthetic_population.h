@@ -3,7 +3,10 @@
 // f, g ~ N(0, 1) from stream s of the seed, T the template, c its centroid, a = amplitude * (bounding
 // box diagonal), and phi_{w,k} = n * (w_i u_{w,k,i}) / max_i |w_i u_{w,k,i}|: the k-th lowest Kirchhoff
 // eigenvector of region w along the template normal n, faded to zero at the region border by
-// w_i = smoothstep(hops from the nearest vertex outside the region / fade_hops).
+// w_i = smoothstep(hops from the nearest vertex outside the region / fade_hops). With tangential = R,
+// phi_{w,k} also moves R * psi_{w,k} along a tangent direction t_{w,k,i} (a seeded direction projected on
+// each vertex's tangent plane), psi_{w,k} the faded (kappa + k)-th eigenvector: real faces move
+// tangentially as much as normally, and not in proportion to their normal motion.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -26,6 +29,7 @@ struct SynthOptions {
   double amplitude = 0.02;   // per-factor peak displacement, fraction of the bounding-box diagonal
   double size_std = 0.03;    // relative std of the global size factor (0 disables it)
   int fade_hops = 3;
+  double tangential = 0.0;   // peak tangential displacement relative to the normal one (0: along normals only)
   std::vector<FactorShift> shifts;
   double shift_fraction = 0.5;  // share of subjects that are cases (only when shifts are given)
   // A covariate: age_s = 50 + 10 (e_s + age_case_shift * case_s), e_s ~ N(0, 1) from its own stream;
