@@ -45,17 +45,24 @@ void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::p
     t.lr_decay_every = saved.lr_decay_every;
     t.lr_decay_factor = saved.lr_decay_factor;
   }
+  if (defaulted("warmup-epochs")) t.warmup_epochs = saved.warmup_epochs;
+  if (defaulted("early-stopping")) t.early_stopping_patience = saved.early_stopping_patience;
   if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
 }
 
 TrainOptions train_options(const po::variables_map& vm, const std::string& command_line) {
-  TrainOptions t;
+  TrainOptions t = preset_train_options(parse_train_preset(vm["preset"].as<std::string>()));
   t.arch = parse_arch(vm["arch"].as<std::string>());
   t.epochs = vm["epochs"].as<int>();
-  t.batch_size = vm["batch-size"].as<int>();
-  t.lr = vm["lr"].as<double>();
-  if (!vm["lr-decay"].as<std::string>().empty())
-    std::tie(t.lr_decay_every, t.lr_decay_factor) = parse_every_factor(vm["lr-decay"].as<std::string>(), "--lr-decay");
+  if (vm.count("max-minutes")) t.max_minutes = vm["max-minutes"].as<double>();
+  if (vm.count("batch-size")) t.batch_size = vm["batch-size"].as<int>();
+  if (vm.count("lr")) t.lr = vm["lr"].as<double>();
+  if (vm.count("lr-decay")) {
+    if (vm["lr-decay"].as<std::string>() == "0") t.lr_decay_every = 0;
+    else std::tie(t.lr_decay_every, t.lr_decay_factor) = parse_every_factor(vm["lr-decay"].as<std::string>(), "--lr-decay");
+  }
+  if (vm.count("warmup-epochs")) t.warmup_epochs = vm["warmup-epochs"].as<int>();
+  if (vm.count("early-stopping")) t.early_stopping_patience = vm["early-stopping"].as<int>();
   if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
   if (vm.count("beta")) t.beta = vm["beta"].as<double>();
   if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();
@@ -79,14 +86,21 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   o.add_options()
       ("model", po::value<std::string>()->required(), "model directory written by `ledvae prepare`")
       ("arch", po::value<std::string>()->default_value("led-vae"), "led-vae, or vae (the same network with eta1 = eta2 = 0)")
-      ("epochs", po::value<int>()->default_value(40), "training epochs")
-      ("batch-size", po::value<int>()->default_value(16), "meshes per batch (the last partial batch is dropped)")
-      ("lr", po::value<double>()->default_value(1e-4), "Adam learning rate")
-      ("lr-decay", po::value<std::string>()->default_value(""), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs (default: fixed)")
-      ("alpha", po::value<double>(), "Laplacian smoothing weight (default: 50 for led-vae, 1 for vae)")
+      ("preset", po::value<std::string>()->default_value("default"),
+       "default: settings that converge on a CPU budget (lr 1e-3, warm-up 1 epoch, halving every 10, batch 4, alpha 0, "
+       "eta1 0.5, eta2 0.05, early stopping 5); reference: the authors' (lr 1e-4 fixed, batch 16, alpha 50 (vae 1), "
+       "eta1 1, eta2 0.5, no early stopping). Options given below override the preset")
+      ("epochs", po::value<int>()->default_value(40), "most training epochs (early stopping and --max-minutes may end sooner)")
+      ("max-minutes", po::value<double>(), "wall-clock budget: no epoch is started that would end past it; a checkpoint is written")
+      ("batch-size", po::value<int>(), "meshes per batch, the last partial batch dropped (preset: 4; reference 16)")
+      ("lr", po::value<double>(), "Adam learning rate (preset: 1e-3; reference 1e-4)")
+      ("lr-decay", po::value<std::string>(), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs, or 0 for a fixed rate (preset: 10:0.5; reference fixed)")
+      ("warmup-epochs", po::value<int>(), "epochs over which the learning rate ramps up linearly (preset: 1; reference 0)")
+      ("early-stopping", po::value<int>(), "stop after this many epochs without a better validation loss and keep the best epoch's weights; 0: never (preset: 5; reference 0)")
+      ("alpha", po::value<double>(), "Laplacian smoothing weight (preset: 0; reference 50 for led-vae, 1 for vae)")
       ("beta", po::value<double>(), "KL weight (default 1e-4)")
-      ("eta1", po::value<double>(), "local eigenprojection weight, encoder term (default 1)")
-      ("eta2", po::value<double>(), "local eigenprojection weight, generator term (default 0.5)")
+      ("eta1", po::value<double>(), "local eigenprojection weight, encoder term (preset: 0.5; reference 1)")
+      ("eta2", po::value<double>(), "local eigenprojection weight, generator term (preset: 0.05; reference 0.5)")
       ("channels", po::value<std::string>()->default_value(""), "channels per level, e.g. 32,32,32,64 (default: 32 per level, 64 at the coarsest)")
       ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the initialisation, the shuffling and the noise")
@@ -102,10 +116,11 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   const TrainOptions t = train_options(vm, command_line);
   const TrainReport r = train_model(vm["model"].as<std::string>(), t);
   const EpochLog& last = r.epochs.empty() ? EpochLog{} : r.epochs.back();
-  std::printf("trained %s: %d train / %d val meshes, %d iterations per epoch, epochs %d-%d in %.1fs; "
-              "last epoch train %.5f, val %.5f (reconstruction %.5f)\n",
-              arch_name(t.arch), r.train_meshes, r.val_meshes, r.iterations_per_epoch, r.first_epoch, t.epochs, r.seconds,
-              last.train_total, last.val_total, last.val_reconstruction);
+  std::printf("trained %s: %d train / %d val meshes, %d iterations per epoch, epochs %d-%d in %.1fs (stopped by %s); "
+              "last epoch train %.5f, val %.5f; network.pt holds epoch %d, validation reconstruction %.3f of the mean shape's\n",
+              arch_name(t.arch), r.train_meshes, r.val_meshes, r.iterations_per_epoch, r.first_epoch, r.last_epoch, r.seconds,
+              stop_reason_name(r.stopped_by), last.train_total, last.val_total, r.best_epoch,
+              r.mean_shape_baseline > 0 ? r.best_val_reconstruction / r.mean_shape_baseline : 0.0);
   return 0;
 }
 
@@ -220,7 +235,11 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
       ("model", po::value<std::string>()->required(), "trained model directory")
       ("split", po::value<std::string>()->default_value("test"), "train, val or test meshes of the model's dataset")
       ("factors", po::value<std::string>()->default_value(""), "factors.csv of a synthetic population (ledvae synth)")
-      ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file");
+      ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file")
+      ("retest-noise-mm", po::value<double>(), "also encode every mesh again with this Gaussian noise (mm per coordinate; "
+       "0.2 is what clinical cameras specify) and report the shift of the codes in their standard deviations")
+      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, prepare --mm-per-unit)")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the retest noise");
   add_device_option(o);
   po::variables_map vm;
   if (!parse_options("evaluate", "--model MODEL_DIR [--split test] [--factors factors.csv]",
@@ -229,6 +248,10 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
     return 0;
   EvaluateOptions e{vm["model"].as<std::string>(), vm["split"].as<std::string>(), vm["factors"].as<std::string>(), device_option(vm)};
   if (e.split != "train" && e.split != "val" && e.split != "test") throw UsageError("--split must be train, val or test, not '" + e.split + "'");
+  if (vm.count("retest-noise-mm")) e.retest_noise_mm = vm["retest-noise-mm"].as<double>();
+  if (e.retest_noise_mm && !(*e.retest_noise_mm >= 0)) throw UsageError("--retest-noise-mm must be non-negative");
+  if (vm.count("mm-per-unit")) e.mm_per_unit = vm["mm-per-unit"].as<double>();
+  e.seed = vm["seed"].as<std::uint64_t>();
   const EvaluateResult r = run_evaluate(e);
   std::printf("%s split, %zu meshes: mean reconstruction error %.5g (template units), mean distance to the mean "
               "shape %.5g, ratio %.3f\n", r.split.c_str(), r.meshes, r.reconstruction_error, r.mean_distance_to_mean_shape,
@@ -239,6 +262,9 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
       std::printf("%-12s %10.3f %14.3f %14.3f\n", c.region.c_str(), c.cca_own, c.mean_abs_corr_own, c.mean_abs_corr_other);
     std::printf("%-12s %10.3f %14.3f %14.3f\n", "mean", r.mean_cca_own, r.mean_abs_corr_own, r.mean_abs_corr_other);
   }
+  if (r.retest_mean_sd)
+    std::printf("test-retest with %.3g mm noise: codes move %.3f sd on average (max %.3f)\n", *e.retest_noise_mm,
+                *r.retest_mean_sd, *r.retest_max_sd);
   const std::string json = vm["json"].as<std::string>();
   if (!json.empty()) write_file_atomically(json, [&](std::ostream& out) { out << write_json_text(evaluation_json(r)); });
   return 0;

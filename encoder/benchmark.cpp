@@ -13,7 +13,7 @@ NetworkTimings benchmark_network(const std::filesystem::path& model_dir, int bat
                                  int encode_meshes) {
   configure_torch({Device::Cpu, threads});
   const PreparedModel model = read_prepared_model(model_dir);
-  TrainOptions options;
+  TrainOptions options = preset_train_options(TrainPreset::Reference);  // the authors' weights, as the peer runs
   options.batch_size = batch;
   const ModelConfig config = resolve_model_config(model, options);
   torch::manual_seed(1);

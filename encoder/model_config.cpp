@@ -12,13 +12,32 @@ Arch parse_arch(const std::string& name) {
 
 const char* arch_name(Arch arch) { return arch == Arch::Vae ? "vae" : "led-vae"; }
 
+TrainPreset parse_train_preset(const std::string& name) {
+  if (name == "default") return TrainPreset::Default;
+  if (name == "reference") return TrainPreset::Reference;
+  throw UsageError("--preset '" + name + "': expected default or reference");
+}
+
+TrainOptions preset_train_options(TrainPreset preset) {
+  TrainOptions o;
+  o.preset = preset;
+  if (preset == TrainPreset::Reference) {
+    o.batch_size = 16;
+    o.lr = 1e-4;
+    o.lr_decay_every = 0;
+    o.warmup_epochs = 0;
+    o.early_stopping_patience = 0;
+  }
+  return o;
+}
+
 ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions& o) {
-  const bool led = o.arch == Arch::LedVae;
+  const bool led = o.arch == Arch::LedVae, reference = o.preset == TrainPreset::Reference;
   ModelConfig c;
-  c.weights.alpha = o.alpha.value_or(led ? 50.0 : 1.0);
+  c.weights.alpha = o.alpha.value_or(reference ? (led ? 50.0 : 1.0) : 0.0);
   c.weights.beta = o.beta.value_or(1e-4);
-  c.weights.eta1 = led ? o.eta1.value_or(1.0) : 0.0;
-  c.weights.eta2 = led ? o.eta2.value_or(0.5) : 0.0;
+  c.weights.eta1 = led ? o.eta1.value_or(reference ? 1.0 : 0.5) : 0.0;
+  c.weights.eta2 = led ? o.eta2.value_or(reference ? 0.5 : 0.05) : 0.0;
   if (!led && (o.eta1.value_or(0) != 0 || o.eta2.value_or(0) != 0))
     throw UsageError("--arch vae has no local eigenprojection terms; drop --eta1/--eta2");
   const int levels = static_cast<int>(model.hierarchy.levels.size());
@@ -37,10 +56,13 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
                        {"alpha", c.weights.alpha}, {"beta", c.weights.beta}, {"eta1", c.weights.eta1},
                        {"eta2", c.weights.eta2}, {"channels", c.shape.channels}, {"latent", c.shape.latent},
                        {"seed", o.seed}, {"losses", o.paper_losses ? "paper" : "reference"}};
-  if (o.lr_decay_every > 0) {  // recorded only when used, so that older checkpoints still resume
+  // Recorded only when used, so that checkpoints written before these existed still resume.
+  if (o.lr_decay_every > 0) {
     c.hyperparameters["lr_decay_every"] = o.lr_decay_every;
     c.hyperparameters["lr_decay_factor"] = o.lr_decay_factor;
   }
+  if (o.warmup_epochs > 0) c.hyperparameters["warmup_epochs"] = o.warmup_epochs;
+  if (o.early_stopping_patience > 0) c.hyperparameters["early_stopping_patience"] = o.early_stopping_patience;
   return c;
 }
 
@@ -56,8 +78,11 @@ TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   if (h.contains("epochs")) o.epochs = h["epochs"].get<int>();
   if (h.contains("batch_size")) o.batch_size = h["batch_size"].get<int>();
   if (h.contains("lr")) o.lr = h["lr"].get<double>();
-  if (h.contains("lr_decay_every")) o.lr_decay_every = h["lr_decay_every"].get<int>();
+  // Absent: not used by that run (see resolve_model_config).
+  o.lr_decay_every = h.value("lr_decay_every", 0);
   if (h.contains("lr_decay_factor")) o.lr_decay_factor = h["lr_decay_factor"].get<double>();
+  o.warmup_epochs = h.value("warmup_epochs", 0);
+  o.early_stopping_patience = h.value("early_stopping_patience", 0);
   if (h.contains("alpha")) o.alpha = h["alpha"].get<double>();
   if (h.contains("beta")) o.beta = h["beta"].get<double>();
   if (h.contains("eta1")) o.eta1 = h["eta1"].get<double>();

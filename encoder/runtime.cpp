@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <dlfcn.h>
 #include <malloc.h>
 
 #include <sstream>
@@ -24,9 +25,20 @@ void keep_freed_memory() {
   (void)done;
 }
 
+// LibTorch parallelises each operation over its own OpenMP threads and calls BLAS from inside them;
+// OpenBLAS (libblas.so.3, set up by setup.sh) starts as many threads again, and the two sets of
+// busy-waiting threads fight over the cores: a FLAME training iteration at batch 4 took 0.29 s with
+// 2 + 2 threads on 2 cores and 0.09 s with OpenBLAS kept to one (README, Performance). Found by
+// name, so that any other libblas.so.3 works unchanged.
+void keep_blas_single_threaded() {
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+}
+
 void configure_torch(const TorchRuntime& runtime) {
   if (runtime.threads < 0) throw UsageError("--threads must be 0 (all cores) or positive");
   keep_freed_memory();
+  keep_blas_single_threaded();
   const int threads = runtime.threads > 0 ? runtime.threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(threads);
   if (runtime.device == Device::Cuda && !torch::cuda::is_available())

@@ -46,12 +46,13 @@ torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration
 void write_log(const fs::path& file, const std::vector<EpochLog>& rows) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "epoch,train_total,train_reconstruction,train_kl,train_laplacian,train_le_encoder,train_le_generator,"
-           "val_total,val_reconstruction,seconds,lr\n";
+           "val_total,val_reconstruction,seconds,lr,val_vertex_error,val_relative_error\n";
     out.precision(9);
     for (const EpochLog& e : rows)
       out << e.epoch << ',' << e.train_total << ',' << e.train_reconstruction << ',' << e.train_kl << ','
           << e.train_laplacian << ',' << e.train_le_encoder << ',' << e.train_le_generator << ',' << e.val_total << ','
-          << e.val_reconstruction << ',' << e.seconds << ',' << e.lr << '\n';
+          << e.val_reconstruction << ',' << e.seconds << ',' << e.lr << ',' << e.val_vertex_error << ','
+          << e.val_relative_error << '\n';
   });
 }
 
@@ -59,7 +60,8 @@ nlohmann::json log_json(const std::vector<EpochLog>& rows) {
   nlohmann::json j = nlohmann::json::array();
   for (const EpochLog& e : rows)
     j.push_back({e.epoch, e.train_total, e.train_reconstruction, e.train_kl, e.train_laplacian, e.train_le_encoder,
-                 e.train_le_generator, e.val_total, e.val_reconstruction, e.seconds, e.lr});
+                 e.train_le_generator, e.val_total, e.val_reconstruction, e.seconds, e.lr, e.val_vertex_error,
+                 e.val_relative_error});
   return j;
 }
 
@@ -72,16 +74,46 @@ std::vector<EpochLog> log_from_json(const nlohmann::json& j) {
     e.train_le_encoder = r[5]; e.train_le_generator = r[6]; e.val_total = r[7]; e.val_reconstruction = r[8];
     e.seconds = r[9];
     e.lr = r.size() > 10 ? r[10].get<double>() : 0.0;  // checkpoints before the lr column
+    e.val_vertex_error = r.size() > 12 ? r[11].get<double>() : 0.0;  // before the vertex error columns
+    e.val_relative_error = r.size() > 12 ? r[12].get<double>() : 0.0;
     rows.push_back(e);
   }
   return rows;
 }
 
-void save_checkpoint(const fs::path& model_dir, LedVaeNetwork& net, torch::optim::Adam& adam,
-                     const nlohmann::json& hyper, int epoch, const std::vector<EpochLog>& log) {
+// Copies of every parameter and buffer, in module order.
+using WeightSnapshot = std::vector<torch::Tensor>;
+
+WeightSnapshot snapshot_weights(torch::nn::Module& module) {
+  torch::NoGradGuard no_grad;
+  WeightSnapshot weights;
+  for (const torch::Tensor& p : module.parameters()) weights.push_back(p.detach().clone());
+  for (const torch::Tensor& b : module.buffers()) weights.push_back(b.detach().clone());
+  return weights;
+}
+
+void restore_weights(torch::nn::Module& module, const WeightSnapshot& weights) {
+  torch::NoGradGuard no_grad;
+  size_t i = 0;
+  for (torch::Tensor& p : module.parameters()) p.copy_(weights.at(i++));
+  for (torch::Tensor& b : module.buffers()) b.copy_(weights.at(i++));
+}
+
+// Saves `weights` through the module (whose own weights are put back afterwards).
+void save_weights(torch::nn::Module& module, const WeightSnapshot& weights, const fs::path& file) {
+  const WeightSnapshot current = snapshot_weights(module);
+  restore_weights(module, weights);
+  save_atomically(module, file);
+  restore_weights(module, current);
+}
+
+// best: the best validation epoch's weights when early stopping keeps them (else empty).
+void save_checkpoint(const fs::path& model_dir, LedVaeNetwork& net, torch::optim::Adam& adam, const nlohmann::json& hyper,
+                     int epoch, const std::vector<EpochLog>& log, const WeightSnapshot& best) {
   StagedDirectory staged(ModelDirectory(model_dir).checkpoint_folder(), true);
   save_atomically(*net, ModelDirectory::checkpoint_weights(staged.path()));
   save_atomically(adam, ModelDirectory::checkpoint_optimiser(staged.path()));
+  if (!best.empty()) save_weights(*net, best, ModelDirectory::checkpoint_best_weights(staged.path()));
   nlohmann::json state = {{"epoch", epoch}, {"hyperparameters", hyper}, {"log", log_json(log)},
                           {"note", "the random state is a function of (seed, epoch, iteration): nothing else to save"}};
   write_file_atomically(ModelDirectory::checkpoint_state(staged.path()), [&](std::ostream& o) { o << write_json_text(state); });
@@ -107,6 +139,34 @@ std::string divergence_message(const fs::path& model_dir, int epoch, int iterati
   return m + advice;
 }
 
+}  // namespace
+
+double scheduled_learning_rate(const TrainOptions& o, int epoch, int iteration, int iterations_per_epoch) {
+  double lr = o.lr_decay_every > 0 ? o.lr * std::pow(o.lr_decay_factor, (epoch - 1) / o.lr_decay_every) : o.lr;
+  const long long warmup = static_cast<long long>(o.warmup_epochs) * iterations_per_epoch;
+  const long long global = static_cast<long long>(epoch - 1) * iterations_per_epoch + iteration;
+  if (warmup > 0 && global < warmup) lr *= static_cast<double>(global + 1) / static_cast<double>(warmup);
+  return lr;
+}
+
+bool EarlyStopping::update(int epoch, double val_loss) {
+  if (best_epoch_ > 0 && !(val_loss < best_loss_ - 1e-3 * std::abs(best_loss_))) return false;
+  best_epoch_ = epoch;
+  best_loss_ = val_loss;
+  return true;
+}
+
+const char* stop_reason_name(StopReason reason) {
+  switch (reason) {
+    case StopReason::Epochs: return "epochs";
+    case StopReason::EarlyStopping: return "early-stopping";
+    case StopReason::TimeBudget: return "max-minutes";
+  }
+  return "epochs";
+}
+
+namespace {
+
 // The state of one training run: the model directory, the network, Adam, the loss terms and the data.
 class TrainingRun {
  public:
@@ -129,22 +189,43 @@ class TrainingRun {
     report.iterations_per_epoch = iterations_per_epoch();
     std::vector<EpochLog> log;
     report.first_epoch = o_.resume ? resume(log) + 1 : 1;
+    for (const EpochLog& row : log) early_.update(row.epoch, row.val_total);  // the resumed run's best so far
+    report.mean_shape_baseline = mean_shape_baseline();
     last_checkpoint_ = report.first_epoch - 1;  // 0: none yet
-    for (int epoch = report.first_epoch; epoch <= o_.epochs; ++epoch) {
+    int epoch = report.first_epoch - 1;
+    while (epoch < o_.epochs) {
+      ++epoch;
       const EpochLog row = run_epoch(epoch);
       log.push_back(row);
       report.epochs.push_back(row);
       write_log(dir_.train_log_file(), log);
-      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f, %.1fs\n", epoch, o_.epochs,
-                   row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator, row.val_total,
-                   row.seconds);
-      if (epoch % std::max(1, o_.checkpoint_every) == 0 || epoch == o_.epochs) {
-        save_checkpoint(dir_.root(), net_, adam_, config_.hyperparameters, epoch, log);
+      if (early_.update(epoch, row.val_total) && keeps_best()) best_ = snapshot_weights(*net_);
+      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
+                   epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
+                   row.val_total, row.val_relative_error, row.lr, row.seconds);
+      report.stopped_by = stop_reason(epoch, row, start);
+      const bool last = report.stopped_by != StopReason::Epochs || epoch == o_.epochs;
+      if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
+        save_checkpoint(dir_.root(), net_, adam_, config_.hyperparameters, epoch, log, best_);
         last_checkpoint_ = epoch;
       }
+      if (last) break;
     }
-    save_trained_model();
+    report.last_epoch = epoch;
+    report.best_epoch = keeps_best() && early_.best_epoch() > 0 ? early_.best_epoch() : epoch;
+    for (const EpochLog& row : log)
+      if (row.epoch == report.best_epoch) report.best_val_reconstruction = row.val_reconstruction;
+    save_trained_model(report);
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (report.stopped_by != StopReason::Epochs)
+      std::fprintf(stderr, "stopped after epoch %d (%s); network.pt holds epoch %d\n", epoch, stop_reason_name(report.stopped_by),
+                   report.best_epoch);
+    if (!report.below_baseline())
+      std::fprintf(stderr,
+                   "warning: the validation reconstruction (%.4g) has not fallen below 90%% of the mean-shape baseline (%.4g): "
+                   "the model reconstructs little more than the mean shape. Train longer (--epochs, --max-minutes) or with "
+                   "the default preset's learning rate\n",
+                   report.best_val_reconstruction, report.mean_shape_baseline);
     return report;
   }
 
@@ -154,11 +235,37 @@ class TrainingRun {
     if (o_.epochs < 1) throw UsageError("--epochs must be at least 1");
     if (o_.lr_decay_every < 0 || !(o_.lr_decay_factor > 0 && o_.lr_decay_factor <= 1))
       throw UsageError("--lr-decay: expected EVERY:FACTOR with EVERY >= 1 and 0 < FACTOR <= 1");
+    if (o_.warmup_epochs < 0) throw UsageError("--warmup-epochs must be non-negative");
+    if (o_.early_stopping_patience < 0) throw UsageError("--early-stopping must be non-negative");
+    if (o_.max_minutes && !(*o_.max_minutes > 0)) throw UsageError("--max-minutes must be positive");
     if (iterations_per_epoch() == 0)
       throw InputError(dir_.root().string() + ": " + std::to_string(train_.size()) + " training meshes, fewer than one batch of " +
                        std::to_string(o_.batch_size) + " (lower --batch-size)");
   }
   int iterations_per_epoch() const { return static_cast<int>(train_.size()) / o_.batch_size; }
+  bool keeps_best() const { return o_.early_stopping_patience > 0; }
+
+  // Early stopping, then the time budget: no epoch is started that would end past it (judged by the
+  // epoch just run).
+  StopReason stop_reason(int epoch, const EpochLog& row, std::chrono::steady_clock::time_point start) const {
+    if (keeps_best() && early_.should_stop(epoch)) return StopReason::EarlyStopping;
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (o_.max_minutes && epoch < o_.epochs && elapsed + row.seconds > *o_.max_minutes * 60) return StopReason::TimeBudget;
+    return StopReason::Epochs;
+  }
+
+  // The validation reconstruction loss of predicting the mean shape (standardised: zero).
+  double mean_shape_baseline() const {
+    torch::NoGradGuard no_grad;
+    double baseline = 0;
+    const size_t batch = static_cast<size_t>(o_.batch_size);
+    for (size_t first = 0; first < val_.size(); first += batch) {
+      const size_t count = std::min(val_.size() - first, batch);
+      const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
+      baseline += terms_.reconstruction(torch::zeros_like(x), x).item<double>() * count / val_.size();
+    }
+    return baseline;
+  }
 
   LedVaeNetwork build_network() const {
     check_options();
@@ -185,6 +292,13 @@ class TrainingRun {
     optimiser.load_from(ModelDirectory::checkpoint_optimiser(dir_.checkpoint_folder()).string());
     adam_.load(optimiser);
     log = log_from_json(state.at("log"));
+    const fs::path best = ModelDirectory::checkpoint_best_weights(dir_.checkpoint_folder());
+    if (keeps_best() && fs::exists(best)) {
+      const WeightSnapshot current = snapshot_weights(*net_);
+      load_weights(*net_, best);
+      best_ = snapshot_weights(*net_);
+      restore_weights(*net_, current);
+    }
     const int epoch = state.at("epoch").get<int>();
     std::fprintf(stderr, "resuming after epoch %d\n", epoch);
     return epoch;
@@ -194,8 +308,7 @@ class TrainingRun {
     const auto epoch_start = std::chrono::steady_clock::now();
     EpochLog row;
     row.epoch = epoch;
-    row.lr = o_.lr_decay_every > 0 ? o_.lr * std::pow(o_.lr_decay_factor, (epoch - 1) / o_.lr_decay_every) : o_.lr;
-    for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(row.lr);
+    row.lr = scheduled_learning_rate(o_, epoch, iterations_per_epoch() - 1, iterations_per_epoch());
     train_pass(epoch, row);
     validation_pass(row);
     if (!std::isfinite(row.val_total))
@@ -217,6 +330,8 @@ class TrainingRun {
     for (int it = 0; it < iterations; ++it) {
       const torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
       const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, batch, config_.shape.latent).to(device_);
+      const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
+      for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
       const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights);
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
       if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
@@ -241,6 +356,7 @@ class TrainingRun {
   // Every validation mesh counts (the last batch may be partial), weighted by batch size.
   void validation_pass(EpochLog& row) {
     torch::NoGradGuard no_grad;
+    double distance = 0;  // mean distance of the validation meshes to the mean shape
     net_->eval();
     const size_t batch = static_cast<size_t>(o_.batch_size);
     for (size_t first = 0; first < val_.size(); first += batch) {
@@ -249,15 +365,31 @@ class TrainingRun {
       const StepLosses l = compute_losses(net_, terms_, x, torch::Tensor(), config_.weights);
       row.val_total += l.total.item<double>() * count / val_.size();
       row.val_reconstruction += l.reconstruction.item<double>() * count / val_.size();
+      const torch::Tensor raw_error = ((l.output - x) * std_.to(device_)).norm(2, {2}).mean(1);  // (B), raw units
+      const torch::Tensor raw_distance = (x * std_.to(device_)).norm(2, {2}).mean(1);
+      row.val_vertex_error += raw_error.sum().item<double>() / val_.size();
+      distance += raw_distance.sum().item<double>() / val_.size();
     }
+    row.val_relative_error = distance > 0 ? row.val_vertex_error / distance : 0;
   }
 
-  void save_trained_model() {
+  void save_trained_model(const TrainReport& report) {
     net_->to(torch::kCPU);
-    save_atomically(*net_, dir_.weights_file());
+    if (!best_.empty() && report.best_epoch != report.last_epoch) {
+      for (torch::Tensor& w : best_) w = w.to(torch::kCPU);
+      save_weights(*net_, best_, dir_.weights_file());
+    } else {
+      save_atomically(*net_, dir_.weights_file());
+    }
     nlohmann::json manifest = dir_.read_manifest();
     manifest["training"] = config_.hyperparameters;
-    manifest["training"]["epochs_completed"] = o_.epochs;
+    manifest["training"]["epochs_completed"] = report.last_epoch;
+    manifest["training"]["weights_epoch"] = report.best_epoch;
+    manifest["training"]["stopped_by"] = stop_reason_name(report.stopped_by);
+    manifest["training"]["preset"] = o_.preset == TrainPreset::Reference ? "reference" : "default";
+    manifest["training"]["mean_shape_baseline"] = report.mean_shape_baseline;
+    manifest["training"]["val_reconstruction"] = report.best_val_reconstruction;
+    if (o_.max_minutes) manifest["training"]["max_minutes"] = *o_.max_minutes;
     manifest["training"]["weights"] = ModelDirectory::weights_name();
     manifest["training"]["log"] = ModelDirectory::train_log_name();
     manifest["training"]["command"] = o_.command_line;
@@ -276,6 +408,8 @@ class TrainingRun {
   LedVaeNetwork net_;
   torch::optim::Adam adam_;
   const LossTerms terms_;
+  EarlyStopping early_{o_.early_stopping_patience};
+  WeightSnapshot best_;  // the best validation epoch's weights, when early stopping keeps them
   int last_checkpoint_ = 0;
 };
 

@@ -18,15 +18,26 @@ enum class Arch { LedVae, Vae };
 Arch parse_arch(const std::string& name);  // "led-vae" or "vae"; UsageError naming --arch otherwise
 const char* arch_name(Arch arch);
 
+// Two sets of defaults. Default: what converges on a CPU budget (measured in the README: Adam 1e-3
+// with a one-epoch warm-up and halving every 10 epochs, batch 4, alpha 0, eta1 0.5, eta2 0.05, early
+// stopping after 5 epochs without a better validation loss). Reference: the authors' UHM configs
+// (Adam 1e-4 fixed, batch 16, alpha 50 (vae 1), eta1 1, eta2 0.5, every epoch run).
+enum class TrainPreset { Default, Reference };
+TrainPreset parse_train_preset(const std::string& name);  // "default" or "reference"; UsageError otherwise
+
 struct TrainOptions {
+  TrainPreset preset = TrainPreset::Default;  // picks the defaults of alpha, eta1 and eta2 below
   Arch arch = Arch::LedVae;
   int epochs = 40;
-  int batch_size = 16;
-  double lr = 1e-4;
-  // Step decay (not in the reference): lr * factor^floor((epoch - 1) / every); every = 0 keeps lr fixed.
-  int lr_decay_every = 0;
+  int batch_size = 4;
+  double lr = 1e-3;
+  // Step decay: lr * factor^floor((epoch - 1) / every); every = 0 keeps lr fixed.
+  int lr_decay_every = 10;
   double lr_decay_factor = 0.5;
-  std::optional<double> alpha, beta, eta1, eta2;  // UHM defaults: led-vae 50, 1e-4, 1, 0.5; vae 1, 1e-4
+  int warmup_epochs = 1;             // linear ramp of lr over the first iterations (0: none)
+  int early_stopping_patience = 5;   // stop after this many epochs without a better val loss (0: never)
+  std::optional<double> max_minutes; // wall-clock budget: no epoch is started that would pass it
+  std::optional<double> alpha, beta, eta1, eta2;  // default preset: 0, 1e-4, 0.5, 0.05; reference: 50 (vae 1), 1e-4, 1, 0.5
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
   std::uint64_t seed = 1;
   int threads = 0;
@@ -41,13 +52,46 @@ struct EpochLog {
   int epoch = 0;
   double train_total = 0, train_reconstruction = 0, train_kl = 0, train_laplacian = 0, train_le_encoder = 0,
          train_le_generator = 0, val_total = 0, val_reconstruction = 0, seconds = 0, lr = 0;
+  // Mean per-mesh mean vertex distance between validation meshes and their reconstructions (template
+  // units), and that divided by the validation meshes' mean distance to the mean shape.
+  double val_vertex_error = 0, val_relative_error = 0;
 };
+
+// The options of a preset (all others at their defaults).
+TrainOptions preset_train_options(TrainPreset preset);
+
+// The learning rate of iteration `iteration` (0-based) of epoch `epoch` (1-based): the step decay of
+// the epoch times min(1, (g + 1) / (warmup_epochs * iterations_per_epoch)), g the global iteration.
+double scheduled_learning_rate(const TrainOptions& options, int epoch, int iteration, int iterations_per_epoch);
+
+// Early stopping on the validation loss: an epoch improves when its loss is below the best so far by
+// more than 1e-3 of the best's magnitude; stop once `patience` epochs in a row have not.
+class EarlyStopping {
+ public:
+  explicit EarlyStopping(int patience) : patience_(patience) {}
+  bool update(int epoch, double val_loss);  // true when this epoch is the new best
+  bool should_stop(int epoch) const { return patience_ > 0 && best_epoch_ > 0 && epoch - best_epoch_ >= patience_; }
+  int best_epoch() const { return best_epoch_; }
+  double best_loss() const { return best_loss_; }
+
+ private:
+  int patience_, best_epoch_ = 0;
+  double best_loss_ = 0;
+};
+
+enum class StopReason { Epochs, EarlyStopping, TimeBudget };
+const char* stop_reason_name(StopReason reason);  // "epochs", "early-stopping", "max-minutes"
 
 struct TrainReport {
   std::vector<EpochLog> epochs;
   int first_epoch = 1;  // > 1 when resumed
+  int last_epoch = 0, best_epoch = 0;  // network.pt holds best_epoch's weights (the last without early stopping)
+  StopReason stopped_by = StopReason::Epochs;
   double seconds = 0;
   int train_meshes = 0, val_meshes = 0, iterations_per_epoch = 0;
+  // Validation reconstruction loss of the mean shape (the prediction X' = M), and the saved epoch's.
+  double mean_shape_baseline = 0, best_val_reconstruction = 0;
+  bool below_baseline() const { return best_val_reconstruction < 0.9 * mean_shape_baseline; }
 };
 
 TrainReport train_model(const std::filesystem::path& model_dir, const TrainOptions& options);

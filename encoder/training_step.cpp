@@ -9,6 +9,7 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
   torch::Tensor z = mu;
   if (noise.defined() && logvar.defined()) z = mu + noise * torch::exp(0.5 * logvar);
   const torch::Tensor output = net->generate(z);
+  out.output = output;
   out.reconstruction = terms.reconstruction(output, x);
   out.laplacian = terms.laplacian(output);
   out.kl = logvar.defined() ? terms.kl(mu, logvar) : torch::zeros({}, x.options());

@@ -16,6 +16,7 @@ struct LossWeights {
 struct StepLosses {
   torch::Tensor total;          // L_R + beta L_KL + eta1 L_LE(X, mu) + alpha L_L (the logged total)
   torch::Tensor reconstruction, kl, laplacian, le_encoder, le_generator;  // unweighted
+  torch::Tensor output;         // X' (B, N, 3), standardised
 };
 
 // noise: the reparameterisation epsilon (B, latent), or undefined for z = mu (evaluation).

@@ -182,14 +182,6 @@ VariantMeasures measure_variant(const StudyData& d, SignedDistance variant, int 
   return v;
 }
 
-double resolve_mm_per_unit(const SignedDistanceStudyOptions& o, const PreparedModel& m) {
-  if (o.mm_per_unit) return *o.mm_per_unit;
-  const nlohmann::json& p = m.manifest.at("parameters");
-  if (p.contains("mm_per_unit")) return p.at("mm_per_unit").get<double>();
-  throw UsageError(o.model_dir.string() + ": the model does not record its unit (prepare --mm-per-unit); give --mm-per-unit "
-                   "(1000 for a template in metres such as FLAME or STAR, 1 for millimetres)");
-}
-
 void write_tables(const StudyOutput& out, const SignedDistanceSummary& s, const std::vector<ComponentRow>& rows) {
   std::vector<std::vector<std::string>> variants;
   for (const VariantMeasures& v : s.variants)
@@ -225,8 +217,7 @@ SignedDistanceStudyResult run_signed_distance_study(const SignedDistanceStudyOpt
   const ModelDirectory dir(o.model_dir);
   const PreparedModel model = read_prepared_model(dir);
   SignedDistanceSummary summary;
-  summary.mm_per_unit = resolve_mm_per_unit(o, model);
-  if (!(summary.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
+  summary.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, model.manifest, o.model_dir.string());
   StudyOutput out(o.out, o.force, "signed-distance", o.command_line);
   progress.step("eigenbases of " + std::to_string(model.local_bases.size()) + " regions");
   const RegionBases regions = region_bases(model, threads);

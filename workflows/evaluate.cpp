@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "analysis/core/errors.h"
+#include "analysis/core/random.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/model_directory.h"
 #include "analysis/stats/canonical_correlation.h"
@@ -52,6 +53,21 @@ void evaluate_factors(const TrainedModel& model, const Eigen::MatrixXd& mu, cons
   result.mean_abs_corr_other /= n;
 }
 
+void evaluate_retest(const EvaluateOptions& o, const TrainedModel& model, const std::vector<Vertices>& meshes,
+                     const Eigen::MatrixXd& mu, const nlohmann::json& manifest, EvaluateResult& result) {
+  const double noise = *o.retest_noise_mm / resolve_mm_per_unit(o.mm_per_unit, manifest, o.model_dir.string());
+  std::vector<Vertices> noisy = meshes;
+  for (size_t m = 0; m < noisy.size(); ++m) {
+    Rng rng = Rng::stream(o.seed, m);
+    for (Eigen::Index i = 0; i < noisy[m].size(); ++i) noisy[m].data()[i] += noise * rng.normal();
+  }
+  const Eigen::RowVectorXd mean = mu.colwise().mean();
+  const Eigen::RowVectorXd sd = ((mu.rowwise() - mean).cwiseAbs2().colwise().sum() / static_cast<double>(mu.rows() - 1)).cwiseSqrt();
+  const Eigen::MatrixXd shift = (model.encode(noisy) - mu).cwiseAbs().array().rowwise() / sd.array().max(1e-300);
+  result.retest_mean_sd = shift.mean();
+  result.retest_max_sd = shift.maxCoeff();
+}
+
 }  // namespace
 
 EvaluateResult run_evaluate(const EvaluateOptions& o) {
@@ -75,12 +91,17 @@ EvaluateResult run_evaluate(const EvaluateOptions& o) {
   result.mean_distance_to_mean_shape /= static_cast<double>(meshes.size());
   result.relative_error = result.reconstruction_error / result.mean_distance_to_mean_shape;
   if (!o.factors.empty()) evaluate_factors(*model, mu, read_true_factors(o.factors, split.names), result);
+  if (o.retest_noise_mm) evaluate_retest(o, *model, meshes, mu, dir.read_manifest(), result);
   return result;
 }
 
 nlohmann::json evaluation_json(const EvaluateResult& r) {
   nlohmann::json j = {{"split", r.split}, {"meshes", r.meshes}, {"reconstruction_error", r.reconstruction_error},
                       {"mean_distance_to_mean_shape", r.mean_distance_to_mean_shape}, {"relative_error", r.relative_error}};
+  if (r.retest_mean_sd) {
+    j["retest_mean_sd"] = *r.retest_mean_sd;
+    j["retest_max_sd"] = *r.retest_max_sd;
+  }
   if (r.factors.empty()) return j;
   nlohmann::json table = nlohmann::json::array();
   for (const RegionFactorCarry& c : r.factors)

@@ -3,7 +3,9 @@
 // canonical correlation between mu_w and w's true factors, and the mean |correlation| of mu_w with
 // its own and with every other region's factors.
 #pragma once
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -16,6 +18,10 @@ struct EvaluateOptions {
   std::string split = "test";      // train, val or test
   std::filesystem::path factors;   // optional factors.csv
   Device device = Device::Cpu;
+  // Test-retest: encode every mesh again with N(0, noise^2) on each coordinate (seeded per mesh).
+  std::optional<double> retest_noise_mm;
+  std::optional<double> mm_per_unit;  // default: the model's
+  std::uint64_t seed = 1;
 };
 
 struct RegionFactorCarry {
@@ -31,6 +37,8 @@ struct EvaluateResult {
   double relative_error = 0;               // the ratio of the two
   std::vector<RegionFactorCarry> factors;  // with factors.csv, regions that have factors
   double mean_cca_own = 0, mean_abs_corr_own = 0, mean_abs_corr_other = 0;
+  // With retest_noise_mm: |mu(X + e) - mu(X)| in standard deviations of each code over the split.
+  std::optional<double> retest_mean_sd, retest_max_sd;
 };
 
 EvaluateResult run_evaluate(const EvaluateOptions& options);

@@ -125,6 +125,20 @@ nlohmann::json ModelDirectory::read_manifest() const {
   return j;
 }
 
+double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model) {
+  double mm = 0;
+  if (given) {
+    mm = *given;
+  } else if (manifest.contains("parameters") && manifest["parameters"].contains("mm_per_unit")) {
+    mm = manifest["parameters"]["mm_per_unit"].get<double>();
+  } else {
+    throw UsageError(model + ": the model does not record its unit (prepare --mm-per-unit); give --mm-per-unit "
+                     "(1000 for a template in metres such as FLAME or STAR, 1 for millimetres)");
+  }
+  if (!(mm > 0)) throw UsageError("--mm-per-unit must be positive");
+  return mm;
+}
+
 PreparedModel read_prepared_model(const ModelDirectory& folder) {
   PreparedModel m;
   m.manifest = folder.read_manifest();

@@ -6,6 +6,7 @@
 // (nnz x 2 int64 row, column) with up_<l>_values.npy, spirals_<l>.npy.
 #pragma once
 #include <filesystem>
+#include <optional>
 #include <utility>
 #include <string>
 #include <vector>
@@ -54,6 +55,8 @@ class ModelDirectory {
   // Inside a checkpoint folder (staged or committed): weights, optimiser state, state.json.
   static std::filesystem::path checkpoint_weights(const std::filesystem::path& checkpoint) { return checkpoint / "network.pt"; }
   static std::filesystem::path checkpoint_optimiser(const std::filesystem::path& checkpoint) { return checkpoint / "optimizer.pt"; }
+  // The best validation epoch's weights so far (early stopping), for a resumed run.
+  static std::filesystem::path checkpoint_best_weights(const std::filesystem::path& checkpoint) { return checkpoint / "best_network.pt"; }
   static std::filesystem::path checkpoint_state(const std::filesystem::path& checkpoint) { return checkpoint / "state.json"; }
   static const char* weights_name() { return "network.pt"; }
   static const char* train_log_name() { return "train_log.csv"; }
@@ -85,6 +88,10 @@ struct PreparedModel {
 void write_prepared_model(const ModelDirectory& folder, const PreparedModel& model);
 // Reads and checks a model directory; InputError naming the file for anything missing or malformed.
 PreparedModel read_prepared_model(const ModelDirectory& folder);
-std::string write_json_text(const nlohmann::json& j);  // pretty, stable key order, trailing newline
+std::string write_json_text(const nlohmann::json& j);
+
+// Millimetres per model unit: `given` if set, else model.json's parameters.mm_per_unit (prepare
+// --mm-per-unit); UsageError naming --mm-per-unit when neither is known or the value is not positive.
+double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model);  // pretty, stable key order, trailing newline
 
 }  // namespace ledvae

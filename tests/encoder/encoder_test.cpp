@@ -19,8 +19,10 @@
 #include "encoder/trained_model.h"
 #include "encoder/training_step.h"
 #include "analysis/core/parallel.h"
+#include "encoder/torch_io.h"
 #include "encoder/trainer.h"
 #include "test_support.h"
+#include "workflows/evaluate.h"
 #include "workflows/populations.h"
 #include "workflows/prepare.h"
 
@@ -312,9 +314,9 @@ TEST_F(TinyModel, ResumeContinuesToTheSameStateAndRefusesChangedHyperparameters)
   const fs::path straight = fresh_copy("straight"), resumed = fresh_copy("resumed");
   ASSERT_EQ(run_ledvae("train --model " + straight.string() + " --epochs 3 --batch-size 4 --checkpoint-every 1").exit_code, 0);
   ASSERT_EQ(run_ledvae("train --model " + resumed.string() + " --epochs 1 --batch-size 4 --checkpoint-every 1").exit_code, 0);
-  const auto refused = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --lr 0.001 --resume");
+  const auto refused = run_ledvae("train --model " + resumed.string() + " --epochs 3 --batch-size 4 --lr 0.01 --resume");
   EXPECT_EQ(refused.exit_code, 3);
-  EXPECT_NE(refused.output.find("changed hyper-parameter: lr was 0.0001, now 0.001"), std::string::npos) << refused.output;
+  EXPECT_NE(refused.output.find("changed hyper-parameter: lr was 0.001, now 0.01"), std::string::npos) << refused.output;
   // Hyper-parameters not given (here --batch-size) are the checkpoint's, not the defaults.
   const auto r = run_ledvae("train --model " + resumed.string() + " --epochs 3 --checkpoint-every 1 --resume");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -376,6 +378,139 @@ TEST_F(TinyModel, LossesUseTheReferenceReductions) {
   // The mean shape (standardised zero) has zero signed distances: zhat = -m*/s*.
   const torch::Tensor zero = reference.eigenprojections(torch::zeros({1, n, 3}));
   EXPECT_NEAR(zero[0][0].item<double>(), -m.local_bases[0].mean[0] / m.local_bases[0].scale[0], 1e-5);
+}
+
+// The LE loss's targets (torch, on standardised batches) are the local eigenprojections of
+// analysis/shape (Eigen, on raw displacements) for every displacement field.
+TEST_F(TinyModel, LossTargetsAreTheEigenprojectionsOfEveryVariant) {
+  const PreparedModel xyz = read_prepared_model(model());
+  ASSERT_EQ(xyz.signed_distance, SignedDistance::Xyz);  // the default
+  const int n = xyz.hierarchy.meshes[0].vertex_count();
+  const std::vector<Vertices> meshes = {read_mesh(mesh(3)).V, read_mesh(mesh(8)).V};
+  for (SignedDistance variant : {SignedDistance::Xyz, SignedDistance::Normal, SignedDistance::Norm}) {
+    PreparedModel m = xyz;
+    m.signed_distance = variant;
+    if (variant != SignedDistance::Xyz)
+      for (LocalEigenbasis& b : m.local_bases) b.channels.assign(b.selected.size(), 0);
+    const LossTerms terms(m, torch::kCPU);
+    torch::Tensor x = torch::empty({2, n, 3});
+    for (int i = 0; i < 2; ++i) x[i] = vertices_to_tensor(Vertices((meshes[i] - m.mean).array() / m.std.array()));
+    const torch::Tensor z = terms.eigenprojections(x);
+    for (int i = 0; i < 2; ++i) {
+      const Eigen::VectorXd expected = project_all(m.local_bases, displacement_field(meshes[i] - m.mean, m.normals, variant));
+      for (Eigen::Index c = 0; c < expected.size(); ++c)
+        EXPECT_NEAR(z[i][c].item<double>(), expected[c], 2e-3 * (1 + std::abs(expected[c]))) << signed_distance_name(variant) << " " << c;
+    }
+  }
+}
+
+TEST(TrainPresets, DefaultAndReferenceWeights) {
+  PreparedModel m;
+  m.manifest = {{"latent_size", 6}};
+  m.hierarchy.levels.resize(2);
+  const ModelConfig d = resolve_model_config(m, TrainOptions());
+  EXPECT_EQ(d.weights.alpha, 0.0);
+  EXPECT_EQ(d.weights.eta1, 0.5);
+  EXPECT_EQ(d.weights.eta2, 0.05);
+  EXPECT_EQ(d.hyperparameters.at("warmup_epochs"), 1);
+  EXPECT_EQ(d.hyperparameters.at("early_stopping_patience"), 5);
+  const TrainOptions reference = preset_train_options(TrainPreset::Reference);
+  EXPECT_EQ(reference.lr, 1e-4);
+  EXPECT_EQ(reference.batch_size, 16);
+  const ModelConfig r = resolve_model_config(m, reference);
+  EXPECT_EQ(r.weights.alpha, 50.0);
+  EXPECT_EQ(r.weights.eta1, 1.0);
+  EXPECT_EQ(r.weights.eta2, 0.5);
+  EXPECT_FALSE(r.hyperparameters.contains("warmup_epochs"));  // so that older checkpoints still resume
+  EXPECT_FALSE(r.hyperparameters.contains("lr_decay_every"));
+  TrainOptions vae = reference;
+  vae.arch = Arch::Vae;
+  EXPECT_EQ(resolve_model_config(m, vae).weights.alpha, 1.0);
+  EXPECT_EQ(resolve_model_config(m, vae).weights.eta1, 0.0);
+  EXPECT_THROW(parse_train_preset("fast"), UsageError);
+}
+
+TEST(TrainSchedule, WarmupThenStepDecay) {
+  TrainOptions o;  // lr 1e-3, warm-up 1 epoch, halving every 10
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 1, 0, 10), 1e-4);
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 1, 4, 10), 5e-4);
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 1, 9, 10), 1e-3);
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 10, 3, 10), 1e-3);
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 11, 0, 10), 5e-4);
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 21, 5, 10), 2.5e-4);
+  o.warmup_epochs = 2;
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 2, 4, 10), 1e-3 * 15 / 20);
+  o.warmup_epochs = 0;
+  o.lr_decay_every = 0;
+  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 30, 0, 10), 1e-3);
+}
+
+TEST(TrainSchedule, EarlyStoppingAfterPatienceEpochsWithoutImprovement) {
+  EarlyStopping e(2);
+  EXPECT_TRUE(e.update(1, 10.0));
+  EXPECT_TRUE(e.update(2, 9.0));
+  EXPECT_FALSE(e.update(3, 8.995));  // less than 1e-3 of 9 better: not an improvement
+  EXPECT_FALSE(e.should_stop(3));
+  EXPECT_FALSE(e.update(4, 9.5));
+  EXPECT_TRUE(e.should_stop(4));
+  EXPECT_EQ(e.best_epoch(), 2);
+  EXPECT_EQ(e.best_loss(), 9.0);
+  EarlyStopping never(0);
+  never.update(1, 1.0);
+  never.update(9, 2.0);
+  EXPECT_FALSE(never.should_stop(9));
+}
+
+// A budget shorter than one epoch: the first epoch completes, none is started after it, and the
+// checkpoint and model.json say so. A learning rate too small to move the weights leaves the
+// reconstruction at the mean shape's, and training says so.
+TEST_F(TinyModel, TimeBudgetStopsCleanlyAndAStuckModelIsReported) {
+  const fs::path m = fresh_copy("budget");
+  const auto r = run_ledvae("train --model " + m.string() + " --epochs 50 --max-minutes 0.0001 --lr 1e-12 --warmup-epochs 0");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("stopped after epoch 1 (max-minutes)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warning: the validation reconstruction"), std::string::npos) << r.output;
+  const nlohmann::json training = ModelDirectory(m).read_manifest().at("training");
+  EXPECT_EQ(training.at("epochs_completed"), 1);
+  EXPECT_EQ(training.at("stopped_by"), "max-minutes");
+  EXPECT_EQ(nlohmann::json::parse(read_file_bytes(m / "checkpoint" / "state.json")).at("epoch"), 1);
+  const CsvTable log = read_csv(m / "train_log.csv");
+  ASSERT_EQ(log.rows.size(), 1u);
+  EXPECT_GT(log.number(0, log.column("val_relative_error")), 0.9);
+  // Trained for real, the same model is below the baseline: no warning.
+  const auto trained = run_ledvae("train --model " + fresh_copy("budget_ok").string() + " --epochs 6");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  EXPECT_EQ(trained.output.find("warning: the validation reconstruction"), std::string::npos) << trained.output;
+}
+
+// With early stopping network.pt holds the best validation epoch's weights, and a resumed run keeps them.
+TEST_F(TinyModel, EarlyStoppingKeepsTheBestEpochsWeights) {
+  const fs::path m = fresh_copy("early");
+  // An lr that overshoots after a few epochs makes the validation loss rise: early stopping ends it.
+  const auto r = run_ledvae("train --model " + m.string() + " --epochs 30 --early-stopping 1 --lr 0.01 --lr-decay 0");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json training = ModelDirectory(m).read_manifest().at("training");
+  const CsvTable log = read_csv(m / "train_log.csv");
+  int best = 0;
+  double best_loss = 1e300;
+  for (size_t i = 0; i < log.rows.size(); ++i)
+    if (log.number(i, log.column("val_total")) < best_loss * (1 - 1e-3)) {
+      best_loss = log.number(i, log.column("val_total"));
+      best = static_cast<int>(log.number(i, log.column("epoch")));
+    }
+  EXPECT_EQ(training.at("weights_epoch"), best);
+  if (training.at("stopped_by") == "early-stopping") {
+    EXPECT_LT(best, training.at("epochs_completed").get<int>());
+    EXPECT_TRUE(fs::exists(m / "checkpoint" / "best_network.pt"));
+  }
+  // The saved weights reproduce the best epoch's validation vertex error (evaluate recomputes it).
+  EvaluateOptions e;
+  e.model_dir = m;
+  e.split = "val";
+  const EvaluateResult val = run_evaluate(e);
+  const double logged = log.number(static_cast<size_t>(best - 1), log.column("val_vertex_error"));
+  EXPECT_NEAR(val.reconstruction_error, logged, 1e-4 * logged);
+  EXPECT_NEAR(val.relative_error, log.number(static_cast<size_t>(best - 1), log.column("val_relative_error")), 1e-4);
 }
 
 // Two processes training (or preparing) one model directory: the second is refused, never interleaved.

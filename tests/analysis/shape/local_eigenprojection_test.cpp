@@ -100,3 +100,53 @@ TEST(LocalEigenprojection, FitStandardisesAndOrdersByVariance) {
 
 }  // namespace
 }  // namespace ledvae
+
+namespace ledvae {
+namespace {
+
+// xyz: the candidates are (eigenvector, coordinate) pairs. Training displacements that vary along y
+// on eigenvector 2 and along z on eigenvector 5 (more) are ranked z/5 first, then y/2; each
+// component projects its own coordinate.
+TEST(LocalEigenprojection, XyzSelectsCoordinatesByVarianceAndProjectsEachOwn) {
+  Fixture f;
+  LocalEigenbasisFitter fitter(f.vertices, f.bases, f.t.normals, SignedDistance::Xyz);
+  Rng rng(5);
+  std::vector<Vertices> training;
+  for (int s = 0; s < 40; ++s) {
+    Vertices d = Vertices::Zero(f.t.vertex_count(), 3);
+    for (size_t r = 0; r < f.vertices.size(); ++r) {
+      const double y = rng.normal(), z = 3 * rng.normal(), x = 0.01 * rng.normal();
+      for (size_t i = 0; i < f.vertices[r].size(); ++i) {
+        d(f.vertices[r][i], 1) += y * f.bases[r].vectors(static_cast<Eigen::Index>(i), 2);
+        d(f.vertices[r][i], 2) += z * f.bases[r].vectors(static_cast<Eigen::Index>(i), 5);
+        d(f.vertices[r][i], 0) += x * f.bases[r].vectors(static_cast<Eigen::Index>(i), 7);
+      }
+    }
+    training.push_back(d);
+    fitter.add(d);
+  }
+  std::vector<std::string> names;
+  for (const auto& r : f.t.regions()) names.push_back(r.name);
+  ComponentSelection selection;
+  selection.kappa = 3;
+  std::vector<RegionFitReport> reports;
+  const auto bases = fitter.finish(selection, names, &reports);
+  for (size_t r = 0; r < bases.size(); ++r) {
+    EXPECT_EQ(bases[r].selected, (std::vector<int>{5, 2, 7})) << names[r];
+    EXPECT_EQ(bases[r].channels, (std::vector<int>{2, 1, 0})) << names[r];
+    EXPECT_EQ(reports[r].component_variance.size(), 3 * 12);
+  }
+  // The raw projection of component (5, z) of a displacement is u_5 . d_z over the region.
+  const Vertices& d = training[3];
+  double expected = 0;
+  for (size_t i = 0; i < f.vertices[0].size(); ++i) expected += f.bases[0].vectors(static_cast<Eigen::Index>(i), 5) * d(f.vertices[0][i], 2);
+  const Eigen::VectorXd z = project(bases[0], displacement_field(d, f.t.normals, SignedDistance::Xyz));
+  EXPECT_NEAR(z[0] * bases[0].scale[0] + bases[0].mean[0], expected, 1e-10);
+  // project_all concatenates the regions in order.
+  const Eigen::VectorXd all = project_all(bases, displacement_field(d, f.t.normals, SignedDistance::Xyz));
+  ASSERT_EQ(all.size(), static_cast<Eigen::Index>(3 * bases.size()));
+  EXPECT_EQ(all.head(3), z);
+}
+
+}  // namespace
+}  // namespace ledvae

@@ -106,6 +106,46 @@ TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {
   EXPECT_EQ(design_population(t, o).factors, pop.factors);
 }
 
+// Without --tangential a factor moves its region along the template normals only; with R it also
+// moves it across them with a pattern of its own, whose peak is R times the normal peak (both fields
+// are faded eigenvectors scaled to peak 1, the tangent directions unit vectors).
+TEST(Synth, TangentialPartIsPerpendicularToTheNormalsWithTheStatedPeak) {
+  const Phantom p = make_phantom(2000);
+  const Template t = make_template(p.mesh, {}, "phantom");
+  SynthOptions o;
+  o.subjects = 4;
+  o.factors_per_region = 3;
+  auto parts = [&](const SyntheticPopulation& pop, int column, double& normal_peak, double& tangential_peak) {
+    normal_peak = tangential_peak = 0;
+    for (int v = 0; v < t.vertex_count(); ++v) {
+      const Eigen::Vector3d f = pop.fields.col(column).segment<3>(3 * v);
+      const Eigen::Vector3d n = t.normals.row(v).transpose();
+      normal_peak = std::max(normal_peak, std::abs(f.dot(n)));
+      tangential_peak = std::max(tangential_peak, (f - f.dot(n) * n).norm());
+    }
+  };
+  double normal_peak = 0, tangential_peak = 0;
+  const SyntheticPopulation plain = design_population(t, o);
+  parts(plain, 4, normal_peak, tangential_peak);
+  EXPECT_GT(normal_peak, 0);
+  EXPECT_LT(tangential_peak, 1e-12 * normal_peak);
+  o.tangential = 1.9;
+  const SyntheticPopulation tangential = design_population(t, o);
+  parts(tangential, 4, normal_peak, tangential_peak);
+  EXPECT_NEAR(tangential_peak / normal_peak, 1.9, 1e-9);
+  // The tangential pattern is not the normal one scaled: sign(<d, n>)|d| of a sum of factors is then
+  // not a linear function of the factors.
+  Eigen::VectorXd normal_size(t.vertex_count()), tangential_size(t.vertex_count());
+  for (int v = 0; v < t.vertex_count(); ++v) {
+    const Eigen::Vector3d f = tangential.fields.col(4).segment<3>(3 * v);
+    const Eigen::Vector3d n = t.normals.row(v).transpose();
+    normal_size[v] = std::abs(f.dot(n));
+    tangential_size[v] = (f - f.dot(n) * n).norm();
+  }
+  const Eigen::VectorXd nc = normal_size.array() - normal_size.mean(), tc = tangential_size.array() - tangential_size.mean();
+  EXPECT_LT(nc.dot(tc) / (nc.norm() * tc.norm()), 0.9);
+}
+
 TEST(PcaModel, SamplesHaveTheModelsVariance) {
   testing::ScratchDir dir;
   Mesh mean;
