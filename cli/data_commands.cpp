@@ -136,6 +136,9 @@ void add_prepare_options(po::options_description& o) {
       ("signed-distance", po::value<std::string>()->default_value(signed_distance_name(PrepareOptions().signed_distance)),
        "field whose local eigenprojections are the targets: norm (the paper's sign(<d,n>)|d|), normal (<d,n>) or xyz "
        "(the three coordinates of d, kappa chosen per region across them by variance); see the README")
+      ("std-floor", po::value<double>()->default_value(0.25), "floor of the per-coordinate std that standardises the "
+       "network input, as a fraction of its median (0: the reference's plain per-vertex std); keeps scanner noise on "
+       "near-static vertices from dominating the encoder")
       ("mm-per-unit", po::value<double>(), "millimetres per template unit, recorded in model.json (1000 for FLAME and STAR, "
        "which are in metres; 1 for millimetres); studies that speak in mm need it")
       ("split", po::value<std::string>()->default_value("89/5/6"), "train/val/test percentages (by sorted index mod 100)")
@@ -156,6 +159,8 @@ PrepareOptions prepare_options(const po::variables_map& vm) {
   p.selection.standardise = !vm["no-standardise"].as<bool>();
   p.selection.remove_first = vm["remove-first"].as<int>();
   p.signed_distance = parse_signed_distance(vm["signed-distance"].as<std::string>());
+  p.std_floor_fraction = vm["std-floor"].as<double>();
+  if (!(p.std_floor_fraction >= 0 && p.std_floor_fraction <= 1)) throw UsageError("--std-floor must be in [0, 1]");
   if (vm.count("mm-per-unit")) {
     p.mm_per_unit = vm["mm-per-unit"].as<double>();
     if (!(*p.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");

@@ -212,7 +212,8 @@ class TrainingRun {
       if (last) break;
     }
     report.last_epoch = epoch;
-    report.best_epoch = keeps_best() && early_.best_epoch() > 0 ? early_.best_epoch() : epoch;
+    // The best epoch's weights are at hand unless a resumed run lost them (a checkpoint without them).
+    report.best_epoch = keeps_best() && !best_.empty() ? early_.best_epoch() : epoch;
     for (const EpochLog& row : log)
       if (row.epoch == report.best_epoch) report.best_val_reconstruction = row.val_reconstruction;
     save_trained_model(report);

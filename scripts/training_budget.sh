@@ -2,7 +2,8 @@
 # The training-defaults benchmark and the signed-distance learning experiment (issue 15): a synth
 # population of the FLAME template, prepared with one displacement field, trained with the default
 # preset for a wall-clock budget, then evaluated on the test split (reconstruction ÷ mean distance to
-# the mean shape, and how the codes carry the true factors). train_log.csv holds the validation curve
+# the mean shape, how the codes carry the true factors, and how 0.2 mm of vertex noise moves them).
+# train_log.csv holds the validation curve
 # (val_relative_error against the cumulative seconds). Not part of the test suite.
 #   scripts/training_budget.sh OUT_DIR [MINUTES] [SIGNED_DISTANCE] [SYNTH OPTIONS...]
 #   e.g. scripts/training_budget.sh /tmp/budget 20 xyz
@@ -24,4 +25,4 @@ model="model-$variant"
   --out "$model" --force
 "$ledvae" --quiet train --model "$model" --max-minutes "$minutes" --epochs 200 --threads "${THREADS:-0}" 2> "$model-train.log"
 tail -n 3 "$model-train.log"
-"$ledvae" evaluate --model "$model" --factors pop/factors.csv --json "$model-evaluate.json" | tee "$model-evaluate.txt"
+"$ledvae" evaluate --model "$model" --factors pop/factors.csv --retest-noise-mm 0.2 --json "$model-evaluate.json" | tee "$model-evaluate.txt"

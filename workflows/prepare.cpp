@@ -1,5 +1,6 @@
 #include "workflows/prepare.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -33,6 +34,7 @@ nlohmann::json parameter_block(const PrepareOptions& o) {
   p["standardise"] = o.selection.standardise;
   p["remove_first"] = o.selection.remove_first;
   p["signed_distance"] = signed_distance_name(o.signed_distance);
+  p["std_floor_fraction"] = o.std_floor_fraction;
   if (o.mm_per_unit) p["mm_per_unit"] = *o.mm_per_unit;
   p["include_contours"] = o.template_options.include_contours;
   p["split"] = o.split.text();
@@ -177,7 +179,7 @@ nlohmann::json region_table(const PrepareOptions& o, const Template& t, const Pr
                      {"eigen_k", s.eigen_k},
                      {"latent_slice", {r * o.selection.kappa, (r + 1) * o.selection.kappa}},
                      {"selected", s.selected},
-                     {"channels", b.channels},
+                     {"field_channels", b.channels},
                      {"eigenvalues", s.eigenvalues},
                      {"variance_share_of_k", s.share_of_k},
                      {"variance_share_of_region", s.share_of_region},
@@ -210,6 +212,18 @@ nlohmann::json model_manifest(const PrepareOptions& o, const Template& t, const 
   return j;
 }
 
+// Vertices that barely move across the training set (a region's faded border, a scanner-fixed neck)
+// have a tiny std: standardised by it, 0.2 mm of scanner noise becomes tens of standard deviations at
+// the encoder's input, and the reconstruction loss weighs those vertices most. Returns the floor.
+double floor_standard_deviations(Vertices& std, double fraction) {
+  if (fraction <= 0) return 1e-8;
+  std::vector<double> values(std.data(), std.data() + std.size());
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  const double floor = std::max(1e-8, fraction * values[values.size() / 2]);
+  std = std.cwiseMax(floor);
+  return floor;
+}
+
 void copy_template(const PrepareOptions& o, const ModelDirectory& dir) {
   const fs::path copy = dir.root() / ModelDirectory::template_name(o.template_file);
   fs::copy_file(o.template_file, copy);
@@ -235,7 +249,8 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   // One pass over the meshes (first, so that bad data is reported before any long computation):
   // the coordinate cache and the training mean/std.
   auto read_start = Clock::now();
-  const VertexStatistics stats = build_coordinate_cache(dataset, t.vertex_count(), is_train, dir.coordinates_file(), threads);
+  VertexStatistics stats = build_coordinate_cache(dataset, t.vertex_count(), is_train, dir.coordinates_file(), threads);
+  const double std_floor = floor_standard_deviations(stats.std, o.std_floor_fraction);
   report.read_seconds = seconds_since(read_start);
   auto eigen_start = Clock::now();
   std::vector<Eigenbasis> bases = region_eigenbases(t, threads, report);
@@ -259,6 +274,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   model.normals = t.normals;
   for (const auto& r : report.regions) model.region_names.push_back(r.name);
   model.manifest = model_manifest(o, t, dataset, dir, parameters, stats.count, report);
+  model.manifest["normalisation"]["std_floor"] = std_floor;
   model.manifest["regions"] = region_table(o, t, model, dir, fit_reports, report);
   write_prepared_model(dir, model);
   staged.commit();

@@ -19,7 +19,10 @@ struct PrepareOptions {
   std::filesystem::path out;
   int eigen_k = 50;
   ComponentSelection selection;
-  std::optional<double> mm_per_unit;  // recorded as parameters.mm_per_unit when known
+  std::optional<double> mm_per_unit;
+  // The per-coordinate std that standardises the network's input is floored at this fraction of its
+  // median (0: the reference's plain per-vertex std, floored at 1e-8 only).
+  double std_floor_fraction = 0.25;  // recorded as parameters.mm_per_unit when known
   SignedDistance signed_distance = SignedDistance::Xyz;  // chosen by the measurements in the README
   SplitPercentages split;
   std::vector<int> sampling = {4, 4, 4, 4};  // pooling factor per hierarchy level

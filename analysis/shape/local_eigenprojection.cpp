@@ -14,6 +14,33 @@ Eigen::MatrixXd gather(const Eigen::MatrixXd& full, const std::vector<int>& vert
   for (size_t i = 0; i < vertices.size(); ++i) out.row(static_cast<Eigen::Index>(i)) = full.row(vertices[i]);
   return out;
 }
+// Greedy selection by residual variance (a pivoted Cholesky factorisation of the candidates'
+// covariance): each step takes the candidate whose variance is least explained by those already taken
+// (ties: the earlier candidate). For a multi-channel field the x, y and z projections on one eigenvector
+// often carry the same signal (a flat patch moving along its normal moves x, y and z in proportion);
+// ranking by plain variance would take all three, giving collinear components.
+std::vector<int> greedy_by_residual_variance(const Eigen::MatrixXd& covariance, const std::vector<int>& candidates, int kappa) {
+  Eigen::VectorXd residual = covariance.diagonal();
+  std::vector<Eigen::VectorXd> factors;
+  std::vector<int> chosen;
+  std::vector<char> taken(static_cast<size_t>(covariance.rows()), 0);
+  for (int step = 0; step < kappa; ++step) {
+    int best = -1;
+    for (int c : candidates)
+      if (!taken[static_cast<size_t>(c)] && (best < 0 || residual[c] > residual[best])) best = c;
+    taken[static_cast<size_t>(best)] = 1;
+    chosen.push_back(best);
+    if (!(residual[best] > 0)) continue;  // nothing left to explain: the remaining picks keep candidate order
+    Eigen::VectorXd column = covariance.col(best);
+    for (const Eigen::VectorXd& f : factors) column -= f[best] * f;
+    column /= std::sqrt(residual[best]);
+    residual -= column.cwiseAbs2();
+    residual[best] = 0;
+    factors.push_back(column);
+  }
+  return chosen;
+}
+
 }  // namespace
 
 Eigen::VectorXd project(const LocalEigenbasis& b, const Eigen::MatrixXd& field) {
@@ -47,6 +74,7 @@ LocalEigenbasisFitter::LocalEigenbasisFitter(std::vector<std::vector<int>> regio
     sum_sq_.push_back(Eigen::VectorXd::Zero(k * c));
     vertex_sum_.push_back(Eigen::MatrixXd::Zero(n, c));
     vertex_sum_sq_.push_back(Eigen::MatrixXd::Zero(n, c));
+    if (c > 1) cross_.push_back(Eigen::MatrixXd::Zero(k * c, k * c));
   }
 }
 
@@ -68,6 +96,7 @@ void LocalEigenbasisFitter::add(const Vertices& displacement) {
     sum_sq_[r] += dp.cwiseAbs2();
     vertex_sum_[r] += dl;
     vertex_sum_sq_[r] += dl.cwiseAbs2();
+    if (!cross_.empty()) cross_[r].selfadjointView<Eigen::Lower>().rankUpdate(dp);
   }
   ++count_;
 }
@@ -100,8 +129,13 @@ std::vector<LocalEigenbasis> LocalEigenbasisFitter::finish(const ComponentSelect
     std::vector<int> order;
     for (int k = selection.remove_first; k < K; ++k)
       for (int c = 0; c < channels; ++c) order.push_back(c * K + k);
-    if (selection.max_variance)
+    if (selection.max_variance && channels > 1) {
+      const Eigen::MatrixXd cross = cross_[r].selfadjointView<Eigen::Lower>();
+      const Eigen::MatrixXd covariance = (cross - sum_[r] * sum_[r].transpose() / n) / (n - 1);
+      order = greedy_by_residual_variance(covariance, order, std::min(selection.kappa, static_cast<int>(order.size())));
+    } else if (selection.max_variance) {
       std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return stddev[a] > stddev[b]; });
+    }
     LocalEigenbasis b;
     b.vertices = vertices_[r];
     const int kappa = selection.kappa;

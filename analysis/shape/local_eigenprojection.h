@@ -33,7 +33,9 @@ Eigen::VectorXd project_all(const std::vector<LocalEigenbasis>& bases, const Eig
 
 struct ComponentSelection {
   int kappa = 5;
-  bool max_variance = true;  // false: the first kappa in ascending eigenvalue order ("No max var")
+  // false: the first kappa in ascending eigenvalue order ("No max var"). For a multi-channel field
+  // (xyz) max variance is greedy by residual variance, so that no two components repeat one signal.
+  bool max_variance = true;
   bool standardise = true;   // false: m* = 0, s* = 1 ("No LE stand")
   int remove_first = 0;      // drop this many lowest eigenvectors before ranking
 };
@@ -66,6 +68,7 @@ class LocalEigenbasisFitter {
   std::vector<Eigen::MatrixXd> vertex_sum_, vertex_sum_sq_;  // per region, N_w x C: the field
   std::vector<Eigen::VectorXd> shift_;                       // first sample, for numerically stable sums
   std::vector<Eigen::MatrixXd> vertex_shift_;
+  std::vector<Eigen::MatrixXd> cross_;  // per region, (K C)^2 lower triangle of sum dp dp^T (multi-channel only)
 };
 
 }  // namespace ledvae

@@ -46,7 +46,7 @@ TEST(Cli, HelpListsEveryCommandAndEveryCommandHasHelp) {
       EXPECT_NE(sub.output.find("--help"), std::string::npos) << name;
     }
   }
-  EXPECT_EQ(kinds, 6);
+  EXPECT_EQ(kinds, 7);
   EXPECT_NE(run_ledvae("prepare --help").output.find("(=89/5/6)"), std::string::npos);  // defaults shown
 }
 
@@ -189,7 +189,7 @@ TEST_F(PrepareCli, SameInputsGiveIdenticalFilesAndOtherParametersAreRefused) {
     EXPECT_EQ(read_file_bytes(e.path()), read_file_bytes(other)) << other;
     ++compared;
   }
-  EXPECT_EQ(compared, 7 + 11 * 6 + 4 * 5);  // 11 regions at this resolution, 4 hierarchy levels
+  EXPECT_EQ(compared, 7 + 11 * 7 + 4 * 5);  // 11 regions at this resolution (7 arrays each with xyz), 4 hierarchy levels
   const CommandResult other = run_ledvae("prepare --template " + tmpl() + " --palette " + palette() +
                                          " --kappa 2 --eigen-k 10 --split 100/0/0 --out " + (dir / "model").string() + " " + data);
   EXPECT_EQ(other.exit_code, 3);

@@ -150,3 +150,39 @@ TEST(LocalEigenprojection, XyzSelectsCoordinatesByVarianceAndProjectsEachOwn) {
 
 }  // namespace
 }  // namespace ledvae
+
+namespace ledvae {
+namespace {
+
+// A region moving along one fixed direction moves x and y in proportion: ranked by plain variance the
+// x and y projections on that eigenvector would both be taken (collinear, a singular covariance);
+// by residual variance the second pick is the next independent signal.
+TEST(LocalEigenprojection, XyzNeverTakesTheSameSignalTwice) {
+  Fixture f;
+  LocalEigenbasisFitter fitter(f.vertices, f.bases, f.t.normals, SignedDistance::Xyz);
+  Rng rng(9);
+  for (int s = 0; s < 50; ++s) {
+    Vertices d = Vertices::Zero(f.t.vertex_count(), 3);
+    for (size_t r = 0; r < f.vertices.size(); ++r) {
+      const double a = rng.normal(), b = 0.5 * rng.normal();
+      for (size_t i = 0; i < f.vertices[r].size(); ++i) {
+        const double u = f.bases[r].vectors(static_cast<Eigen::Index>(i), 2);
+        d(f.vertices[r][i], 0) += 2 * a * u;
+        d(f.vertices[r][i], 1) += 1.5 * a * u;
+        d(f.vertices[r][i], 2) += b * f.bases[r].vectors(static_cast<Eigen::Index>(i), 4);
+      }
+    }
+    fitter.add(d);
+  }
+  std::vector<std::string> names;
+  for (const auto& r : f.t.regions()) names.push_back(r.name);
+  ComponentSelection selection;
+  selection.kappa = 2;
+  for (const LocalEigenbasis& b : fitter.finish(selection, names)) {
+    EXPECT_EQ(b.selected, (std::vector<int>{2, 4}));
+    EXPECT_EQ(b.channels, (std::vector<int>{0, 2}));
+  }
+}
+
+}  // namespace
+}  // namespace ledvae

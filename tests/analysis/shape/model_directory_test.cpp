@@ -48,7 +48,7 @@ TEST(ModelDirectory, SignedDistanceAndChannelsRoundTripAndFormatOneReadsAsNorm) 
   EXPECT_EQ(manifest["format_version"], kModelFormatVersion);
   bool off_channel_zero = false;
   for (size_t r = 0; r < xyz.local_bases.size(); ++r) {
-    EXPECT_EQ(manifest["regions"][r]["channels"].get<std::vector<int>>(), xyz.local_bases[r].channels);
+    EXPECT_EQ(manifest["regions"][r]["field_channels"].get<std::vector<int>>(), xyz.local_bases[r].channels);
     for (int c : xyz.local_bases[r].channels) off_channel_zero |= c != 0;
   }
   EXPECT_TRUE(off_channel_zero);  // a synth population moves every coordinate
