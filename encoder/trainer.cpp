@@ -211,6 +211,13 @@ class TrainingRun {
       }
       if (last) break;
     }
+    finish(report, log, epoch, start);
+    return report;
+  }
+
+ private:
+  // The last epoch run: which weights network.pt gets, model.json, and what the user should know.
+  void finish(TrainReport& report, const std::vector<EpochLog>& log, int epoch, std::chrono::steady_clock::time_point start) {
     report.last_epoch = epoch;
     // The best epoch's weights are at hand unless a resumed run lost them (a checkpoint without them).
     report.best_epoch = keeps_best() && !best_.empty() ? early_.best_epoch() : epoch;
@@ -227,10 +234,8 @@ class TrainingRun {
                    "the model reconstructs little more than the mean shape. Train longer (--epochs, --max-minutes) or with "
                    "the default preset's learning rate\n",
                    report.best_val_reconstruction, report.mean_shape_baseline);
-    return report;
   }
 
- private:
   void check_options() const {
     if (o_.batch_size < 1) throw UsageError("--batch-size must be at least 1");
     if (o_.epochs < 1) throw UsageError("--epochs must be at least 1");

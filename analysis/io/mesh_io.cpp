@@ -10,14 +10,52 @@
 #include <vtkUnsignedCharArray.h>
 #include <vtkXMLPolyDataReader.h>
 
+#include <cstdio>
+#include <fstream>
+#include <regex>
+
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 
 namespace ledvae {
 
+namespace {
+
+// The counts a VTK file declares (legacy "POINTS n", "POLYGONS n size"; XML NumberOfPoints and
+// NumberOfPolys of every Piece), checked against the file's size before VTK allocates them: VTK
+// allocates what the header says and a header claiming 10^12 points ended in std::bad_alloc. Every
+// point and triangle takes at least 3 bytes uncompressed; zlib compresses at most about 1032:1.
+void check_declared_vtk_counts(const std::filesystem::path& path, bool xml) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(1 << 16, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  const double size = static_cast<double>(std::filesystem::file_size(path));
+  auto total = [&](const std::regex& pattern) {
+    double sum = 0;
+    for (auto it = std::sregex_iterator(head.begin(), head.end(), pattern); it != std::sregex_iterator(); ++it)
+      sum += std::stod((*it)[1].str());
+    return sum;
+  };
+  const double points = total(std::regex(xml ? R"re(NumberOfPoints\s*=\s*"(\d+)")re" : R"re(\bPOINTS\s+(\d+))re"));
+  const double polys = total(std::regex(xml ? R"re(NumberOfPolys\s*=\s*"(\d+)")re" : R"re(\bPOLYGONS\s+(\d+))re"));
+  const bool compressed = xml && head.find("compressor=") != std::string::npos;
+  const double needed = 3.0 * (points + polys) / (compressed ? 1100.0 : 1.0);
+  if (needed > size) {
+    char message[256];
+    std::snprintf(message, sizeof message,
+                  ": the header declares %.0f points and %.0f polygons, which need at least %.3g bytes%s, but the file has %.0f",
+                  points, polys, needed, compressed ? " even compressed" : "", size);
+    throw InputError(path.string() + message);
+  }
+}
+
+}  // namespace
+
 Mesh read_vtk(const std::filesystem::path& path) {
   const std::string file = path.string();
   if (!std::filesystem::is_regular_file(path)) throw InputError(file + ": cannot open file for reading");
+  check_declared_vtk_counts(path, lower_extension(path) == "vtp");
   vtkSmartPointer<vtkPolyData> poly;
   if (lower_extension(path) == "vtp") {
     auto reader = vtkSmartPointer<vtkXMLPolyDataReader>::New();

@@ -127,6 +127,33 @@ TEST(PlyReader, RefusesCountsTheFileCannotHold) {
   EXPECT_EQ(r.exit_code, 3) << r.output;
 }
 
+// VTK allocates what a header declares: NumberOfPoints="10^12" in a 400-byte VTP ended in std::bad_alloc
+// (exit 1). Counts the file cannot hold are refused first, for both VTK formats.
+TEST(VtkReader, RefusesCountsTheFileCannotHold) {
+  testing::ScratchDir dir;
+  testing::write_text(dir / "huge.vtp",
+                      "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\"><PolyData><Piece "
+                      "NumberOfPoints=\"1000000000000\" NumberOfPolys=\"1\"><Points><DataArray type=\"Float32\" "
+                      "NumberOfComponents=\"3\" format=\"ascii\">0 0 0 1 0 0 0 1 0</DataArray></Points><Polys><DataArray "
+                      "type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 1 2</DataArray><DataArray type=\"Int32\" "
+                      "Name=\"offsets\" format=\"ascii\">3</DataArray></Polys></Piece></PolyData></VTKFile>\n");
+  testing::write_text(dir / "huge.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 1000000000000 float\n"
+                                        "0 0 0 1 0 0 0 1 0\nPOLYGONS 1 4\n3 0 1 2\n");
+  for (const char* name : {"huge.vtp", "huge.vtk"}) {
+    try {
+      read_mesh(dir / name);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(name) + ": the header declares 1000000000000 points and 1 polygons, which need "
+                                                               "at least 3e+12 bytes, but the file has"),
+                std::string::npos)
+          << e.what();
+    }
+    const auto r = testing::run_ledvae("render --mesh " + (dir / name).string() + " --out " + (dir / "x.png").string());
+    EXPECT_EQ(r.exit_code, 3) << r.output;
+  }
+}
+
 TEST(PlyReader, RejectsOutOfRangeIndices) {
   const std::string text =
       "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
