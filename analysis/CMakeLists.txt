@@ -22,7 +22,7 @@ add_library(led_stats stats/association.cpp stats/canonical_correlation.cpp stat
   stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
 target_link_libraries(led_stats PUBLIC led_core Eigen3::Eigen)
 
-add_library(led_shape shape/coordinate_cache.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp
+add_library(led_shape shape/code_agreement.cpp shape/coordinate_cache.cpp shape/eigenprojection_codes.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp
   shape/pca_model.cpp shape/regions.cpp shape/template.cpp)
 target_link_libraries(led_shape PUBLIC led_io led_geometry nlohmann_json::nlohmann_json)
 

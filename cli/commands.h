@@ -24,6 +24,7 @@ LEDVAE_COMMAND(bench_command);
 LEDVAE_COMMAND(eigenprojection_study_command);
 LEDVAE_COMMAND(normality_study_command);
 LEDVAE_COMMAND(signed_distance_study_command);
+LEDVAE_COMMAND(locality_study_command);
 LEDVAE_COMMAND(compare_study_command);
 LEDVAE_COMMAND(associate_study_command);
 LEDVAE_COMMAND(profile_study_command);

@@ -68,6 +68,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
       ("tangential", po::value<double>()->default_value(0.0), "each factor also moves its region tangentially, with a "
        "pattern of its own, this many times its normal peak (0: along the normals only; real faces: about 2)")
+      ("region-correlation", po::value<double>()->default_value(0.0), "correlation in [0, 1) between factor k of any two "
+       "regions (a shared part per factor index; real faces are correlated across regions, 0: independent)")
       ("shift", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta to factor k (1-based) of that region for the cases; repeatable")
       ("shift-fraction", po::value<double>()->default_value(0.5), "share of subjects that are cases when --shift is given")
       ("age-effect", po::value<std::vector<std::string>>()->multitoken(), "region:k:delta — add delta per 10 years of age to factor k of that region; repeatable")
@@ -90,6 +92,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
   s.fade_hops = vm["fade-hops"].as<int>();
   s.tangential = vm["tangential"].as<double>();
   if (!(s.tangential >= 0)) throw UsageError("--tangential must be non-negative");
+  s.region_correlation = vm["region-correlation"].as<double>();
+  if (!(s.region_correlation >= 0 && s.region_correlation < 1)) throw UsageError("--region-correlation must be in [0, 1)");
   s.shift_fraction = vm["shift-fraction"].as<double>();
   if (s.fade_hops < 1) throw UsageError("--fade-hops must be at least 1");
   if (!(s.shift_fraction > 0 && s.shift_fraction < 1)) throw UsageError("--shift-fraction must be in (0, 1)");

@@ -85,7 +85,9 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "model directory written by `ledvae prepare`")
-      ("arch", po::value<std::string>()->default_value("led-vae"), "led-vae, or vae (the same network with eta1 = eta2 = 0)")
+      ("arch", po::value<std::string>()->default_value("led-vae"), "led-vae; vae (the same network with eta1 = eta2 = 0); or "
+       "led-ae, beyond the paper: the encoder is the local eigenprojection itself (mu = zhat exactly, no KL), only the "
+       "generator is trained, so the codes are local by construction")
       ("preset", po::value<std::string>()->default_value("default"),
        "default: settings that converge on a CPU budget (lr 1e-3, warm-up 1 epoch, halving every 10, batch 4, alpha 0, "
        "eta1 0.5, eta2 0.05, early stopping 5); reference: the authors' (lr 1e-4 fixed, batch 16, alpha 50 (vae 1), "
@@ -109,7 +111,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::variables_map vm;
-  if (!parse_options("train", "--model MODEL_DIR [--arch led-vae|vae] [--epochs 40] [...]",
+  if (!parse_options("train", "--model MODEL_DIR [--arch led-vae|vae|led-ae] [--epochs 40] [...]",
                      "Trains the LED-VAE of a prepared model directory; writes network.pt, train_log.csv,\n"
                      "checkpoint/ and a training block in model.json.", o, args, vm))
     return 0;
@@ -127,13 +129,17 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
 int encode_command(const std::vector<std::string>& args, const std::string&) {
   po::options_description o("options");
   o.add_options()
-      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("model", po::value<std::string>()->required(), "model directory (prepared; trained for --codes mu)")
+      ("codes", po::value<std::string>()->default_value("eigenprojection"),
+       "eigenprojection: the exact standardised local eigenprojections (closed form, a region's code depends on its "
+       "vertices only; what the studies should read); mu: the trained encoder's posterior mean (an led-ae model's mu is "
+       "its eigenprojection)")
       ("scans", po::value<std::string>(), "folder of scans (recursive)")
       ("subjects", po::value<std::string>(), "or a subjects CSV subject,file,...")
       ("files", po::value<std::vector<std::string>>()->multitoken(), "or scan files (also accepted as plain arguments)")
       ("out", po::value<std::string>()->required(), "codes CSV to write")
       ("align", po::value<std::string>()->default_value("none"), "none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape")
-      ("with-sigma", po::bool_switch(), "also write the posterior standard deviations (<region>_<k>_sigma)")
+      ("with-sigma", po::bool_switch(), "also write the posterior standard deviations (<region>_<k>_sigma; --codes mu)")
       ("skip-bad", po::bool_switch(), "skip unreadable, mismatched or out-of-distribution scans, listing them in rejected.csv beside --out")
       ("allow-outliers", po::bool_switch(), "encode scans that look out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing them; the screening column marks them")
       ("template", po::value<std::string>()->default_value(""), "the scans' template: refused if it is not the model's");
@@ -143,7 +149,8 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   positional.add("files", -1);  // plain arguments are scan files
   po::variables_map vm;
   if (!parse_options("encode", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out codes.csv [...]",
-                     "Encodes scans in template correspondence into per-region codes.", o, args, vm, &positional))
+                     "Encodes scans in template correspondence into per-region codes; the CSV's code_kind column\n"
+                     "says which codes it holds, and the studies record it.", o, args, vm, &positional))
     return 0;
   const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
   const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
@@ -154,6 +161,7 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   else if (vm.count("subjects")) e.scans = read_subjects_csv(vm["subjects"].as<std::string>());
   else e.scans = dataset_from_files(files);
   e.out = vm["out"].as<std::string>();
+  e.codes = parse_code_kind(vm["codes"].as<std::string>());
   e.align = parse_align_mode(vm["align"].as<std::string>());
   e.with_sigma = vm["with-sigma"].as<bool>();
   e.skip_bad = vm["skip-bad"].as<bool>();
@@ -162,7 +170,8 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   e.threads = threads_option(vm);
   e.device = device_option(vm);
   const EncodeReport r = encode_scans(e);
-  std::printf("encoded %d scans (%d rejected) into %s in %.2fs", r.encoded, r.rejected, e.out.string().c_str(), r.seconds);
+  std::printf("encoded %d scans (%d rejected) into %s (%s codes) in %.2fs", r.encoded, r.rejected, e.out.string().c_str(),
+              code_kind_name(e.codes), r.seconds);
   if (r.unusual + r.outliers_allowed > 0)
     std::printf("; screening: %d unusual, %d outliers allowed (see the screening column)", r.unusual, r.outliers_allowed);
   if (e.align != AlignMode::None)

@@ -7,10 +7,18 @@ namespace ledvae {
 Arch parse_arch(const std::string& name) {
   if (name == "led-vae") return Arch::LedVae;
   if (name == "vae") return Arch::Vae;
-  throw UsageError("--arch '" + name + "': expected led-vae or vae");
+  if (name == "led-ae") return Arch::LedAe;
+  throw UsageError("--arch '" + name + "': expected led-vae, vae or led-ae");
 }
 
-const char* arch_name(Arch arch) { return arch == Arch::Vae ? "vae" : "led-vae"; }
+const char* arch_name(Arch arch) {
+  switch (arch) {
+    case Arch::Vae: return "vae";
+    case Arch::LedAe: return "led-ae";
+    case Arch::LedVae: break;
+  }
+  return "led-vae";
+}
 
 TrainPreset parse_train_preset(const std::string& name) {
   if (name == "default") return TrainPreset::Default;
@@ -32,14 +40,18 @@ TrainOptions preset_train_options(TrainPreset preset) {
 }
 
 ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions& o) {
-  const bool led = o.arch == Arch::LedVae, reference = o.preset == TrainPreset::Reference;
+  const bool led = o.arch != Arch::Vae, reference = o.preset == TrainPreset::Reference;
+  const bool fixed_encoder = o.arch == Arch::LedAe;
   ModelConfig c;
+  c.code_source = fixed_encoder ? CodeSource::Eigenprojection : CodeSource::Encoder;
   c.weights.alpha = o.alpha.value_or(reference ? (led ? 50.0 : 1.0) : 0.0);
-  c.weights.beta = o.beta.value_or(1e-4);
-  c.weights.eta1 = led ? o.eta1.value_or(reference ? 1.0 : 0.5) : 0.0;
+  c.weights.beta = fixed_encoder ? 0.0 : o.beta.value_or(1e-4);
+  c.weights.eta1 = led && !fixed_encoder ? o.eta1.value_or(reference ? 1.0 : 0.5) : 0.0;
   c.weights.eta2 = led ? o.eta2.value_or(reference ? 0.5 : 0.05) : 0.0;
   if (!led && (o.eta1.value_or(0) != 0 || o.eta2.value_or(0) != 0))
     throw UsageError("--arch vae has no local eigenprojection terms; drop --eta1/--eta2");
+  if (fixed_encoder && (o.eta1.value_or(0) != 0 || o.beta.value_or(0) != 0))
+    throw UsageError("--arch led-ae has no encoder to train (its code is the eigenprojection): drop --eta1/--beta");
   const int levels = static_cast<int>(model.hierarchy.levels.size());
   c.shape.channels = o.channels;
   if (c.shape.channels.empty()) {
@@ -101,7 +113,8 @@ ModelConfig model_config_from_manifest(const PreparedModel& model, const std::fi
     for (const char* key : {"arch", "epochs", "batch_size", "lr", "alpha", "beta", "channels", "seed", "losses", "latent"})
       if (!t.contains(key)) throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training block without '" + key + "'");
     TrainOptions o = train_options_from_hyperparameters(t);
-    if (o.arch != Arch::LedVae) o.eta1 = o.eta2 = std::nullopt;
+    if (o.arch == Arch::Vae) o.eta1 = o.eta2 = std::nullopt;
+    if (o.arch == Arch::LedAe) o.eta1 = o.beta = std::nullopt;
     ModelConfig c = resolve_model_config(model, o);
     if (t.at("latent").get<int>() != c.shape.latent)
       throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training latent size differs from the region table");

@@ -11,6 +11,7 @@
 namespace ledvae {
 
 struct ModelConfig {
+  CodeSource code_source = CodeSource::Encoder;  // led-ae: the eigenprojections
   NetworkShape shape;
   LossWeights weights;
   bool paper_losses = false;

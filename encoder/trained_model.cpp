@@ -3,6 +3,7 @@
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
+#include "analysis/shape/eigenprojection_codes.h"
 #include "analysis/shape/model_directory.h"
 #include "analysis/core/hash.h"
 #include "encoder/model_config.h"
@@ -33,13 +34,8 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device dev
   Impl& i = *m->impl_;
   i.model = read_prepared_model(dir);
   i.config = model_config_from_manifest(i.model, dir);
-  const std::string template_file = i.model.manifest.at("template").at("file").get<std::string>();
-  i.sha = sha256_hex(read_file_bytes(dir / template_file));
-  const std::string recorded = i.model.manifest.at("template").at("sha256").get<std::string>();
-  if (i.sha != recorded)
-    throw InputError((dir / template_file).string() + ": SHA-256 " + i.sha + " differs from model.json's " + recorded +
-                     " (the template was changed after prepare)");
-  i.template_mesh = read_mesh(dir / template_file);
+  i.sha = verified_template_sha256(dir, i.model.manifest);
+  i.template_mesh = i.model.hierarchy.meshes.at(0);
   configure_torch({device, threads});
   i.device = torch::Device(device == Device::Cuda ? torch::kCUDA : torch::kCPU);
   i.net = LedVaeNetwork(i.model, i.config.shape);
@@ -56,6 +52,10 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device dev
 
 Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma, int batch) const {
   Impl& i = *impl_;
+  if (i.config.code_source == CodeSource::Eigenprojection) {
+    if (sigma) throw UsageError("an led-ae model's codes are its eigenprojections: no sigma");
+    return eigenprojection_codes(i.model, meshes);
+  }
   const int latent = i.config.shape.latent;
   Eigen::MatrixXd mu(static_cast<Eigen::Index>(meshes.size()), latent);
   if (sigma) sigma->resize(mu.rows(), latent);
@@ -96,6 +96,8 @@ std::vector<Vertices> TrainedModel::generate(const Eigen::MatrixXd& codes, int b
   return out;
 }
 
+bool TrainedModel::has_sigma() const { return impl_->config.code_source == CodeSource::Encoder; }
+std::string TrainedModel::arch() const { return impl_->config.hyperparameters.value("arch", std::string("led-vae")); }
 int TrainedModel::latent_size() const { return impl_->config.shape.latent; }
 int TrainedModel::kappa() const { return impl_->model.manifest.at("parameters").at("kappa").get<int>(); }
 const std::vector<std::string>& TrainedModel::region_names() const { return impl_->model.region_names; }

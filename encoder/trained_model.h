@@ -25,6 +25,8 @@ class TrainedModel {
   // Codes (M x latent) -> raw meshes.
   std::vector<Vertices> generate(const Eigen::MatrixXd& codes, int batch = 64) const;
 
+  bool has_sigma() const;    // false for led-ae, whose mu is the eigenprojection
+  std::string arch() const;  // model.json's training.arch
   int latent_size() const;
   int kappa() const;
   const std::vector<std::string>& region_names() const;

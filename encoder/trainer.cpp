@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "analysis/shape/code_agreement.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/io/csv.h"
 #include "analysis/core/errors.h"
@@ -223,6 +224,8 @@ class TrainingRun {
     report.best_epoch = keeps_best() && !best_.empty() ? early_.best_epoch() : epoch;
     for (const EpochLog& row : log)
       if (row.epoch == report.best_epoch) report.best_val_reconstruction = row.val_reconstruction;
+    if (report.best_epoch != epoch) restore_weights(*net_, best_);
+    if (o_.arch == Arch::LedVae) report_code_agreement(report);
     save_trained_model(report);
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (report.stopped_by != StopReason::Epochs)
@@ -338,7 +341,7 @@ class TrainingRun {
       const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, batch, config_.shape.latent).to(device_);
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
       for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-      const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights);
+      const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights, config_.code_source);
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
       if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
         throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, l, last_checkpoint_, o_.lr));
@@ -368,7 +371,7 @@ class TrainingRun {
     for (size_t first = 0; first < val_.size(); first += batch) {
       const size_t count = std::min(val_.size() - first, batch);
       const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
-      const StepLosses l = compute_losses(net_, terms_, x, torch::Tensor(), config_.weights);
+      const StepLosses l = compute_losses(net_, terms_, x, torch::Tensor(), config_.weights, config_.code_source);
       row.val_total += l.total.item<double>() * count / val_.size();
       row.val_reconstruction += l.reconstruction.item<double>() * count / val_.size();
       const torch::Tensor raw_error = ((l.output - x) * std_.to(device_)).norm(2, {2}).mean(1);  // (B), raw units
@@ -379,14 +382,46 @@ class TrainingRun {
     row.val_relative_error = distance > 0 ? row.val_vertex_error / distance : 0;
   }
 
+  // corr(mu, zhat) per region on the validation split: how local the learned codes are where it counts.
+  void report_code_agreement(TrainReport& report) {
+    torch::NoGradGuard no_grad;
+    net_->eval();
+    const Eigen::Index latent = config_.shape.latent;
+    Eigen::MatrixXd mu(static_cast<Eigen::Index>(val_.size()), latent), zhat(mu.rows(), latent);
+    const size_t batch = 64;
+    auto to_rows = [&](const torch::Tensor& t, Eigen::MatrixXd& into, size_t first, size_t count) {
+      const torch::Tensor c = t.to(torch::kCPU).to(torch::kDouble).contiguous();
+      into.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) =
+          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(c.data_ptr<double>(), count, latent);
+    };
+    for (size_t first = 0; first < val_.size(); first += batch) {
+      const size_t count = std::min(val_.size() - first, batch);
+      const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
+      to_rows(net_->encode(x).first, mu, first, count);
+      to_rows(terms_.eigenprojections(x), zhat, first, count);
+    }
+    if (mu.rows() < 2) return;
+    const int kappa = terms_.kappa();
+    const std::vector<RegionAgreement> agreement = code_agreement(mu, zhat, model_.region_names, kappa);
+    std::string poor;
+    std::fprintf(stderr, "code agreement on the validation split, corr(mu, zhat) per region:");
+    for (const RegionAgreement& a : agreement) {
+      report.val_code_agreement.push_back({a.region, {a.correlation, a.mean_abs_difference}});
+      std::fprintf(stderr, " %s %.3f", a.region.c_str(), a.correlation);
+      if (a.correlation < TrainReport::kPoorAgreement) poor += (poor.empty() ? "" : ", ") + a.region;
+    }
+    std::fprintf(stderr, "\n");
+    if (!poor.empty())
+      std::fprintf(stderr,
+                   "warning: the learned codes of %s follow their local eigenprojections poorly (corr < %.2f): they may "
+                   "borrow from other regions. For statistics use `encode --codes eigenprojection`, or train longer, "
+                   "with a larger --eta1, or --arch led-ae\n",
+                   poor.c_str(), TrainReport::kPoorAgreement);
+  }
+
   void save_trained_model(const TrainReport& report) {
     net_->to(torch::kCPU);
-    if (!best_.empty() && report.best_epoch != report.last_epoch) {
-      for (torch::Tensor& w : best_) w = w.to(torch::kCPU);
-      save_weights(*net_, best_, dir_.weights_file());
-    } else {
-      save_atomically(*net_, dir_.weights_file());
-    }
+    save_atomically(*net_, dir_.weights_file());
     nlohmann::json manifest = dir_.read_manifest();
     manifest["training"] = config_.hyperparameters;
     manifest["training"]["epochs_completed"] = report.last_epoch;
@@ -396,6 +431,12 @@ class TrainingRun {
     manifest["training"]["mean_shape_baseline"] = report.mean_shape_baseline;
     manifest["training"]["val_reconstruction"] = report.best_val_reconstruction;
     if (o_.max_minutes) manifest["training"]["max_minutes"] = *o_.max_minutes;
+    if (!report.val_code_agreement.empty()) {
+      nlohmann::json agreement = nlohmann::json::object();
+      for (const auto& [region, values] : report.val_code_agreement)
+        agreement[region] = {{"correlation", values.first}, {"mean_abs_difference", values.second}};
+      manifest["training"]["val_code_agreement"] = agreement;
+    }
     manifest["training"]["weights"] = ModelDirectory::weights_name();
     manifest["training"]["log"] = ModelDirectory::train_log_name();
     manifest["training"]["command"] = o_.command_line;

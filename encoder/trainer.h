@@ -13,9 +13,12 @@
 
 namespace ledvae {
 
-// The trainable architectures: the LED-VAE, and the plain VAE (the same network, eta1 = eta2 = 0).
-enum class Arch { LedVae, Vae };
-Arch parse_arch(const std::string& name);  // "led-vae" or "vae"; UsageError naming --arch otherwise
+// The trainable architectures: the LED-VAE, the plain VAE (the same network, eta1 = eta2 = 0), and
+// led-ae, beyond the paper: an autoencoder whose encoder is the local eigenprojection itself (mu = zhat(X)
+// exactly, deterministic, no KL), so that only the generator is learned and the codes are local by
+// construction.
+enum class Arch { LedVae, Vae, LedAe };
+Arch parse_arch(const std::string& name);  // "led-vae", "vae" or "led-ae"; UsageError naming --arch otherwise
 const char* arch_name(Arch arch);
 
 // Two sets of defaults. Default: what converges on a CPU budget (measured in the README: Adam 1e-3
@@ -91,6 +94,10 @@ struct TrainReport {
   int train_meshes = 0, val_meshes = 0, iterations_per_epoch = 0;
   // Validation reconstruction loss of the mean shape (the prediction X' = M), and the saved epoch's.
   double mean_shape_baseline = 0, best_val_reconstruction = 0;
+  // Per region, corr(mu, zhat) and mean |mu - zhat| on the validation split with the saved weights
+  // (empty for led-ae, whose mu is zhat); a warning is printed below kPoorAgreement.
+  std::vector<std::pair<std::string, std::pair<double, double>>> val_code_agreement;
+  static constexpr double kPoorAgreement = 0.9;
   bool below_baseline() const { return best_val_reconstruction < 0.9 * mean_shape_baseline; }
 };
 

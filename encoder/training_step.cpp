@@ -3,9 +3,15 @@
 namespace ledvae {
 
 StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x,
-                          const torch::Tensor& noise, const LossWeights& w) {
+                          const torch::Tensor& noise, const LossWeights& w, CodeSource source) {
   StepLosses out;
-  auto [mu, logvar] = net->encode(x);
+  torch::Tensor mu, logvar;
+  if (source == CodeSource::Eigenprojection) {
+    torch::NoGradGuard no_grad;
+    mu = terms.eigenprojections(x);
+  } else {
+    std::tie(mu, logvar) = net->encode(x);
+  }
   torch::Tensor z = mu;
   if (noise.defined() && logvar.defined()) z = mu + noise * torch::exp(0.5 * logvar);
   const torch::Tensor output = net->generate(z);
@@ -16,7 +22,9 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
   out.total = out.reconstruction + w.beta * out.kl + w.alpha * out.laplacian;
   if (w.eta1 != 0 || w.eta2 != 0) {
     torch::Tensor target;
-    {
+    if (source == CodeSource::Eigenprojection) {
+      target = mu;
+    } else {
       torch::NoGradGuard no_grad;
       target = terms.eigenprojections(x);
     }

@@ -19,9 +19,13 @@ struct StepLosses {
   torch::Tensor output;         // X' (B, N, 3), standardised
 };
 
+// Where the code of a mesh comes from: the network's encoder (LED-VAE, VAE), or the standardised local
+// eigenprojections zhat(X) themselves (led-ae: mu = zhat, no sampling, no KL; only the generator learns).
+enum class CodeSource { Encoder, Eigenprojection };
+
 // noise: the reparameterisation epsilon (B, latent), or undefined for z = mu (evaluation).
 StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x,
-                          const torch::Tensor& noise, const LossWeights& w);
+                          const torch::Tensor& noise, const LossWeights& w, CodeSource source = CodeSource::Encoder);
 void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w);
 
 }  // namespace ledvae

@@ -221,6 +221,7 @@ AssociateResult run_associate(const AssociateOptions& options, const Progress&) 
   const int threads = resolved_threads(options);
   StudyOutput out(options.out, options.force, "associate", options.command_line);
   const NumericTable codes = read_numeric_table(options.codes, {}, true);
+  out.set_code_kind(codes.code_kind);
   require_no_constant_columns(codes);
   const DosageTable g = read_dosage_table(options.genotypes);
   const std::vector<size_t> g_rows = genotype_rows(codes, g);

@@ -471,6 +471,7 @@ CompareResult run_compare(const CompareOptions& options, const Progress&) {
   const int threads = resolved_threads(options);
   StudyOutput out(options.out, options.force, "compare", options.command_line);
   const CompareData d = read_compare_data(options);
+  out.set_code_kind(d.codes.code_kind);
   CompareResult result;
   result.regions = test_regions(d, options, threads);
   write_results_table(out, d, result.regions);

@@ -14,6 +14,7 @@
 #include "studies/report.h"
 #include "studies/traversal_study.h"
 #include "workflows/encode.h"
+#include "studies/locality_study.h"
 #include "workflows/populations.h"
 #include "workflows/prepare.h"
 
@@ -131,7 +132,7 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   const NormalityCounts n = run_eigenprojection_study(eig, progress).summary.normality;
   progress.step("      " + std::to_string(n.blocks_rejecting.mardia) + " of " + std::to_string(n.blocks_tested) +
                 " regions reject multivariate normality (Mardia) at q < 0.05");
-  progress.step("[7/9] latent traversals: how much of each latent's displacement stays in its own region");
+  progress.step("[7/9] latent traversals and locality: how much of each latent's displacement stays in its own region");
   auto trav = demo_study<TraversalOptions>(o, p, "traversals", threads);
   trav.model_dir = p.model;
   const size_t regions = ModelDirectory(p.model).read_manifest().at("regions").size();
@@ -140,6 +141,14 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
     trav.factors = p.population / "factors.csv";
   const TraversalSummary ts = run_traversals(trav, progress).summary;
   progress.step(printed("      mean in-region share of a latent's displacement %.3f (chance %.3f)", ts.mean_in_region_share, ts.chance_share));
+  progress.step("      locality: one region of the test meshes perturbed at a time; how much the codes of the others move");
+  auto loc = demo_study<LocalityOptions>(o, p, "locality", threads);
+  loc.model_dir = p.model;
+  loc.meshes = 10;
+  const LocalitySummary ls = run_locality_study(loc, progress).summary;
+  std::string shares;
+  for (const LocalityCodes& c : ls.codes) shares += (shares.empty() ? "" : ", ") + c.codes + printed(" %.1f %%", 100 * c.off_diagonal_share);
+  progress.step("      off-diagonal share of the code change: " + shares + printed("; smallest corr(mu, zhat) %.3f", ls.smallest_agreement));
   progress.step("[8/9] compare cases with controls, region by region (known difference: nose)");
   auto cmp = demo_study<CompareOptions>(o, p, "compare", threads);
   cmp.codes = p.codes;
@@ -160,7 +169,7 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   const ProfileSummary profile = run_profile(prof, progress).summary;
   progress.step("      regions above the 99th percentile: " + joined(profile.above_99th) + "; deviating (Holm, 5 %): " +
                 joined(profile.deviating));
-  return {cmp.out, prof.out, trav.out, eig.out};
+  return {cmp.out, prof.out, loc.out, trav.out, eig.out};
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // `study eigenprojections` and `study normality`.
 #include "studies/normality_studies.h"
 
+#include "analysis/shape/eigenprojection_codes.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <functional>
@@ -100,11 +102,7 @@ NumericTable eigenprojection_table(const PreparedModel& model, const MeshSample&
   for (size_t r = 0; r < model.local_bases.size(); ++r)
     for (Eigen::Index k = 0; k < model.local_bases[r].basis.cols(); ++k)
       t.columns.push_back(model.region_names[r] + "_" + std::to_string(k + 1));
-  t.values.resize(static_cast<Eigen::Index>(sample.meshes.size()), static_cast<Eigen::Index>(t.columns.size()));
-  parallel_for(static_cast<long long>(sample.meshes.size()), threads, [&](long long i) {
-    const Vertices d = sample.meshes[static_cast<size_t>(i)] - model.mean;
-    t.values.row(i) = project_all(model.local_bases, displacement_field(d, model.normals, model.signed_distance)).transpose();
-  });
+  t.values = eigenprojection_codes(model, sample.meshes, threads);
   t.blocks = blocks_from_column_names(t.columns);
   return t;
 }
@@ -237,6 +235,7 @@ NormalityStudyResult run_normality_study(const NormalityOptions& o, const Progre
   const int threads = resolve_threads(o.threads);
   StudyOutput out(o.out, o.force, "normality", o.command_line);
   const NumericTable t = read_numeric_table(o.table, o.columns, false);
+  out.set_code_kind(t.code_kind);
   NormalitySummary summary;
   summary.table = t.file;
   return test_and_commit(out, t, o, threads, {}, summary, nullptr);

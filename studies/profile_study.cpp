@@ -171,6 +171,15 @@ Eigen::MatrixXd reference_codes(const NumericTable& reference, const std::vector
   return codes;
 }
 
+CodeKind reference_code_kind(const NumericTable& reference) {
+  if (reference.code_kind.empty()) return CodeKind::Mu;
+  try {
+    return parse_code_kind(reference.code_kind);
+  } catch (const UsageError&) {
+    throw InputError(reference.file + ": code_kind '" + reference.code_kind + "' is neither eigenprojection nor mu");
+  }
+}
+
 std::string percentile_flag(double percentile) { return percentile > 99 ? "above_99th" : percentile > 95 ? "above_95th" : ""; }
 
 // Per region: the code's deviation from the reference cohort's codes of that region's latent slice.
@@ -318,9 +327,13 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   const ReferenceSelection selection = select_reference(o, reference, subject_id);
   require_enough_reference(selection, reference.file, model->kappa());
 
-  const AlignedScan scan = read_aligned_scan(*model, o.scan, o.align);
-  const Eigen::RowVectorXd code = model->encode({scan.mesh.V}).row(0);
-  const Screening screening = screen_scan(screening_reference(*model, o.model_dir), scan.raw_size, scan.mesh.V,
+  // The scan is encoded into the kind of codes the reference holds (code_kind; older files: mu).
+  const CodeKind kind = reference_code_kind(reference);
+  out.set_code_kind(code_kind_name(kind));
+  const auto coder = ShapeCoder::load(o.model_dir, kind, o.device, o.threads);
+  const AlignedScan scan = read_aligned_scan(*coder, o.scan, o.align);
+  const Eigen::RowVectorXd code = coder->encode({scan.mesh.V}).row(0);
+  const Screening screening = screen_scan(screening_reference(*coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);
   if (screening.verdict == "outlier" && !o.allow_outliers)
     throw InputError(o.scan.string() + ": refused as out of distribution: " + screening.reason + " (--allow-outliers profiles it anyway)");

@@ -20,6 +20,7 @@
 #include "studies/compare_study.h"
 #include "studies/normality_studies.h"
 #include "studies/profile_study.h"
+#include "studies/locality_study.h"
 #include "studies/signed_distance_study.h"
 #include "studies/study_output.h"
 #include "studies/traversal_study.h"
@@ -125,6 +126,15 @@ std::string headline(const TraversalSummary& s) {
   return h;
 }
 
+std::string headline(const LocalitySummary& s) {
+  std::string h = "off-diagonal share of the code change when one region moves";
+  for (const LocalityCodes& c : s.codes)
+    h += "; <b>" + html_escape(c.codes) + "</b> " + number(100 * c.off_diagonal_share) + " % (largest leak " + number(c.largest_leak) +
+         " sd, " + html_escape(c.largest_leak_from) + " → " + html_escape(c.largest_leak_to) + ")";
+  if (!s.agreement.empty()) h += "; smallest corr(mu, zhat) " + number(s.smallest_agreement);
+  return h;
+}
+
 std::string headline(const SignedDistanceSummary& s) {
   std::string h = "linear read-out of the test shapes (PCA " + number(s.pca_readout_error) + ")";
   for (const VariantMeasures& v : s.variants)
@@ -141,6 +151,7 @@ std::string headline(const nlohmann::json& s, const std::string& study) {
   if (study == "profile") return headline(s.get<ProfileSummary>());
   if (study == "traversals") return headline(s.get<TraversalSummary>());
   if (study == "signed-distance") return headline(s.get<SignedDistanceSummary>());
+  if (study == "locality") return headline(s.get<LocalitySummary>());
   return "results";
 }
 
@@ -154,7 +165,9 @@ std::string folder_contents_html(const fs::path& folder, size_t max_rows) {
   for (const auto& entry : fs::directory_iterator(folder)) {
     if (lower_extension(entry.path()) == "png") pngs.push_back(entry.path());
     const std::string name = entry.path().filename().string();
-    if (name == "results.csv" || name == "blocks.csv" || name == "latents.csv" || name == "matrix.csv") csvs.push_back(entry.path());
+    if (name == "results.csv" || name == "blocks.csv" || name == "latents.csv" || name == "agreement.csv" ||
+        (name.rfind("matrix", 0) == 0 && lower_extension(entry.path()) == "csv"))
+      csvs.push_back(entry.path());
   }
   std::sort(pngs.begin(), pngs.end());
   std::sort(csvs.begin(), csvs.end(), [](const fs::path& a, const fs::path& b) {

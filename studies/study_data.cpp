@@ -1,5 +1,7 @@
 #include "studies/study_data.h"
 
+#include "analysis/io/codes.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -88,6 +90,7 @@ NumericTable read_numeric_table(const std::filesystem::path& file, const std::ve
     for (size_t k = 0; k < used.size(); ++k) t.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(k)) = csv.number(r, used[k]);
   }
   t.blocks = blocks_from_column_names(t.columns);
+  t.code_kind = code_kind_of(csv, file);
   return t;
 }
 

@@ -23,6 +23,7 @@ struct NumericTable {
   Eigen::MatrixXd values;            // rows x columns
   std::vector<Block> blocks;
   std::vector<std::string> skipped;  // columns left out (not numeric, `file`, `*_sigma`)
+  std::string code_kind;             // a codes CSV's `code_kind` column (mu, eigenprojection), else empty
 };
 
 // Columns named `<block>_<k>` (k a positive integer) form blocks in order of first appearance; any

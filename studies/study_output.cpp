@@ -29,6 +29,7 @@ void from_json(const nlohmann::json& j, Figures& f) {
 
 void to_json(nlohmann::json& j, const StudyHeader& h) {
   j = {{"study", h.study}, {"program", h.program}, {"command_line", h.command_line}, {"figures", h.figures}};
+  if (!h.codes.empty()) j["codes"] = h.codes;
 }
 
 void from_json(const nlohmann::json& j, StudyHeader& h) {
@@ -36,13 +37,14 @@ void from_json(const nlohmann::json& j, StudyHeader& h) {
   h.program = j.value("program", "");
   h.command_line = j.value("command_line", "");
   h.figures = j.contains("figures") ? j["figures"].get<Figures>() : Figures();
+  h.codes = j.value("codes", "");
 }
 
 StudyOutput::StudyOutput(const fs::path& destination, bool replace_existing, const std::string& study, const std::string& command_line)
     : staged_(destination, replace_existing), study_(study), command_line_(command_line) {}
 
 StudyHeader StudyOutput::header() const {
-  return {study_, "ledvae " + std::string(kLedvaeVersion), command_line_, figures_};
+  return {study_, "ledvae " + std::string(kLedvaeVersion), command_line_, figures_, codes_};
 }
 
 bool StudyOutput::figures_possible() {

@@ -26,6 +26,7 @@ struct StudyHeader {
   std::string program;       // "ledvae <version>"
   std::string command_line;
   Figures figures;
+  std::string codes;         // the kind of codes studied (mu, eigenprojection) when the input says; else not written
 };
 void to_json(nlohmann::json& j, const StudyHeader& h);
 void from_json(const nlohmann::json& j, StudyHeader& h);
@@ -45,6 +46,8 @@ class StudyOutput {
   // stderr how to get them.
   bool figures_possible();
   void add_figure(const std::string& file_name) { figures_.files.push_back(file_name); }
+  // The kind of codes the study read (a codes CSV's code_kind), recorded in the header.
+  void set_code_kind(const std::string& kind) { codes_ = kind; }
 
   void write_csv(const std::string& file_name, const std::vector<std::string>& header,
                  const std::vector<std::vector<std::string>>& rows) const;
@@ -57,7 +60,7 @@ class StudyOutput {
  private:
   void commit_json(const nlohmann::json& summary);
   StagedDirectory staged_;
-  std::string study_, command_line_;
+  std::string study_, command_line_, codes_;
   Figures figures_;
 };
 

@@ -1,7 +1,10 @@
 #include "viz/charts.h"
 
 #include <vtkAxis.h>
+#include <vtkChartHistogram2D.h>
 #include <vtkChartMatrix.h>
+#include <vtkColorTransferFunction.h>
+#include <vtkImageData.h>
 #include <vtkChartXY.h>
 #include <vtkContextScene.h>
 #include <vtkContextView.h>
@@ -174,6 +177,55 @@ void render_line_chart_grid_png(const std::vector<ChartPanel>& panels, int colum
     canvas.add_lines(chart, panels[i].series);
     chart->SetShowLegend(true);
   }
+  canvas.write(png);
+}
+
+namespace {
+void custom_ticks(vtkAxis* axis, const std::vector<std::string>& labels, double offset, bool reversed) {
+  auto positions = vtkSmartPointer<vtkDoubleArray>::New();
+  auto names = vtkSmartPointer<vtkStringArray>::New();
+  const size_t n = labels.size();
+  for (size_t i = 0; i < n; ++i) {
+    positions->InsertNextValue(static_cast<double>(reversed ? n - 1 - i : i) + offset);
+    names->InsertNextValue(labels[i]);
+  }
+  axis->SetCustomTickPositions(positions, names);
+  axis->SetRange(0, static_cast<double>(n));
+  axis->SetBehavior(vtkAxis::FIXED);
+}
+}  // namespace
+
+void render_heat_map_png(const Eigen::MatrixXd& values, const std::vector<std::string>& row_labels,
+                         const std::vector<std::string>& column_labels, const std::filesystem::path& png, const ChartOptions& options) {
+  if (values.rows() != static_cast<Eigen::Index>(row_labels.size()) || values.cols() != static_cast<Eigen::Index>(column_labels.size()) ||
+      values.size() == 0)
+    throw InputError(png.string() + ": a heat map needs one label per row and per column");
+  ChartCanvas canvas(options.width, options.height);
+  auto chart = vtkSmartPointer<vtkChartHistogram2D>::New();
+  canvas.view->GetScene()->AddItem(chart);
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetExtent(0, static_cast<int>(values.cols()) - 1, 0, static_cast<int>(values.rows()) - 1, 0, 0);
+  image->SetOrigin(0, 0, 0);
+  image->SetSpacing(1, 1, 1);
+  image->AllocateScalars(VTK_DOUBLE, 1);
+  for (Eigen::Index r = 0; r < values.rows(); ++r)
+    for (Eigen::Index c = 0; c < values.cols(); ++c)
+      *static_cast<double*>(image->GetScalarPointer(static_cast<int>(c), static_cast<int>(values.rows() - 1 - r), 0)) = values(r, c);
+  chart->SetInputData(image);
+  const double top = std::max(values.maxCoeff(), 1e-12);
+  auto colours = vtkSmartPointer<vtkColorTransferFunction>::New();
+  for (int k = 0; k <= 8; ++k) {
+    const Rgb rgb = map_colour(ColourMap::Sequential, k / 8.0);
+    colours->AddRGBPoint(top * k / 8.0, rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0);
+  }
+  chart->SetTransferFunction(colours);
+  chart->SetTitle(options.title);
+  chart->GetAxis(vtkAxis::BOTTOM)->SetTitle(options.x_label);
+  chart->GetAxis(vtkAxis::LEFT)->SetTitle(options.y_label);
+  custom_ticks(chart->GetAxis(vtkAxis::BOTTOM), column_labels, 0.5, false);
+  custom_ticks(chart->GetAxis(vtkAxis::LEFT), row_labels, 0.5, true);
+  chart->GetAxis(vtkAxis::BOTTOM)->GetLabelProperties()->SetOrientation(90);
+  chart->GetAxis(vtkAxis::BOTTOM)->GetLabelProperties()->SetJustificationToRight();
   canvas.write(png);
 }
 

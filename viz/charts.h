@@ -48,6 +48,10 @@ struct ChartPanel {
 };
 void render_line_chart_grid_png(const std::vector<ChartPanel>& panels, int columns, const std::filesystem::path& png,
                                 const ChartOptions& panel);
+// A heat map of values (rows x columns, row 0 at the top), sequential colours from 0 to the largest value,
+// with a colour legend; labels on the axes. InputError when the labels do not match the values' shape.
+void render_heat_map_png(const Eigen::MatrixXd& values, const std::vector<std::string>& row_labels,
+                         const std::vector<std::string>& column_labels, const std::filesystem::path& png, const ChartOptions& options);
 // Bars (one per label) and a dashed horizontal line at `threshold` (not drawn when <= 0).
 void render_bar_chart_png(const std::vector<std::string>& labels, const std::vector<double>& values, double threshold,
                           const std::filesystem::path& png, const ChartOptions& options);

@@ -12,7 +12,6 @@
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/core/hash.h"
-#include "encoder/trained_model.h"
 
 namespace ledvae {
 
@@ -24,7 +23,7 @@ Dataset dataset_from_files(const std::vector<std::string>& files) {
   return d;
 }
 
-AlignedScan read_aligned_scan(const TrainedModel& model, const fs::path& file, AlignMode align) {
+AlignedScan read_aligned_scan(const ShapeCoder& model, const fs::path& file, AlignMode align) {
   AlignedScan s{read_mesh(file), Alignment(), 0};
   check_mesh_against_template(s.mesh, model.template_mesh().vertex_count(), file.string());
   s.raw_size = vertex_spread(s.mesh.V);
@@ -44,7 +43,7 @@ struct ReadScans {
   std::vector<std::pair<size_t, std::string>> rejected;
 };
 
-ReadScans read_scans(const EncodeOptions& o, const TrainedModel& model, EncodeReport& report) {
+ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, EncodeReport& report) {
   ReadScans r;
   for (size_t i = 0; i < o.scans.entries.size(); ++i) {
     const DatasetEntry& e = o.scans.entries[i];
@@ -66,7 +65,7 @@ ReadScans read_scans(const EncodeOptions& o, const TrainedModel& model, EncodeRe
 
 // Screens every encoded scan; outliers are refused (InputError), rejected with --skip-bad, or kept
 // and marked with --allow-outliers. Returns the rows of `scans.meshes` to keep.
-std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const TrainedModel& model, ReadScans& scans, const Eigen::MatrixXd& mu,
+std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder& model, ReadScans& scans, const Eigen::MatrixXd& mu,
                                        Codes& codes, EncodeReport& report) {
   const ScreeningReference reference = screening_reference(model, o.model_dir);
   std::vector<Eigen::Index> rows;
@@ -95,7 +94,9 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const TrainedMode
 
 EncodeReport encode_scans(const EncodeOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  const auto model = TrainedModel::load(o.model_dir, o.device, o.threads);
+  if (o.with_sigma && o.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
+  const auto model = ShapeCoder::load(o.model_dir, o.codes, o.device, o.threads);
+  if (o.with_sigma && !model->has_sigma()) throw UsageError("--with-sigma: this model's codes have no sigma (led-ae)");
   if (!o.template_file.empty()) {
     const std::string sha = sha256_hex(read_file_bytes(o.template_file));
     if (sha != model->template_sha256())
@@ -109,6 +110,7 @@ EncodeReport encode_scans(const EncodeOptions& o) {
   Codes codes;
   codes.regions = model->region_names();
   codes.kappa = model->kappa();
+  codes.kind = code_kind_name(o.codes);
   const std::vector<Eigen::Index> rows = screen_codes(o, *model, scans, mu, codes, report);
   codes.mu = mu(rows, Eigen::all);
   if (o.with_sigma) codes.sigma = sigma(rows, Eigen::all);

@@ -1,5 +1,6 @@
-// `ledvae encode`: scans -> codes CSV through a trained model, with validation, optional Procrustes
-// alignment to the model's mean shape, and --skip-bad (rejected scans listed in rejected.csv).
+// `ledvae encode`: scans -> codes CSV of a model directory (its exact local eigenprojections by
+// default, or the trained encoder's mu), with validation, optional Procrustes alignment to the model's
+// mean shape, out-of-distribution screening, and --skip-bad (rejected scans listed in rejected.csv).
 #pragma once
 #include <filesystem>
 #include <string>
@@ -9,15 +10,18 @@
 #include "analysis/geometry/mesh.h"
 #include "analysis/shape/dataset.h"
 #include "encoder/runtime.h"
+#include "workflows/shape_coder.h"
 
 namespace ledvae {
 
-class TrainedModel;
+class ShapeCoder;
 
 struct EncodeOptions {
   std::filesystem::path model_dir;
   Dataset scans;
   std::filesystem::path out;          // codes.csv
+  // Eigenprojection: exact, local by construction, what the studies should read (README, "Which codes").
+  CodeKind codes = CodeKind::Eigenprojection;
   AlignMode align = AlignMode::None;
   bool with_sigma = false;
   bool skip_bad = false;
@@ -43,7 +47,7 @@ struct AlignedScan {
   Alignment alignment;
   double raw_size = 0;  // RMS distance of the vertices as read to their centroid (workflows/scan_screening.h)
 };
-AlignedScan read_aligned_scan(const TrainedModel& model, const std::filesystem::path& file, AlignMode align);
+AlignedScan read_aligned_scan(const ShapeCoder& model, const std::filesystem::path& file, AlignMode align);
 // A Dataset from files given on the command line (subject = file stem).
 Dataset dataset_from_files(const std::vector<std::string>& files);
 

@@ -123,6 +123,7 @@ void write_synthetic_population(const Template& t, const SynthOptions& o, const 
   j["size_std"] = o.size_std;
   j["fade_hops"] = o.fade_hops;
   j["tangential"] = o.tangential;
+  j["region_correlation"] = o.region_correlation;
   j["shift_fraction"] = o.shift_fraction;
   j["shifts"] = nlohmann::json::array();
   for (const auto& s : o.shifts)

@@ -6,7 +6,7 @@
 
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/model_directory.h"
-#include "encoder/trained_model.h"
+#include "workflows/shape_coder.h"
 
 namespace ledvae {
 
@@ -44,7 +44,7 @@ std::string screening_note(const Screening& s, bool allowed) {
   return s.verdict + (allowed && s.verdict == "outlier" ? " (allowed)" : "") + ": " + s.reason;
 }
 
-ScreeningReference screening_reference(const TrainedModel& model, const std::filesystem::path& model_dir) {
+ScreeningReference screening_reference(const ShapeCoder& model, const std::filesystem::path& model_dir) {
   const ModelDirectory dir(model_dir);
   ScreeningReference r;
   r.mean_shape = model.mean_shape();

@@ -14,7 +14,7 @@
 
 namespace ledvae {
 
-class TrainedModel;
+class ShapeCoder;
 
 struct ScreeningLimits {
   double unusual_rms = 1.0, outlier_rms = 3.0;  // times the training split's largest RMS distance
@@ -31,7 +31,7 @@ struct ScreeningReference {
   double training_rms_q99 = 0;
   ScreeningLimits limits;
 };
-ScreeningReference screening_reference(const TrainedModel& model, const std::filesystem::path& model_dir);
+ScreeningReference screening_reference(const ShapeCoder& model, const std::filesystem::path& model_dir);
 
 struct Screening {
   double rms_to_mean = 0;     // model units, after alignment

@@ -1,6 +1,9 @@
 #include "analysis/geometry/graph.h"
 
 #include <algorithm>
+#include <deque>
+
+#include <algorithm>
 #include <unordered_map>
 
 namespace ledvae {
@@ -67,6 +70,35 @@ std::vector<int> subgraph_components(const std::vector<int>& vertices, const Adj
   }
   if (component_count) *component_count = count;
   return label;
+}
+
+std::vector<int> hops_to_outside(const std::vector<char>& inside, const Adjacency& adjacency) {
+  const int n = adjacency.vertex_count();
+  std::vector<int> hops(static_cast<size_t>(n), -1);
+  std::deque<int> queue;
+  for (int v = 0; v < n; ++v)
+    if (!inside[v]) { hops[v] = 0; queue.push_back(v); }
+  while (!queue.empty()) {
+    const int v = queue.front();
+    queue.pop_front();
+    for (const int* u = adjacency.begin(v); u != adjacency.end(v); ++u)
+      if (hops[*u] < 0) { hops[*u] = hops[v] + 1; queue.push_back(*u); }
+  }
+  for (int& h : hops)
+    if (h < 0) h = n;
+  return hops;
+}
+
+Eigen::VectorXd border_fade(const std::vector<int>& vertices, const Adjacency& adjacency, int fade_hops) {
+  std::vector<char> inside(static_cast<size_t>(adjacency.vertex_count()), 0);
+  for (int v : vertices) inside[static_cast<size_t>(v)] = 1;
+  const std::vector<int> hops = hops_to_outside(inside, adjacency);
+  Eigen::VectorXd w(static_cast<Eigen::Index>(vertices.size()));
+  for (size_t i = 0; i < vertices.size(); ++i) {
+    const double x = std::min(1.0, hops[static_cast<size_t>(vertices[i])] / static_cast<double>(std::max(1, fade_hops)));
+    w[static_cast<Eigen::Index>(i)] = x * x * (3 - 2 * x);
+  }
+  return w;
 }
 
 }  // namespace ledvae

@@ -28,4 +28,13 @@ Adjacency adjacency_from_edges(const Edges& edges, int vertex_count);
 std::vector<int> subgraph_components(const std::vector<int>& vertices, const Adjacency& adjacency,
                                      int* component_count);
 
+// Hops from each vertex to the nearest vertex outside `inside` (0 outside; N for a vertex whose component
+// lies wholly inside, which has no border to fade towards).
+std::vector<int> hops_to_outside(const std::vector<char>& inside, const Adjacency& adjacency);
+
+// Per vertex of `vertices` (a region, ascending or not), the weight smoothstep(min(1, h / fade_hops)) of
+// its hops h to the nearest vertex outside the region: 0 outside, rising to 1 fade_hops edges inside, so
+// that a field multiplied by it moves no vertex outside the region.
+Eigen::VectorXd border_fade(const std::vector<int>& vertices, const Adjacency& adjacency, int fade_hops);
+
 }  // namespace ledvae

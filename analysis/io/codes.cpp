@@ -21,6 +21,7 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
     if (with_sigma)
       for (const auto& name : code_columns(c.regions, c.kappa, "_sigma")) out << ',' << name;
     if (!c.screening.empty()) out << ",screening";
+    if (!c.kind.empty()) out << ",code_kind";
     out << '\n';
     out.precision(9);
     for (Eigen::Index s = 0; s < c.mu.rows(); ++s) {
@@ -29,9 +30,21 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
       if (with_sigma)
         for (Eigen::Index j = 0; j < c.sigma.cols(); ++j) out << ',' << c.sigma(s, j);
       if (!c.screening.empty()) out << ',' << csv_escape(c.screening[static_cast<size_t>(s)]);
+      if (!c.kind.empty()) out << ',' << csv_escape(c.kind);
       out << '\n';
     }
   });
+}
+
+std::string code_kind_of(const CsvTable& table, const std::filesystem::path& path) {
+  const int column = table.find_column("code_kind");
+  if (column < 0 || table.rows.empty()) return "";
+  const std::string kind = table.rows[0][static_cast<size_t>(column)];
+  for (size_t r = 1; r < table.rows.size(); ++r)
+    if (table.rows[r][static_cast<size_t>(column)] != kind)
+      throw InputError(path.string() + ": line " + std::to_string(r + 2) + ": code_kind '" + table.rows[r][static_cast<size_t>(column)] +
+                       "' differs from line 2's '" + kind + "' (codes of two kinds in one file)");
+  return kind;
 }
 
 Codes read_codes_csv(const std::filesystem::path& path, const std::vector<std::string>& regions, int kappa) {
@@ -50,6 +63,7 @@ Codes read_codes_csv(const std::filesystem::path& path, const std::vector<std::s
     for (size_t j = 0; j < columns.size(); ++j) c.mu(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(j)) = t.number(r, columns[j]);
   }
   if (t.rows.empty()) throw InputError(path.string() + ": no codes");
+  c.kind = code_kind_of(t, path);
   return c;
 }
 

@@ -1,6 +1,6 @@
 // Codes CSV: one row per subject, `subject,file,<region>_1..<region>_kappa` (mu), then
-// optionally `<region>_1_sigma..`, then optionally `screening` (text: ok, unusual: ..., outlier ...);
-// regions in latent order.
+// optionally `<region>_1_sigma..`, then optionally `screening` (text: ok, unusual: ..., outlier ...),
+// then `code_kind` when known (mu or eigenprojection, the same in every row); regions in latent order.
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
@@ -15,11 +15,15 @@ struct Codes {
   int kappa = 0;
   Eigen::MatrixXd mu;     // subjects x (regions * kappa)
   Eigen::MatrixXd sigma;  // empty or like mu
-  std::vector<std::string> screening;  // empty, or per subject the text of the last column, `screening`
+  std::vector<std::string> screening;  // empty, or per subject the text of the column `screening`
+  std::string kind;                    // the `code_kind` column; empty when the file has none
 };
 
 std::vector<std::string> code_columns(const std::vector<std::string>& regions, int kappa, const std::string& suffix = "");
 void write_codes_csv(const std::filesystem::path& path, const Codes& codes);
+struct CsvTable;
+// The `code_kind` column's value ("" without the column); InputError naming the line where it changes.
+std::string code_kind_of(const CsvTable& table, const std::filesystem::path& path);
 // Reads the mu columns for the given region layout; InputError naming the missing column or the cell.
 Codes read_codes_csv(const std::filesystem::path& path, const std::vector<std::string>& regions, int kappa);
 

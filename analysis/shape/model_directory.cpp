@@ -4,6 +4,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
+#include "analysis/core/hash.h"
 #include "analysis/io/csv.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/io/npy.h"
@@ -137,6 +138,16 @@ double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& ma
   }
   if (!(mm > 0)) throw UsageError("--mm-per-unit must be positive");
   return mm;
+}
+
+std::string verified_template_sha256(const ModelDirectory& folder, const nlohmann::json& manifest) {
+  const fs::path file = folder.root() / manifest.at("template").at("file").get<std::string>();
+  const std::string sha = sha256_hex(read_file_bytes(file));
+  const std::string recorded = manifest.at("template").at("sha256").get<std::string>();
+  if (sha != recorded)
+    throw InputError(file.string() + ": SHA-256 " + sha + " differs from model.json's " + recorded +
+                     " (the template was changed after prepare)");
+  return sha;
 }
 
 PreparedModel read_prepared_model(const ModelDirectory& folder) {

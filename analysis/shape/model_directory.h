@@ -89,6 +89,9 @@ void write_prepared_model(const ModelDirectory& folder, const PreparedModel& mod
 // Reads and checks a model directory; InputError naming the file for anything missing or malformed.
 PreparedModel read_prepared_model(const ModelDirectory& folder);
 std::string write_json_text(const nlohmann::json& j);
+// The SHA-256 of the model's template file; InputError naming the file when it differs from model.json's
+// (the template was changed after prepare).
+std::string verified_template_sha256(const ModelDirectory& folder, const nlohmann::json& manifest);
 
 // Millimetres per model unit: `given` if set, else model.json's parameters.mm_per_unit (prepare
 // --mm-per-unit); UsageError naming --mm-per-unit when neither is known or the value is not positive.

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <numeric>
 
 #include <Eigen/Geometry>
 
 #include "analysis/geometry/eigenbasis.h"
+#include "analysis/geometry/graph.h"
 #include "analysis/core/errors.h"
 #include "analysis/geometry/laplacian.h"
 #include "analysis/core/random.h"
@@ -15,32 +15,9 @@
 namespace ledvae {
 namespace {
 
-// Hops from each vertex to the nearest vertex outside `inside` (0 outside).
-std::vector<int> hops_to_outside(const std::vector<char>& inside, const Adjacency& adjacency) {
-  const int n = adjacency.vertex_count();
-  std::vector<int> hops(static_cast<size_t>(n), -1);
-  std::deque<int> queue;
-  for (int v = 0; v < n; ++v)
-    if (!inside[v]) { hops[v] = 0; queue.push_back(v); }
-  while (!queue.empty()) {
-    const int v = queue.front();
-    queue.pop_front();
-    for (const int* u = adjacency.begin(v); u != adjacency.end(v); ++u)
-      if (hops[*u] < 0) { hops[*u] = hops[v] + 1; queue.push_back(*u); }
-  }
-  for (int& h : hops)
-    if (h < 0) h = n;  // a region that covers a whole component: no border to fade towards
-  return hops;
-}
-
-// Eigenvector j of a region faded to zero at its border (smoothstep over fade_hops), peak |value| 1.
-Eigen::VectorXd faded_profile(const Eigenbasis& basis, int j, const std::vector<int>& feature, const std::vector<int>& hops,
-                              int fade_hops) {
-  Eigen::VectorXd field(static_cast<Eigen::Index>(feature.size()));
-  for (Eigen::Index i = 0; i < field.size(); ++i) {
-    const double x = std::min(1.0, hops[feature[static_cast<size_t>(i)]] / static_cast<double>(fade_hops));
-    field[i] = basis.vectors(i, j) * x * x * (3 - 2 * x);
-  }
+// Eigenvector j of a region times its border fade (graph.h), scaled to peak |value| 1.
+Eigen::VectorXd faded_profile(const Eigenbasis& basis, int j, const Eigen::VectorXd& fade) {
+  Eigen::VectorXd field = basis.vectors.col(j).cwiseProduct(fade);
   const double peak = field.cwiseAbs().maxCoeff();
   if (peak > 0) field /= peak;
   return field;
@@ -69,20 +46,18 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
     if (k > size - 1)
       throw InputError("region '" + region.name + "' has " + std::to_string(size) + " vertices, too few for " +
                        std::to_string(k) + " factors");
-    std::vector<char> inside(static_cast<size_t>(n), 0);
-    for (int v : region.feature) inside[v] = 1;
-    const std::vector<int> hops = hops_to_outside(inside, t.adjacency);
+    const Eigen::VectorXd fade = border_fade(region.feature, t.adjacency, o.fade_hops);
     const bool tangential = o.tangential != 0;
     if (tangential && 2 * k > size - 1)
       throw InputError("region '" + region.name + "' has " + std::to_string(size) + " vertices, too few for " +
                        std::to_string(k) + " factors with a tangential part (" + std::to_string(2 * k) + " eigenvectors)");
     const Eigenbasis basis = laplacian_eigenbasis(kirchhoff_laplacian(region.feature, t.adjacency), tangential ? 2 * k : k);
     for (int j = 0; j < k; ++j) {
-      const Eigen::VectorXd along_normal = faded_profile(basis, j, region.feature, hops, o.fade_hops);
+      const Eigen::VectorXd along_normal = faded_profile(basis, j, fade);
       for (int i = 0; i < size; ++i)
         p.fields.block<3, 1>(3 * region.feature[i], r * k + j) = a * along_normal[i] * t.normals.row(region.feature[i]).transpose();
       if (tangential) {
-        const Eigen::VectorXd across = faded_profile(basis, k + j, region.feature, hops, o.fade_hops);
+        const Eigen::VectorXd across = faded_profile(basis, k + j, fade);
         Rng rng = Rng::stream(o.seed, (1ULL << 41) + static_cast<std::uint64_t>(r * k + j));
         const Eigen::Vector3d direction(rng.normal(), rng.normal(), rng.normal());
         for (int i = 0; i < size; ++i) {
@@ -108,6 +83,14 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
   for (int s = 0; s < o.subjects; ++s) {
     Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(s));
     for (int c = 0; c < regions * k + 1; ++c) p.factors(s, c) = rng.normal();
+    if (o.region_correlation > 0) {
+      Rng shared_rng = Rng::stream(o.seed, (1ULL << 42) + static_cast<std::uint64_t>(s));
+      const double own = std::sqrt(1.0 - o.region_correlation), common = std::sqrt(o.region_correlation);
+      for (int j = 0; j < k; ++j) {
+        const double g = shared_rng.normal();
+        for (int w = 0; w < regions; ++w) p.factors(s, w * k + j) = own * p.factors(s, w * k + j) + common * g;
+      }
+    }
     if (p.is_case[s])
       for (const FactorShift& shift : o.shifts) p.factors(s, shift.region * k + shift.factor) += shift.delta;
     Rng age_rng = Rng::stream(o.seed, (1ULL << 40) + static_cast<std::uint64_t>(s));

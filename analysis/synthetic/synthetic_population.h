@@ -6,7 +6,8 @@
 // w_i = smoothstep(hops from the nearest vertex outside the region / fade_hops). With tangential = R,
 // phi_{w,k} also moves R * psi_{w,k} along a tangent direction t_{w,k,i} (a seeded direction projected on
 // each vertex's tangent plane), psi_{w,k} the faded (kappa + k)-th eigenvector: real faces move
-// tangentially as much as normally, and not in proportion to their normal motion.
+// tangentially as much as normally, and not in proportion to their normal motion. Shifts and age effects
+// are added after the region correlation, so a shifted region's cases differ in that region only.
 #pragma once
 #include <cstdint>
 #include <string>
@@ -30,6 +31,9 @@ struct SynthOptions {
   double size_std = 0.03;    // relative std of the global size factor (0 disables it)
   int fade_hops = 3;
   double tangential = 0.0;   // peak tangential displacement relative to the normal one (0: along normals only)
+  // Factor k of every region shares a common part: f_{s,w,k} = sqrt(1 - r) e_{s,w,k} + sqrt(r) g_{s,k}, so
+  // that same-index factors of two regions correlate by r (real faces: a broad nose comes with other traits).
+  double region_correlation = 0.0;
   std::vector<FactorShift> shifts;
   double shift_fraction = 0.5;  // share of subjects that are cases (only when shifts are given)
   // A covariate: age_s = 50 + 10 (e_s + age_case_shift * case_s), e_s ~ N(0, 1) from its own stream;

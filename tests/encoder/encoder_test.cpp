@@ -13,6 +13,7 @@
 #include "analysis/io/csv.h"
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
+#include "analysis/shape/eigenprojection_codes.h"
 #include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
@@ -173,8 +174,8 @@ TEST_F(TinyModel, SaveLoadEncodeIsExactAndRepeatable) {
   const auto model_dir = model();
   const std::string files = mesh(0).string() + " " + mesh(1).string() + " " + mesh(2).string();
   const fs::path a = dir_->path() / "a.csv", b = dir_->path() / "b.csv";
-  ASSERT_EQ(run_ledvae("encode --model " + model_dir.string() + " --out " + a.string() + " " + files).exit_code, 0);
-  ASSERT_EQ(run_ledvae("encode --model " + model_dir.string() + " --out " + b.string() + " " + files).exit_code, 0);
+  ASSERT_EQ(run_ledvae("encode --codes mu --model " + model_dir.string() + " --out " + a.string() + " " + files).exit_code, 0);
+  ASSERT_EQ(run_ledvae("encode --codes mu --model " + model_dir.string() + " --out " + b.string() + " " + files).exit_code, 0);
   EXPECT_EQ(read_file_bytes(a), read_file_bytes(b));
   const auto loaded = TrainedModel::load(model_dir);
   std::vector<Vertices> meshes = {read_mesh(mesh(0)).V, read_mesh(mesh(1)).V, read_mesh(mesh(2)).V};
@@ -187,6 +188,86 @@ TEST_F(TinyModel, SaveLoadEncodeIsExactAndRepeatable) {
   const std::vector<Vertices> generated = loaded->generate(mu);
   ASSERT_EQ(generated.size(), 3u);
   EXPECT_TRUE(generated[0].allFinite());
+}
+
+// encode's default codes are the exact local eigenprojections (the CSV says so), the same numbers as
+// the closed form; --codes mu gives the network's posterior mean; --with-sigma needs mu.
+TEST_F(TinyModel, EncodeWritesEigenprojectionsByDefaultAndSaysWhich) {
+  const fs::path out = dir_->path() / "zhat.csv";
+  ASSERT_EQ(run_ledvae("encode --model " + model().string() + " --out " + out.string() + " " + mesh(0).string() + " " +
+                       mesh(1).string()).exit_code, 0);
+  const PreparedModel prepared = read_prepared_model(model());
+  const Codes codes = read_codes_csv(out, prepared.region_names, 3);
+  EXPECT_EQ(codes.kind, "eigenprojection");
+  const Eigen::MatrixXd zhat = eigenprojection_codes(prepared, {read_mesh(mesh(0)).V, read_mesh(mesh(1)).V});
+  EXPECT_LT((codes.mu - zhat).cwiseAbs().maxCoeff(), 1e-8 * (1 + zhat.cwiseAbs().maxCoeff()));  // 9 significant digits
+  // The first mesh's nose vertices moved: only the nose's codes change.
+  Mesh moved = read_mesh(mesh(0));
+  const size_t nose = static_cast<size_t>(std::find(prepared.region_names.begin(), prepared.region_names.end(), "nose") -
+                                          prepared.region_names.begin());
+  ASSERT_LT(nose, prepared.region_names.size());
+  for (int v : prepared.local_bases[nose].vertices) moved.V.row(v) += prepared.std.row(v).norm() * prepared.normals.row(v);
+  const Eigen::MatrixXd after = eigenprojection_codes(prepared, {moved.V});
+  for (Eigen::Index j = 0; j < after.cols(); ++j)
+    if (j / 3 != static_cast<Eigen::Index>(nose)) EXPECT_EQ(after(0, j), zhat(0, j)) << "latent " << j;
+  EXPECT_GT((after.row(0) - zhat.row(0)).cwiseAbs().maxCoeff(), 1e-3);
+  const auto r = run_ledvae("encode --with-sigma --model " + model().string() + " --out " + out.string() + " " + mesh(0).string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--with-sigma needs --codes mu"), std::string::npos) << r.output;
+  ASSERT_EQ(run_ledvae("encode --codes mu --with-sigma --model " + model().string() + " --out " + out.string() + " " +
+                       mesh(0).string()).exit_code, 0);
+  EXPECT_EQ(read_codes_csv(out, prepared.region_names, 3).kind, "mu");
+}
+
+// --arch led-ae: the code is the eigenprojection (no encoder gradient: the encoder keeps its initial
+// weights exactly), the generator learns; the trained model encodes into zhat exactly, without sigma.
+TEST_F(TinyModel, LedAeTrainsOnlyTheGeneratorAndEncodesIntoTheEigenprojections) {
+  const fs::path ae = fresh_copy("led_ae");
+  TrainOptions t;
+  t.arch = Arch::LedAe;
+  t.epochs = 2;
+  t.checkpoint_every = 1;
+  const TrainReport report = train_model(ae, t);
+  EXPECT_TRUE(report.val_code_agreement.empty());
+  const PreparedModel prepared = read_prepared_model(ae);
+  const ModelConfig config = model_config_from_manifest(prepared, ae);
+  EXPECT_EQ(config.code_source, CodeSource::Eigenprojection);
+  EXPECT_EQ(config.weights.eta1, 0.0);
+  EXPECT_EQ(config.weights.beta, 0.0);
+  torch::manual_seed(t.seed);
+  LedVaeNetwork initial(prepared, config.shape), trained(prepared, config.shape);
+  load_weights(*trained, ae / "network.pt");
+  const auto a = initial->encoder_parameters(), b = trained->encoder_parameters();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_TRUE(torch::equal(a[i], b[i])) << "encoder parameter " << i;
+  const auto ga = initial->generator_parameters(), gb = trained->generator_parameters();
+  bool generator_moved = false;
+  for (size_t i = 0; i < ga.size(); ++i) generator_moved |= !torch::equal(ga[i], gb[i]);
+  EXPECT_TRUE(generator_moved);
+  const auto loaded = TrainedModel::load(ae);
+  EXPECT_EQ(loaded->arch(), "led-ae");
+  EXPECT_FALSE(loaded->has_sigma());
+  const std::vector<Vertices> meshes = {read_mesh(mesh(0)).V, read_mesh(mesh(7)).V};
+  EXPECT_EQ(loaded->encode(meshes), eigenprojection_codes(prepared, meshes));
+  Eigen::MatrixXd sigma;
+  EXPECT_THROW(loaded->encode(meshes, &sigma), UsageError);
+  EXPECT_THROW(parse_arch("led-ea"), UsageError);
+  TrainOptions with_eta1 = t;
+  with_eta1.eta1 = 1.0;
+  EXPECT_THROW(resolve_model_config(prepared, with_eta1), UsageError);
+}
+
+// A trained LED-VAE reports how its mu follows zhat on the validation split, in the report and model.json.
+TEST_F(TinyModel, TrainingRecordsTheCodeAgreementOnTheValidationSplit) {
+  const nlohmann::json manifest = ModelDirectory(model()).read_manifest();
+  ASSERT_TRUE(manifest.at("training").contains("val_code_agreement")) << manifest.dump(2);
+  const nlohmann::json& agreement = manifest["training"]["val_code_agreement"];
+  EXPECT_EQ(agreement.size(), read_prepared_model(model()).region_names.size());
+  for (const auto& [region, values] : agreement.items()) {
+    const double c = values.at("correlation").get<double>();
+    EXPECT_TRUE(c >= -1 && c <= 1) << region << " " << c;
+    EXPECT_GE(values.at("mean_abs_difference").get<double>(), 0.0);
+  }
 }
 
 TEST_F(TinyModel, RigidAlignmentRecoversTheCodesOfMovedScans) {
@@ -297,7 +378,7 @@ TEST_F(TinyModel, BadScansAndModelsAreRefusedNamingTheProblem) {
   ASSERT_NE(at, std::string::npos);
   manifest.replace(manifest.find("32", at), 2, "16");
   testing::write_text(copy / "model.json", manifest);
-  r = run_ledvae("encode --model " + copy.string() + " --out " + out.string() + " " + mesh(3).string());
+  r = run_ledvae("encode --codes mu --model " + copy.string() + " --out " + out.string() + " " + mesh(3).string());
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.output.find("network.pt: the weights do not match the network described by model.json"), std::string::npos)
       << r.output;

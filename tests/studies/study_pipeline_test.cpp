@@ -18,6 +18,7 @@
 #include "encoder/trainer.h"
 #include "studies/compare_study.h"
 #include "studies/edit.h"
+#include "studies/locality_study.h"
 #include "studies/profile_study.h"
 #include "studies/traversal_study.h"
 #include "test_support.h"
@@ -219,6 +220,73 @@ void check_editor_moves_only_the_nose(const fs::path& model_dir) {
   const fs::path shot = editor.save_screenshot();
   EXPECT_TRUE(fs::exists(shot));
   EXPECT_GT(fs::file_size(shot), 10000u);
+}
+
+// The locality study on the trained phantom model: the eigenprojections are local by construction (a
+// perturbation of one region's vertices leaves every other region's codes exactly where they were, the
+// phantom's regions being disjoint); the learned mu is measured, its own region moving most; the agreement
+// of mu with zhat is reported for every region.
+TEST_F(StudyPipeline, LocalityStudyFindsTheEigenprojectionsExactlyLocal) {
+  LocalityOptions o;
+  o.model_dir = model();
+  o.meshes = 6;
+  o.modes = 2;
+  o.bumps = 2;
+  o.out = dir() / "locality";
+  const LocalityResult r = run_locality_study(o, Progress(false));
+  ASSERT_EQ(r.summary.codes.size(), 2u);
+  EXPECT_EQ(r.summary.codes[0].codes, "eigenprojection");
+  EXPECT_EQ(r.summary.perturbations_per_region, 6);
+  const Eigen::MatrixXd& zhat = r.change[0];
+  for (Eigen::Index p = 0; p < zhat.rows(); ++p) {
+    EXPECT_GT(zhat(p, p), 0.05) << r.regions[static_cast<size_t>(p)];
+    for (Eigen::Index w = 0; w < zhat.cols(); ++w)
+      if (w != p) EXPECT_EQ(zhat(p, w), 0.0) << r.regions[static_cast<size_t>(p)] << " -> " << r.regions[static_cast<size_t>(w)];
+  }
+  EXPECT_EQ(r.summary.codes[0].off_diagonal_share, 0.0);
+  const Eigen::MatrixXd& mu = r.change[1];
+  EXPECT_EQ(r.summary.codes[1].codes, "mu");
+  EXPECT_NEAR(r.summary.codes[1].off_diagonal_share, off_diagonal_share(mu), 1e-15);
+  EXPECT_GT(mu.diagonal().mean(), (mu.sum() - mu.diagonal().sum()) / (mu.size() - mu.rows()));
+  ASSERT_EQ(r.summary.agreement.size(), 12u);
+  const CsvTable matrix = read_csv(r.folder / "matrix_eigenprojection.csv");
+  ASSERT_EQ(matrix.rows.size(), 12u);
+  EXPECT_EQ(matrix.header.size(), 13u);
+  const nlohmann::json summary = nlohmann::json::parse(read_file_bytes(r.folder / "summary.json"));
+  EXPECT_EQ(summary.at("study"), "locality");
+  EXPECT_EQ(summary.get<LocalitySummary>().codes[1].off_diagonal_share, r.summary.codes[1].off_diagonal_share);
+  if (display_available()) EXPECT_TRUE(fs::exists(r.folder / "locality_mu.png"));
+  EXPECT_EQ(off_diagonal_share((Eigen::MatrixXd(2, 2) << 3, 1, 0, 4).finished()), 1.0 / 8);
+}
+
+// Cohorts from a population whose regions are correlated (r = 0.6 between same-index factors of any
+// two regions), the cases shifted by +1 sd in one region only: with encode's default codes, compare
+// finds that region in every cohort and, over the twelve cohorts together, at most one other region.
+TEST_F(StudyPipeline, CorrelatedRegionsCohortsFlagOnlyTheChangedRegion) {
+  TemplateOptions palette;
+  palette.palette = dir() / "ph" / "palette.csv";
+  const Template t = load_template(dir() / "ph" / "phantom.ply", palette);
+  int false_regions = 0;
+  std::vector<std::string> found;
+  for (int region = 0; region < t.region_count(); ++region) {
+    const std::string name = t.regions()[static_cast<size_t>(region)].name, cohort = "correlated_" + name;
+    SynthOptions s = population(120, 100 + static_cast<std::uint64_t>(region));
+    s.region_correlation = 0.6;
+    s.shifts = {parse_factor_shift(name + ":1:1", t, 5)};
+    write_synthetic_population(t, s, dir() / cohort, false, hardware_threads());
+    encode_cohort(cohort);
+    CompareOptions c = compare(cohort, "cmp_" + cohort);
+    c.permutations = 0;
+    const CompareResult r = run_compare(c, Progress(false));
+    EXPECT_EQ(r.summary.header.codes, "eigenprojection");
+    EXPECT_LT(q_of(r, name), 0.05) << name;
+    for (const std::string& flagged : r.summary.significant_at_q_0_05)
+      if (flagged != name) {
+        ++false_regions;
+        found.push_back(name + " -> " + flagged);
+      }
+  }
+  EXPECT_LE(false_regions, 1) << ::testing::PrintToString(found);
 }
 
 TEST_F(StudyPipeline, CompareFindsOnlyTheShiftedRegion) {

@@ -106,6 +106,45 @@ TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {
   EXPECT_EQ(design_population(t, o).factors, pop.factors);
 }
 
+// --region-correlation r: factor k of two regions correlates by r (a shared part per factor index),
+// factors of different index stay uncorrelated, every factor keeps unit variance, and a shift is added
+// to the cases after the correlation.
+TEST(Synth, RegionCorrelationCouplesSameIndexFactorsOnly) {
+  const Phantom p = make_phantom(2000);
+  const Template t = make_template(p.mesh, {}, "phantom");
+  SynthOptions o;
+  o.subjects = 4000;
+  o.factors_per_region = 2;
+  o.region_correlation = 0.6;
+  o.shifts = {{3, 0, 1.0}};
+  const SyntheticPopulation pop = design_population(t, o);
+  auto correlation_in = [&](const SyntheticPopulation& q, int a, int b, bool controls_only) {
+    double sa = 0, sb = 0, saa = 0, sbb = 0, sab = 0;
+    int n = 0;
+    for (int s = 0; s < o.subjects; ++s) {
+      if (controls_only && q.is_case[s]) continue;
+      const double x = q.factors(s, a), y = q.factors(s, b);
+      sa += x; sb += y; saa += x * x; sbb += y * y; sab += x * y; ++n;
+    }
+    const double cov = sab / n - sa / n * sb / n;
+    return cov / std::sqrt((saa / n - sa / n * sa / n) * (sbb / n - sb / n * sb / n));
+  };
+  auto correlation = [&](int a, int b, bool controls_only) { return correlation_in(pop, a, b, controls_only); };
+  // Standard error of a correlation near 0.6 with n = 4000: about 0.01.
+  EXPECT_NEAR(correlation(0 * 2 + 0, 5 * 2 + 0, false), 0.6, 0.04);
+  EXPECT_NEAR(correlation(1 * 2 + 1, 7 * 2 + 1, false), 0.6, 0.04);
+  EXPECT_NEAR(correlation(0 * 2 + 0, 5 * 2 + 1, false), 0.0, 0.05);
+  EXPECT_NEAR(correlation(3 * 2 + 0, 5 * 2 + 0, true), 0.6, 0.05);
+  double case_mean = 0, control_mean = 0;
+  for (int s = 0; s < o.subjects; ++s) (pop.is_case[s] ? case_mean : control_mean) += pop.factors(s, 3 * 2) / (o.subjects / 2.0);
+  EXPECT_NEAR(case_mean - control_mean, 1.0, 0.1);
+  // r = 0: independent regions.
+  SynthOptions independent = o;
+  independent.region_correlation = 0;
+  const SyntheticPopulation plain = design_population(t, independent);
+  EXPECT_NEAR(correlation_in(plain, 0, 10, false), 0.0, 0.05);
+}
+
 // Without --tangential a factor moves its region along the template normals only; with R it also
 // moves it across them with a pattern of its own, whose peak is R times the normal peak (both fields
 // are faded eigenvectors scaled to peak 1, the tangent directions unit vectors).
