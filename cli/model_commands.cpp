@@ -47,6 +47,8 @@ void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::p
   }
   if (defaulted("warmup-epochs")) t.warmup_epochs = saved.warmup_epochs;
   if (defaulted("early-stopping")) t.early_stopping_patience = saved.early_stopping_patience;
+  if (defaulted("region-mixing")) t.region_mixing = saved.region_mixing;
+  if (defaulted("encoder")) t.local_encoder = saved.local_encoder;
   if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
 }
 
@@ -63,6 +65,10 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   }
   if (vm.count("warmup-epochs")) t.warmup_epochs = vm["warmup-epochs"].as<int>();
   if (vm.count("early-stopping")) t.early_stopping_patience = vm["early-stopping"].as<int>();
+  if (vm.count("region-mixing")) t.region_mixing = vm["region-mixing"].as<double>();
+  const std::string encoder = vm["encoder"].as<std::string>();
+  if (encoder != "spiral" && encoder != "local") throw UsageError("--encoder '" + encoder + "': expected spiral or local");
+  t.local_encoder = encoder == "local";
   if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
   if (vm.count("beta")) t.beta = vm["beta"].as<double>();
   if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();
@@ -99,6 +105,10 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("lr-decay", po::value<std::string>(), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs, or 0 for a fixed rate (preset: 10:0.5; reference fixed)")
       ("warmup-epochs", po::value<int>(), "epochs over which the learning rate ramps up linearly (preset: 1; reference 0)")
       ("early-stopping", po::value<int>(), "stop after this many epochs without a better validation loss and keep the best epoch's weights; 0: never (preset: 5; reference 0)")
+      ("encoder", po::value<std::string>()->default_value("spiral"), "spiral: the paper's encoder over the whole mesh; local "
+       "(beyond the paper): one linear map per region from its own vertices, so that a region's mu depends on nothing else")
+      ("region-mixing", po::value<double>(), "share of training batches whose regions are swapped between meshes (blended "
+       "over each region's border), so that the encoder cannot borrow a region's code from correlated neighbours (default 0)")
       ("alpha", po::value<double>(), "Laplacian smoothing weight (preset: 0; reference 50 for led-vae, 1 for vae)")
       ("beta", po::value<double>(), "KL weight (default 1e-4)")
       ("eta1", po::value<double>(), "local eigenprojection weight, encoder term (preset: 0.5; reference 1)")

@@ -63,6 +63,9 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
                      std::to_string(levels) + " hierarchy levels");
   c.shape.latent = model.manifest.at("latent_size").get<int>();
   c.shape.variational = true;
+  c.shape.encoder = o.local_encoder ? EncoderKind::Local : EncoderKind::Spiral;
+  if (o.local_encoder && o.arch == Arch::LedAe)
+    throw UsageError("--encoder local: an led-ae model has no encoder to choose (its code is the eigenprojection)");
   c.paper_losses = o.paper_losses;
   c.hyperparameters = {{"arch", arch_name(o.arch)}, {"epochs", o.epochs}, {"batch_size", o.batch_size}, {"lr", o.lr},
                        {"alpha", c.weights.alpha}, {"beta", c.weights.beta}, {"eta1", c.weights.eta1},
@@ -75,6 +78,8 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   }
   if (o.warmup_epochs > 0) c.hyperparameters["warmup_epochs"] = o.warmup_epochs;
   if (o.early_stopping_patience > 0) c.hyperparameters["early_stopping_patience"] = o.early_stopping_patience;
+  if (o.region_mixing > 0) c.hyperparameters["region_mixing"] = o.region_mixing;
+  if (o.local_encoder) c.hyperparameters["encoder"] = "local";
   return c;
 }
 
@@ -95,6 +100,8 @@ TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   if (h.contains("lr_decay_factor")) o.lr_decay_factor = h["lr_decay_factor"].get<double>();
   o.warmup_epochs = h.value("warmup_epochs", 0);
   o.early_stopping_patience = h.value("early_stopping_patience", 0);
+  o.region_mixing = h.value("region_mixing", 0.0);
+  o.local_encoder = h.value("encoder", std::string("spiral")) == "local";
   if (h.contains("alpha")) o.alpha = h["alpha"].get<double>();
   if (h.contains("beta")) o.beta = h["beta"].get<double>();
   if (h.contains("eta1")) o.eta1 = h["eta1"].get<double>();

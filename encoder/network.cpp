@@ -1,5 +1,7 @@
 #include "encoder/network.h"
 
+#include <cmath>
+
 #include "analysis/core/parallel.h"
 
 namespace ledvae {
@@ -154,16 +156,32 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
   encoder_pools = register_module("encoder_pools", torch::nn::ModuleList());
   generator_convs = register_module("generator_convs", torch::nn::ModuleList());
   generator_pools = register_module("generator_pools", torch::nn::ModuleList());
-  int in = 3;
-  for (int l = 0; l < levels; ++l) {
-    encoder_convs->push_back(SpiralConv(in, shape.channels[l], model.spirals[l]));
-    encoder_pools->push_back(down_pool(model.hierarchy.levels[l].kept));
-    in = shape.channels[l];
-  }
   coarsest_vertices_ = model.hierarchy.levels.back().mesh.vertex_count();
   const int flat = coarsest_vertices_ * shape.channels.back();
-  mu_head = register_module("mu_head", torch::nn::Linear(flat, shape.latent));
-  if (shape.variational) logvar_head = register_module("logvar_head", torch::nn::Linear(flat, shape.latent));
+  if (shape.encoder == EncoderKind::Local) {
+    local_mu = register_module("local_mu", torch::nn::ModuleList());
+    local_logvar = register_module("local_logvar", torch::nn::ModuleList());
+    int latents = 0;
+    for (const LocalEigenbasis& b : model.local_bases) {
+      const int inputs = 3 * static_cast<int>(b.vertices.size()), kappa = static_cast<int>(b.basis.cols());
+      local_mu->push_back(torch::nn::Linear(inputs, kappa));
+      if (shape.variational) local_logvar->push_back(torch::nn::Linear(inputs, kappa));
+      region_vertices_.push_back(torch::tensor(std::vector<int64_t>(b.vertices.begin(), b.vertices.end()), torch::kInt64));
+      latents += kappa;
+    }
+    if (latents != shape.latent)
+      throw std::invalid_argument("network: the regions' kappa sum to " + std::to_string(latents) + ", the latent size is " +
+                                  std::to_string(shape.latent));
+  } else {
+    int in = 3;
+    for (int l = 0; l < levels; ++l) {
+      encoder_convs->push_back(SpiralConv(in, shape.channels[l], model.spirals[l]));
+      encoder_pools->push_back(down_pool(model.hierarchy.levels[l].kept));
+      in = shape.channels[l];
+    }
+    mu_head = register_module("mu_head", torch::nn::Linear(flat, shape.latent));
+    if (shape.variational) logvar_head = register_module("logvar_head", torch::nn::Linear(flat, shape.latent));
+  }
   generator_input = register_module("generator_input", torch::nn::Linear(shape.latent, flat));
   for (int l = levels - 1; l >= 0; --l) {
     generator_pools->push_back(up_pool(model.hierarchy.levels[l].up));
@@ -179,6 +197,18 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
 }
 
 std::pair<torch::Tensor, torch::Tensor> LedVaeNetworkImpl::encode(const torch::Tensor& x) {
+  if (shape_.encoder == EncoderKind::Local) {
+    std::vector<torch::Tensor> mu, logvar;
+    for (size_t r = 0; r < region_vertices_.size(); ++r) {
+      // Scaled by 1/sqrt(inputs): an Adam step then moves the output by about lr * sqrt(inputs) instead of
+      // lr * inputs, which diverged on regions of thousands of coordinates.
+      const torch::Tensor h = x.index_select(1, region_vertices_[r].to(x.device())).reshape({x.size(0), -1}) *
+                              (1.0 / std::sqrt(static_cast<double>(3 * region_vertices_[r].size(0))));
+      mu.push_back(local_mu[r]->as<torch::nn::Linear>()->forward(h));
+      if (shape_.variational) logvar.push_back(local_logvar[r]->as<torch::nn::Linear>()->forward(h));
+    }
+    return {torch::cat(mu, 1), shape_.variational ? torch::cat(logvar, 1) : torch::Tensor()};
+  }
   torch::Tensor h = x;
   for (size_t l = 0; l < encoder_convs->size(); ++l) {
     h = torch::elu(encoder_convs[l]->as<SpiralConv>()->forward(h));
@@ -199,6 +229,12 @@ torch::Tensor LedVaeNetworkImpl::generate(const torch::Tensor& z) {
 
 std::vector<torch::Tensor> LedVaeNetworkImpl::encoder_parameters() {
   std::vector<torch::Tensor> out;
+  if (shape_.encoder == EncoderKind::Local) {
+    for (auto& p : local_mu->parameters()) out.push_back(p);
+    if (shape_.variational)
+      for (auto& p : local_logvar->parameters()) out.push_back(p);
+    return out;
+  }
   for (auto& p : encoder_convs->parameters()) out.push_back(p);
   for (auto& p : mu_head->parameters()) out.push_back(p);
   if (shape_.variational)

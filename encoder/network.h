@@ -47,10 +47,16 @@ TORCH_MODULE(Pool);
 Pool down_pool(const std::vector<int>& kept);
 Pool up_pool(const Eigen::SparseMatrix<double>& U);
 
+// The encoder: the paper's spiral network over the whole mesh, or (beyond the paper) one linear map per
+// region from that region's standardised vertices (3 N_w) to its kappa latents — a region's code then
+// depends on its own vertices only, by construction.
+enum class EncoderKind { Spiral, Local };
+
 struct NetworkShape {
   std::vector<int> channels;  // per level, e.g. 32, 32, 32, 64
   int latent = 60;
   bool variational = true;    // logvar head
+  EncoderKind encoder = EncoderKind::Spiral;
 };
 
 class LedVaeNetworkImpl : public torch::nn::Module {
@@ -64,12 +70,14 @@ class LedVaeNetworkImpl : public torch::nn::Module {
   const NetworkShape& shape() const { return shape_; }
 
   torch::nn::ModuleList encoder_convs, encoder_pools, generator_convs, generator_pools;
+  torch::nn::ModuleList local_mu, local_logvar;  // EncoderKind::Local: one Linear per region
   torch::nn::Linear mu_head{nullptr}, logvar_head{nullptr}, generator_input{nullptr};
   SpiralConv output_conv{nullptr};
 
  private:
   NetworkShape shape_;
   int coarsest_vertices_ = 0;
+  std::vector<torch::Tensor> region_vertices_;  // EncoderKind::Local: (N_w) int64 per region
 };
 TORCH_MODULE(LedVaeNetwork);
 

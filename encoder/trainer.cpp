@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdio>
 
+#include "analysis/geometry/graph.h"
 #include "analysis/shape/code_agreement.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/io/csv.h"
@@ -247,6 +248,7 @@ class TrainingRun {
     if (o_.warmup_epochs < 0) throw UsageError("--warmup-epochs must be non-negative");
     if (o_.early_stopping_patience < 0) throw UsageError("--early-stopping must be non-negative");
     if (o_.max_minutes && !(*o_.max_minutes > 0)) throw UsageError("--max-minutes must be positive");
+    if (!(o_.region_mixing >= 0 && o_.region_mixing <= 1)) throw UsageError("--region-mixing must be in [0, 1]");
     if (iterations_per_epoch() == 0)
       throw InputError(dir_.root().string() + ": " + std::to_string(train_.size()) + " training meshes, fewer than one batch of " +
                        std::to_string(o_.batch_size) + " (lower --batch-size)");
@@ -337,7 +339,8 @@ class TrainingRun {
     net_->train();
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
     for (int it = 0; it < iterations; ++it) {
-      const torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
+      torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
+      if (o_.region_mixing > 0) x = mix_regions(x, epoch, it);
       const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, batch, config_.shape.latent).to(device_);
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
       for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
@@ -360,6 +363,38 @@ class TrainingRun {
     const double n = iterations;
     row.train_total /= n; row.train_reconstruction /= n; row.train_kl /= n;
     row.train_laplacian /= n; row.train_le_encoder /= n; row.train_le_generator /= n;
+  }
+
+  // With probability region_mixing (a function of seed, epoch, iteration) every region of the batch is
+  // taken from a seeded permutation of the batch's meshes, blended over the region's border fade.
+  torch::Tensor mix_regions(const torch::Tensor& x, int epoch, int iteration) {
+    Rng rng = Rng::stream(splitmix64(o_.seed ^ 0x6d69780000000000ULL) ^ static_cast<std::uint64_t>(epoch),
+                          static_cast<std::uint64_t>(iteration));
+    if (!(rng.uniform() < o_.region_mixing)) return x;
+    if (mixing_.empty()) prepare_mixing();
+    const int64_t b = x.size(0);
+    torch::Tensor mixed = x.clone();
+    for (const RegionMixing& r : mixing_) {
+      std::vector<int64_t> order(static_cast<size_t>(b));
+      for (int64_t i = 0; i < b; ++i) order[static_cast<size_t>(i)] = i;
+      for (int64_t i = b - 1; i > 0; --i) std::swap(order[static_cast<size_t>(i)], order[rng.below(static_cast<std::uint64_t>(i) + 1)]);
+      const torch::Tensor from = x.index_select(0, torch::tensor(order, torch::kInt64).to(device_)).index_select(1, r.vertices);
+      const torch::Tensor own = mixed.index_select(1, r.vertices);
+      mixed.index_copy_(1, r.vertices, own + r.weights * (from - own));
+    }
+    return mixed;
+  }
+  void prepare_mixing() {
+    const Mesh& t = model_.hierarchy.meshes.at(0);
+    const Adjacency adjacency = adjacency_from_edges(unique_edges(t.F), t.vertex_count());
+    for (const LocalEigenbasis& b : model_.local_bases) {
+      const Eigen::VectorXd w = border_fade(b.vertices, adjacency, 3);
+      std::vector<int64_t> v(b.vertices.begin(), b.vertices.end());
+      std::vector<float> wf(static_cast<size_t>(w.size()));
+      for (Eigen::Index i = 0; i < w.size(); ++i) wf[static_cast<size_t>(i)] = static_cast<float>(w[i]);
+      mixing_.push_back({torch::tensor(v, torch::kInt64).to(device_),
+                         torch::tensor(wf, torch::kFloat).view({1, -1, 1}).to(device_)});
+    }
   }
 
   // Every validation mesh counts (the last batch may be partial), weighted by batch size.
@@ -457,6 +492,10 @@ class TrainingRun {
   const LossTerms terms_;
   EarlyStopping early_{o_.early_stopping_patience};
   WeightSnapshot best_;  // the best validation epoch's weights, when early stopping keeps them
+  struct RegionMixing {
+    torch::Tensor vertices, weights;  // (N_w) int64, (1, N_w, 1) border fade
+  };
+  std::vector<RegionMixing> mixing_;
   int last_checkpoint_ = 0;
 };
 

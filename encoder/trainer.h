@@ -40,8 +40,14 @@ struct TrainOptions {
   int warmup_epochs = 1;             // linear ramp of lr over the first iterations (0: none)
   int early_stopping_patience = 5;   // stop after this many epochs without a better val loss (0: never)
   std::optional<double> max_minutes; // wall-clock budget: no epoch is started that would pass it
+  // Share of training batches whose regions are mixed across the batch: region w of mesh b is taken from
+  // mesh pi_w(b) (pi_w a seeded permutation per region), blended over the border fade (graph.h). Real
+  // faces are correlated across regions and an encoder that sees only them learns to borrow from the
+  // neighbours; mixed meshes break the correlation, and their LE targets are exact. 0: none.
+  double region_mixing = 0.0;
   std::optional<double> alpha, beta, eta1, eta2;  // default preset: 0, 1e-4, 0.5, 0.05; reference: 50 (vae 1), 1e-4, 1, 0.5
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
+  bool local_encoder = false;            // one linear map per region from its own vertices (network.h)
   std::uint64_t seed = 1;
   int threads = 0;
   Device device = Device::Cpu;

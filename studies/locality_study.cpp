@@ -61,8 +61,12 @@ void from_json(const nlohmann::json& j, LocalitySummary& s) {
 }
 
 double off_diagonal_share(const Eigen::MatrixXd& change) {
-  const double total = change.sum();
-  return total > 0 ? (total - change.diagonal().sum()) / total : 0.0;
+  double off = 0;
+  for (Eigen::Index p = 0; p < change.rows(); ++p)
+    for (Eigen::Index w = 0; w < change.cols(); ++w)
+      if (p != w) off += change(p, w);
+  const double total = off + change.diagonal().sum();
+  return total > 0 ? off / total : 0.0;
 }
 
 namespace {

@@ -29,7 +29,7 @@ void from_json(const nlohmann::json& j, Figures& f) {
 
 void to_json(nlohmann::json& j, const StudyHeader& h) {
   j = {{"study", h.study}, {"program", h.program}, {"command_line", h.command_line}, {"figures", h.figures}};
-  if (!h.codes.empty()) j["codes"] = h.codes;
+  if (!h.codes.empty()) j["code_kind"] = h.codes;
 }
 
 void from_json(const nlohmann::json& j, StudyHeader& h) {
@@ -37,7 +37,7 @@ void from_json(const nlohmann::json& j, StudyHeader& h) {
   h.program = j.value("program", "");
   h.command_line = j.value("command_line", "");
   h.figures = j.contains("figures") ? j["figures"].get<Figures>() : Figures();
-  h.codes = j.value("codes", "");
+  h.codes = j.value("code_kind", "");
 }
 
 StudyOutput::StudyOutput(const fs::path& destination, bool replace_existing, const std::string& study, const std::string& command_line)

@@ -26,7 +26,7 @@ struct StudyHeader {
   std::string program;       // "ledvae <version>"
   std::string command_line;
   Figures figures;
-  std::string codes;         // the kind of codes studied (mu, eigenprojection) when the input says; else not written
+  std::string codes;         // "code_kind": the codes studied (mu, eigenprojection) when the input says; else not written
 };
 void to_json(nlohmann::json& j, const StudyHeader& h);
 void from_json(const nlohmann::json& j, StudyHeader& h);

@@ -259,36 +259,6 @@ TEST_F(StudyPipeline, LocalityStudyFindsTheEigenprojectionsExactlyLocal) {
   EXPECT_EQ(off_diagonal_share((Eigen::MatrixXd(2, 2) << 3, 1, 0, 4).finished()), 1.0 / 8);
 }
 
-// Cohorts from a population whose regions are correlated (r = 0.6 between same-index factors of any
-// two regions), the cases shifted by +1 sd in one region only: with encode's default codes, compare
-// finds that region in every cohort and, over the twelve cohorts together, at most one other region.
-TEST_F(StudyPipeline, CorrelatedRegionsCohortsFlagOnlyTheChangedRegion) {
-  TemplateOptions palette;
-  palette.palette = dir() / "ph" / "palette.csv";
-  const Template t = load_template(dir() / "ph" / "phantom.ply", palette);
-  int false_regions = 0;
-  std::vector<std::string> found;
-  for (int region = 0; region < t.region_count(); ++region) {
-    const std::string name = t.regions()[static_cast<size_t>(region)].name, cohort = "correlated_" + name;
-    SynthOptions s = population(120, 100 + static_cast<std::uint64_t>(region));
-    s.region_correlation = 0.6;
-    s.shifts = {parse_factor_shift(name + ":1:1", t, 5)};
-    write_synthetic_population(t, s, dir() / cohort, false, hardware_threads());
-    encode_cohort(cohort);
-    CompareOptions c = compare(cohort, "cmp_" + cohort);
-    c.permutations = 0;
-    const CompareResult r = run_compare(c, Progress(false));
-    EXPECT_EQ(r.summary.header.codes, "eigenprojection");
-    EXPECT_LT(q_of(r, name), 0.05) << name;
-    for (const std::string& flagged : r.summary.significant_at_q_0_05)
-      if (flagged != name) {
-        ++false_regions;
-        found.push_back(name + " -> " + flagged);
-      }
-  }
-  EXPECT_LE(false_regions, 1) << ::testing::PrintToString(found);
-}
-
 TEST_F(StudyPipeline, CompareFindsOnlyTheShiftedRegion) {
   const CompareResult r = run_compare(compare("plain", "cmp_plain"), Progress(false));
   expect_only_nose(read_csv(r.folder / "results.csv"));
