@@ -231,7 +231,13 @@ TEST(DemoCli, RunsOnThePhantomWithNoInput) {
   EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "eigenprojections" / "values.csv"));
   EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "traversals" / "matrix.csv"));
   EXPECT_FALSE(fs::exists(dir / "demo" / "results" / "traversals" / "factor_moves.csv"));  // 49 training meshes cannot fit 61 factors
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "locality" / "matrix_eigenprojection.csv"));
+  EXPECT_TRUE(fs::exists(dir / "demo" / "results" / "locality" / "matrix_mu.csv"));
+  EXPECT_NE(r.output.find("off-diagonal share of the code change: eigenprojection 0.0 %"), std::string::npos) << r.output;
   EXPECT_TRUE(fs::exists(dir / "demo" / "report.html"));
+  const std::string report = read_file_bytes(dir / "demo" / "report.html");
+  EXPECT_NE(report.find("matrix_eigenprojection.csv"), std::string::npos);
+  EXPECT_NE(report.find("off-diagonal share of the code change when one region moves"), std::string::npos);
   EXPECT_EQ(run_ledvae("demo --subjects 60 --cohort 40 --epochs 1 --permutations 99 --out " + (dir / "demo").string()).exit_code, 0);  // re-runnable
   fs::create_directories(dir / "mine");
   testing::write_text(dir / "mine" / "notes.txt", "keep me");
