@@ -131,7 +131,8 @@ RegionPerturbations region_perturbations(const LocalityOptions& o, const std::ve
   const double target_rms = p.displacements.empty() ? 0.0 : rms(p.displacements.front());
   Vertices points(static_cast<Eigen::Index>(vertices.size()), 3);
   for (size_t i = 0; i < vertices.size(); ++i) points.row(static_cast<Eigen::Index>(i)) = template_vertices.row(vertices[i]);
-  const double radius = 0.5 * std::sqrt((points.rowwise() - points.colwise().mean()).rowwise().squaredNorm().mean());
+  const Eigen::RowVector3d centroid = points.colwise().mean();
+  const double radius = 0.5 * std::sqrt((points.rowwise() - centroid).rowwise().squaredNorm().mean());
   Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(region_index));
   for (int b = 0; b < o.bumps && target_rms > 0 && radius > 0; ++b) {
     const Eigen::Index centre = static_cast<Eigen::Index>(rng.below(vertices.size()));
@@ -228,7 +229,8 @@ void render_figures(StudyOutput& out, const LocalityResult& r) {
 
 }  // namespace
 
-LocalityResult run_locality_study(const LocalityOptions& o, const Progress& progress) {
+// The progress lines are left to the caller (the command's table, the demo's headline); the bar is the study's.
+LocalityResult run_locality_study(const LocalityOptions& o, const Progress&) {
   check_options(o);
   StudyOutput out(o.out, o.force, "locality", o.command_line);
   const ModelDirectory dir(o.model_dir);
@@ -298,9 +300,6 @@ LocalityResult run_locality_study(const LocalityOptions& o, const Progress& prog
   }
   bar.finish();
   for (size_t k = 0; k < kinds.size(); ++k) s.codes.push_back(summarise(code_kind_name(kinds[k]), result.change[k], result.regions));
-  if (progress.printing())
-    for (const LocalityCodes& c : s.codes)
-      progress.step(c.codes + ": off-diagonal share " + format_number(c.off_diagonal_share));
   write_tables(out, result);
   render_figures(out, result);
   s.header = out.header();
