@@ -16,6 +16,11 @@ Vertices tensor_to_vertices(const torch::Tensor& t) {
   return Eigen::Map<const Vertices>(c.data_ptr<double>(), c.size(0), 3);
 }
 
+Eigen::MatrixXd tensor_to_matrix(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kCPU).to(torch::kDouble).contiguous();
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(c.data_ptr<double>(), c.size(0), c.size(1));
+}
+
 void load_weights(torch::nn::Module& module, const std::filesystem::path& path) {
   std::map<std::string, std::vector<int64_t>> expected;
   for (const auto& p : module.named_parameters()) expected[p.key()] = p.value().sizes().vec();

@@ -11,6 +11,7 @@ namespace ledvae {
 
 torch::Tensor vertices_to_tensor(const Vertices& v);  // (N, 3) float
 Vertices tensor_to_vertices(const torch::Tensor& t);  // from (N, 3)
+Eigen::MatrixXd tensor_to_matrix(const torch::Tensor& t);  // from (R, C), any device and floating type
 
 // Saves a module (or optimiser) through a temporary file and a rename.
 template <typename Saveable>

@@ -67,14 +67,8 @@ Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen:
     for (size_t b = 0; b < count; ++b) x[static_cast<int64_t>(b)] = vertices_to_tensor(meshes[first + b]);
     x = (x.to(i.device) - i.mean) / i.std;
     auto [m, logvar] = i.net->encode(x);
-    const torch::Tensor mc = m.to(torch::kCPU).to(torch::kDouble).contiguous();
-    mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) =
-        Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(mc.data_ptr<double>(), count, latent);
-    if (sigma) {
-      const torch::Tensor sc = torch::exp(0.5 * logvar).to(torch::kCPU).to(torch::kDouble).contiguous();
-      sigma->middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) =
-          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(sc.data_ptr<double>(), count, latent);
-    }
+    mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(m);
+    if (sigma) sigma->middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(torch::exp(0.5 * logvar));
   }
   return mu;
 }

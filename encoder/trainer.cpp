@@ -378,7 +378,7 @@ class TrainingRun {
       std::vector<int64_t> order(static_cast<size_t>(b));
       for (int64_t i = 0; i < b; ++i) order[static_cast<size_t>(i)] = i;
       for (int64_t i = b - 1; i > 0; --i) std::swap(order[static_cast<size_t>(i)], order[rng.below(static_cast<std::uint64_t>(i) + 1)]);
-      const torch::Tensor from = x.index_select(0, torch::tensor(order, torch::kInt64).to(device_)).index_select(1, r.vertices);
+      const torch::Tensor from = x.index_select(1, r.vertices).index_select(0, torch::tensor(order, torch::kInt64).to(device_));
       const torch::Tensor own = mixed.index_select(1, r.vertices);
       mixed.index_copy_(1, r.vertices, own + r.weights * (from - own));
     }
@@ -424,16 +424,11 @@ class TrainingRun {
     const Eigen::Index latent = config_.shape.latent;
     Eigen::MatrixXd mu(static_cast<Eigen::Index>(val_.size()), latent), zhat(mu.rows(), latent);
     const size_t batch = 64;
-    auto to_rows = [&](const torch::Tensor& t, Eigen::MatrixXd& into, size_t first, size_t count) {
-      const torch::Tensor c = t.to(torch::kCPU).to(torch::kDouble).contiguous();
-      into.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) =
-          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(c.data_ptr<double>(), count, latent);
-    };
     for (size_t first = 0; first < val_.size(); first += batch) {
       const size_t count = std::min(val_.size() - first, batch);
       const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
-      to_rows(net_->encode(x).first, mu, first, count);
-      to_rows(terms_.eigenprojections(x), zhat, first, count);
+      mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(net_->encode(x).first);
+      zhat.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(terms_.eigenprojections(x));
     }
     if (mu.rows() < 2) return;
     const int kappa = terms_.kappa();
