@@ -9,6 +9,12 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(LEDVAE_BUILD_TESTS "Build the GoogleTest suites" ON)
+# scripts/fuzz.sh: with clang, only the analysis libraries (instrumented) and the libFuzzer targets of tests/fuzz.
+option(LEDVAE_FUZZERS "Build the libFuzzer targets (clang) instead of the application" OFF)
+if(LEDVAE_FUZZERS)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Order matters on Debian 12: Eigen's config before VTK's, and C enabled above.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -19,7 +25,9 @@ find_package(VTK 9 REQUIRED COMPONENTS
   CommonCore CommonDataModel IOLegacy IOXML IOImage
   RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType InteractionStyle InteractionWidgets
   ChartsCore ViewsContext2D RenderingContext2D RenderingContextOpenGL2)
-find_package(Torch REQUIRED)
+if(NOT LEDVAE_FUZZERS)
+  find_package(Torch REQUIRED)
+endif()
 find_package(CGAL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(Nettle REQUIRED IMPORTED_TARGET nettle)
@@ -30,6 +38,10 @@ add_compile_options(-Wall -Wextra)
 set(LEDVAE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with the shared test data (templates)")
 
 add_subdirectory(analysis)
+if(LEDVAE_FUZZERS)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(encoder)
 add_subdirectory(viz)
 add_subdirectory(workflows)

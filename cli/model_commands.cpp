@@ -49,12 +49,13 @@ void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::p
   if (defaulted("early-stopping")) t.early_stopping_patience = saved.early_stopping_patience;
   if (defaulted("region-mixing")) t.region_mixing = saved.region_mixing;
   if (defaulted("encoder")) t.local_encoder = saved.local_encoder;
+  if (defaulted("generator")) t.linear_generator = saved.linear_generator;
   if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
 }
 
 TrainOptions train_options(const po::variables_map& vm, const std::string& command_line) {
   TrainOptions t = preset_train_options(parse_train_preset(vm["preset"].as<std::string>()));
-  t.arch = parse_arch(vm["arch"].as<std::string>());
+  if (vm.count("arch")) t.arch = parse_arch(vm["arch"].as<std::string>());
   t.epochs = vm["epochs"].as<int>();
   if (vm.count("max-minutes")) t.max_minutes = vm["max-minutes"].as<double>();
   if (vm.count("batch-size")) t.batch_size = vm["batch-size"].as<int>();
@@ -69,6 +70,12 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   const std::string encoder = vm["encoder"].as<std::string>();
   if (encoder != "spiral" && encoder != "local") throw UsageError("--encoder '" + encoder + "': expected spiral or local");
   t.local_encoder = encoder == "local";
+  if (vm.count("generator")) {
+    const std::string generator = vm["generator"].as<std::string>();
+    if (generator != "spiral" && generator != "linear-spiral")
+      throw UsageError("--generator '" + generator + "': expected linear-spiral or spiral");
+    t.linear_generator = generator == "linear-spiral";
+  }
   if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
   if (vm.count("beta")) t.beta = vm["beta"].as<double>();
   if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();
@@ -91,13 +98,14 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "model directory written by `ledvae prepare`")
-      ("arch", po::value<std::string>()->default_value("led-vae"), "led-vae; vae (the same network with eta1 = eta2 = 0); or "
-       "led-ae, beyond the paper: the encoder is the local eigenprojection itself (mu = zhat exactly, no KL), only the "
-       "generator is trained, so the codes are local by construction")
+      ("arch", po::value<std::string>(), "led-ae (default; beyond the paper): the code is the local eigenprojection itself "
+       "(mu = zhat exactly, no KL) and only the generator is trained, so the codes are local by construction and the model "
+       "learns in an epoch; led-vae: the paper's LED-VAE (the reference preset's); vae: the same network with eta1 = eta2 = 0")
       ("preset", po::value<std::string>()->default_value("default"),
-       "default: settings that converge on a CPU budget (lr 1e-3, warm-up 1 epoch, halving every 10, batch 4, alpha 0, "
-       "eta1 0.5, eta2 0.05, early stopping 5); reference: the authors' (lr 1e-4 fixed, batch 16, alpha 50 (vae 1), "
-       "eta1 1, eta2 0.5, no early stopping). Options given below override the preset")
+       "default: settings that converge on a CPU budget (led-ae, linear-spiral generator, lr 1e-3, warm-up 1 epoch, "
+       "halving every 10, batch 4, alpha 0, eta1 0.5, eta2 0.05, early stopping 5); reference: the authors' (led-vae, spiral "
+       "generator, lr 1e-4 fixed, batch 16, alpha 50 (vae 1), eta1 1, eta2 0.5, no early stopping). Options given below "
+       "override the preset")
       ("epochs", po::value<int>()->default_value(40), "most training epochs (early stopping and --max-minutes may end sooner)")
       ("max-minutes", po::value<double>(), "wall-clock budget: no epoch is started that would end past it; a checkpoint is written")
       ("batch-size", po::value<int>(), "meshes per batch, the last partial batch dropped (preset: 4; reference 16)")
@@ -107,6 +115,9 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("early-stopping", po::value<int>(), "stop after this many epochs without a better validation loss and keep the best epoch's weights; 0: never (preset: 5; reference 0)")
       ("encoder", po::value<std::string>()->default_value("spiral"), "spiral: the paper's encoder over the whole mesh; local "
        "(beyond the paper): one linear map per region from its own vertices, so that a region's mu depends on nothing else")
+      ("generator", po::value<std::string>(), "linear-spiral (beyond the paper): a linear map from the code to every vertex "
+       "plus the paper's spiral generator, which learns what is not linear (reaches the eigenprojections' linear read-out in "
+       "a few epochs); spiral: the paper's generator alone (preset: linear-spiral; reference spiral)")
       ("region-mixing", po::value<double>(), "share of training batches whose regions are swapped between meshes (blended "
        "over each region's border), so that the encoder cannot borrow a region's code from correlated neighbours (default 0)")
       ("alpha", po::value<double>(), "Laplacian smoothing weight (preset: 0; reference 50 for led-vae, 1 for vae)")
@@ -121,8 +132,9 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::variables_map vm;
-  if (!parse_options("train", "--model MODEL_DIR [--arch led-vae|vae|led-ae] [--epochs 40] [...]",
-                     "Trains the LED-VAE of a prepared model directory; writes network.pt, train_log.csv,\n"
+  if (!parse_options("train", "--model MODEL_DIR [--arch led-ae|led-vae|vae] [--epochs 40] [...]",
+                     "Trains the generative model of a prepared model directory (led-ae by default, the paper's\n"
+                     "LED-VAE with --arch led-vae); writes network.pt, train_log.csv,\n"
                      "checkpoint/ and a training block in model.json.", o, args, vm))
     return 0;
   const TrainOptions t = train_options(vm, command_line);

@@ -35,6 +35,8 @@ TrainOptions preset_train_options(TrainPreset preset) {
     o.lr_decay_every = 0;
     o.warmup_epochs = 0;
     o.early_stopping_patience = 0;
+    o.linear_generator = false;
+    o.arch = Arch::LedVae;
   }
   return o;
 }
@@ -51,7 +53,8 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   if (!led && (o.eta1.value_or(0) != 0 || o.eta2.value_or(0) != 0))
     throw UsageError("--arch vae has no local eigenprojection terms; drop --eta1/--eta2");
   if (fixed_encoder && (o.eta1.value_or(0) != 0 || o.beta.value_or(0) != 0))
-    throw UsageError("--arch led-ae has no encoder to train (its code is the eigenprojection): drop --eta1/--beta");
+    throw UsageError("--arch led-ae (the default) has no encoder to train (its code is the eigenprojection): drop --eta1/--beta, "
+                     "or train the LED-VAE with --arch led-vae");
   const int levels = static_cast<int>(model.hierarchy.levels.size());
   c.shape.channels = o.channels;
   if (c.shape.channels.empty()) {
@@ -64,8 +67,10 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   c.shape.latent = model.manifest.at("latent_size").get<int>();
   c.shape.variational = true;
   c.shape.encoder = o.local_encoder ? EncoderKind::Local : EncoderKind::Spiral;
+  c.shape.generator = o.linear_generator ? GeneratorKind::LinearSpiral : GeneratorKind::Spiral;
   if (o.local_encoder && o.arch == Arch::LedAe)
-    throw UsageError("--encoder local: an led-ae model has no encoder to choose (its code is the eigenprojection)");
+    throw UsageError("--encoder local: an led-ae model (the default) has no encoder to choose (its code is the "
+                     "eigenprojection); the encoder is chosen for --arch led-vae or vae");
   c.paper_losses = o.paper_losses;
   c.hyperparameters = {{"arch", arch_name(o.arch)}, {"epochs", o.epochs}, {"batch_size", o.batch_size}, {"lr", o.lr},
                        {"alpha", c.weights.alpha}, {"beta", c.weights.beta}, {"eta1", c.weights.eta1},
@@ -80,11 +85,13 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   if (o.early_stopping_patience > 0) c.hyperparameters["early_stopping_patience"] = o.early_stopping_patience;
   if (o.region_mixing > 0) c.hyperparameters["region_mixing"] = o.region_mixing;
   if (o.local_encoder) c.hyperparameters["encoder"] = "local";
+  if (o.linear_generator) c.hyperparameters["generator"] = "linear-spiral";
   return c;
 }
 
 TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   TrainOptions o;
+  o.arch = Arch::LedVae;  // absent: the only model of the first formats
   if (h.contains("arch")) {
     try {
       o.arch = parse_arch(h["arch"].get<std::string>());
@@ -102,6 +109,7 @@ TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   o.early_stopping_patience = h.value("early_stopping_patience", 0);
   o.region_mixing = h.value("region_mixing", 0.0);
   o.local_encoder = h.value("encoder", std::string("spiral")) == "local";
+  o.linear_generator = h.value("generator", std::string("spiral")) == "linear-spiral";
   if (h.contains("alpha")) o.alpha = h["alpha"].get<double>();
   if (h.contains("beta")) o.beta = h["beta"].get<double>();
   if (h.contains("eta1")) o.eta1 = h["eta1"].get<double>();

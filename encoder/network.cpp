@@ -157,6 +157,7 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
   generator_convs = register_module("generator_convs", torch::nn::ModuleList());
   generator_pools = register_module("generator_pools", torch::nn::ModuleList());
   coarsest_vertices_ = model.hierarchy.levels.back().mesh.vertex_count();
+  vertices_ = static_cast<int>(model.mean.rows());
   const int flat = coarsest_vertices_ * shape.channels.back();
   if (shape.encoder == EncoderKind::Local) {
     local_mu = register_module("local_mu", torch::nn::ModuleList());
@@ -189,10 +190,17 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
     generator_convs->push_back(SpiralConv(from, shape.channels[l], model.spirals[l]));
   }
   output_conv = register_module("output_conv", SpiralConv(shape.channels[0], 3, model.spirals[0]));
+  if (shape.generator == GeneratorKind::LinearSpiral)
+    generator_linear = register_module("generator_linear", torch::nn::Linear(torch::nn::LinearOptions(shape.latent, 3 * vertices_).bias(false)));
   // Every parameter: xavier-uniform weights, zero biases (as the authors' reference implementation).
   for (auto& p : named_parameters()) {
     if (p.key().find("bias") != std::string::npos) torch::nn::init::zeros_(p.value());
     else torch::nn::init::xavier_uniform_(p.value());
+  }
+  // The linear path starts at zero, so that the untrained generator is the paper's.
+  if (generator_linear) {
+    torch::NoGradGuard no_grad;
+    generator_linear->weight.zero_();
   }
 }
 
@@ -224,7 +232,9 @@ torch::Tensor LedVaeNetworkImpl::generate(const torch::Tensor& z) {
     h = generator_pools[k]->as<Pool>()->forward(h);
     h = torch::elu(generator_convs[k]->as<SpiralConv>()->forward(h));
   }
-  return output_conv(h);
+  torch::Tensor out = output_conv(h);
+  if (generator_linear) out = out + generator_linear(z).view({z.size(0), vertices_, 3});
+  return out;
 }
 
 std::vector<torch::Tensor> LedVaeNetworkImpl::encoder_parameters() {
@@ -247,6 +257,8 @@ std::vector<torch::Tensor> LedVaeNetworkImpl::generator_parameters() {
   for (auto& p : generator_input->parameters()) out.push_back(p);
   for (auto& p : generator_convs->parameters()) out.push_back(p);
   for (auto& p : output_conv->parameters()) out.push_back(p);
+  if (generator_linear)
+    for (auto& p : generator_linear->parameters()) out.push_back(p);
   return out;
 }
 

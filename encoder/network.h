@@ -51,12 +51,18 @@ Pool up_pool(const Eigen::SparseMatrix<double>& U);
 // region from that region's standardised vertices (3 N_w) to its kappa latents — a region's code then
 // depends on its own vertices only, by construction.
 enum class EncoderKind { Spiral, Local };
+// The generator: the paper's spiral network, or (beyond the paper) a linear map from the code to every
+// vertex plus that spiral network, which then learns only what the linear map cannot say. The local
+// eigenprojections are linear in the shape, so the linear map alone reaches the linear read-out ceiling
+// in a few epochs, where the spiral path alone needs hundreds (README: "A model that learns on a CPU budget").
+enum class GeneratorKind { Spiral, LinearSpiral };
 
 struct NetworkShape {
   std::vector<int> channels;  // per level, e.g. 32, 32, 32, 64
   int latent = 60;
   bool variational = true;    // logvar head
   EncoderKind encoder = EncoderKind::Spiral;
+  GeneratorKind generator = GeneratorKind::Spiral;
 };
 
 class LedVaeNetworkImpl : public torch::nn::Module {
@@ -72,11 +78,12 @@ class LedVaeNetworkImpl : public torch::nn::Module {
   torch::nn::ModuleList encoder_convs, encoder_pools, generator_convs, generator_pools;
   torch::nn::ModuleList local_mu, local_logvar;  // EncoderKind::Local: one Linear per region
   torch::nn::Linear mu_head{nullptr}, logvar_head{nullptr}, generator_input{nullptr};
+  torch::nn::Linear generator_linear{nullptr};  // GeneratorKind::LinearSpiral: latent -> 3 V, no bias
   SpiralConv output_conv{nullptr};
 
  private:
   NetworkShape shape_;
-  int coarsest_vertices_ = 0;
+  int coarsest_vertices_ = 0, vertices_ = 0;
   std::vector<torch::Tensor> region_vertices_;  // EncoderKind::Local: (N_w) int64 per region
 };
 TORCH_MODULE(LedVaeNetwork);

@@ -190,6 +190,7 @@ class TrainingRun {
     report.val_meshes = static_cast<int>(val_.size());
     report.iterations_per_epoch = iterations_per_epoch();
     std::vector<EpochLog> log;
+    if (!o_.resume) initialise_linear_path();
     report.first_epoch = o_.resume ? resume(log) + 1 : 1;
     for (const EpochLog& row : log) early_.update(row.epoch, row.val_total);  // the resumed run's best so far
     report.mean_shape_baseline = mean_shape_baseline();
@@ -285,6 +286,33 @@ class TrainingRun {
     LedVaeNetwork net(model_, config_.shape);
     net->to(device_);
     return net;
+  }
+
+  // The linear path of an led-ae generator (whose code is zhat itself) starts at the least-squares read-out
+  // of the training meshes from their eigenprojections, so that training starts at the linear ceiling
+  // instead of the mean shape; the spiral path's last layer starts at zero and learns the residual. An
+  // encoder's codes are far from zhat at first, and a path fitted to zhat turned them into shapes far
+  // worse than the mean (LED-VAE: validation error 1.8 of the mean shape's after one epoch): there the
+  // path starts at zero and is learned.
+  void initialise_linear_path() {
+    if (!net_->generator_linear || config_.code_source != CodeSource::Eigenprojection) return;
+    torch::NoGradGuard no_grad;
+    const int64_t latent = config_.shape.latent;
+    const torch::TensorOptions f64 = torch::TensorOptions().dtype(torch::kFloat64).device(device_);
+    torch::Tensor zz = torch::zeros({latent, latent}, f64), xz = torch::zeros({net_->generator_linear->weight.size(0), latent}, f64);
+    const size_t batch = 64;
+    for (size_t first = 0; first < train_.size(); first += batch) {
+      const size_t count = std::min(train_.size() - first, batch);
+      const torch::Tensor x = batch_tensor(cache_, train_, first, count, mean_, std_, device_);
+      const torch::Tensor z = terms_.eigenprojections(x).to(torch::kFloat64);
+      zz += z.t().mm(z);
+      xz += x.reshape({x.size(0), -1}).to(torch::kFloat64).t().mm(z);
+    }
+    // A ridge of 1e-3 of the mean eigenvalue of Z'Z keeps the read-out unique where the training meshes are
+    // fewer than the latents or a region's codes are collinear (the phantom's 20 meshes, 36 latents).
+    zz += torch::eye(latent, f64) * (1e-3 * zz.trace().item<double>() / static_cast<double>(latent) + 1e-12);
+    net_->generator_linear->weight.copy_(torch::linalg_solve(zz, xz.t()).t().to(torch::kFloat32));
+    net_->output_conv->layer->weight.zero_();
   }
 
   // Loads the checkpoint into the network and Adam; returns its epoch and fills the log so far.
@@ -491,6 +519,7 @@ class TrainingRun {
     torch::Tensor vertices, weights;  // (N_w) int64, (1, N_w, 1) border fade
   };
   std::vector<RegionMixing> mixing_;
+
   int last_checkpoint_ = 0;
 };
 

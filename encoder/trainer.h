@@ -30,7 +30,9 @@ TrainPreset parse_train_preset(const std::string& name);  // "default" or "refer
 
 struct TrainOptions {
   TrainPreset preset = TrainPreset::Default;  // picks the defaults of alpha, eta1 and eta2 below
-  Arch arch = Arch::LedVae;
+  // led-ae by default: its code is zhat itself, local by construction, and with the fitted linear path
+  // it learns in an epoch (README: "Which model train makes"); the reference preset trains the LED-VAE.
+  Arch arch = Arch::LedAe;
   int epochs = 40;
   int batch_size = 4;
   double lr = 1e-3;
@@ -48,6 +50,7 @@ struct TrainOptions {
   std::optional<double> alpha, beta, eta1, eta2;  // default preset: 0, 1e-4, 0.5, 0.05; reference: 50 (vae 1), 1e-4, 1, 0.5
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
   bool local_encoder = false;            // one linear map per region from its own vertices (network.h)
+  bool linear_generator = true;          // a linear path from the code beside the spiral generator (network.h); reference: off
   std::uint64_t seed = 1;
   int threads = 0;
   Device device = Device::Cpu;

@@ -1,12 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 file(GLOB LEDVAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*/*/*_test.cpp)
-add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} test_support.cpp)
+# The fuzz targets, replayed over their corpus by fuzz/corpus_replay_test.cpp (scripts/fuzz.sh fuzzes them).
+file(GLOB LEDVAE_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzzer.cpp)
+add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} ${LEDVAE_FUZZ_TARGETS} fuzz/fuzz_input.cpp test_support.cpp)
 target_include_directories(ledvae_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ledvae_tests PRIVATE led_cli GTest::gtest GTest::gtest_main VTK::IOImage VTK::CommonDataModel VTK::RenderingCore
   VTK::InteractionWidgets)
 target_compile_definitions(ledvae_tests PRIVATE
-  LEDVAE_SHARED_DIR="${LEDVAE_SHARED_DIR}" LEDVAE_BINARY="$<TARGET_FILE:ledvae>")
+  LEDVAE_SHARED_DIR="${LEDVAE_SHARED_DIR}" LEDVAE_FUZZ_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus" LEDVAE_BINARY="$<TARGET_FILE:ledvae>")
 add_dependencies(ledvae_tests ledvae)
 # Suites whose fixture is expensive (a trained model, the phantom pipeline) run as one ctest entry each,
 # so that the fixture is built once per process and shared by its tests; every other test is its own entry.

@@ -1,6 +1,7 @@
 #include "analysis/shape/model_directory.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
@@ -118,11 +119,13 @@ nlohmann::json ModelDirectory::read_manifest() const {
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError(file.string() + ": malformed JSON: " + e.what());
   }
-  if (!j.is_object() || j.value("format", "") != "ledvae-model")
+  if (!j.is_object() || !j.contains("format") || j["format"] != "ledvae-model")
     throw InputError(file.string() + ": not a ledvae model.json");
-  if (j.value("format_version", 0) > kModelFormatVersion)
-    throw InputError(file.string() + ": format version " + std::to_string(j.value("format_version", 0)) +
-                     " is newer than this program understands (" + std::to_string(kModelFormatVersion) + ")");
+  const nlohmann::json version = j.value("format_version", nlohmann::json(0));
+  if (!version.is_number_integer()) throw InputError(file.string() + ": format_version is not an integer");
+  if (version.get<long long>() > kModelFormatVersion)
+    throw InputError(file.string() + ": format version " + version.dump() + " is newer than this program understands (" +
+                     std::to_string(kModelFormatVersion) + ")");
   return j;
 }
 
@@ -150,6 +153,57 @@ std::string verified_template_sha256(const ModelDirectory& folder, const nlohman
   return sha;
 }
 
+namespace {
+
+// Indices read from an array of the directory must address what they index: InputError naming the file.
+template <class Indices>
+void check_indices(const Indices& indices, long long bound, const fs::path& file, const std::string& what) {
+  for (const auto i : indices) {
+    const double d = static_cast<double>(i);
+    if (!(d >= 0 && d < static_cast<double>(bound) && d == std::floor(d)))
+      throw InputError(file.string() + ": index " + std::to_string(d) + " is not one of the " + std::to_string(bound) + " " + what);
+  }
+}
+
+// A name model.json gives to a file or folder of the directory: no separators, no "." or "..".
+std::string directory_entry_name(const nlohmann::json& value, const fs::path& manifest_file, const std::string& field) {
+  if (!value.is_string()) throw InputError(manifest_file.string() + ": " + field + " is not a string");
+  const std::string name = value.get<std::string>();
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos || name.find('\0') != std::string::npos)
+    throw InputError(manifest_file.string() + ": " + field + " '" + name + "' is not a file name inside the model directory");
+  return name;
+}
+
+}  // namespace
+
+ManifestLayout read_manifest_layout(const nlohmann::json& manifest, const fs::path& manifest_file) {
+  ManifestLayout layout;
+  try {
+    const std::string variant = manifest.at("parameters").value("signed_distance", std::string("norm"));
+    try {
+      layout.signed_distance = parse_signed_distance(variant);
+    } catch (const UsageError&) {
+      throw InputError(manifest_file.string() + ": unknown signed_distance '" + variant + "'");
+    }
+    const nlohmann::json& regions = manifest.at("regions");
+    if (!regions.is_array() || regions.empty()) throw InputError(manifest_file.string() + ": regions is not a non-empty list");
+    for (const auto& region : regions) {
+      layout.regions.push_back(directory_entry_name(region.at("name"), manifest_file, "a region's name"));
+      if (std::count(layout.regions.begin(), layout.regions.end(), layout.regions.back()) > 1)
+        throw InputError(manifest_file.string() + ": region '" + layout.regions.back() + "' is listed twice");
+    }
+    const nlohmann::json& levels = manifest.at("hierarchy").at("levels");
+    constexpr int kMostLevels = 16;  // each level quarters the vertices: 4^16 is far beyond any mesh
+    if (!levels.is_number_integer() || levels.get<long long>() < 0 || levels.get<long long>() > kMostLevels)
+      throw InputError(manifest_file.string() + ": hierarchy.levels is not an integer in [0, " + std::to_string(kMostLevels) + "]");
+    layout.levels = levels.get<int>();
+    layout.template_file = directory_entry_name(manifest.at("template").at("file"), manifest_file, "template.file");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(manifest_file.string() + ": " + e.what());
+  }
+  return layout;
+}
+
 PreparedModel read_prepared_model(const ModelDirectory& folder) {
   PreparedModel m;
   m.manifest = folder.read_manifest();
@@ -157,16 +211,12 @@ PreparedModel read_prepared_model(const ModelDirectory& folder) {
   m.mean = matrix(folder.mean_file());
   m.std = matrix(folder.std_file());
   m.normals = matrix(folder.normals_file());
+  const ManifestLayout layout = read_manifest_layout(m.manifest, folder.manifest_file());
+  m.signed_distance = layout.signed_distance;
+  const std::string variant = signed_distance_name(layout.signed_distance);
   try {
-    const std::string variant = m.manifest.at("parameters").value("signed_distance", std::string("norm"));
-    try {
-      m.signed_distance = parse_signed_distance(variant);
-    } catch (const UsageError&) {
-      throw InputError(folder.manifest_file().string() + ": unknown signed_distance '" + variant + "'");
-    }
     const int field_channels = channel_count(m.signed_distance);
-    for (const auto& region : m.manifest.at("regions")) {
-      const std::string name = region.at("name").get<std::string>();
+    for (const std::string& name : layout.regions) {
       const fs::path dir = folder.local_basis_folder(name);
       LocalEigenbasis b;
       for (auto v : read_npy_integers(dir / "vertices.npy")) b.vertices.push_back(static_cast<int>(v));
@@ -186,20 +236,30 @@ PreparedModel read_prepared_model(const ModelDirectory& folder) {
       if (b.basis.rows() != static_cast<Eigen::Index>(b.vertices.size()) || b.basis.cols() != b.mean.size() ||
           b.scale.size() != b.mean.size())
         throw InputError(dir.string() + ": array shapes disagree");
+      check_indices(b.vertices, m.mean.rows(), dir / "vertices.npy", "template vertices");
       m.region_names.push_back(name);
       m.local_bases.push_back(std::move(b));
     }
     const fs::path h = folder.hierarchy_folder();
-    const int levels = m.manifest.at("hierarchy").at("levels").get<int>();
-    m.hierarchy.meshes.push_back(read_mesh(folder.root() / m.manifest.at("template").at("file").get<std::string>()));
+    const int levels = layout.levels;
+    m.hierarchy.meshes.push_back(read_mesh(folder.root() / layout.template_file));
+    if (m.hierarchy.meshes[0].vertex_count() != m.mean.rows() || m.std.rows() != m.mean.rows() || m.normals.rows() != m.mean.rows())
+      throw InputError(folder.root().string() + ": the template, mean.npy, std.npy and normals.npy disagree on the vertex count");
     for (int l = 0; l < levels; ++l) {
       const std::string s = std::to_string(l);
       HierarchyLevel level;
       level.mesh = read_mesh(h / ("level_" + std::to_string(l + 1) + ".ply"));
-      for (auto v : read_npy_integers(h / ("down_" + s + ".npy"))) level.kept.push_back(static_cast<int>(v));
+      const long long finer = m.hierarchy.meshes.back().vertex_count(), coarser = level.mesh.vertex_count();
+      const std::vector<std::int64_t> kept = read_npy_integers(h / ("down_" + s + ".npy"));
+      check_indices(kept, finer, h / ("down_" + s + ".npy"), "vertices of the finer level");
+      for (auto v : kept) level.kept.push_back(static_cast<int>(v));
       const std::vector<std::int64_t> indices = read_npy_integers(h / ("up_" + s + "_indices.npy"));
       const NpyArray values = read_npy(h / ("up_" + s + "_values.npy"));
       if (indices.size() != 2 * values.values.size()) throw InputError(h.string() + ": up_" + s + " arrays disagree");
+      for (size_t k = 0; k < values.values.size(); ++k)
+        if (indices[2 * k] < 0 || indices[2 * k] >= finer || indices[2 * k + 1] < 0 || indices[2 * k + 1] >= coarser)
+          throw InputError((h / ("up_" + s + "_indices.npy")).string() + ": entry " + std::to_string(k) + " outside the " +
+                           std::to_string(finer) + " x " + std::to_string(coarser) + " up-sampling matrix");
       std::vector<Eigen::Triplet<double>> entries;
       for (size_t k = 0; k < values.values.size(); ++k)
         entries.emplace_back(static_cast<int>(indices[2 * k]), static_cast<int>(indices[2 * k + 1]), values.values[k]);
@@ -208,6 +268,12 @@ PreparedModel read_prepared_model(const ModelDirectory& folder) {
       m.hierarchy.meshes.push_back(level.mesh);
       m.hierarchy.levels.push_back(std::move(level));
       const Eigen::MatrixXd spirals = read_npy_matrix(h / ("spirals_" + s + ".npy"));
+      const long long level_vertices = m.hierarchy.meshes[static_cast<size_t>(l)].vertex_count();
+      if (spirals.rows() != level_vertices || spirals.cols() < 1)
+        throw InputError((h / ("spirals_" + s + ".npy")).string() + ": " + std::to_string(spirals.rows()) + " spirals for " +
+                         std::to_string(level_vertices) + " vertices");
+      check_indices(std::vector<double>(spirals.data(), spirals.data() + spirals.size()), level_vertices,
+                    h / ("spirals_" + s + ".npy"), "vertices of its level");
       m.spirals.push_back(spirals.cast<int>());
     }
   } catch (const nlohmann::json::exception& e) {

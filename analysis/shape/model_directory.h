@@ -84,6 +84,16 @@ struct PreparedModel {
   std::vector<Spirals> spirals;             // hierarchy/spirals_<l>.npy (int64, N_l x L), levels 0..L-1
 };
 
+// What model.json says of the directory's layout, each field checked for its type and, where it names a
+// file or folder, for staying inside the directory: InputError naming model.json and the field otherwise.
+struct ManifestLayout {
+  SignedDistance signed_distance = SignedDistance::Norm;  // parameters.signed_distance; absent = norm (format 1)
+  std::vector<std::string> regions;                       // regions[].name, each a folder of local_eigenbases/
+  int levels = 0;                                         // hierarchy.levels
+  std::string template_file;                              // template.file, relative to the directory
+};
+ManifestLayout read_manifest_layout(const nlohmann::json& manifest, const std::filesystem::path& manifest_file);
+
 // Writes the arrays and model.json into `folder` (which must exist); each file atomically.
 void write_prepared_model(const ModelDirectory& folder, const PreparedModel& model);
 // Reads and checks a model directory; InputError naming the file for anything missing or malformed.

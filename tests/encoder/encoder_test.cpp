@@ -13,6 +13,7 @@
 #include "analysis/io/csv.h"
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
+#include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/eigenprojection_codes.h"
 #include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
@@ -69,6 +70,7 @@ class TinyModel : public ::testing::Test {
     p.out = model();
     prepare_model(p);
     TrainOptions t;
+    t.arch = Arch::LedVae;  // the tests of the encoder, sigma and the code agreement need one
     t.epochs = 2;
     t.batch_size = 4;
     t.checkpoint_every = 1;
@@ -255,6 +257,52 @@ TEST_F(TinyModel, LedAeTrainsOnlyTheGeneratorAndEncodesIntoTheEigenprojections) 
   TrainOptions with_eta1 = t;
   with_eta1.eta1 = 1.0;
   EXPECT_THROW(resolve_model_config(prepared, with_eta1), UsageError);
+}
+
+// The default model: led-ae with a linear-spiral generator, whose linear path starts at the least-squares
+// read-out of the training meshes from their eigenprojections and whose spiral path starts at zero. With
+// a vanishing learning rate, its generator is that read-out (ridge 1e-3 of the mean eigenvalue of Z'Z,
+// trainer.cpp), computed here independently in double.
+TEST_F(TinyModel, DefaultLedAeStartsAtTheLeastSquaresReadOutOfTheEigenprojections) {
+  const fs::path ae = fresh_copy("led_ae_readout");
+  TrainOptions t;  // the defaults, but for the step
+  ASSERT_EQ(t.arch, Arch::LedAe);
+  ASSERT_TRUE(t.linear_generator);
+  t.epochs = 1;
+  t.lr = 1e-12;
+  t.warmup_epochs = 0;
+  train_model(ae, t);
+  const PreparedModel prepared = read_prepared_model(ae);
+  const ModelDirectory dir(ae);
+  const CoordinateCache cache(dir.coordinates_file());
+  const auto meshes_of = [&](const SplitSubjects& split) {
+    std::vector<Vertices> out;
+    for (long long row : split.cache_rows) out.push_back(cache.subject(row));
+    return out;
+  };
+  const std::vector<Vertices> train = meshes_of(dir.split("train")), val = meshes_of(dir.split("val"));
+  const Eigen::MatrixXd z_train = eigenprojection_codes(prepared, train), z_val = eigenprojection_codes(prepared, val);
+  const Eigen::Index n = static_cast<Eigen::Index>(prepared.mean.rows());
+  Eigen::MatrixXd x_train(static_cast<Eigen::Index>(train.size()), 3 * n);
+  for (size_t i = 0; i < train.size(); ++i)
+    for (Eigen::Index v = 0; v < n; ++v)
+      for (int c = 0; c < 3; ++c)
+        x_train(static_cast<Eigen::Index>(i), 3 * v + c) = (train[i](v, c) - prepared.mean(v, c)) / prepared.std(v, c);
+  Eigen::MatrixXd zz = z_train.transpose() * z_train;
+  zz.diagonal().array() += 1e-3 * zz.trace() / static_cast<double>(zz.rows()) + 1e-12;
+  const Eigen::MatrixXd readout = zz.ldlt().solve(z_train.transpose() * x_train);  // latent x 3N
+  const std::vector<Vertices> generated = TrainedModel::load(ae)->generate(z_val);
+  double worst = 0, scale = 0;
+  for (size_t i = 0; i < val.size(); ++i) {
+    const Eigen::RowVectorXd predicted = z_val.row(static_cast<Eigen::Index>(i)) * readout;
+    for (Eigen::Index v = 0; v < n; ++v)
+      for (int c = 0; c < 3; ++c) {
+        const double expected = prepared.mean(v, c) + prepared.std(v, c) * predicted(3 * v + c);
+        worst = std::max(worst, std::abs(generated[i](v, c) - expected));
+        scale = std::max(scale, std::abs(expected - prepared.mean(v, c)));
+      }
+  }
+  EXPECT_LT(worst, 1e-3 * scale) << "largest difference " << worst << " of displacements up to " << scale;
 }
 
 // A trained LED-VAE reports how its mu follows zhat on the validation split, in the report and model.json.
@@ -489,7 +537,13 @@ TEST(TrainPresets, DefaultAndReferenceWeights) {
   PreparedModel m;
   m.manifest = {{"latent_size", 6}};
   m.hierarchy.levels.resize(2);
-  const ModelConfig d = resolve_model_config(m, TrainOptions());
+  const ModelConfig ae = resolve_model_config(m, TrainOptions());
+  EXPECT_EQ(ae.code_source, CodeSource::Eigenprojection);  // the default model is the led-ae
+  EXPECT_EQ(ae.hyperparameters.at("generator"), "linear-spiral");
+  EXPECT_EQ(ae.weights.eta1, 0.0);
+  TrainOptions led_vae;
+  led_vae.arch = Arch::LedVae;
+  const ModelConfig d = resolve_model_config(m, led_vae);
   EXPECT_EQ(d.weights.alpha, 0.0);
   EXPECT_EQ(d.weights.eta1, 0.5);
   EXPECT_EQ(d.weights.eta2, 0.05);
@@ -499,6 +553,9 @@ TEST(TrainPresets, DefaultAndReferenceWeights) {
   EXPECT_EQ(reference.lr, 1e-4);
   EXPECT_EQ(reference.batch_size, 16);
   const ModelConfig r = resolve_model_config(m, reference);
+  EXPECT_EQ(r.code_source, CodeSource::Encoder);  // the authors' LED-VAE, with the paper's generator
+  EXPECT_FALSE(r.hyperparameters.contains("generator"));
+  EXPECT_EQ(r.shape.generator, GeneratorKind::Spiral);
   EXPECT_EQ(r.weights.alpha, 50.0);
   EXPECT_EQ(r.weights.eta1, 1.0);
   EXPECT_EQ(r.weights.eta2, 0.5);
@@ -547,7 +604,7 @@ TEST(TrainSchedule, EarlyStoppingAfterPatienceEpochsWithoutImprovement) {
 // reconstruction at the mean shape's, and training says so.
 TEST_F(TinyModel, TimeBudgetStopsCleanlyAndAStuckModelIsReported) {
   const fs::path m = fresh_copy("budget");
-  const auto r = run_ledvae("train --model " + m.string() + " --epochs 50 --max-minutes 0.0001 --lr 1e-12 --warmup-epochs 0");
+  const auto r = run_ledvae("train --model " + m.string() + " --arch led-vae --epochs 50 --max-minutes 0.0001 --lr 1e-12 --warmup-epochs 0");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("stopped after epoch 1 (max-minutes)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("warning: the validation reconstruction"), std::string::npos) << r.output;

@@ -88,6 +88,7 @@ class StudyPipeline : public ::testing::Test {
     p.out = d / "model";
     prepare_model(p);
     TrainOptions train;
+    train.arch = Arch::LedVae;  // the studies of mu need an encoder
     train.epochs = 10;
     train.batch_size = 8;
     train.lr = 1e-3;
