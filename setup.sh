@@ -3,6 +3,8 @@
 #   ./setup.sh demo   installs what is missing, builds (Release) and runs `ledvae demo`
 #   ./setup.sh test   installs what is missing, builds (Release) and runs the test suite
 #   ./setup.sh build  only installs and builds
+#   ./setup.sh fuzz [MINUTES] [TARGET...]   also installs clang-14 and libFuzzer, then runs scripts/fuzz.sh
+#   ./setup.sh sanitize [CTEST ARGS]        builds with AddressSanitizer + UBSan (build-asan) and runs the tests
 # Environment: BUILD_DIR (default build), JOBS (default: all cores).
 set -euo pipefail
 
@@ -15,6 +17,7 @@ jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make pkg-config libtorch-dev libvtk9-dev libcgal-dev libspectra-dev libeigen3-dev
           libboost-program-options-dev libgtest-dev nettle-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium)
+[[ "$action" == fuzz ]] && packages+=(clang-14 libfuzzer-14-dev)
 
 missing=()
 for p in "${packages[@]}"; do
@@ -43,6 +46,9 @@ fi
 echo "setup: BLAS in use: ${blas:-unknown}"
 [[ "$blas" == *openblas* ]] || echo "setup: warning: not OpenBLAS; LibTorch matrix products will be slow" >&2
 
+if [[ "$action" == fuzz ]]; then exec scripts/fuzz.sh "$@"; fi
+if [[ "$action" == sanitize ]]; then exec scripts/sanitize.sh "$@"; fi
+
 configure_log=$(mktemp)
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release >"$configure_log" 2>&1 || { cat "$configure_log" >&2; exit 1; }
 rm -f "$configure_log"
@@ -56,5 +62,5 @@ case "$action" in
   demo) run_with_display "$build_dir/cli/ledvae" demo "$@" ;;
   test) cd "$build_dir" && run_with_display ctest --output-on-failure -j "$jobs" "$@" ;;
   build) ;;
-  *) echo "usage: ./setup.sh demo|test|build" >&2; exit 2 ;;
+  *) echo "usage: ./setup.sh demo|test|build|fuzz|sanitize" >&2; exit 2 ;;
 esac

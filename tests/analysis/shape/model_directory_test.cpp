@@ -76,5 +76,53 @@ TEST(ModelDirectory, SignedDistanceAndChannelsRoundTripAndFormatOneReadsAsNorm) 
   EXPECT_THROW(read_prepared_model(model), InputError);
 }
 
+// What model.json names and what the arrays index are checked before anything is built from them:
+// a region name that leaves the directory, a spiral index past its level, an up-sampling entry outside
+// its matrix — each an InputError naming the file, never an out-of-bounds read.
+TEST(ModelDirectory, NamesAndIndicesThatLeaveTheirRangeAreRefused) {
+  testing::ScratchDir dir;
+  const ModelDirectory model(prepare_phantom(dir, SignedDistance::Xyz));
+  const nlohmann::json good = model.read_manifest();
+  auto refused_naming = [&](const std::string& needle) {
+    try {
+      read_prepared_model(model);
+    } catch (const InputError& e) {
+      return std::string(e.what()).find(needle) != std::string::npos ? std::string() : std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  nlohmann::json outside = good;
+  outside["regions"][0]["name"] = "../../etc";
+  model.write_manifest(outside);
+  EXPECT_EQ(refused_naming("is not a file name inside the model directory"), "");
+  nlohmann::json typed = good;
+  typed["hierarchy"]["levels"] = "2";
+  model.write_manifest(typed);
+  EXPECT_EQ(refused_naming("hierarchy.levels"), "");
+  typed["hierarchy"]["levels"] = 2;
+  typed["format_version"] = "2";
+  model.write_manifest(typed);
+  EXPECT_THROW(model.read_manifest(), InputError);  // was a JSON type error: exit 1, no file named
+  model.write_manifest(good);
+  ASSERT_NO_THROW(read_prepared_model(model));
+
+  const fs::path spirals = model.hierarchy_folder() / "spirals_1.npy";
+  Eigen::MatrixXd s = read_npy_matrix(spirals);
+  const Eigen::MatrixXd kept = s;
+  s(0, 1) = static_cast<double>(s.rows());  // one past the level's last vertex
+  write_npy_matrix<std::int64_t>(spirals, s);
+  EXPECT_EQ(refused_naming("spirals_1.npy"), "");
+  write_npy_matrix<std::int64_t>(spirals, kept);
+
+  const fs::path up = model.hierarchy_folder() / "up_0_indices.npy";
+  std::vector<std::int64_t> indices = read_npy_integers(up);
+  const std::vector<std::int64_t> original = indices;
+  indices[1] = 1 << 30;  // a column far outside the coarser level
+  write_npy(up, indices.data(), {static_cast<std::int64_t>(indices.size() / 2), 2});
+  EXPECT_EQ(refused_naming("up_0_indices.npy"), "");
+  write_npy(up, original.data(), {static_cast<std::int64_t>(original.size() / 2), 2});
+  EXPECT_NO_THROW(read_prepared_model(model));
+}
+
 }  // namespace
 }  // namespace ledvae
