@@ -15,7 +15,7 @@ add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry
 target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
 
-add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp)
+add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp io/vtk_legacy_check.cpp)
 target_link_libraries(led_io PUBLIC led_geometry PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
 
 add_library(led_stats stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp

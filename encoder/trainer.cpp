@@ -191,7 +191,12 @@ class TrainingRun {
     report.iterations_per_epoch = iterations_per_epoch();
     std::vector<EpochLog> log;
     if (!o_.resume) initialise_linear_path();
-    report.first_epoch = o_.resume ? resume(log) + 1 : 1;
+    try {
+      report.first_epoch = o_.resume ? resume(log) + 1 : 1;
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(ModelDirectory::checkpoint_state(dir_.checkpoint_folder()).string() + ": not a checkpoint state (" +
+                       e.what() + ")");
+    }
     for (const EpochLog& row : log) early_.update(row.epoch, row.val_total);  // the resumed run's best so far
     report.mean_shape_baseline = mean_shape_baseline();
     last_checkpoint_ = report.first_epoch - 1;  // 0: none yet
@@ -308,9 +313,9 @@ class TrainingRun {
       zz += z.t().mm(z);
       xz += x.reshape({x.size(0), -1}).to(torch::kFloat64).t().mm(z);
     }
-    // A ridge of 1e-3 of the mean eigenvalue of Z'Z keeps the read-out unique where the training meshes are
+    // A ridge of 1e-6 of the mean eigenvalue of Z'Z keeps the read-out unique where the training meshes are
     // fewer than the latents or a region's codes are collinear (the phantom's 20 meshes, 36 latents).
-    zz += torch::eye(latent, f64) * (1e-3 * zz.trace().item<double>() / static_cast<double>(latent) + 1e-12);
+    zz += torch::eye(latent, f64) * (1e-6 * zz.trace().item<double>() / static_cast<double>(latent) + 1e-12);
     net_->generator_linear->weight.copy_(torch::linalg_solve(zz, xz.t()).t().to(torch::kFloat32));
     net_->output_conv->layer->weight.zero_();
   }

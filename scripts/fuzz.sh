@@ -26,7 +26,7 @@ for t in "${targets[@]}"; do
   mkdir -p "$work" "$findings"
   cp -n "$root/tests/fuzz/corpus/$t"/* "$work/" 2>/dev/null || true
   # -rss_limit_mb also bounds single allocations: a reader that allocates what a header claims is a finding.
-  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  ASAN_OPTIONS=detect_leaks=1 LSAN_OPTIONS=suppressions="$root/tests/fuzz/lsan.supp" UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "$build/tests/fuzz/${t}_fuzzer" "$work" "${budget[@]}" -artifact_prefix="$findings/" \
     -max_len=65536 -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -close_fd_mask=3 > "$build/$t.log" 2>&1 || true
   runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$build/$t.log" | tail -1 | grep -o '[0-9]*$' || echo 0)

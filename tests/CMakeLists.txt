@@ -5,7 +5,7 @@ file(GLOB LEDVAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_
 file(GLOB LEDVAE_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzzer.cpp)
 add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} ${LEDVAE_FUZZ_TARGETS} fuzz/fuzz_input.cpp test_support.cpp)
 target_include_directories(ledvae_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ledvae_tests PRIVATE led_cli GTest::gtest GTest::gtest_main VTK::IOImage VTK::CommonDataModel VTK::RenderingCore
+target_link_libraries(ledvae_tests PRIVATE led_cli GTest::gtest GTest::gtest_main VTK::IOImage VTK::IOLegacy VTK::CommonDataModel VTK::RenderingCore
   VTK::InteractionWidgets)
 target_compile_definitions(ledvae_tests PRIVATE
   LEDVAE_SHARED_DIR="${LEDVAE_SHARED_DIR}" LEDVAE_FUZZ_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus" LEDVAE_BINARY="$<TARGET_FILE:ledvae>")

@@ -16,6 +16,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
+#include "analysis/io/vtk_legacy_check.h"
 
 namespace ledvae {
 
@@ -68,6 +69,7 @@ Mesh read_vtk(const std::filesystem::path& path) {
     auto reader = vtkSmartPointer<vtkPolyDataReader>::New();
     reader->SetFileName(file.c_str());
     if (!reader->IsFilePolyData()) throw InputError(file + ": not a VTK legacy POLYDATA file");
+    check_vtk_legacy_geometry(read_file_bytes(path), file);
     reader->Update();
     if (reader->GetErrorCode() != 0) throw InputError(file + ": VTK could not read the file");
     poly = reader->GetOutput();
@@ -91,7 +93,12 @@ Mesh read_vtk(const std::filesystem::path& path) {
     if (ids->GetNumberOfIds() != 3)
       throw InputError(file + ": face " + std::to_string(f) + " has " + std::to_string(ids->GetNumberOfIds()) +
                        " vertices; only triangle meshes are supported");
-    for (int c = 0; c < 3; ++c) mesh.F(f, c) = static_cast<int>(ids->GetId(c));
+    for (int c = 0; c < 3; ++c) {
+      const vtkIdType id = ids->GetId(c);
+      if (id < 0 || id >= n) throw InputError(file + ": face " + std::to_string(f) + " refers to point " + std::to_string(id) +
+                                              ", not one of the " + std::to_string(n) + " points");
+      mesh.F(f, c) = static_cast<int>(id);
+    }
   }
   vtkDataArray* scalars = poly->GetPointData()->GetScalars();
   if (scalars && vtkUnsignedCharArray::SafeDownCast(scalars) &&

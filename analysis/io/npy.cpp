@@ -1,6 +1,7 @@
 #include "analysis/io/npy.h"
 
 #include <cstring>
+#include <limits>
 #include <sstream>
 
 #include "analysis/core/errors.h"
@@ -10,7 +11,7 @@ namespace ledvae {
 
 std::int64_t NpyHeader::element_count() const {
   std::int64_t n = 1;
-  for (auto s : shape) n *= s;
+  for (auto s : shape) n *= s;  // parse_npy_header refused shapes whose product overflows
   return n;
 }
 
@@ -96,6 +97,12 @@ NpyHeader parse_npy_header(const std::string& bytes, const std::string& file) {
       throw InputError(file + ": malformed shape '" + shape.substr(0, close + 1) + "' in the .npy header");
     h.shape.push_back(extent);
   }
+  // A shape whose element count (times 8 bytes) does not fit in 63 bits describes no file: refuse it here,
+  // so that element_count() and every byte count derived from it cannot overflow (a fuzzing finding).
+  std::int64_t count = 1;
+  for (const std::int64_t extent : h.shape)
+    if (__builtin_mul_overflow(count, extent, &count) || count > (std::numeric_limits<std::int64_t>::max() >> 3))
+      throw InputError(file + ": shape '" + shape.substr(0, close + 1) + "' declares more elements than any file can hold");
   return h;
 }
 
@@ -103,7 +110,7 @@ NpyArray read_npy(const std::filesystem::path& path) {
   const std::string bytes = read_file_bytes(path);
   const NpyHeader h = parse_npy_header(bytes, path.string());
   const std::int64_t n = h.element_count();
-  if (bytes.size() < h.data_offset + static_cast<size_t>(n) * h.element_size())
+  if (bytes.size() < h.data_offset || static_cast<std::uint64_t>(n) > (bytes.size() - h.data_offset) / static_cast<std::uint64_t>(h.element_size()))
     throw InputError(path.string() + ": .npy file is truncated (" + std::to_string(n) + " elements expected)");
   NpyArray a;
   a.shape = h.shape;

@@ -180,7 +180,8 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
       have_format = true;
     } else if (keyword == "element") {
       PlyElement e;
-      if (!(words >> e.name >> e.count) || e.count < 0)
+      std::string rest;
+      if (!(words >> e.name >> e.count) || e.count < 0 || (words >> rest))
         throw InputError(file + ": header line " + std::to_string(line_number) + ": malformed element line");
       elements.push_back(e);
     } else if (keyword == "property") {
@@ -207,6 +208,11 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
     }
   }
   if (!have_format) throw InputError(file + ": PLY header has no format line");
+  // Records without properties take no bytes, so the size check cannot bound their count (a fuzzed
+  // header declared 2e9 of them and the reader spent minutes walking nothing).
+  for (const PlyElement& e : elements)
+    if (e.properties.empty() && e.count > 0)
+      throw InputError(file + ": element '" + e.name + "' declares " + std::to_string(e.count) + " records but no properties");
   require_room_for_elements(elements, format, bytes.size() - pos, file);
 
   // ---- body

@@ -52,8 +52,10 @@ Dataset read_subjects_csv(const fs::path& csv) {
     if (e.relative.empty()) throw InputError(where + ": empty file for subject '" + e.subject + "'");
     if (!seen.insert(e.subject).second) throw InputError(where + ": subject '" + e.subject + "' appears twice");
     e.file = fs::path(e.relative).is_absolute() ? fs::path(e.relative) : csv.parent_path() / e.relative;
-    if (!fs::is_regular_file(e.file))
-      throw InputError(where + ": file '" + e.file.string() + "' of subject '" + e.subject + "' does not exist");
+    std::error_code unreadable;  // a name too long for the file system, say: bad input, not an internal error
+    if (!fs::is_regular_file(e.file, unreadable))
+      throw InputError(where + ": file '" + e.file.string() + "' of subject '" + e.subject + "' does not exist" +
+                       (unreadable ? " (" + unreadable.message() + ")" : std::string()));
     d.entries.push_back(e);
   }
   if (d.entries.empty()) throw InputError(csv.string() + ": subjects file lists no subjects");

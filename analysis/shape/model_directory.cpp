@@ -116,7 +116,7 @@ nlohmann::json ModelDirectory::read_manifest() const {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(read_file_bytes(file));
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, and out_of_range for a number that overflows
     throw InputError(file.string() + ": malformed JSON: " + e.what());
   }
   if (!j.is_object() || !j.contains("format") || j["format"] != "ledvae-model")

@@ -261,7 +261,7 @@ TEST_F(TinyModel, LedAeTrainsOnlyTheGeneratorAndEncodesIntoTheEigenprojections) 
 
 // The default model: led-ae with a linear-spiral generator, whose linear path starts at the least-squares
 // read-out of the training meshes from their eigenprojections and whose spiral path starts at zero. With
-// a vanishing learning rate, its generator is that read-out (ridge 1e-3 of the mean eigenvalue of Z'Z,
+// a vanishing learning rate, its generator is that read-out (ridge 1e-6 of the mean eigenvalue of Z'Z,
 // trainer.cpp), computed here independently in double.
 TEST_F(TinyModel, DefaultLedAeStartsAtTheLeastSquaresReadOutOfTheEigenprojections) {
   const fs::path ae = fresh_copy("led_ae_readout");
@@ -289,7 +289,7 @@ TEST_F(TinyModel, DefaultLedAeStartsAtTheLeastSquaresReadOutOfTheEigenprojection
       for (int c = 0; c < 3; ++c)
         x_train(static_cast<Eigen::Index>(i), 3 * v + c) = (train[i](v, c) - prepared.mean(v, c)) / prepared.std(v, c);
   Eigen::MatrixXd zz = z_train.transpose() * z_train;
-  zz.diagonal().array() += 1e-3 * zz.trace() / static_cast<double>(zz.rows()) + 1e-12;
+  zz.diagonal().array() += 1e-6 * zz.trace() / static_cast<double>(zz.rows()) + 1e-12;
   const Eigen::MatrixXd readout = zz.ldlt().solve(z_train.transpose() * x_train);  // latent x 3N
   const std::vector<Vertices> generated = TrainedModel::load(ae)->generate(z_val);
   double worst = 0, scale = 0;

@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <vtkCellArray.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataWriter.h>
+#include <vtkSmartPointer.h>
+
 #include <cstring>
 #include <fstream>
 
@@ -127,6 +133,28 @@ TEST(PlyReader, RefusesCountsTheFileCannotHold) {
   EXPECT_EQ(r.exit_code, 3) << r.output;
 }
 
+// Found by fuzzing: an element without properties takes no bytes, so the size check let a header
+// declare two billion of them and the reader walked them for minutes; such a header is refused, as is
+// an element line with anything after its count.
+TEST(PlyReader, RefusesRecordsWithoutPropertiesAndTrailingWords) {
+  testing::ScratchDir dir;
+  const std::string tail = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  testing::write_text(dir / "empty.ply", "ply\nformat ascii 1.0\nelement nothing 2011161626\n" + tail);
+  testing::write_text(dir / "trailing.ply", "ply\nformat ascii 1.0\nelement vertex 3ply\n" + tail.substr(tail.find('\n') + 1));
+  for (const auto& [name, needle] : {std::pair<std::string, std::string>{"empty.ply", "element 'nothing' declares 2011161626 records but no properties"},
+                                     {"trailing.ply", "header line 3: malformed element line"}}) {
+    try {
+      read_mesh(dir / name);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  }
+  testing::write_text(dir / "good.ply", "ply\nformat ascii 1.0\n" + tail);
+  EXPECT_EQ(read_mesh(dir / "good.ply").F.rows(), 1);
+}
+
 // VTK allocates what a header declares: NumberOfPoints="10^12" in a 400-byte VTP ended in std::bad_alloc
 // (exit 1). Counts the file cannot hold are refused first, for both VTK formats.
 TEST(VtkReader, RefusesCountsTheFileCannotHold) {
@@ -219,6 +247,47 @@ TEST(VtkReader, LegacyAndXmlPolyData) {
     const Mesh m = read_mesh(dir / name);
     EXPECT_EQ(m.V, t.V) << name;
     EXPECT_EQ(m.F, t.F) << name;
+  }
+}
+
+// VTK 9's own writer (the 5.1 OFFSETS/CONNECTIVITY layout, ASCII and BINARY) passes our check of the
+// geometry sections; truncated or out-of-range sections are refused before VTK's reader sees them (it
+// dereferenced null on a POLYGONS section that ended early: a fuzzing finding).
+TEST(VtkReader, LegacyFilesOfVtksWriterReadAndBrokenSectionsAreRefused) {
+  ScratchDir dir;
+  const Mesh t = tetrahedron();
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  for (Eigen::Index i = 0; i < t.V.rows(); ++i) points->InsertNextPoint(t.V(i, 0), t.V(i, 1), t.V(i, 2));
+  auto cells = vtkSmartPointer<vtkCellArray>::New();
+  for (Eigen::Index f = 0; f < t.F.rows(); ++f) {
+    const vtkIdType ids[3] = {t.F(f, 0), t.F(f, 1), t.F(f, 2)};
+    cells->InsertNextCell(3, ids);
+  }
+  poly->SetPoints(points);
+  poly->SetPolys(cells);
+  for (const bool binary : {false, true}) {
+    const std::filesystem::path file = dir / (binary ? "written_binary.vtk" : "written_ascii.vtk");
+    auto writer = vtkSmartPointer<vtkPolyDataWriter>::New();
+    writer->SetInputData(poly);
+    writer->SetFileName(file.c_str());
+    if (binary) writer->SetFileTypeToBinary();
+    ASSERT_EQ(writer->Write(), 1);
+    const Mesh m = read_mesh(file);
+    EXPECT_TRUE(m.V.isApprox(t.V)) << file;
+    EXPECT_EQ(m.F, t.F) << file;
+  }
+  const std::string head = "# vtk DataFile Version 3.0\ntetra\nASCII\nDATASET POLYDATA\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n";
+  for (const auto& [body, needle] : {std::pair<std::string, std::string>{"POLYGONS 4 16\n3 0 2 1\n3 0 1 3\n3 0 1 2 3\n", "POLYGONS"},
+                                     {"POLYGONS 1 4\n3 0 1 9\n", "point id 9.000000 is not one of the 4 points"},
+                                     {"POLYGONS 2 4\n3 0 1 2\n", "2 cells declared, 1 given"}}) {
+    write_text(dir / "broken.vtk", head + body);
+    try {
+      read_mesh(dir / "broken.vtk");
+      ADD_FAILURE() << body << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -65,5 +65,21 @@ TEST(Npy, RefusesAMalformedShape) {
   }
 }
 
+// Found by fuzzing: extents whose product overflows 64 bits (undefined behaviour, then a wrapped count)
+// are refused at the header, before any byte count is derived from them.
+TEST(Npy, RefusesAShapeWhoseElementCountOverflows) {
+  testing::ScratchDir dir;
+  for (const std::vector<std::int64_t>& shape :
+       {std::vector<std::int64_t>{1000000000, 10000040000}, std::vector<std::int64_t>{4611686018427387904, 4}}) {
+    testing::write_text(dir / "o.npy", make_npy_header("<f8", shape));
+    try {
+      read_npy(dir / "o.npy");
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("declares more elements than any file can hold"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ledvae
