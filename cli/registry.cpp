@@ -16,7 +16,7 @@ const std::vector<CommandEntry>& command_registry() {
       {"", "synth", "synthetic population with known per-region factors on a template", synth_command},
       {"", "sample", "sample a PCA shape model", sample_command},
       {"", "prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
-      {"", "train", "train the LED-VAE (or plain VAE) of a prepared model directory", train_command},
+      {"", "train", "train the generative model of a prepared model directory (led-ae by default; the LED-VAE or a plain VAE)", train_command},
       {"", "encode", "scans -> per-region codes CSV through a trained model", encode_command},
       {"", "generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
       {"", "evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},

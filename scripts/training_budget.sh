@@ -6,6 +6,7 @@
 # train_log.csv holds the validation curve
 # (val_relative_error against the cumulative seconds). Not part of the test suite.
 #   scripts/training_budget.sh OUT_DIR [MINUTES] [SIGNED_DISTANCE] [SYNTH OPTIONS...]
+# TRAIN_OPTIONS adds train options (e.g. TRAIN_OPTIONS="--arch led-vae" for the paper's model; the default is led-ae).
 #   e.g. scripts/training_budget.sh /tmp/budget 20 xyz
 #        scripts/training_budget.sh /tmp/tangential 10 norm --tangential 1.9
 set -euo pipefail
@@ -23,6 +24,6 @@ cd "$out"
 model="model-$variant"
 "$ledvae" --quiet prepare "${template[@]}" --subjects pop/subjects.csv --signed-distance "$variant" --mm-per-unit 1000 \
   --out "$model" --force
-"$ledvae" --quiet train --model "$model" --max-minutes "$minutes" --epochs 200 --threads "${THREADS:-0}" 2> "$model-train.log"
+"$ledvae" --quiet train --model "$model" --max-minutes "$minutes" --epochs 200 --threads "${THREADS:-0}" ${TRAIN_OPTIONS:-} 2> "$model-train.log"
 tail -n 3 "$model-train.log"
 "$ledvae" evaluate --model "$model" --factors pop/factors.csv --retest-noise-mm 0.2 --json "$model-evaluate.json" | tee "$model-evaluate.txt"

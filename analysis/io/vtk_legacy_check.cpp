@@ -18,22 +18,24 @@ class LegacyWalker {
 
   void run() {
     for (int line = 0; line < 2; ++line) skip_line();  // "# vtk DataFile Version x.y", the title
-    const std::string encoding = word("the ASCII or BINARY line");
+    const std::string encoding = upper(word("the ASCII or BINARY line"));
     if (encoding != "ASCII" && encoding != "BINARY") fail("line 3 is '" + encoding + "', expected ASCII or BINARY");
     binary_ = encoding == "BINARY";
-    if (word("DATASET") != "DATASET" || word("the dataset type") != "POLYDATA") fail("not a POLYDATA dataset");
+    if (upper(word("DATASET")) != "DATASET" || upper(word("the dataset type")) != "POLYDATA") fail("not a POLYDATA dataset");
     while (true) {
       skip_space();
       if (pos_ >= bytes_.size()) return;
-      const std::string section = word("a section");
+      const std::string section = upper(word("a section"));  // VTK's reader matches keywords in any case
       if (section == "POINTS") {
         points_ = count("POINTS");
         const int size = type_size(word("the POINTS type"));
         values(3 * points_, size, "POINTS", false);
       } else if (section == "VERTICES" || section == "LINES" || section == "POLYGONS" || section == "TRIANGLE_STRIPS") {
         cells(section);
-      } else {
+      } else if (section == "POINT_DATA" || section == "CELL_DATA" || section == "FIELD" || section == "METADATA") {
         return;  // the attribute sections: VTK's
+      } else {
+        fail("unknown section '" + section + "'");
       }
     }
   }
@@ -61,9 +63,15 @@ class LegacyWalker {
       fail(section + ": count '" + w + "' is not a non-negative integer");
     return std::stoll(w);
   }
-  static int type_size(const std::string& type) {
+  static std::string upper(std::string w) {
+    for (char& c : w) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return w;
+  }
+  static int type_size(const std::string& given) {
+    std::string type = given;
+    for (char& c : type) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (type == "float" || type == "int" || type == "unsigned_int") return 4;
-    if (type == "double" || type == "long" || type == "unsigned_long" || type == "vtktypeint64" || type == "vtkIdType") return 8;
+    if (type == "double" || type == "long" || type == "unsigned_long" || type == "vtktypeint64" || type == "vtkidtype") return 8;
     if (type == "short" || type == "unsigned_short") return 2;
     if (type == "char" || type == "unsigned_char" || type == "bit") return 1;
     return 0;
@@ -105,7 +113,7 @@ class LegacyWalker {
     const long long n = count(section), size = count(section);
     const size_t mark = pos_;
     skip_space();
-    const bool layout51 = bytes_.compare(pos_, 7, "OFFSETS") == 0;
+    const bool layout51 = pos_ + 7 <= bytes_.size() && upper(bytes_.substr(pos_, 7)) == "OFFSETS";
     pos_ = mark;
     index_values_.clear();
     if (layout51) {
@@ -113,7 +121,7 @@ class LegacyWalker {
       values(n, type_size(word("the OFFSETS type")), section + " OFFSETS", true);
       const std::vector<double> offsets = index_values_;
       index_values_.clear();
-      if (word("CONNECTIVITY") != "CONNECTIVITY") fail(section + ": OFFSETS without CONNECTIVITY");
+      if (upper(word("CONNECTIVITY")) != "CONNECTIVITY") fail(section + ": OFFSETS without CONNECTIVITY");
       values(size, type_size(word("the CONNECTIVITY type")), section + " CONNECTIVITY", true);
       for (size_t i = 0; i < offsets.size(); ++i)
         if (!(offsets[i] >= 0 && offsets[i] <= static_cast<double>(size)) || (i > 0 && offsets[i] < offsets[i - 1]))
