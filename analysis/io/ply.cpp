@@ -196,6 +196,10 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
         p.is_list = true;
         p.count_type = parse_type(count_type, file, line_number);
         p.type = parse_type(item_type, file, line_number);
+        // A list's length is a count: a float length (NaN, 1e30) made the cast to an integer undefined (a fuzzing finding).
+        if (p.count_type == PlyType::Float32 || p.count_type == PlyType::Float64)
+          throw InputError(file + ": header line " + std::to_string(line_number) + ": list length type '" + count_type +
+                           "' is not an integer type");
       } else {
         p.type = parse_type(t, file, line_number);
         words >> p.name;

@@ -151,6 +151,15 @@ TEST(PlyReader, RefusesRecordsWithoutPropertiesAndTrailingWords) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
   }
+  testing::write_text(dir / "float_count.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                               "property float z\nelement face 1\nproperty list float int vertex_indices\nend_header\n"
+                                               "0 0 0\n1 0 0\n0 1 0\nnan 0 1 2\n");
+  try {
+    read_mesh(dir / "float_count.ply");
+    ADD_FAILURE() << "a float list length was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("list length type 'float' is not an integer type"), std::string::npos) << e.what();
+  }
   testing::write_text(dir / "good.ply", "ply\nformat ascii 1.0\n" + tail);
   EXPECT_EQ(read_mesh(dir / "good.ply").F.rows(), 1);
 }
