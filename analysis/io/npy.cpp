@@ -70,8 +70,10 @@ NpyHeader parse_npy_header(const std::string& bytes, const std::string& file) {
   auto value_of = [&](const std::string& key) -> std::string {
     const size_t k = dict.find("'" + key + "'");
     if (k == std::string::npos) throw InputError(file + ": .npy header lacks '" + key + "'");
-    size_t colon = dict.find(':', k);
-    size_t begin = dict.find_first_not_of(" ", colon + 1);
+    const size_t colon = dict.find(':', k);
+    const size_t begin = colon == std::string::npos ? colon : dict.find_first_not_of(" ", colon + 1);
+    // A key without a value made substr throw out_of_range: an internal error (a fuzzing finding).
+    if (begin == std::string::npos) throw InputError(file + ": .npy header key '" + key + "' has no value");
     return dict.substr(begin);
   };
   std::string descr = value_of("descr");
@@ -83,6 +85,8 @@ NpyHeader parse_npy_header(const std::string& bytes, const std::string& file) {
     throw InputError(file + ": Fortran-ordered .npy arrays are not supported (save with C order)");
   const std::string shape = value_of("shape");
   const size_t close = shape.find(')');
+  if (shape[0] != '(' || close == std::string::npos)
+    throw InputError(file + ": malformed shape '" + shape.substr(0, 20) + "' in the .npy header");
   std::istringstream numbers(shape.substr(1, close - 1));
   std::string token;
   while (std::getline(numbers, token, ',')) {

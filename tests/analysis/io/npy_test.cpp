@@ -65,6 +65,22 @@ TEST(Npy, RefusesAMalformedShape) {
   }
 }
 
+// Found by fuzzing: a key at the end of the header without a value, or a shape without its parentheses,
+// made substr throw std::out_of_range (exit 1); they are malformed headers (exit 3).
+TEST(Npy, RefusesKeysWithoutValuesAndUnclosedShapes) {
+  testing::ScratchDir dir;
+  for (const std::string& dict : {std::string("{'descr': '<f8', 'fortran_order': False, 'shape':"),
+                                  std::string("{'descr': '<f8', 'fortran_order': False, 'shape': (2, 3 }")}) {
+    std::string header = "\x93NUMPY";
+    header += '\x01';
+    header += '\x00';
+    header += static_cast<char>(dict.size());
+    header += '\x00';
+    testing::write_text(dir / "k.npy", header + dict);
+    EXPECT_THROW(read_npy(dir / "k.npy"), InputError) << dict;
+  }
+}
+
 // Found by fuzzing: extents whose product overflows 64 bits (undefined behaviour, then a wrapped count)
 // are refused at the header, before any byte count is derived from them.
 TEST(Npy, RefusesAShapeWhoseElementCountOverflows) {
