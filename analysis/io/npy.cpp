@@ -103,9 +103,12 @@ NpyHeader parse_npy_header(const std::string& bytes, const std::string& file) {
   }
   // A shape whose element count (times 8 bytes) does not fit in 63 bits describes no file: refuse it here,
   // so that element_count() and every byte count derived from it cannot overflow (a fuzzing finding).
+  // Each extent must also fit the int indices meshes and tables use: a (0, 10^10) array holds nothing, yet
+  // copying it walked 10^10 empty columns (another fuzzing finding).
   std::int64_t count = 1;
   for (const std::int64_t extent : h.shape)
-    if (__builtin_mul_overflow(count, extent, &count) || count > (std::numeric_limits<std::int64_t>::max() >> 3))
+    if (__builtin_mul_overflow(count, extent, &count) || count > (std::numeric_limits<std::int64_t>::max() >> 3) ||
+        extent > std::numeric_limits<int>::max())
       throw InputError(file + ": shape '" + shape.substr(0, close + 1) + "' declares more elements than any file can hold");
   return h;
 }
@@ -136,6 +139,7 @@ Eigen::MatrixXd read_npy_matrix(const std::filesystem::path& path) {
     return Eigen::Map<const Eigen::VectorXd>(a.values.data(), static_cast<Eigen::Index>(a.shape[0]));
   if (a.shape.size() != 2)
     throw InputError(path.string() + ": expected a 1-D or 2-D array, found " + std::to_string(a.shape.size()) + "-D");
+  if (a.values.empty()) return Eigen::MatrixXd(static_cast<Eigen::Index>(a.shape[0]), static_cast<Eigen::Index>(a.shape[1]));
   return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       a.values.data(), static_cast<Eigen::Index>(a.shape[0]), static_cast<Eigen::Index>(a.shape[1]));
 }

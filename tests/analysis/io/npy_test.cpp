@@ -86,7 +86,8 @@ TEST(Npy, RefusesKeysWithoutValuesAndUnclosedShapes) {
 TEST(Npy, RefusesAShapeWhoseElementCountOverflows) {
   testing::ScratchDir dir;
   for (const std::vector<std::int64_t>& shape :
-       {std::vector<std::int64_t>{1000000000, 10000040000}, std::vector<std::int64_t>{4611686018427387904, 4}}) {
+       {std::vector<std::int64_t>{1000000000, 10000040000}, std::vector<std::int64_t>{4611686018427387904, 4},
+        std::vector<std::int64_t>{0, 10040000000}}) {  // the last holds nothing, but copying it walked 10^10 columns
     testing::write_text(dir / "o.npy", make_npy_header("<f8", shape));
     try {
       read_npy(dir / "o.npy");
