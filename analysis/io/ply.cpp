@@ -123,6 +123,14 @@ class PlyBody {
 
 }  // namespace
 
+// A list's length as read (ASCII may say anything: 7.7e30 for a uchar length made the cast undefined,
+// a fuzzing finding): a non-negative integer within int range, else InputError.
+long long list_length(double value, const std::string& file) {
+  if (!(value >= 0 && value <= std::numeric_limits<int>::max() && value == std::floor(value)))
+    throw InputError(file + ": list length " + std::to_string(value) + " is not a count");
+  return static_cast<long long>(value);
+}
+
 // Every element's count against the bytes after the header, before anything is allocated: binary
 // records take at least their fixed sizes (a list at least its count), ASCII ones two characters a
 // value. A count that needs more than twice the file is a corrupt header, not a reason to allocate; a
@@ -243,7 +251,7 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
         for (size_t k = 0; k < e.properties.size(); ++k) {
           const PlyProperty& p = e.properties[k];
           if (p.is_list) {
-            const auto n = static_cast<long long>(body.read(p.count_type, p.name.c_str()));
+            const auto n = list_length(body.read(p.count_type, p.name.c_str()), file);
             for (long long j = 0; j < n; ++j) body.read(p.type, p.name.c_str());
             values[k] = 0;
           } else {
@@ -276,7 +284,7 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
         for (int k = 0; k < static_cast<int>(e.properties.size()); ++k) {
           const PlyProperty& p = e.properties[k];
           if (!p.is_list) { body.read(p.type, p.name.c_str()); continue; }
-          const auto n = static_cast<long long>(body.read(p.count_type, p.name.c_str()));
+          const auto n = list_length(body.read(p.count_type, p.name.c_str()), file);
           if (k == index_property && n != 3)
             throw InputError(file + ": face " + std::to_string(f) + " has " + std::to_string(n) +
                              " vertices; only triangle meshes are supported");
@@ -297,7 +305,7 @@ Mesh parse_ply(const std::string& bytes, const std::string& file) {
       for (long long i = 0; i < e.count; ++i) {
         body.set_context(e.name.c_str(), i, e.count);
         for (const PlyProperty& p : e.properties) {
-          const long long n = p.is_list ? static_cast<long long>(body.read(p.count_type, p.name.c_str())) : 1;
+          const long long n = p.is_list ? list_length(body.read(p.count_type, p.name.c_str()), file) : 1;
           for (long long j = 0; j < n; ++j) body.read(p.type, p.name.c_str());
         }
       }

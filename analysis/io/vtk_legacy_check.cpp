@@ -138,6 +138,9 @@ class LegacyWalker {
         fail(section + ": cell " + std::to_string(c) + " claims " + std::to_string(k) + " points, more than remain");
       for (long long j = 0; j < static_cast<long long>(k); ++j) check_point_id(section, index_values_[at++]);
     }
+    // VTK copies `size` integers as cells: a size beyond what the cells take sent it past its buffer (fuzzing).
+    if (at != index_values_.size())
+      fail(section + ": size " + std::to_string(size) + " declared, its " + std::to_string(n) + " cells take " + std::to_string(at));
   }
   void check_point_ids(const std::string& section, size_t from) {
     for (size_t i = from; i < index_values_.size(); ++i) check_point_id(section, index_values_[i]);

@@ -160,6 +160,14 @@ TEST(PlyReader, RefusesRecordsWithoutPropertiesAndTrailingWords) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("list length type 'float' is not an integer type"), std::string::npos) << e.what();
   }
+  testing::write_text(dir / "huge_length.ply", "ply\nformat ascii 1.0\n" + tail.substr(0, tail.find("end_header\n") + 11) +
+                                                "0 0 0\n1 0 0\n0 1 0\n7777777777777777777777777777777 0 1 2\n");
+  try {
+    read_mesh(dir / "huge_length.ply");
+    ADD_FAILURE() << "a list length of 7.7e30 was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("is not a count"), std::string::npos) << e.what();
+  }
   testing::write_text(dir / "good.ply", "ply\nformat ascii 1.0\n" + tail);
   EXPECT_EQ(read_mesh(dir / "good.ply").F.rows(), 1);
 }
@@ -289,7 +297,8 @@ TEST(VtkReader, LegacyFilesOfVtksWriterReadAndBrokenSectionsAreRefused) {
   const std::string head = "# vtk DataFile Version 3.0\ntetra\nASCII\nDATASET POLYDATA\nPOINTS 4 float\n0 0 0 1 0 0 0 1 0 0 0 1\n";
   for (const auto& [body, needle] : {std::pair<std::string, std::string>{"POLYGONS 4 16\n3 0 2 1\n3 0 1 3\n3 0 1 2 3\n", "POLYGONS"},
                                      {"POLYGONS 1 4\n3 0 1 9\n", "point id 9.000000 is not one of the 4 points"},
-                                     {"POLYGONS 2 4\n3 0 1 2\n", "2 cells declared, 1 given"}}) {
+                                     {"POLYGONS 2 4\n3 0 1 2\n", "2 cells declared, 1 given"},
+                                     {"POLYGONS 1 8\n3 0 1 2\n3 0 1 3\n", "size 8 declared, its 1 cells take 4"}}) {
     write_text(dir / "broken.vtk", head + body);
     try {
       read_mesh(dir / "broken.vtk");
