@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <ostream>
 #include <vector>
 
 #include "fuzz_input.h"
@@ -18,6 +19,9 @@ struct NamedTarget {
   const char* name;
   ledvae::fuzz::Target run;
 };
+
+// The target's name in test listings (instead of the struct's bytes, which hold addresses).
+void PrintTo(const NamedTarget& target, std::ostream* out) { *out << target.name; }
 
 class CorpusReplay : public testing::TestWithParam<NamedTarget> {};
 
