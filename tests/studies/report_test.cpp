@@ -30,12 +30,14 @@ std::string base64_decode(const std::string& text) {
     return c == '+' ? 62 : c == '/' ? 63 : -1;
   };
   std::string out;
-  int buffer = 0, bits = 0;
+  // Only the last 14 bits matter; an int accumulator overflowed on long payloads (UBSan: signed left shift).
+  unsigned buffer = 0;
+  int bits = 0;
   for (char c : text) {
     if (c == '=') break;
     const int v = value(c);
     if (v < 0) ADD_FAILURE() << "not base64: " << c;
-    buffer = (buffer << 6) | v;
+    buffer = ((buffer << 6) | static_cast<unsigned>(v)) & 0xffffu;
     bits += 6;
     if (bits >= 8) {
       bits -= 8;
