@@ -142,31 +142,21 @@ TEST(PlyReader, RefusesRecordsWithoutPropertiesAndTrailingWords) {
                            "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
   testing::write_text(dir / "empty.ply", "ply\nformat ascii 1.0\nelement nothing 2011161626\n" + tail);
   testing::write_text(dir / "trailing.ply", "ply\nformat ascii 1.0\nelement vertex 3ply\n" + tail.substr(tail.find('\n') + 1));
+  testing::write_text(dir / "float_count.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                               "property float z\nelement face 1\nproperty list float int vertex_indices\nend_header\n"
+                                               "0 0 0\n1 0 0\n0 1 0\nnan 0 1 2\n");
+  testing::write_text(dir / "huge_length.ply", "ply\nformat ascii 1.0\n" + tail.substr(0, tail.find("end_header\n") + 11) +
+                                                "0 0 0\n1 0 0\n0 1 0\n7777777777777777777777777777777 0 1 2\n");
   for (const auto& [name, needle] : {std::pair<std::string, std::string>{"empty.ply", "element 'nothing' declares 2011161626 records but no properties"},
-                                     {"trailing.ply", "header line 3: malformed element line"}}) {
+                                     {"trailing.ply", "header line 3: malformed element line"},
+                                     {"float_count.ply", "list length type 'float' is not an integer type"},
+                                     {"huge_length.ply", "is not a count"}}) {
     try {
       read_mesh(dir / name);
       ADD_FAILURE() << name << " accepted";
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     }
-  }
-  testing::write_text(dir / "float_count.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                               "property float z\nelement face 1\nproperty list float int vertex_indices\nend_header\n"
-                                               "0 0 0\n1 0 0\n0 1 0\nnan 0 1 2\n");
-  try {
-    read_mesh(dir / "float_count.ply");
-    ADD_FAILURE() << "a float list length was accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("list length type 'float' is not an integer type"), std::string::npos) << e.what();
-  }
-  testing::write_text(dir / "huge_length.ply", "ply\nformat ascii 1.0\n" + tail.substr(0, tail.find("end_header\n") + 11) +
-                                                "0 0 0\n1 0 0\n0 1 0\n7777777777777777777777777777777 0 1 2\n");
-  try {
-    read_mesh(dir / "huge_length.ply");
-    ADD_FAILURE() << "a list length of 7.7e30 was accepted";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("is not a count"), std::string::npos) << e.what();
   }
   testing::write_text(dir / "good.ply", "ply\nformat ascii 1.0\n" + tail);
   EXPECT_EQ(read_mesh(dir / "good.ply").F.rows(), 1);
