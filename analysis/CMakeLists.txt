@@ -11,11 +11,11 @@ target_include_directories(led_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(led_core PUBLIC Threads::Threads PRIVATE PkgConfig::Nettle)
 
 add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry/graph.cpp geometry/hierarchy.cpp
-  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp)
+  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp)
 target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
 
-add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp io/vtk_legacy_check.cpp)
+add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp io/stl.cpp io/vtk_legacy_check.cpp)
 target_link_libraries(led_io PUBLIC led_geometry PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
 
 add_library(led_stats stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp
@@ -26,8 +26,8 @@ add_library(led_shape shape/code_agreement.cpp shape/coordinate_cache.cpp shape/
   shape/pca_model.cpp shape/regions.cpp shape/template.cpp)
 target_link_libraries(led_shape PUBLIC led_io led_geometry nlohmann_json::nlohmann_json)
 
-add_library(led_synthetic synthetic/phantom.cpp synthetic/synthetic_population.cpp)
-target_link_libraries(led_synthetic PUBLIC led_shape)
+add_library(led_synthetic synthetic/phantom.cpp synthetic/raw_scan.cpp synthetic/synthetic_population.cpp)
+target_link_libraries(led_synthetic PUBLIC led_shape PRIVATE CGAL::CGAL)
 
 # Everything below encoder/ and viz/ in one name.
 add_library(led_analysis INTERFACE)

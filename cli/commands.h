@@ -14,6 +14,8 @@ LEDVAE_COMMAND(sample_command);
 LEDVAE_COMMAND(prepare_command);
 LEDVAE_COMMAND(train_command);
 LEDVAE_COMMAND(encode_command);
+LEDVAE_COMMAND(register_command);
+LEDVAE_COMMAND(simulate_scan_command);
 LEDVAE_COMMAND(generate_command);
 LEDVAE_COMMAND(evaluate_command);
 LEDVAE_COMMAND(render_command);

@@ -66,6 +66,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
       ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
+      ("smooth", po::value<int>()->default_value(0), "iterations of neighbour averaging of each factor's field inside its region; on "
+       "irregular templates (FLAME) the raw fields fold triangles, about 20 makes them fold-free (0: none)")
       ("tangential", po::value<double>()->default_value(0.0), "each factor also moves its region tangentially, with a "
        "pattern of its own, this many times its normal peak (0: along the normals only; real faces: about 2)")
       ("region-correlation", po::value<double>()->default_value(0.0), "correlation in [0, 1) between factor k of any two "
@@ -90,6 +92,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
   s.amplitude = vm["amplitude"].as<double>();
   s.size_std = vm["size-std"].as<double>();
   s.fade_hops = vm["fade-hops"].as<int>();
+  s.smooth_iterations = vm["smooth"].as<int>();
+  if (s.smooth_iterations < 0) throw UsageError("--smooth must not be negative");
   s.tangential = vm["tangential"].as<double>();
   if (!(s.tangential >= 0)) throw UsageError("--tangential must be non-negative");
   s.region_correlation = vm["region-correlation"].as<double>();

@@ -17,6 +17,8 @@ const std::vector<CommandEntry>& command_registry() {
       {"", "sample", "sample a PCA shape model", sample_command},
       {"", "prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
       {"", "train", "train the generative model of a prepared model directory (led-ae by default; the LED-VAE or a plain VAE)", train_command},
+      {"", "register", "raw scans (any topology, holes, any pose) -> meshes in the model's template correspondence", register_command},
+      {"", "simulate-scan", "a mesh in correspondence made to look like a raw camera scan (tests and benchmarks)", simulate_scan_command},
       {"", "encode", "scans -> per-region codes CSV through a trained model", encode_command},
       {"", "generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
       {"", "evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},

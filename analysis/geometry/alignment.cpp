@@ -1,6 +1,7 @@
 #include "analysis/geometry/alignment.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <cmath>
 
 #include "analysis/core/errors.h"
@@ -19,6 +20,45 @@ Alignment procrustes(const Vertices& source, const Vertices& reference, bool wit
   a.rms_before = std::sqrt((source - reference).rowwise().squaredNorm().mean());
   a.rms_after = std::sqrt((apply_alignment(a, source) - reference).rowwise().squaredNorm().mean());
   return a;
+}
+
+Alignment weighted_procrustes(const Vertices& source, const Vertices& reference, const Eigen::VectorXd& weights,
+                              bool with_scale) {
+  // Umeyama (1991) with weights: centre both sets on their weighted centroids, R from the SVD of
+  // the weighted cross-covariance with the reflection removed, s = tr(D S) / var(source).
+  const double total = weights.sum();
+  if (!(total > 0)) throw InputError("weighted Procrustes: the weights sum to zero (no pairs to align)");
+  const Eigen::VectorXd w = weights / total;
+  const Eigen::RowVector3d source_centre = w.transpose() * source, reference_centre = w.transpose() * reference;
+  const Vertices x = source.rowwise() - source_centre, y = reference.rowwise() - reference_centre;
+  const Eigen::Matrix3d covariance = y.transpose() * w.asDiagonal() * x;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Vector3d sign = Eigen::Vector3d::Ones();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0) sign[2] = -1;
+  Alignment a;
+  a.rotation = svd.matrixU() * sign.asDiagonal() * svd.matrixV().transpose();
+  const double variance = (w.array() * x.rowwise().squaredNorm().array()).sum();
+  a.scale = with_scale && variance > 0 ? svd.singularValues().dot(sign) / variance : 1.0;
+  a.translation = reference_centre - a.scale * source_centre * a.rotation.transpose();
+  a.rms_before = std::sqrt((w.array() * (source - reference).rowwise().squaredNorm().array()).sum());
+  a.rms_after = std::sqrt((w.array() * (apply_alignment(a, source) - reference).rowwise().squaredNorm().array()).sum());
+  return a;
+}
+
+Alignment compose(const Alignment& outer, const Alignment& inner) {
+  Alignment a;
+  a.scale = outer.scale * inner.scale;
+  a.rotation = outer.rotation * inner.rotation;
+  a.translation = outer.scale * inner.translation * outer.rotation.transpose() + outer.translation;
+  return a;
+}
+
+Alignment inverse(const Alignment& a) {
+  Alignment b;
+  b.scale = 1.0 / a.scale;
+  b.rotation = a.rotation.transpose();
+  b.translation = -b.scale * a.translation * b.rotation.transpose();
+  return b;
 }
 
 AlignMode parse_align_mode(const std::string& text) {

@@ -22,6 +22,13 @@ AlignMode parse_align_mode(const std::string& text);
 const char* align_mode_name(AlignMode mode);
 
 Alignment procrustes(const Vertices& source, const Vertices& reference, bool with_scale);
+// The same with a non-negative weight per pair (sum_i w_i |x'_i - y_i|^2); rms_* are weighted.
+// InputError when the weights sum to zero.
+Alignment weighted_procrustes(const Vertices& source, const Vertices& reference, const Eigen::VectorXd& weights,
+                              bool with_scale);
 Vertices apply_alignment(const Alignment& a, const Vertices& source);
+// outer(inner(x)); the inverse x = (x' - t) R / s. rms_* are not carried.
+Alignment compose(const Alignment& outer, const Alignment& inner);
+Alignment inverse(const Alignment& a);
 
 }  // namespace ledvae

@@ -1,10 +1,5 @@
 #include "analysis/geometry/hierarchy.h"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Simple_cartesian.h>
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -13,6 +8,7 @@
 #include <stdexcept>
 
 #include "analysis/core/errors.h"
+#include "analysis/geometry/surface_index.h"
 
 namespace ledvae {
 namespace {
@@ -126,18 +122,7 @@ double quadric_error(const Quadric& q, const Eigen::RowVector3d& p) {
 }
 
 Eigen::SparseMatrix<double> up_matrix(const Mesh& fine, const Mesh& coarse, const std::vector<int>& kept) {
-  using Kernel = CGAL::Simple_cartesian<double>;
-  using Triangle = Kernel::Triangle_3;
-  using Primitive = CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>;
-  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
-  auto point = [](const Eigen::RowVector3d& p) { return Kernel::Point_3(p[0], p[1], p[2]); };
-  std::vector<Triangle> triangles;
-  triangles.reserve(static_cast<size_t>(coarse.F.rows()));
-  for (Eigen::Index f = 0; f < coarse.F.rows(); ++f)
-    triangles.emplace_back(point(coarse.V.row(coarse.F(f, 0))), point(coarse.V.row(coarse.F(f, 1))),
-                           point(coarse.V.row(coarse.F(f, 2))));
-  Tree tree(triangles.begin(), triangles.end());
-  tree.accelerate_distance_queries();
+  const SurfaceIndex surface(coarse.V, coarse.F);
   std::vector<int> coarse_of(static_cast<size_t>(fine.V.rows()), -1);
   for (size_t k = 0; k < kept.size(); ++k) coarse_of[kept[k]] = static_cast<int>(k);
   std::vector<Eigen::Triplet<double>> entries;
@@ -147,17 +132,8 @@ Eigen::SparseMatrix<double> up_matrix(const Mesh& fine, const Mesh& coarse, cons
       entries.emplace_back(static_cast<int>(p), coarse_of[p], 1.0);
       continue;
     }
-    const auto hit = tree.closest_point_and_primitive(point(fine.V.row(p)));
-    const auto f = static_cast<Eigen::Index>(hit.second - triangles.cbegin());
-    const Eigen::RowVector3d t0 = coarse.V.row(coarse.F(f, 0)), t1 = coarse.V.row(coarse.F(f, 1)),
-                             t2 = coarse.V.row(coarse.F(f, 2));
-    const Eigen::RowVector3d u = t1 - t0, v = t2 - t0, n = u.cross(v), w = fine.V.row(p) - t0;
-    const double nn = n.dot(n);
-    const double gamma = u.cross(w).dot(n) / nn, beta = w.cross(v).dot(n) / nn;
-    const double alpha = 1.0 - beta - gamma;
-    entries.emplace_back(static_cast<int>(p), coarse.F(f, 0), alpha);
-    entries.emplace_back(static_cast<int>(p), coarse.F(f, 1), beta);
-    entries.emplace_back(static_cast<int>(p), coarse.F(f, 2), gamma);
+    const SurfacePoint hit = surface.closest(fine.V.row(p));
+    for (int k = 0; k < 3; ++k) entries.emplace_back(static_cast<int>(p), coarse.F(hit.face, k), hit.barycentric[k]);
   }
   Eigen::SparseMatrix<double> U(fine.V.rows(), coarse.V.rows());
   U.setFromTriplets(entries.begin(), entries.end());

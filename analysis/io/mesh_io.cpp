@@ -12,6 +12,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <regex>
 
 #include "analysis/core/errors.h"
@@ -127,6 +128,51 @@ Mesh read_mesh(const std::filesystem::path& path) {
                      ": STL stores a separate copy of every vertex per triangle, so it cannot carry the "
                      "template's vertex correspondence; export the mesh as PLY or OBJ");
   throw InputError(path.string() + ": unknown mesh format '" + ext + "' (expected ply, obj, vtk or vtp)");
+}
+
+bool is_scan_file(const std::filesystem::path& path) { return is_mesh_file(path) || lower_extension(path) == "stl"; }
+
+Mesh read_scan(const std::filesystem::path& path, int min_vertices) {
+  const std::string file = path.string();
+  Mesh raw = lower_extension(path) == "stl" ? read_stl(path) : read_mesh(path);
+  if (raw.F.rows() == 0)
+    throw InputError(file + ": no faces (" + std::to_string(raw.V.rows()) + " points); registration needs a surface mesh");
+  std::vector<int> new_index(static_cast<size_t>(raw.V.rows()), -1);
+  int kept = 0;
+  for (Eigen::Index f = 0; f < raw.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (new_index[static_cast<size_t>(raw.F(f, k))] < 0) new_index[static_cast<size_t>(raw.F(f, k))] = kept++;
+  if (kept < min_vertices)
+    throw InputError(file + ": only " + std::to_string(kept) + " vertices in faces; a scan needs at least " +
+                     std::to_string(min_vertices));
+  Mesh scan;
+  scan.V.resize(kept, 3);
+  std::vector<int> file_index(static_cast<size_t>(kept));
+  for (Eigen::Index i = 0; i < raw.V.rows(); ++i)
+    if (new_index[static_cast<size_t>(i)] >= 0) {
+      scan.V.row(new_index[static_cast<size_t>(i)]) = raw.V.row(i);
+      file_index[static_cast<size_t>(new_index[static_cast<size_t>(i)])] = static_cast<int>(i);
+    }
+  scan.F.resize(raw.F.rows(), 3);
+  for (Eigen::Index f = 0; f < raw.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) scan.F(f, k) = new_index[static_cast<size_t>(raw.F(f, k))];
+  if (!scan.V.allFinite()) throw InputError(file + ": a non-finite coordinate");
+  std::map<std::pair<int, int>, int> uses;
+  for (Eigen::Index f = 0; f < scan.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = scan.F(f, k), b = scan.F(f, (k + 1) % 3);
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  size_t non_manifold = 0;
+  std::pair<int, int> first{-1, -1};
+  for (const auto& [edge, count] : uses)
+    if (count > 2 && non_manifold++ == 0) first = edge;
+  if (static_cast<double>(non_manifold) > 0.01 * static_cast<double>(uses.size()))
+    throw InputError(file + ": " + std::to_string(non_manifold) + " of " + std::to_string(uses.size()) +
+                     " edges are shared by more than two faces (first: the edge of vertices " +
+                     std::to_string(file_index[static_cast<size_t>(first.first)]) + " and " +
+                     std::to_string(file_index[static_cast<size_t>(first.second)]) + "); not a surface scan");
+  return scan;
 }
 
 }  // namespace ledvae

@@ -19,8 +19,17 @@ Mesh parse_ply(const std::string& bytes, const std::string& name_for_errors);
 Mesh read_obj(const std::filesystem::path& path);
 // VTK legacy (.vtk) and XML PolyData (.vtp) through VTK's readers.
 Mesh read_vtk(const std::filesystem::path& path);
+// STL, binary or ascii (the size decides): corners with bit-identical coordinates are welded into one
+// vertex, in the order first met; facets that weld to fewer than three vertices are dropped.
+Mesh read_stl(const std::filesystem::path& path);
+Mesh parse_stl(const std::string& bytes, const std::string& name_for_errors);
 // Dispatch on the extension: ply, obj, vtk, vtp. STL is refused: it cannot carry correspondence.
 Mesh read_mesh(const std::filesystem::path& path);
+// A raw scan of its own topology (for `register`): ply, obj, stl, vtk, vtp; vertices that no face uses
+// are dropped. InputError naming the file when it has no faces, fewer than `min_vertices`, or
+// non-manifold edges (an edge of more than two faces) on more than 1 % of its edges.
+Mesh read_scan(const std::filesystem::path& path, int min_vertices = 100);
+bool is_scan_file(const std::filesystem::path& path);
 bool is_mesh_file(const std::filesystem::path& path);
 
 struct PlyWriteOptions {
@@ -32,5 +41,6 @@ struct PlyWriteOptions {
 };
 void write_ply(const std::filesystem::path& path, const Mesh& mesh, const PlyWriteOptions& options = {});
 void write_obj(const std::filesystem::path& path, const Mesh& mesh);
+void write_stl(const std::filesystem::path& path, const Mesh& mesh);  // binary, float coordinates
 
 }  // namespace ledvae

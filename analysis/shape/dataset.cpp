@@ -12,13 +12,13 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
-Dataset list_mesh_folder(const fs::path& folder) {
+Dataset list_mesh_folder(const fs::path& folder, bool raw_scans) {
   if (!fs::is_directory(folder)) throw InputError(folder.string() + ": no such data folder");
   Dataset d;
   d.source = folder;
   std::vector<std::string> relative;
   for (const auto& item : fs::recursive_directory_iterator(folder, fs::directory_options::follow_directory_symlink)) {
-    if (!item.is_regular_file() || !is_mesh_file(item.path())) continue;
+    if (!item.is_regular_file() || !(raw_scans ? is_scan_file(item.path()) : is_mesh_file(item.path()))) continue;
     const std::string name = item.path().filename().string();
     if (!name.empty() && name[0] == '.') continue;  // our own temporary files, editor droppings
     relative.push_back(fs::relative(item.path(), folder).generic_string());

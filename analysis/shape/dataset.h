@@ -20,7 +20,8 @@ struct Dataset {
 };
 
 // InputError for a missing folder or a folder without mesh files (naming the folder).
-Dataset list_mesh_folder(const std::filesystem::path& folder);
+// raw_scans: also STL files (raw scans for `register`, which need no correspondence).
+Dataset list_mesh_folder(const std::filesystem::path& folder, bool raw_scans = false);
 // InputError for missing columns, empty ids, duplicate ids, files that do not exist (line named).
 Dataset read_subjects_csv(const std::filesystem::path& csv);
 

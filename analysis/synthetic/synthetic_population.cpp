@@ -30,6 +30,28 @@ Eigen::Vector3d tangent_direction(const Eigen::Vector3d& normal, const Eigen::Ve
   return t.normalized();
 }
 
+// x_v <- (x_v + mean of x over v's neighbours in the region) / 2, `iterations` times, vertices outside
+// the region kept at zero; then rescaled to its former peak, so the amplitude keeps its meaning.
+void smooth_field_in_region(Eigen::Ref<Eigen::VectorXd> field, const std::vector<int>& vertices, const Adjacency& adjacency,
+                            int iterations) {
+  if (iterations <= 0) return;
+  std::vector<char> inside(static_cast<size_t>(field.size() / 3), 0);
+  for (const int v : vertices) inside[static_cast<size_t>(v)] = 1;
+  const double peak = field.reshaped(3, field.size() / 3).colwise().norm().maxCoeff();
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::VectorXd old = field;
+    for (const int v : vertices) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int count = 0;
+      for (const int* u = adjacency.begin(v); u != adjacency.end(v); ++u)
+        if (inside[static_cast<size_t>(*u)]) sum += old.segment<3>(3 * *u), ++count;
+      if (count > 0) field.segment<3>(3 * v) = 0.5 * (old.segment<3>(3 * v) + sum / count);
+    }
+  }
+  const double now = field.reshaped(3, field.size() / 3).colwise().norm().maxCoeff();
+  if (now > 0) field *= peak / now;
+}
+
 }  // namespace
 
 SyntheticPopulation design_population(const Template& t, const SynthOptions& o) {
@@ -65,6 +87,7 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
           p.fields.block<3, 1>(3 * v, r * k + j) += a * o.tangential * across[i] * tangent_direction(t.normals.row(v).transpose(), direction);
         }
       }
+      smooth_field_in_region(p.fields.col(r * k + j), region.feature, t.adjacency, o.smooth_iterations);
       p.factor_names.push_back(region.name + "_" + std::to_string(j + 1));
     }
   }

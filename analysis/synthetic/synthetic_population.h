@@ -30,6 +30,11 @@ struct SynthOptions {
   double amplitude = 0.02;   // per-factor peak displacement, fraction of the bounding-box diagonal
   double size_std = 0.03;    // relative std of the global size factor (0 disables it)
   int fade_hops = 3;
+  // Iterations of neighbour averaging of each factor's displacement field inside its region (0: none).
+  // On an irregular template (FLAME: tiny triangles at the eyes, nostrils and lips, noisy vertex
+  // normals) the unsmoothed fields fold triangles: at amplitude 0.02 about 1,850 of FLAME's 9,976 faces
+  // flip, which no real face does.
+  int smooth_iterations = 0;
   double tangential = 0.0;   // peak tangential displacement relative to the normal one (0: along normals only)
   // Factor k of every region shares a common part: f_{s,w,k} = sqrt(1 - r) e_{s,w,k} + sqrt(r) g_{s,k}, so
   // that same-index factors of two regions correlate by r (real faces: a broad nose comes with other traits).

@@ -1,0 +1,126 @@
+#include "analysis/geometry/nicp.h"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "analysis/core/errors.h"
+#include "analysis/geometry/normals.h"
+
+namespace ledvae {
+
+namespace {
+
+std::vector<std::pair<int, int>> unique_edges(const Faces& F) {
+  std::set<std::pair<int, int>> edges;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = F(f, k), b = F(f, (k + 1) % 3);
+      edges.insert({std::min(a, b), std::max(a, b)});
+    }
+  return {edges.begin(), edges.end()};
+}
+
+double median_distance(const std::vector<SurfacePoint>& hits) {
+  std::vector<double> d(hits.size());
+  for (size_t i = 0; i < hits.size(); ++i) d[i] = hits[i].distance;
+  const auto middle = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), middle, d.end());
+  return d.empty() ? 0 : *middle;
+}
+
+}  // namespace
+
+bool match_is_trusted(const SurfacePoint& hit, const Eigen::RowVector3d& vertex_normal, double cutoff, double cos_limit) {
+  if (hit.on_boundary || hit.distance > cutoff) return false;
+  return vertex_normal.squaredNorm() == 0 || std::abs(vertex_normal.dot(hit.normal)) >= cos_limit;
+}
+
+NicpResult nicp(const Mesh& start, const SurfaceIndex& scan, const NicpOptions& o) {
+  const Eigen::Index n = start.V.rows();
+  if (n == 0 || start.F.rows() == 0) throw InputError("non-rigid ICP needs a template with vertices and faces");
+  const Eigen::RowVector3d centre = start.V.colwise().mean();
+  const double spread = std::sqrt((start.V.rowwise() - centre).rowwise().squaredNorm().mean());
+  const double unit = spread > 0 ? spread : 1.0;
+  const Vertices v = (start.V.rowwise() - centre) / unit;  // D's positions, normalised
+
+  // alpha^2 (M^T M (x) G^2) has the pattern of the graph Laplacian per coordinate; the data term adds a
+  // dense 4 x 4 block per vertex. The pattern is fixed, so it is analysed once.
+  const std::vector<std::pair<int, int>> edges = unique_edges(start.F);
+  const Eigen::Vector4d g2(1, 1, 1, o.gamma * o.gamma);
+  auto system = [&](double alpha, const Eigen::VectorXd& weight2) {
+    std::vector<Eigen::Triplet<double>> t;
+    t.reserve(static_cast<size_t>(edges.size() * 16 + static_cast<size_t>(n) * 16));
+    Eigen::VectorXd degree = Eigen::VectorXd::Zero(n);
+    for (const auto& [a, b] : edges) {
+      degree[a] += 1;
+      degree[b] += 1;
+      for (int k = 0; k < 4; ++k) {
+        t.emplace_back(4 * a + k, 4 * b + k, -alpha * alpha * g2[k]);
+        t.emplace_back(4 * b + k, 4 * a + k, -alpha * alpha * g2[k]);
+      }
+    }
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Vector4d h(v(i, 0), v(i, 1), v(i, 2), 1.0);
+      const Eigen::Matrix4d block = weight2[i] * h * h.transpose() + alpha * alpha * degree[i] * Eigen::Matrix4d(g2.asDiagonal());
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) t.emplace_back(static_cast<int>(4 * i + a), static_cast<int>(4 * i + b), block(a, b));
+    }
+    Eigen::SparseMatrix<double> N(4 * n, 4 * n);
+    N.setFromTriplets(t.begin(), t.end());
+    return N;
+  };
+
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(4 * n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) X.block<3, 3>(4 * i, 0).setIdentity();
+  auto positions = [&](const Eigen::MatrixXd& x) {
+    Vertices out(n, 3);
+    for (Eigen::Index i = 0; i < n; ++i)
+      out.row(i) = v.row(i) * x.block<3, 3>(4 * i, 0) + x.row(4 * i + 3);
+    return out;
+  };
+  const double cos_limit = std::cos(o.max_normal_angle_degrees * M_PI / 180.0);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
+  bool analysed = false;
+  NicpResult r;
+  r.supported.assign(static_cast<size_t>(n), false);
+  for (const double alpha : o.stiffness) {
+    for (int step = 0; step < o.iterations_per_stiffness; ++step, ++r.iterations) {
+      const Vertices current = (positions(X) * unit).rowwise() + centre;
+      const Vertices normals = vertex_normals(current, start.F);
+      const std::vector<SurfacePoint> hits = scan.closest_all(current, o.threads);
+      const double cutoff = std::max(o.reject_factor * median_distance(hits), o.min_cutoff);
+      Eigen::VectorXd weight2(n);
+      Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(4 * n, 3);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const SurfacePoint& h = hits[static_cast<size_t>(i)];
+        const bool trusted = match_is_trusted(h, normals.row(i), cutoff, cos_limit);
+        r.supported[static_cast<size_t>(i)] = trusted;
+        const Eigen::RowVector3d target = trusted ? Eigen::RowVector3d((h.point - centre) / unit) : Eigen::RowVector3d(v.row(i));
+        weight2[i] = trusted ? 1.0 : o.unsupported_weight * o.unsupported_weight;
+        const Eigen::Vector4d hv(v(i, 0), v(i, 1), v(i, 2), 1.0);
+        rhs.block<4, 3>(4 * i, 0) = weight2[i] * hv * target;
+      }
+      const Eigen::SparseMatrix<double> N = system(alpha, weight2);
+      if (!analysed) {
+        solver.analyzePattern(N);
+        analysed = true;
+      }
+      solver.factorize(N);
+      if (solver.info() != Eigen::Success) throw InputError("non-rigid ICP: the stiffness system could not be factorised");
+      const Eigen::MatrixXd next = solver.solve(rhs);
+      const double change = (next - X).rowwise().norm().mean();
+      X = next;
+      if (change < o.convergence) break;
+    }
+  }
+  r.V = (positions(X) * unit).rowwise() + centre;
+  const std::vector<SurfacePoint> hits = scan.closest_all(r.V, o.threads);
+  r.distance.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) r.distance[i] = hits[static_cast<size_t>(i)].distance;
+  return r;
+}
+
+}  // namespace ledvae

@@ -1,0 +1,177 @@
+// register (raw scans -> template correspondence) and simulate-scan (a mesh in correspondence made to
+// look like a camera's raw scan, with the truth kept, for tests and benchmarks).
+#include <cstdio>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/synthetic/raw_scan.h"
+#include "cli/commands.h"
+#include "cli/options.h"
+#include "workflows/encode.h"
+#include "workflows/register.h"
+
+namespace ledvae {
+
+int register_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("model", po::value<std::string>()->required(), "model directory; trained for the prior fit (prepared suffices for --fit nicp)")
+      ("scans", po::value<std::string>(), "folder of raw scans (ply, obj, stl, vtk, vtp; recursive)")
+      ("subjects", po::value<std::string>(), "or a subjects CSV subject,file,...")
+      ("files", po::value<std::vector<std::string>>()->multitoken(), "or scan files (also accepted as plain arguments)")
+      ("out", po::value<std::string>()->required(), "output folder: <subject>.ply, <subject>_fit.ply, registration.csv")
+      ("fit", po::value<std::string>()->default_value("prior+nicp"),
+       "prior+nicp: the trained generator's code and pose, then a free-form non-rigid ICP from it; prior: the generator "
+       "only (every output a shape the model can make); nicp: non-rigid ICP from the mean shape, no learned prior")
+      ("scale", po::value<std::string>()->default_value("keep"),
+       "keep: the scan's size is anatomy (a rigid pose); fit: a similarity pose that also removes a scale (unknown or "
+       "uncalibrated camera scale); registration.csv records it")
+      ("noise-mm", po::value<double>()->default_value(0.5), "the scan's expected noise (mm): the floor of every match cut-off and the prior fit's residual scale")
+      ("max-distance-mm", po::value<double>()->default_value(10.0), "scan matches within this distance are trusted whatever the median distance; "
+       "farther ones only within 3 x the median (holes and crops are rejected by the boundary test, not by distance)")
+      ("prior-weight", po::value<double>()->default_value(1e-3), "lambda of the prior fit's  mean r^2 / (2 noise^2) + lambda |z|^2 (z in code sd)")
+      ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
+      ("stiffness", po::value<std::string>()->default_value("50,20,10,5,2"), "non-rigid ICP stiffness schedule (decreasing; normalised frame)")
+      ("scan-points", po::value<int>()->default_value(6000), "scan vertices used for the pose and the scan-to-template term (evenly subsampled)")
+      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, from prepare --mm-per-unit)")
+      ("flag-distance-mm", po::value<double>()->default_value(1.0), "flag a fit whose median surface distance is above this")
+      ("flag-support", po::value<double>()->default_value(0.6), "flag a fit where less than this share of the template is supported by the scan")
+      ("truth", po::value<std::string>(), "folder of the true <subject>.ply in correspondence (synthetic tests): adds the correspondence error")
+      ("skip-bad", po::bool_switch(), "skip scans that cannot be registered, listing them in rejected.csv");
+  add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
+  add_device_option(o);
+  add_force_option(o);
+  po::positional_options_description positional;
+  positional.add("files", -1);
+  po::variables_map vm;
+  if (!parse_options("register", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out DIR [...]",
+                     "Brings raw scans (any topology and vertex order, holes, crops, any pose) into the model's template\n"
+                     "correspondence and frame: a multi-start pose search against the mean shape, the trained generator's\n"
+                     "code fitted to the scan (the learned prior), then non-rigid ICP. Vertices the scan does not cover\n"
+                     "stay where the prior puts them and are marked supported=0 in <subject>_fit.ply.",
+                     o, args, vm, &positional))
+    return 0;
+  const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
+  const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
+  if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
+  RegisterOptions r;
+  r.model_dir = vm["model"].as<std::string>();
+  if (vm.count("scans")) r.scans = list_mesh_folder(vm["scans"].as<std::string>(), true);
+  else if (vm.count("subjects")) r.scans = read_subjects_csv(vm["subjects"].as<std::string>());
+  else r.scans = dataset_from_files(files);
+  r.out = vm["out"].as<std::string>();
+  r.fit.stages = parse_fit_stages(vm["fit"].as<std::string>());
+  const std::string scale = vm["scale"].as<std::string>();
+  if (scale != "keep" && scale != "fit") throw UsageError("--scale '" + scale + "': expected keep or fit");
+  r.fit.fit_scale = scale == "fit";
+  r.noise_mm = vm["noise-mm"].as<double>();
+  r.max_distance_mm = vm["max-distance-mm"].as<double>();
+  r.fit.prior_weight = vm["prior-weight"].as<double>();
+  if (r.fit.prior_weight < 0) throw UsageError("--prior-weight must not be negative");
+  r.fit.prior_iterations = vm["prior-iterations"].as<int>();
+  if (r.fit.prior_iterations < 1) throw UsageError("--prior-iterations must be at least 1");
+  r.fit.nicp.stiffness.clear();
+  for (const std::string& item : parse_name_list(vm["stiffness"].as<std::string>())) {
+    try {
+      size_t used = 0;
+      const double value = std::stod(item, &used);
+      if (used != item.size() || !(value > 0)) throw std::invalid_argument(item);
+      r.fit.nicp.stiffness.push_back(value);
+    } catch (const std::exception&) {
+      throw UsageError("--stiffness: '" + item + "' is not a positive number");
+    }
+  }
+  if (r.fit.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
+  r.fit.scan_points = vm["scan-points"].as<int>();
+  if (r.fit.scan_points < 100) throw UsageError("--scan-points must be at least 100");
+  if (vm.count("mm-per-unit")) r.mm_per_unit = vm["mm-per-unit"].as<double>();
+  r.flag_distance_mm = vm["flag-distance-mm"].as<double>();
+  r.flag_support = vm["flag-support"].as<double>();
+  if (vm.count("truth")) r.truth = vm["truth"].as<std::string>();
+  r.skip_bad = vm["skip-bad"].as<bool>();
+  r.force = vm["force"].as<bool>();
+  r.threads = threads_option(vm);
+  r.device = device_option(vm);
+  const RegisterReport report = register_scans(r);
+  std::printf("registered %d scans (%d rejected, %d flagged as poor fits) into %s in %.1fs (%s fit, distances in %s)\n",
+              report.registered, report.rejected, report.flagged, r.out.string().c_str(), report.seconds,
+              fit_stages_name(r.fit.stages), report.unit.c_str());
+  return 0;
+}
+
+namespace {
+
+Eigen::Vector3d parse_three(const std::string& text, const std::string& option) {
+  const std::vector<std::string> items = parse_name_list(text);
+  if (items.size() != 3) throw UsageError(option + " '" + text + "': expected three comma-separated numbers");
+  Eigen::Vector3d v;
+  for (int k = 0; k < 3; ++k) {
+    try {
+      size_t used = 0;
+      v[k] = std::stod(items[static_cast<size_t>(k)], &used);
+      if (used != items[static_cast<size_t>(k)].size()) throw std::invalid_argument(items[static_cast<size_t>(k)]);
+    } catch (const std::exception&) {
+      throw UsageError(option + ": '" + items[static_cast<size_t>(k)] + "' is not a number");
+    }
+  }
+  return v;
+}
+
+}  // namespace
+
+int simulate_scan_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("mesh", po::value<std::string>()->required(), "mesh (in template correspondence; it stays the truth)")
+      ("out", po::value<std::string>()->required(), "the raw scan to write: .ply, .obj or .stl")
+      ("vertices", po::value<int>()->default_value(25000), "re-mesh isotropically to about this many vertices (0: keep the topology)")
+      ("noise", po::value<double>()->default_value(0.0), "normal noise, standard deviation (mesh units)")
+      ("holes", po::value<int>()->default_value(0), "discs of surface removed around random vertices")
+      ("hole-radius", po::value<double>()->default_value(0.0), "their radius (mesh units)")
+      ("remove", po::value<double>()->default_value(0.0), "share of the surface removed as one patch")
+      ("crop", po::value<double>()->default_value(0.0), "share of the extent along --crop-axis removed from its low end")
+      ("crop-axis", po::value<std::string>()->default_value("y"), "x, y or z")
+      ("rotate", po::value<std::string>()->default_value("0,0,0"), "degrees about x, then y, then z (about the centroid)")
+      ("translate", po::value<std::string>()->default_value("0,0,0"), "then a translation (mesh units)")
+      ("scale", po::value<double>()->default_value(1.0), "and a scale about the centroid")
+      ("no-shuffle", po::bool_switch(), "keep the re-mesh's vertex and face order")
+      ("seed", po::value<unsigned long long>()->default_value(1), "random seed (noise, holes, order)");
+  po::variables_map vm;
+  if (!parse_options("simulate-scan", "--mesh MESH --out SCAN.(ply|obj|stl) [...]",
+                     "Makes a mesh in template correspondence look like a raw camera scan: its own topology, noise,\n"
+                     "holes, a crop, a pose, shuffled order. For testing `register` against a known truth.",
+                     o, args, vm))
+    return 0;
+  ScanSimulation s;
+  s.vertices = vm["vertices"].as<int>();
+  if (s.vertices < 0) throw UsageError("--vertices must not be negative");
+  s.noise = vm["noise"].as<double>();
+  s.holes = vm["holes"].as<int>();
+  s.hole_radius = vm["hole-radius"].as<double>();
+  s.remove_fraction = vm["remove"].as<double>();
+  s.crop_fraction = vm["crop"].as<double>();
+  if (s.noise < 0 || s.holes < 0 || s.hole_radius < 0 || s.remove_fraction < 0 || s.remove_fraction >= 1 || s.crop_fraction < 0 ||
+      s.crop_fraction >= 1)
+    throw UsageError("--noise, --holes and --hole-radius must not be negative; --remove and --crop must be in [0, 1)");
+  const std::string axis = vm["crop-axis"].as<std::string>();
+  if (axis != "x" && axis != "y" && axis != "z") throw UsageError("--crop-axis '" + axis + "': expected x, y or z");
+  s.crop_axis = axis[0] - 'x';
+  s.rotation_degrees = parse_three(vm["rotate"].as<std::string>(), "--rotate");
+  s.translation = parse_three(vm["translate"].as<std::string>(), "--translate").transpose();
+  s.scale = vm["scale"].as<double>();
+  if (!(s.scale > 0)) throw UsageError("--scale must be positive");
+  s.shuffle = !vm["no-shuffle"].as<bool>();
+  s.seed = vm["seed"].as<unsigned long long>();
+  const std::string out = vm["out"].as<std::string>();
+  const SimulatedScan scan = simulate_scan(read_mesh(vm["mesh"].as<std::string>()), s);
+  const std::string ext = lower_extension(out);
+  if (ext == "stl") write_stl(out, scan.scan);
+  else if (ext == "obj") write_obj(out, scan.scan);
+  else if (ext == "ply") write_ply(out, scan.scan);
+  else throw UsageError("--out '" + out + "': expected a .ply, .obj or .stl file");
+  std::printf("wrote %s: %d vertices, %d faces\n", out.c_str(), scan.scan.vertex_count(), scan.scan.face_count());
+  return 0;
+}
+
+}  // namespace ledvae

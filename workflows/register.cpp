@@ -1,0 +1,182 @@
+#include "workflows/register.h"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/core/parallel.h"
+#include "analysis/core/progress.h"
+#include "analysis/geometry/alignment.h"
+#include "analysis/io/csv.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/shape/model_directory.h"
+#include "encoder/trained_model.h"
+#include "workflows/scan_screening.h"
+#include "workflows/shape_coder.h"
+
+namespace ledvae {
+
+namespace fs = std::filesystem;
+
+double correspondence_error(const Vertices& fitted, const Vertices& truth) {
+  if (fitted.rows() != truth.rows()) throw InputError("correspondence error: the meshes have different vertex counts");
+  const Vertices aligned = apply_alignment(procrustes(fitted, truth, false), fitted);
+  return (aligned - truth).rowwise().norm().mean();
+}
+
+namespace {
+
+struct LoadedModel {
+  RegistrationModel registration;
+  std::unique_ptr<TrainedModel> trained;  // keeps the generator alive
+  double mm_per_unit = 0;                 // 0: unknown
+};
+
+LoadedModel load_model(const RegisterOptions& o) {
+  LoadedModel m;
+  const auto coder = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
+  m.registration.template_mesh = Mesh{coder->mean_shape(), coder->template_mesh().F, {}};
+  const ModelDirectory dir(o.model_dir);
+  if (fs::exists(dir.weights_file())) {
+    m.trained = TrainedModel::load(o.model_dir, o.device, o.threads);
+    const TrainedModel* trained = m.trained.get();
+    m.registration.latent_size = trained->latent_size();
+    m.registration.generator = [trained](const Eigen::MatrixXd& codes) { return trained->generate(codes); };
+  }
+  const nlohmann::json manifest = dir.read_manifest();
+  if (o.mm_per_unit) m.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, manifest, o.model_dir.string());
+  else if (manifest.at("parameters").contains("mm_per_unit")) m.mm_per_unit = resolve_mm_per_unit({}, manifest, o.model_dir.string());
+  return m;
+}
+
+struct Row {
+  std::string subject, file;
+  long long scan_vertices = 0;
+  double scale = 1, rigid_residual = 0, pose_inliers = 0, mean = 0, median = 0, p95 = 0, support = 0, seconds = 0;
+  double truth_error = -1;
+  std::string warnings;
+};
+
+std::string fixed(double value, int digits = 4) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", digits, value);
+  return text;
+}
+
+// Refuses what cannot be a scan of the model's anatomy in its units (InputError naming the file).
+void check_scan_size(const Mesh& scan, const Vertices& mean_shape, const RegisterOptions& o, const std::string& file) {
+  const double ratio = vertex_spread(scan.V) / vertex_spread(mean_shape);
+  if (ratio > o.size_limit || ratio < 1.0 / o.size_limit) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  ": the scan is %.4g times the size of the model's mean shape; wrong units? (a factor near 1000, "
+                  "25.4 or 10 is metres/inches/centimetres against millimetres; rescale the scan to the model's unit)",
+                  ratio);
+    throw InputError(file + text);
+  }
+}
+
+}  // namespace
+
+RegisterReport register_scans(const RegisterOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  if (o.noise_mm <= 0) throw UsageError("--noise-mm must be positive");
+  if (o.max_distance_mm <= 0) throw UsageError("--max-distance-mm must be positive");
+  LoadedModel model = load_model(o);
+  const double unit = model.mm_per_unit > 0 ? model.mm_per_unit : 1.0;  // mm per model unit
+  RegisterReport report;
+  report.unit = model.mm_per_unit > 0 ? "mm" : "units";
+  RegistrationOptions fit = o.fit;
+  fit.noise = o.noise_mm / unit;
+  fit.max_distance = o.max_distance_mm / unit;
+  fit.threads = resolve_threads(o.threads);
+  if (model.mm_per_unit <= 0 && fit.stages != FitStages::NicpOnly)
+    std::fprintf(stderr, "register: warning: the model does not record its unit (prepare --mm-per-unit); --noise-mm and "
+                         "the flags are taken as model units\n");
+
+  StagedDirectory staged(o.out, o.force);
+  std::vector<Row> rows;
+  std::vector<std::pair<const DatasetEntry*, std::string>> rejected;
+  ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
+  for (const DatasetEntry& e : o.scans.entries) {
+    const auto scan_start = std::chrono::steady_clock::now();
+    try {
+      const Mesh scan = read_scan(e.file);
+      check_scan_size(scan, model.registration.template_mesh.V, o, e.file.string());
+      const Registration r = register_scan(scan, model.registration, fit);
+      if (r.inlier_share < o.min_pose_inliers)
+        throw InputError(e.file.string() + ": only " + fixed(100 * r.inlier_share, 1) +
+                         " % of the scan matches the model's mean shape in the best pose; not a scan of this anatomy?");
+      Row row;
+      row.subject = e.subject;
+      row.file = e.relative;
+      row.scan_vertices = scan.V.rows();
+      row.scale = r.pose.scale;
+      row.rigid_residual = r.rigid_residual * unit;
+      row.pose_inliers = r.inlier_share;
+      row.mean = r.distance_mean * unit;
+      row.median = r.distance_median * unit;
+      row.p95 = r.distance_p95 * unit;
+      row.support = r.support_share;
+      std::vector<std::string> warnings;
+      if (row.median > o.flag_distance_mm)
+        warnings.push_back("median surface distance " + fixed(row.median, 3) + " " + report.unit + " above " + fixed(o.flag_distance_mm, 3));
+      if (row.support < o.flag_support)
+        warnings.push_back("only " + fixed(100 * row.support, 1) + " % of the template supported by the scan");
+      if (!o.truth.empty()) {
+        const fs::path truth_file = o.truth / (e.subject + ".ply");
+        row.truth_error = correspondence_error(r.registered.V, read_mesh(truth_file).V) * unit;
+      }
+      const fs::path mesh_file = staged.path() / (e.subject + ".ply");
+      write_ply(mesh_file, r.registered);
+      Mesh fit_mesh = r.registered;
+      PlyWriteOptions fit_options;
+      Eigen::VectorXd supported(r.distance.size());
+      for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.supported[static_cast<size_t>(i)] ? 1 : 0;
+      fit_options.scalars = {{"fit_distance", r.distance * unit}, {"supported", supported}};
+      write_ply(staged.path() / (e.subject + "_fit.ply"), fit_mesh, fit_options);
+      row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
+      for (const auto& w : warnings) {
+        row.warnings += (row.warnings.empty() ? "" : "; ") + w;
+        std::fprintf(stderr, "register: %s: poor fit: %s\n", e.file.string().c_str(), w.c_str());
+      }
+      report.flagged += !warnings.empty();
+      rows.push_back(std::move(row));
+    } catch (const InputError& error) {
+      if (!o.skip_bad) throw;
+      rejected.emplace_back(&e, error.what());
+      std::fprintf(stderr, "register: rejected %s\n", error.what());
+    }
+    progress.advance();
+  }
+  progress.finish();
+  if (rows.empty()) throw InputError("no scan could be registered (" + std::to_string(rejected.size()) + " rejected)");
+  write_file_atomically(staged.path() / "registration.csv", [&](std::ostream& f) {
+    const std::string u = report.unit;
+    f << "subject,file,scan_vertices,scale,rigid_residual_" << u << ",pose_inlier_share,distance_mean_" << u << ",distance_median_"
+      << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u)
+      << ",warnings\n";
+    for (const Row& r : rows) {
+      f << csv_escape(r.subject) << ',' << csv_escape(r.file) << ',' << r.scan_vertices << ',' << fixed(r.scale, 6) << ','
+        << fixed(r.rigid_residual) << ',' << fixed(r.pose_inliers) << ',' << fixed(r.mean) << ',' << fixed(r.median) << ','
+        << fixed(r.p95) << ',' << fixed(r.support) << ',' << fixed(r.seconds, 2);
+      if (!o.truth.empty()) f << ',' << fixed(r.truth_error);
+      f << ',' << csv_escape(r.warnings) << '\n';
+    }
+  });
+  if (!rejected.empty())
+    write_file_atomically(staged.path() / "rejected.csv", [&](std::ostream& f) {
+      f << "subject,file,reason\n";
+      for (const auto& [e, why] : rejected) f << csv_escape(e->subject) << ',' << csv_escape(e->relative) << ',' << csv_escape(why) << '\n';
+    });
+  staged.commit();
+  report.registered = static_cast<int>(rows.size());
+  report.rejected = static_cast<int>(rejected.size());
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace ledvae

@@ -1,0 +1,49 @@
+// `ledvae register`: raw scans -> meshes in the model's template correspondence and frame
+// (workflows/registration.h), written to a staged output folder: <subject>.ply, <subject>_fit.ply
+// (per-vertex fit_distance in mm or model units, supported 0/1), registration.csv (one row per scan)
+// and, with --skip-bad, rejected.csv. Bad scans are InputErrors naming the file; poor fits are written
+// and flagged.
+#pragma once
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "analysis/shape/dataset.h"
+#include "encoder/runtime.h"
+#include "workflows/registration.h"
+
+namespace ledvae {
+
+struct RegisterOptions {
+  std::filesystem::path model_dir;
+  Dataset scans;
+  std::filesystem::path out;           // folder
+  RegistrationOptions fit;             // noise in model units (set from noise_mm)
+  std::optional<double> mm_per_unit;   // default: the model's; without one, lengths are in model units
+  double noise_mm = 0.5;
+  double max_distance_mm = 10;
+  double flag_distance_mm = 1.0;       // median surface distance above this is flagged
+  double flag_support = 0.6;           // support share below this is flagged
+  double size_limit = 4.0;             // a scan whose size is off by more than this factor is refused (units)
+  double min_pose_inliers = 0.3;       // refused when fewer of its points match the mean shape after the pose search
+  std::filesystem::path truth;         // optional folder of <subject>.ply in correspondence: correspondence error
+  bool skip_bad = false;
+  bool force = false;
+  Device device = Device::Cpu;
+  int threads = 0;
+};
+
+struct RegisterReport {
+  int registered = 0, rejected = 0, flagged = 0;
+  double seconds = 0;
+  std::string unit = "units";          // "mm" when the model's unit is known
+};
+
+RegisterReport register_scans(const RegisterOptions& options);
+
+// Mean per-vertex distance between two meshes in the same correspondence after a rigid Procrustes fit
+// of `fitted` onto `truth`.
+double correspondence_error(const Vertices& fitted, const Vertices& truth);
+
+}  // namespace ledvae

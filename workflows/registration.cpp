@@ -1,0 +1,243 @@
+#include "workflows/registration.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <memory>
+#include <cmath>
+
+#include "analysis/core/errors.h"
+#include "analysis/geometry/normals.h"
+#include "analysis/geometry/rigid_registration.h"
+
+namespace ledvae {
+
+FitStages parse_fit_stages(const std::string& text) {
+  if (text == "prior+nicp") return FitStages::PriorThenNicp;
+  if (text == "prior") return FitStages::PriorOnly;
+  if (text == "nicp") return FitStages::NicpOnly;
+  throw UsageError("--fit '" + text + "': expected prior+nicp, prior or nicp");
+}
+
+const char* fit_stages_name(FitStages stages) {
+  switch (stages) {
+    case FitStages::PriorOnly: return "prior";
+    case FitStages::NicpOnly: return "nicp";
+    default: return "prior+nicp";
+  }
+}
+
+double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& mask, double q) {
+  std::vector<double> kept;
+  for (Eigen::Index i = 0; i < values.size(); ++i)
+    if (mask.empty() || mask[static_cast<size_t>(i)]) kept.push_back(values[i]);
+  if (kept.empty()) return 0;
+  const auto k = static_cast<size_t>(std::min<double>(static_cast<double>(kept.size() - 1), std::floor(q * static_cast<double>(kept.size()))));
+  std::nth_element(kept.begin(), kept.begin() + static_cast<std::ptrdiff_t>(k), kept.end());
+  return kept[k];
+}
+
+namespace {
+
+Vertices rows_of(const Vertices& m, const Eigen::VectorXi& rows) {
+  Vertices out(rows.size(), 3);
+  for (Eigen::Index k = 0; k < rows.size(); ++k) out.row(k) = m.row(rows[k]);
+  return out;
+}
+
+double median_distance(const std::vector<SurfacePoint>& hits) {
+  Eigen::VectorXd d(static_cast<Eigen::Index>(hits.size()));
+  for (size_t i = 0; i < hits.size(); ++i) d[static_cast<Eigen::Index>(i)] = hits[i].distance;
+  return masked_quantile(d, {}, 0.5);
+}
+
+// The scan (its vertices subsampled, with normals) and its surface, moved into the model's frame.
+struct PosedScan {
+  Vertices points, normals;
+  std::unique_ptr<SurfaceIndex> surface;
+};
+
+PosedScan pose_scan(const Mesh& scan, const Vertices& points, const Vertices& normals, const Alignment& pose) {
+  PosedScan p;
+  p.points = apply_alignment(pose, points);
+  p.normals = normals * pose.rotation.transpose();
+  p.surface = std::make_unique<SurfaceIndex>(apply_alignment(pose, scan.V), scan.F);
+  return p;
+}
+
+// Rows 3i..3i+2 of the generator's Jacobian (3N x L) belong to vertex i.
+Eigen::MatrixXd generator_jacobian(const Generator& g, const Eigen::RowVectorXd& z, double h) {
+  const Eigen::Index L = z.size();
+  Eigen::MatrixXd codes(2 * L, L);
+  for (Eigen::Index l = 0; l < L; ++l) {
+    codes.row(2 * l) = z;
+    codes.row(2 * l + 1) = z;
+    codes(2 * l, l) += h;
+    codes(2 * l + 1, l) -= h;
+  }
+  const std::vector<Vertices> meshes = g(codes);
+  const Eigen::Index n = meshes.front().rows();
+  Eigen::MatrixXd J(3 * n, L);
+  for (Eigen::Index l = 0; l < L; ++l) {
+    const Vertices d = (meshes[static_cast<size_t>(2 * l)] - meshes[static_cast<size_t>(2 * l + 1)]) / (2 * h);
+    J.col(l) = Eigen::Map<const Eigen::VectorXd>(d.data(), 3 * n);  // row-major: x0 y0 z0 x1 ...
+  }
+  return J;
+}
+
+struct FitState {
+  Eigen::RowVectorXd z;
+  Alignment pose;
+};
+
+// Gauss-Newton on  (mean r_t^2 + mean r_s^2) / (2 noise^2) + lambda ||z||^2  with point-to-plane
+// residuals both ways (template vertex -> scan surface, scan point -> template surface), each match
+// trusted only off the other surface's boundary, within a robust cut-off and with agreeing normals;
+// between steps the pose is refitted onto G(z).
+FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& normals, const RegistrationModel& model,
+                   FitState state, const RegistrationOptions& o) {
+  const Faces& F = model.template_mesh.F;
+  const double cos_limit = std::cos(o.nicp.max_normal_angle_degrees * M_PI / 180.0);
+  const double scale2 = 1.0 / (2.0 * o.noise * o.noise);
+  IcpOptions refit;
+  refit.with_scale = o.fit_scale;
+  refit.iterations = 5;
+  refit.min_cutoff = o.max_distance;
+  refit.threads = o.threads;
+  Eigen::MatrixXd J;
+  for (int iteration = 0; iteration < o.prior_iterations; ++iteration) {
+    const Vertices Y = model.generator(state.z).front();
+    // The generator is close to linear in z (its linear read-out path dominates), so its Jacobian
+    // changes slowly; recomputing it costs 2L decodes.
+    if (iteration % std::max(1, o.jacobian_every) == 0) J = generator_jacobian(model.generator, state.z, o.jacobian_step);
+    const Eigen::Index L = state.z.size();
+    const PosedScan posed = pose_scan(scan, points, normals, state.pose);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(L, L);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(L);
+    auto add_term = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& r) {
+      if (r.size() == 0) return;
+      const double w = scale2 / static_cast<double>(r.size());
+      H += w * A.transpose() * A;
+      g += w * A.transpose() * r;
+    };
+    {  // template vertex -> scan surface
+      const std::vector<SurfacePoint> hits = posed.surface->closest_all(Y, o.threads);
+      const double cutoff = std::max(3 * median_distance(hits), o.max_distance);
+      const Vertices template_normals = vertex_normals(Y, F);
+      std::vector<Eigen::Index> used;
+      for (Eigen::Index i = 0; i < Y.rows(); ++i)
+        if (match_is_trusted(hits[static_cast<size_t>(i)], template_normals.row(i), cutoff, cos_limit)) used.push_back(i);
+      Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
+      Eigen::VectorXd r(A.rows());
+      for (Eigen::Index k = 0; k < A.rows(); ++k) {
+        const Eigen::Index i = used[static_cast<size_t>(k)];
+        const SurfacePoint& h = hits[static_cast<size_t>(i)];
+        r[k] = h.normal.dot(Y.row(i) - h.point);
+        A.row(k) = h.normal * J.middleRows(3 * i, 3);
+      }
+      add_term(A, r);
+    }
+    {  // scan point -> template surface
+      const SurfaceIndex surface(Y, F);
+      const std::vector<SurfacePoint> hits = surface.closest_all(posed.points, o.threads);
+      const double cutoff = std::max(3 * median_distance(hits), o.max_distance);
+      std::vector<Eigen::Index> used;
+      for (Eigen::Index p = 0; p < posed.points.rows(); ++p)
+        if (match_is_trusted(hits[static_cast<size_t>(p)], posed.normals.row(p), cutoff, cos_limit)) used.push_back(p);
+      Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
+      Eigen::VectorXd r(A.rows());
+      for (Eigen::Index k = 0; k < A.rows(); ++k) {
+        const Eigen::Index p = used[static_cast<size_t>(k)];
+        const SurfacePoint& h = hits[static_cast<size_t>(p)];
+        r[k] = h.normal.dot(h.point - posed.points.row(p));
+        Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(3, L);
+        for (int c = 0; c < 3; ++c) rows += h.barycentric[c] * J.middleRows(3 * F(h.face, c), 3);
+        A.row(k) = h.normal * rows;
+      }
+      add_term(A, r);
+    }
+    H.diagonal().array() += o.prior_weight;
+    g += o.prior_weight * state.z.transpose();
+    const Eigen::VectorXd step = -H.ldlt().solve(g);
+    state.z += step.transpose();
+    const Vertices fitted = model.generator(state.z).front();
+    const SurfaceIndex fitted_surface(fitted, F);
+    state.pose = icp(points, normals, fitted_surface, state.pose, refit).transform;
+    if (step.norm() < 1e-2) break;
+  }
+  return state;
+}
+
+// Distances of the template vertices to the posed scan and whether each match is trusted.
+void measure_fit(const Mesh& fitted, const SurfaceIndex& scan, const RegistrationOptions& o, Registration& r) {
+  const std::vector<SurfacePoint> hits = scan.closest_all(fitted.V, o.threads);
+  const double cutoff = std::max(3 * median_distance(hits), o.max_distance);
+  const double cos_limit = std::cos(o.nicp.max_normal_angle_degrees * M_PI / 180.0);
+  const Vertices normals = vertex_normals(fitted.V, fitted.F);
+  r.distance.resize(fitted.V.rows());
+  r.supported.assign(static_cast<size_t>(fitted.V.rows()), false);
+  for (Eigen::Index i = 0; i < fitted.V.rows(); ++i) {
+    r.distance[i] = hits[static_cast<size_t>(i)].distance;
+    r.supported[static_cast<size_t>(i)] = match_is_trusted(hits[static_cast<size_t>(i)], normals.row(i), cutoff, cos_limit);
+  }
+}
+
+}  // namespace
+
+Registration register_scan(const Mesh& scan, const RegistrationModel& model, const RegistrationOptions& o) {
+  const bool prior = o.stages != FitStages::NicpOnly;
+  if (prior && !model.generator) throw UsageError("--fit " + std::string(fit_stages_name(o.stages)) + " needs a trained model (its generator is the prior); use --fit nicp");
+  const Vertices all_normals = vertex_normals(scan.V, scan.F);
+  const Eigen::VectorXi subset = even_subsample(scan.V.rows(), o.scan_points);
+  const Vertices points = rows_of(scan.V, subset), normals = rows_of(all_normals, subset);
+
+  Registration r;
+  const SurfaceIndex mean_surface(model.template_mesh.V, model.template_mesh.F);
+  PoseSearchOptions search;
+  search.icp.min_cutoff = o.max_distance;
+  search.icp.threads = o.threads;
+  IcpResult pose = search_pose(points, normals, mean_surface, search);
+  if (!o.fit_scale) {
+    // Keep the scan's size: a rigid fit from the similarity's rotation, centroids kept together.
+    Alignment start = pose.transform;
+    const Eigen::RowVector3d centre = points.colwise().mean();
+    start.translation = apply_alignment(pose.transform, centre) - centre * start.rotation.transpose();
+    start.scale = 1;
+    IcpOptions rigid = search.icp;
+    rigid.with_scale = false;
+    pose = icp(points, normals, mean_surface, start, rigid);
+  }
+  r.pose = pose.transform;
+  r.rigid_residual = pose.median_distance;
+  r.inlier_share = pose.inlier_share;
+
+  FitState state{Eigen::RowVectorXd::Zero(model.latent_size), r.pose};
+  Mesh fitted{model.template_mesh.V, model.template_mesh.F, {}};
+  if (prior) {
+    state = fit_prior(scan, points, normals, model, state, o);
+    r.code = state.z;
+    r.pose = state.pose;
+    fitted.V = model.generator(state.z).front();
+  }
+  const SurfaceIndex posed_scan(apply_alignment(r.pose, scan.V), scan.F);
+  if (o.stages != FitStages::PriorOnly) {
+    NicpOptions nicp = o.nicp;
+    nicp.min_cutoff = std::max(nicp.min_cutoff, o.max_distance);
+    nicp.threads = o.threads;
+    fitted.V = ledvae::nicp(fitted, posed_scan, nicp).V;
+  }
+  measure_fit(fitted, posed_scan, o, r);
+  r.registered = std::move(fitted);
+  r.support_share = static_cast<double>(std::count(r.supported.begin(), r.supported.end(), true)) /
+                    static_cast<double>(std::max<size_t>(1, r.supported.size()));
+  r.distance_median = masked_quantile(r.distance, r.supported, 0.5);
+  r.distance_p95 = masked_quantile(r.distance, r.supported, 0.95);
+  double sum = 0;
+  int count = 0;
+  for (Eigen::Index i = 0; i < r.distance.size(); ++i)
+    if (r.supported[static_cast<size_t>(i)]) sum += r.distance[i], ++count;
+  r.distance_mean = count ? sum / count : 0;
+  return r;
+}
+
+}  // namespace ledvae

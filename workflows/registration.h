@@ -1,0 +1,68 @@
+// Registration of a raw scan (any topology, any vertex order, holes and crops, any pose) into the
+// template's correspondence, in the model's frame:
+//   1. pose: a multi-start similarity ICP of the scan's vertices onto the model's mean shape;
+//   2. prior: the trained generator's code z (and the pose) fitted by Gauss-Newton to a robust,
+//      symmetric, point-to-plane closest-point distance, with ||z||^2 as the prior;
+//   3. free form: optimal-step non-rigid ICP (analysis/geometry/nicp.h) from G(z), topology kept.
+// Vertices that no scan point supports stay where the prior puts them and are flagged. Torch-free:
+// the generator is a function from codes (rows) to meshes.
+#pragma once
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "analysis/geometry/alignment.h"
+#include "analysis/geometry/mesh.h"
+#include "analysis/geometry/nicp.h"
+#include "analysis/geometry/surface_index.h"
+
+namespace ledvae {
+
+// Codes (M x latent, in the model's code units) -> M meshes in template order, model frame.
+using Generator = std::function<std::vector<Vertices>(const Eigen::MatrixXd& codes)>;
+
+struct RegistrationModel {
+  Mesh template_mesh;   // faces and, as V, the mean shape
+  Generator generator;  // empty: no prior (NICP from the mean shape)
+  int latent_size = 0;
+};
+
+enum class FitStages { PriorThenNicp, PriorOnly, NicpOnly };
+FitStages parse_fit_stages(const std::string& text);  // prior+nicp, prior, nicp; UsageError naming --fit
+const char* fit_stages_name(FitStages stages);
+
+struct RegistrationOptions {
+  FitStages stages = FitStages::PriorThenNicp;
+  bool fit_scale = false;        // keep the similarity's scale in the output (else rigid after the pose search)
+  double noise = 0.0005;         // expected scan noise, model units (the prior fit's residual scale)
+  double max_distance = 0.01;    // model units: matches within this are trusted whatever the median
+                                 // distance (the cut-off is max(3 x median, this)); holes and crops are
+                                 // rejected by the boundary test, not by distance
+  double prior_weight = 1e-3;    // lambda in  mean r^2 / noise^2 + lambda ||z||^2
+  int prior_iterations = 20;
+  int jacobian_every = 5;        // the generator's Jacobian is recomputed every this many steps
+  double jacobian_step = 0.25;   // central differences of the generator, code units
+  int scan_points = 6000;        // scan vertices used for the pose and the scan -> template term
+  NicpOptions nicp;
+  int threads = 1;
+};
+
+struct Registration {
+  Mesh registered;                 // template faces, fitted vertices, model frame
+  Eigen::RowVectorXd code;         // the prior's z (empty without a prior)
+  Alignment pose;                  // scan frame -> model frame
+  Eigen::VectorXd distance;        // per template vertex: distance to the scan surface (model units)
+  std::vector<bool> supported;     // per template vertex
+  double rigid_residual = 0;       // median scan-to-mean-shape distance after the pose search
+  double inlier_share = 0;         // of scan points matched in the pose search
+  double distance_mean = 0, distance_median = 0, distance_p95 = 0;  // over supported vertices
+  double support_share = 0;
+};
+
+Registration register_scan(const Mesh& scan, const RegistrationModel& model, const RegistrationOptions& options);
+
+// The q-quantile (0..1, nearest rank) of the values where mask holds (all when mask is empty).
+double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& mask, double q);
+
+}  // namespace ledvae
