@@ -37,7 +37,7 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, from prepare --mm-per-unit)")
       ("flag-distance-mm", po::value<double>()->default_value(1.0), "flag a fit whose median surface distance is above this")
       ("flag-support", po::value<double>()->default_value(0.6), "flag a fit where less than this share of the template is supported by the scan")
-      ("truth", po::value<std::string>(), "folder of the true <subject>.ply in correspondence (synthetic tests): adds the correspondence error")
+      ("truth", po::value<std::string>(), "folder of the true <subject>.ply in correspondence (synthetic tests): adds the correspondence error (after a rigid Procrustes fit) and the mean eigenprojection code error in sd")
       ("skip-bad", po::bool_switch(), "skip scans that cannot be registered, listing them in rejected.csv");
   add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
   add_device_option(o);

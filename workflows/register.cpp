@@ -32,13 +32,14 @@ namespace {
 struct LoadedModel {
   RegistrationModel registration;
   std::unique_ptr<TrainedModel> trained;  // keeps the generator alive
+  std::unique_ptr<ShapeCoder> eigenprojections;  // codes of the registered and true meshes (--truth)
   double mm_per_unit = 0;                 // 0: unknown
 };
 
 LoadedModel load_model(const RegisterOptions& o) {
   LoadedModel m;
-  const auto coder = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
-  m.registration.template_mesh = Mesh{coder->mean_shape(), coder->template_mesh().F, {}};
+  m.eigenprojections = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
+  m.registration.template_mesh = Mesh{m.eigenprojections->mean_shape(), m.eigenprojections->template_mesh().F, {}};
   const ModelDirectory dir(o.model_dir);
   if (fs::exists(dir.weights_file())) {
     m.trained = TrainedModel::load(o.model_dir, o.device, o.threads);
@@ -56,7 +57,7 @@ struct Row {
   std::string subject, file;
   long long scan_vertices = 0;
   double scale = 1, rigid_residual = 0, pose_inliers = 0, mean = 0, median = 0, p95 = 0, support = 0, seconds = 0;
-  double truth_error = -1;
+  double truth_error = -1, code_error = -1;
   std::string warnings;
 };
 
@@ -87,6 +88,9 @@ RegisterReport register_scans(const RegisterOptions& o) {
   if (o.max_distance_mm <= 0) throw UsageError("--max-distance-mm must be positive");
   LoadedModel model = load_model(o);
   const double unit = model.mm_per_unit > 0 ? model.mm_per_unit : 1.0;  // mm per model unit
+  if (o.fit.stages != FitStages::NicpOnly && !model.registration.generator)
+    throw UsageError(o.model_dir.string() + " is prepared but not trained: --fit " + fit_stages_name(o.fit.stages) +
+                     " fits the trained generator (ledvae train), or use --fit nicp");
   RegisterReport report;
   report.unit = model.mm_per_unit > 0 ? "mm" : "units";
   RegistrationOptions fit = o.fit;
@@ -128,7 +132,10 @@ RegisterReport register_scans(const RegisterOptions& o) {
         warnings.push_back("only " + fixed(100 * row.support, 1) + " % of the template supported by the scan");
       if (!o.truth.empty()) {
         const fs::path truth_file = o.truth / (e.subject + ".ply");
-        row.truth_error = correspondence_error(r.registered.V, read_mesh(truth_file).V) * unit;
+        const Vertices truth = read_mesh(truth_file).V;
+        row.truth_error = correspondence_error(r.registered.V, truth) * unit;
+        const Eigen::MatrixXd codes = model.eigenprojections->encode({r.registered.V, truth});
+        row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
       }
       const fs::path mesh_file = staged.path() / (e.subject + ".ply");
       write_ply(mesh_file, r.registered);
@@ -157,13 +164,13 @@ RegisterReport register_scans(const RegisterOptions& o) {
   write_file_atomically(staged.path() / "registration.csv", [&](std::ostream& f) {
     const std::string u = report.unit;
     f << "subject,file,scan_vertices,scale,rigid_residual_" << u << ",pose_inlier_share,distance_mean_" << u << ",distance_median_"
-      << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u)
+      << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u + ",code_error_sd")
       << ",warnings\n";
     for (const Row& r : rows) {
       f << csv_escape(r.subject) << ',' << csv_escape(r.file) << ',' << r.scan_vertices << ',' << fixed(r.scale, 6) << ','
         << fixed(r.rigid_residual) << ',' << fixed(r.pose_inliers) << ',' << fixed(r.mean) << ',' << fixed(r.median) << ','
         << fixed(r.p95) << ',' << fixed(r.support) << ',' << fixed(r.seconds, 2);
-      if (!o.truth.empty()) f << ',' << fixed(r.truth_error);
+      if (!o.truth.empty()) f << ',' << fixed(r.truth_error) << ',' << fixed(r.code_error);
       f << ',' << csv_escape(r.warnings) << '\n';
     }
   });

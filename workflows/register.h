@@ -27,7 +27,10 @@ struct RegisterOptions {
   double flag_support = 0.6;           // support share below this is flagged
   double size_limit = 4.0;             // a scan whose size is off by more than this factor is refused (units)
   double min_pose_inliers = 0.3;       // refused when fewer of its points match the mean shape after the pose search
-  std::filesystem::path truth;         // optional folder of <subject>.ply in correspondence: correspondence error
+  // Optional folder of the true <subject>.ply in correspondence (synthetic tests): adds the
+  // correspondence error (mean vertex distance after a rigid Procrustes fit) and the code error (mean
+  // |eigenprojection code difference|, in the codes' standard deviations).
+  std::filesystem::path truth;
   bool skip_bad = false;
   bool force = false;
   Device device = Device::Cpu;

@@ -1,0 +1,90 @@
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "analysis/core/files.h"
+#include "analysis/io/csv.h"
+#include "analysis/io/mesh_io.h"
+#include "test_support.h"
+
+namespace ledvae {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::CommandResult;
+using testing::run_ledvae;
+
+// A prepared phantom model (no training: --fit nicp) and raw scans made from one of its subjects.
+class RegisterCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_EQ(run_ledvae("phantom --vertices 1300 --out " + (dir / "ph").string()).exit_code, 0);
+    const std::string tmpl = (dir / "ph" / "phantom.ply").string(), palette = (dir / "ph" / "palette.csv").string();
+    ASSERT_EQ(run_ledvae("synth --template " + tmpl + " --palette " + palette + " --subjects 12 --seed 3 --factors-per-region 2 --out " +
+                         (dir / "pop").string()).exit_code, 0);
+    const CommandResult p = run_ledvae("prepare --template " + tmpl + " --palette " + palette + " --kappa 3 --eigen-k 3 --split 100/0/0 " +
+                                       "--mm-per-unit 100 --data " + (dir / "pop" / "meshes").string() + " --out " + (dir / "model").string());
+    ASSERT_EQ(p.exit_code, 0) << p.output;
+    fs::create_directories(dir / "scans");
+  }
+  CommandResult simulate(const std::string& out, const std::string& extra) const {
+    return run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / "subject_00000.ply").string() + " --out " +
+                      (dir / "scans" / out).string() + " --vertices 2500 --rotate 20,-10,5 --translate 0.3,0,0.1 " + extra);
+  }
+  CommandResult register_scans(const std::string& extra) const {
+    return run_ledvae("register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --out " +
+                      (dir / "reg").string() + " --fit nicp --threads 2 " + extra);
+  }
+  testing::ScratchDir dir;
+};
+
+TEST_F(RegisterCli, ARawStlScanBecomesATemplateMeshAndTheSameScanGivesTheSameBytes) {
+  ASSERT_EQ(simulate("good.stl", "--crop 0.05").exit_code, 0);
+  const CommandResult r = register_scans("");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Mesh registered = read_mesh(dir / "reg" / "good.ply");
+  EXPECT_EQ(registered.V.rows(), read_mesh(dir / "model" / "template.ply").V.rows());
+  const CsvTable table = read_csv(dir / "reg" / "registration.csv");
+  ASSERT_EQ(table.rows.size(), 1u);
+  EXPECT_EQ(table.rows[0][table.column("subject")], "good");
+  EXPECT_LT(std::stod(table.rows[0][table.column("distance_median_mm")]), 1.0);
+  EXPECT_TRUE(fs::exists(dir / "reg" / "good_fit.ply"));
+  const std::string first = read_file_bytes(dir / "reg" / "good.ply");
+  ASSERT_EQ(register_scans("--force").exit_code, 0);
+  EXPECT_EQ(read_file_bytes(dir / "reg" / "good.ply"), first);
+}
+
+TEST_F(RegisterCli, AScanInTheWrongUnitsOrWithoutFacesIsRefusedAndSkippedWithSkipBad) {
+  ASSERT_EQ(simulate("good.ply", "").exit_code, 0);
+  ASSERT_EQ(simulate("metres_as_mm.ply", "--scale 1000").exit_code, 0);
+  Mesh cloud = read_mesh(dir / "scans" / "good.ply");
+  cloud.F.resize(0, 3);
+  write_ply(dir / "scans" / "cloud.ply", cloud);
+  const CommandResult refused = register_scans("");
+  EXPECT_EQ(refused.exit_code, 3) << refused.output;
+  EXPECT_NE(refused.output.find("cloud.ply: no faces"), std::string::npos) << refused.output;
+  EXPECT_FALSE(fs::exists(dir / "reg"));
+  const CommandResult skipped = register_scans("--skip-bad");
+  ASSERT_EQ(skipped.exit_code, 0) << skipped.output;
+  const CsvTable rejected = read_csv(dir / "reg" / "rejected.csv");
+  ASSERT_EQ(rejected.rows.size(), 2u);
+  std::string reasons;
+  for (const auto& row : rejected.rows) reasons += row[rejected.column("reason")] + "\n";
+  EXPECT_NE(reasons.find("wrong units"), std::string::npos) << reasons;
+  EXPECT_NE(reasons.find("no faces"), std::string::npos) << reasons;
+  EXPECT_EQ(read_csv(dir / "reg" / "registration.csv").rows.size(), 1u);
+}
+
+TEST_F(RegisterCli, BadOptionValuesExitWithTwo) {
+  ASSERT_EQ(simulate("good.ply", "").exit_code, 0);
+  EXPECT_EQ(register_scans("--fit icp").exit_code, 2);
+  EXPECT_EQ(register_scans("--scale maybe").exit_code, 2);
+  EXPECT_EQ(register_scans("--stiffness 10,x").exit_code, 2);
+  EXPECT_EQ(run_ledvae("register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --out " +
+                       (dir / "reg").string()).exit_code, 2);  // a prior fit needs a trained model
+  EXPECT_EQ(simulate("bad.ply", "--rotate 1,2").exit_code, 2);
+  EXPECT_EQ(simulate("bad.xyz", "").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace ledvae
