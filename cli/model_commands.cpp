@@ -164,7 +164,10 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
       ("with-sigma", po::bool_switch(), "also write the posterior standard deviations (<region>_<k>_sigma; --codes mu)")
       ("skip-bad", po::bool_switch(), "skip unreadable, mismatched or out-of-distribution scans, listing them in rejected.csv beside --out")
       ("allow-outliers", po::bool_switch(), "encode scans that look out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing them; the screening column marks them")
-      ("template", po::value<std::string>()->default_value(""), "the scans' template: refused if it is not the model's");
+      ("template", po::value<std::string>()->default_value(""), "the scans' template: refused if it is not the model's")
+      ("register", po::bool_switch(), "the scans are raw (any topology, holes, any pose; also STL): register each into the "
+       "template's correspondence first, as `ledvae register` does with its defaults (prior+nicp for a trained model, nicp "
+       "for a prepared one), then encode it; --align is not used");
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::positional_options_description positional;
@@ -179,7 +182,8 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
   EncodeOptions e;
   e.model_dir = vm["model"].as<std::string>();
-  if (vm.count("scans")) e.scans = list_mesh_folder(vm["scans"].as<std::string>());
+  const bool raw = vm["register"].as<bool>();
+  if (vm.count("scans")) e.scans = list_mesh_folder(vm["scans"].as<std::string>(), raw);
   else if (vm.count("subjects")) e.scans = read_subjects_csv(vm["subjects"].as<std::string>());
   else e.scans = dataset_from_files(files);
   e.out = vm["out"].as<std::string>();
@@ -189,11 +193,18 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   e.skip_bad = vm["skip-bad"].as<bool>();
   e.allow_outliers = vm["allow-outliers"].as<bool>();
   e.template_file = vm["template"].as<std::string>();
+  if (raw) {
+    if (e.align != AlignMode::None) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
+    RegisterOptions r;
+    if (!fs::exists(ModelDirectory(e.model_dir).weights_file())) r.fit.stages = FitStages::NicpOnly;
+    e.registration = r;
+  }
   e.threads = threads_option(vm);
   e.device = device_option(vm);
   const EncodeReport r = encode_scans(e);
   std::printf("encoded %d scans (%d rejected) into %s (%s codes) in %.2fs", r.encoded, r.rejected, e.out.string().c_str(),
               code_kind_name(e.codes), r.seconds);
+  if (r.registration_warnings > 0) std::printf("; %d registered with a poor-fit warning", r.registration_warnings);
   if (r.unusual + r.outliers_allowed > 0)
     std::printf("; screening: %d unusual, %d outliers allowed (see the screening column)", r.unusual, r.outliers_allowed);
   if (e.align != AlignMode::None)

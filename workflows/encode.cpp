@@ -12,6 +12,7 @@
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/core/hash.h"
+#include "analysis/core/progress.h"
 
 namespace ledvae {
 
@@ -43,7 +44,37 @@ struct ReadScans {
   std::vector<std::pair<size_t, std::string>> rejected;
 };
 
+// Raw scans registered into the model's correspondence and frame (no further alignment).
+ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model, EncodeReport& report) {
+  RegisterOptions ro = *o.registration;
+  ro.model_dir = o.model_dir;
+  ro.threads = o.threads;
+  ro.device = o.device;
+  const ScanRegistrar registrar(ro);
+  ReadScans r;
+  ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
+  for (size_t i = 0; i < o.scans.entries.size(); ++i) {
+    const DatasetEntry& e = o.scans.entries[i];
+    try {
+      ScanRegistrar::Result registered = registrar.register_file(e.file);
+      check_mesh_against_template(registered.fit.registered, model.template_mesh().vertex_count(), e.file.string());
+      report.registration_warnings += !registered.warnings.empty();
+      r.raw_sizes.push_back(vertex_spread(registered.fit.registered.V));  // units were checked by the registration
+      r.meshes.push_back(std::move(registered.fit.registered.V));
+      r.kept.push_back(i);
+    } catch (const InputError& error) {
+      if (!o.skip_bad) throw;
+      r.rejected.emplace_back(i, error.what());
+    }
+    progress.advance();
+  }
+  progress.finish();
+  if (r.meshes.empty()) throw InputError("no scan could be encoded (" + std::to_string(r.rejected.size()) + " rejected)");
+  return r;
+}
+
 ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, EncodeReport& report) {
+  if (o.registration) return read_registered_scans(o, model, report);
   ReadScans r;
   for (size_t i = 0; i < o.scans.entries.size(); ++i) {
     const DatasetEntry& e = o.scans.entries[i];

@@ -3,6 +3,7 @@
 // mean shape, out-of-distribution screening, and --skip-bad (rejected scans listed in rejected.csv).
 #pragma once
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,7 @@
 #include "analysis/geometry/mesh.h"
 #include "analysis/shape/dataset.h"
 #include "encoder/runtime.h"
+#include "workflows/register.h"
 #include "workflows/shape_coder.h"
 
 namespace ledvae {
@@ -27,6 +29,9 @@ struct EncodeOptions {
   bool skip_bad = false;
   bool allow_outliers = false;         // encode scans the screening calls outliers (marked in the CSV)
   std::filesystem::path template_file; // optional: the scans' template, checked against the model's
+  // Raw scans: each is first registered into the template's correspondence (workflows/register.h,
+  // with these options; model_dir, threads and device are taken from here), then encoded.
+  std::optional<RegisterOptions> registration;
   Device device = Device::Cpu;
   int threads = 0;
 };
@@ -34,6 +39,7 @@ struct EncodeOptions {
 struct EncodeReport {
   int encoded = 0, rejected = 0;
   int unusual = 0, outliers_allowed = 0;  // screening verdicts among the encoded
+  int registration_warnings = 0;          // --register: scans registered with a poor-fit warning
   double mean_residual_before = 0, mean_residual_after = 0;  // alignment RMS, raw units
   double seconds = 0;
 };

@@ -29,28 +29,10 @@ double correspondence_error(const Vertices& fitted, const Vertices& truth) {
 
 namespace {
 
-struct LoadedModel {
-  RegistrationModel registration;
-  std::unique_ptr<TrainedModel> trained;  // keeps the generator alive
-  std::unique_ptr<ShapeCoder> eigenprojections;  // codes of the registered and true meshes (--truth)
-  double mm_per_unit = 0;                 // 0: unknown
-};
-
-LoadedModel load_model(const RegisterOptions& o) {
-  LoadedModel m;
-  m.eigenprojections = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
-  m.registration.template_mesh = Mesh{m.eigenprojections->mean_shape(), m.eigenprojections->template_mesh().F, {}};
-  const ModelDirectory dir(o.model_dir);
-  if (fs::exists(dir.weights_file())) {
-    m.trained = TrainedModel::load(o.model_dir, o.device, o.threads);
-    const TrainedModel* trained = m.trained.get();
-    m.registration.latent_size = trained->latent_size();
-    m.registration.generator = [trained](const Eigen::MatrixXd& codes) { return trained->generate(codes); };
-  }
-  const nlohmann::json manifest = dir.read_manifest();
-  if (o.mm_per_unit) m.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, manifest, o.model_dir.string());
-  else if (manifest.at("parameters").contains("mm_per_unit")) m.mm_per_unit = resolve_mm_per_unit({}, manifest, o.model_dir.string());
-  return m;
+std::string fixed(double value, int digits = 4) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", digits, value);
+  return text;
 }
 
 struct Row {
@@ -61,45 +43,89 @@ struct Row {
   std::string warnings;
 };
 
-std::string fixed(double value, int digits = 4) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.*f", digits, value);
-  return text;
+}  // namespace
+
+struct ScanRegistrar::Impl {
+  RegisterOptions options;
+  RegistrationModel registration;
+  RegistrationOptions fit;
+  std::unique_ptr<TrainedModel> trained;          // keeps the generator alive
+  std::unique_ptr<ShapeCoder> eigenprojections;   // codes of the registered and true meshes (--truth)
+  double mm_per_unit = 0;                         // 0: unknown
+  std::string unit = "units";
+};
+
+ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
+  if (o.noise_mm <= 0) throw UsageError("--noise-mm must be positive");
+  if (o.max_distance_mm <= 0) throw UsageError("--max-distance-mm must be positive");
+  Impl& m = *impl_;
+  m.options = o;
+  m.eigenprojections = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
+  m.registration.template_mesh = Mesh{m.eigenprojections->mean_shape(), m.eigenprojections->template_mesh().F, {}};
+  const ModelDirectory dir(o.model_dir);
+  if (fs::exists(dir.weights_file())) {
+    m.trained = TrainedModel::load(o.model_dir, o.device, o.threads);
+    const TrainedModel* trained = m.trained.get();
+    m.registration.latent_size = trained->latent_size();
+    m.registration.generator = [trained](const Eigen::MatrixXd& codes) { return trained->generate(codes); };
+  }
+  if (o.fit.stages != FitStages::NicpOnly && !m.registration.generator)
+    throw UsageError(o.model_dir.string() + " is prepared but not trained: --fit " + fit_stages_name(o.fit.stages) +
+                     " fits the trained generator (ledvae train), or use --fit nicp");
+  const nlohmann::json manifest = dir.read_manifest();
+  if (o.mm_per_unit) m.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, manifest, o.model_dir.string());
+  else if (manifest.at("parameters").contains("mm_per_unit")) m.mm_per_unit = resolve_mm_per_unit({}, manifest, o.model_dir.string());
+  if (m.mm_per_unit > 0) m.unit = "mm";
+  else
+    std::fprintf(stderr, "register: warning: the model does not record its unit (prepare --mm-per-unit); --noise-mm, "
+                         "--max-distance-mm and the flags are taken as model units\n");
+  m.fit = o.fit;
+  m.fit.noise = o.noise_mm / mm_per_unit();
+  m.fit.max_distance = o.max_distance_mm / mm_per_unit();
+  m.fit.threads = resolve_threads(o.threads);
 }
 
-// Refuses what cannot be a scan of the model's anatomy in its units (InputError naming the file).
-void check_scan_size(const Mesh& scan, const Vertices& mean_shape, const RegisterOptions& o, const std::string& file) {
-  const double ratio = vertex_spread(scan.V) / vertex_spread(mean_shape);
+ScanRegistrar::~ScanRegistrar() = default;
+
+double ScanRegistrar::mm_per_unit() const { return impl_->mm_per_unit > 0 ? impl_->mm_per_unit : 1.0; }
+const std::string& ScanRegistrar::unit() const { return impl_->unit; }
+const ShapeCoder& ScanRegistrar::eigenprojections() const { return *impl_->eigenprojections; }
+
+ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file) const {
+  const Impl& m = *impl_;
+  const RegisterOptions& o = m.options;
+  Result result;
+  const Mesh scan = read_scan(file);
+  result.scan_vertices = scan.V.rows();
+  const double ratio = vertex_spread(scan.V) / vertex_spread(m.registration.template_mesh.V);
   if (ratio > o.size_limit || ratio < 1.0 / o.size_limit) {
     char text[256];
     std::snprintf(text, sizeof text,
                   ": the scan is %.4g times the size of the model's mean shape; wrong units? (a factor near 1000, "
                   "25.4 or 10 is metres/inches/centimetres against millimetres; rescale the scan to the model's unit)",
                   ratio);
-    throw InputError(file + text);
+    throw InputError(file.string() + text);
   }
+  result.fit = register_scan(scan, m.registration, m.fit);
+  const Registration& r = result.fit;
+  if (r.inlier_share < o.min_pose_inliers)
+    throw InputError(file.string() + ": only " + fixed(100 * r.inlier_share, 1) +
+                     " % of the scan matches the model's mean shape in the best pose; not a scan of this anatomy?");
+  const double median = r.distance_median * mm_per_unit();
+  if (median > o.flag_distance_mm)
+    result.warnings.push_back("median surface distance " + fixed(median, 3) + " " + m.unit + " above " + fixed(o.flag_distance_mm, 3));
+  if (r.support_share < o.flag_support)
+    result.warnings.push_back("only " + fixed(100 * r.support_share, 1) + " % of the template supported by the scan");
+  for (const auto& w : result.warnings) std::fprintf(stderr, "register: %s: poor fit: %s\n", file.string().c_str(), w.c_str());
+  return result;
 }
-
-}  // namespace
 
 RegisterReport register_scans(const RegisterOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  if (o.noise_mm <= 0) throw UsageError("--noise-mm must be positive");
-  if (o.max_distance_mm <= 0) throw UsageError("--max-distance-mm must be positive");
-  LoadedModel model = load_model(o);
-  const double unit = model.mm_per_unit > 0 ? model.mm_per_unit : 1.0;  // mm per model unit
-  if (o.fit.stages != FitStages::NicpOnly && !model.registration.generator)
-    throw UsageError(o.model_dir.string() + " is prepared but not trained: --fit " + fit_stages_name(o.fit.stages) +
-                     " fits the trained generator (ledvae train), or use --fit nicp");
+  const ScanRegistrar registrar(o);
+  const double unit = registrar.mm_per_unit();
   RegisterReport report;
-  report.unit = model.mm_per_unit > 0 ? "mm" : "units";
-  RegistrationOptions fit = o.fit;
-  fit.noise = o.noise_mm / unit;
-  fit.max_distance = o.max_distance_mm / unit;
-  fit.threads = resolve_threads(o.threads);
-  if (model.mm_per_unit <= 0 && fit.stages != FitStages::NicpOnly)
-    std::fprintf(stderr, "register: warning: the model does not record its unit (prepare --mm-per-unit); --noise-mm and "
-                         "the flags are taken as model units\n");
+  report.unit = registrar.unit();
 
   StagedDirectory staged(o.out, o.force);
   std::vector<Row> rows;
@@ -108,16 +134,12 @@ RegisterReport register_scans(const RegisterOptions& o) {
   for (const DatasetEntry& e : o.scans.entries) {
     const auto scan_start = std::chrono::steady_clock::now();
     try {
-      const Mesh scan = read_scan(e.file);
-      check_scan_size(scan, model.registration.template_mesh.V, o, e.file.string());
-      const Registration r = register_scan(scan, model.registration, fit);
-      if (r.inlier_share < o.min_pose_inliers)
-        throw InputError(e.file.string() + ": only " + fixed(100 * r.inlier_share, 1) +
-                         " % of the scan matches the model's mean shape in the best pose; not a scan of this anatomy?");
+      const ScanRegistrar::Result registered = registrar.register_file(e.file);
+      const Registration& r = registered.fit;
       Row row;
       row.subject = e.subject;
       row.file = e.relative;
-      row.scan_vertices = scan.V.rows();
+      row.scan_vertices = registered.scan_vertices;
       row.scale = r.pose.scale;
       row.rigid_residual = r.rigid_residual * unit;
       row.pose_inliers = r.inlier_share;
@@ -125,16 +147,10 @@ RegisterReport register_scans(const RegisterOptions& o) {
       row.median = r.distance_median * unit;
       row.p95 = r.distance_p95 * unit;
       row.support = r.support_share;
-      std::vector<std::string> warnings;
-      if (row.median > o.flag_distance_mm)
-        warnings.push_back("median surface distance " + fixed(row.median, 3) + " " + report.unit + " above " + fixed(o.flag_distance_mm, 3));
-      if (row.support < o.flag_support)
-        warnings.push_back("only " + fixed(100 * row.support, 1) + " % of the template supported by the scan");
       if (!o.truth.empty()) {
-        const fs::path truth_file = o.truth / (e.subject + ".ply");
-        const Vertices truth = read_mesh(truth_file).V;
+        const Vertices truth = read_mesh(o.truth / (e.subject + ".ply")).V;
         row.truth_error = correspondence_error(r.registered.V, truth) * unit;
-        const Eigen::MatrixXd codes = model.eigenprojections->encode({r.registered.V, truth});
+        const Eigen::MatrixXd codes = registrar.eigenprojections().encode({r.registered.V, truth});
         row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
       }
       const fs::path mesh_file = staged.path() / (e.subject + ".ply");
@@ -146,11 +162,8 @@ RegisterReport register_scans(const RegisterOptions& o) {
       fit_options.scalars = {{"fit_distance", r.distance * unit}, {"supported", supported}};
       write_ply(staged.path() / (e.subject + "_fit.ply"), fit_mesh, fit_options);
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
-      for (const auto& w : warnings) {
-        row.warnings += (row.warnings.empty() ? "" : "; ") + w;
-        std::fprintf(stderr, "register: %s: poor fit: %s\n", e.file.string().c_str(), w.c_str());
-      }
-      report.flagged += !warnings.empty();
+      for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
+      report.flagged += !registered.warnings.empty();
       rows.push_back(std::move(row));
     } catch (const InputError& error) {
       if (!o.skip_bad) throw;

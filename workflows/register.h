@@ -5,6 +5,7 @@
 // and flagged.
 #pragma once
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,35 @@ struct RegisterReport {
 };
 
 RegisterReport register_scans(const RegisterOptions& options);
+
+class ShapeCoder;
+
+// A model directory loaded for registration (mean shape, faces, the generator when trained), and what
+// `register` does per scan; `encode --register` and `study profile --register` use it too.
+class ScanRegistrar {
+ public:
+  // UsageError for impossible options (a prior fit of an untrained model); InputError for the model.
+  explicit ScanRegistrar(const RegisterOptions& options);
+  ~ScanRegistrar();
+  ScanRegistrar(const ScanRegistrar&) = delete;
+  ScanRegistrar& operator=(const ScanRegistrar&) = delete;
+
+  struct Result {
+    Registration fit;
+    long long scan_vertices = 0;
+    std::vector<std::string> warnings;  // poor fit (also printed on stderr)
+  };
+  // InputError naming the file for a scan that cannot be registered (unreadable, no faces, too few
+  // vertices, not a surface, wrong units, not this anatomy).
+  Result register_file(const std::filesystem::path& file) const;
+  double mm_per_unit() const;  // 1 when the model does not know its unit
+  const std::string& unit() const;  // "mm" or "units"
+  const ShapeCoder& eigenprojections() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Mean per-vertex distance between two meshes in the same correspondence after a rigid Procrustes fit
 // of `fitted` onto `truth`.

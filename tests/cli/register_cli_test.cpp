@@ -75,6 +75,30 @@ TEST_F(RegisterCli, AScanInTheWrongUnitsOrWithoutFacesIsRefusedAndSkippedWithSki
   EXPECT_EQ(read_csv(dir / "reg" / "registration.csv").rows.size(), 1u);
 }
 
+TEST_F(RegisterCli, EncodeRegisterGoesFromARawScanToTheCodesOfItsRegisteredMesh) {
+  ASSERT_EQ(simulate("raw.stl", "--crop 0.05").exit_code, 0);
+  ASSERT_EQ(register_scans("").exit_code, 0);
+  const std::string model = (dir / "model").string();
+  const CommandResult chained = run_ledvae("encode --model " + model + " --register --threads 2 --out " + (dir / "chained.csv").string() +
+                                           " " + (dir / "scans" / "raw.stl").string());
+  ASSERT_EQ(chained.exit_code, 0) << chained.output;
+  ASSERT_EQ(run_ledvae("encode --model " + model + " --out " + (dir / "two_steps.csv").string() + " " +
+                       (dir / "reg" / "raw.ply").string()).exit_code, 0);
+  const CsvTable a = read_csv(dir / "chained.csv"), b = read_csv(dir / "two_steps.csv");
+  ASSERT_EQ(a.rows.size(), 1u);
+  int compared = 0;
+  for (size_t c = 0; c < a.header.size(); ++c) {
+    const int k = b.find_column(a.header[c]);
+    if (a.header[c].rfind("nose_", 0) != 0 || k < 0) continue;
+    // The same registration; the two-step path reads it back from float32 PLY coordinates.
+    EXPECT_NEAR(a.number(0, static_cast<int>(c)), b.number(0, k), 1e-3) << a.header[c];
+    ++compared;
+  }
+  EXPECT_GT(compared, 0);
+  // Without --register a raw scan is refused: its vertices are not the template's.
+  EXPECT_EQ(run_ledvae("encode --model " + model + " --out " + (dir / "x.csv").string() + " " + (dir / "scans" / "raw.stl").string()).exit_code, 3);
+}
+
 TEST_F(RegisterCli, BadOptionValuesExitWithTwo) {
   ASSERT_EQ(simulate("good.ply", "").exit_code, 0);
   EXPECT_EQ(register_scans("--fit icp").exit_code, 2);
