@@ -156,6 +156,10 @@ void add_prepare_options(po::options_description& o) {
       ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "pooling factor of each hierarchy level (quadric edge collapse)")
       ("spiral-length", po::value<int>()->default_value(9), "spiral length L (vertices per spiral)")
       ("dilation", po::value<int>()->default_value(1), "spiral dilation d (every d-th of the first L*d)")
+      ("align-training", po::value<std::string>()->default_value("none"),
+       "none: the meshes' own frame is the model's frame; procrustes: a generalised Procrustes (rigid) alignment of the "
+       "training meshes first, every mesh aligned to their mean, and later every scan that `encode`, `register` or "
+       "`study profile` reads is aligned to it the same way (so a scan's pose never moves its codes)")
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
 }
 
@@ -181,6 +185,10 @@ PrepareOptions prepare_options(const po::variables_map& vm) {
   p.sampling = parse_int_list(vm["sampling"].as<std::string>(), "--sampling", 1);
   p.spiral_length = vm["spiral-length"].as<int>();
   p.dilation = vm["dilation"].as<int>();
+  const std::string align_training = vm["align-training"].as<std::string>();
+  if (align_training != "none" && align_training != "procrustes")
+    throw UsageError("--align-training '" + align_training + "': expected none or procrustes");
+  p.align_training = align_training == "procrustes";
   if (p.spiral_length < 1 || p.dilation < 1) throw UsageError("--spiral-length and --dilation must be at least 1");
   return p;
 }

@@ -160,7 +160,7 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
       ("subjects", po::value<std::string>(), "or a subjects CSV subject,file,...")
       ("files", po::value<std::vector<std::string>>()->multitoken(), "or scan files (also accepted as plain arguments)")
       ("out", po::value<std::string>()->required(), "codes CSV to write")
-      ("align", po::value<std::string>()->default_value("none"), "none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape")
+      ("align", po::value<std::string>()->default_value("model"), "model: what the model was prepared with (rigid after prepare --align-training procrustes, else none); or none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape")
       ("with-sigma", po::bool_switch(), "also write the posterior standard deviations (<region>_<k>_sigma; --codes mu)")
       ("skip-bad", po::bool_switch(), "skip unreadable, mismatched or out-of-distribution scans, listing them in rejected.csv beside --out")
       ("allow-outliers", po::bool_switch(), "encode scans that look out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing them; the screening column marks them")
@@ -188,13 +188,14 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   else e.scans = dataset_from_files(files);
   e.out = vm["out"].as<std::string>();
   e.codes = parse_code_kind(vm["codes"].as<std::string>());
-  e.align = parse_align_mode(vm["align"].as<std::string>());
+  e.align = resolve_align_option(vm["align"].as<std::string>(), vm["model"].as<std::string>());
   e.with_sigma = vm["with-sigma"].as<bool>();
   e.skip_bad = vm["skip-bad"].as<bool>();
   e.allow_outliers = vm["allow-outliers"].as<bool>();
   e.template_file = vm["template"].as<std::string>();
   if (raw) {
-    if (e.align != AlignMode::None) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
+    if (!vm["align"].defaulted()) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
+    e.align = AlignMode::None;
     RegisterOptions r;
     if (!fs::exists(ModelDirectory(e.model_dir).weights_file())) r.fit.stages = FitStages::NicpOnly;
     e.registration = r;

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "analysis/core/errors.h"
+#include "analysis/shape/model_directory.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "studies/profile_study.h"
@@ -52,7 +53,7 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
       ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects sharing these values: column=value, or a bare column for the --subject's own value in --reference-subjects (e.g. sex,age_band)")
       ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
       ("subject", po::value<std::string>(), "the subject's id (default: the scan's file stem); its own row in --reference-subjects, if any, gives bare --match values and is left out of the reference")
-      ("align", po::value<std::string>()->default_value("none"), "none, rigid or similarity Procrustes alignment to the model's mean shape (use what the reference codes were encoded with)")
+      ("align", po::value<std::string>()->default_value("model"), "model: what the model was prepared with (rigid after prepare --align-training procrustes, else none); or none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape (use what the reference codes were encoded with)")
       ("allow-outliers", po::bool_switch(), "profile a scan that looks out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing it");
   add_out_option(o, "results/profile");
   add_force_option(o);
@@ -72,7 +73,7 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
   p.match = parse_match(vm["match"].as<std::string>());
   p.scan = vm["scan"].as<std::string>();
   if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
-  p.align = parse_align_mode(vm["align"].as<std::string>());
+  p.align = resolve_align_option(vm["align"].as<std::string>(), vm["model"].as<std::string>());
   p.allow_outliers = vm["allow-outliers"].as<bool>();
   p.out = vm["out"].as<std::string>();
   p.force = vm["force"].as<bool>();

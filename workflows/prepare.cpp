@@ -41,6 +41,7 @@ nlohmann::json parameter_block(const PrepareOptions& o) {
   p["sampling"] = o.sampling;
   p["spiral_length"] = o.spiral_length;
   p["dilation"] = o.dilation;
+  if (o.align_training) p["align_training"] = "procrustes";  // absent: the meshes' own frame
   p["palette_sha256"] = o.template_options.palette.empty() ? "" : sha256_hex(read_file_bytes(o.template_options.palette));
   p["labels_sha256"] = o.template_options.labels.empty() ? "" : sha256_hex(read_file_bytes(o.template_options.labels));
   return p;
@@ -250,6 +251,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   // the coordinate cache and the training mean/std.
   auto read_start = Clock::now();
   VertexStatistics stats = build_coordinate_cache(dataset, t.vertex_count(), is_train, dir.coordinates_file(), threads);
+  if (o.align_training) stats = align_coordinate_cache(dir.coordinates_file(), is_train, threads, &report.procrustes_iterations);
   const double std_floor = floor_standard_deviations(stats.std, o.std_floor_fraction);
   report.read_seconds = seconds_since(read_start);
   auto eigen_start = Clock::now();

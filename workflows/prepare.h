@@ -28,6 +28,10 @@ struct PrepareOptions {
   std::vector<int> sampling = {4, 4, 4, 4};  // pooling factor per hierarchy level
   int spiral_length = 9;
   int dilation = 1;
+  // Generalised Procrustes alignment (rigid) of the training meshes before anything is computed, every
+  // mesh of the cache aligned to its mean; recorded as parameters.align_training = "procrustes", and
+  // then every scan encoded or registered with this model is rigidly aligned to the mean the same way.
+  bool align_training = false;
   bool force = false;
   int threads = 0;  // 0 = all cores
   std::string command_line;
@@ -44,6 +48,7 @@ struct RegionSummary {
 };
 
 struct PrepareReport {
+  int procrustes_iterations = 0;  // --align-training procrustes: GPA iterations used
   int subjects = 0, train = 0, val = 0, test = 0;
   double eigen_seconds = 0, read_seconds = 0, fit_seconds = 0, hierarchy_seconds = 0, total_seconds = 0;
   std::vector<int> level_vertices;  // template, then each coarser level

@@ -53,6 +53,7 @@ struct ScanRegistrar::Impl {
   std::unique_ptr<ShapeCoder> eigenprojections;   // codes of the registered and true meshes (--truth)
   double mm_per_unit = 0;                         // 0: unknown
   std::string unit = "units";
+  bool procrustes_frame = false;                  // prepare --align-training procrustes
 };
 
 ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
@@ -73,6 +74,7 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
     throw UsageError(o.model_dir.string() + " is prepared but not trained: --fit " + fit_stages_name(o.fit.stages) +
                      " fits the trained generator (ledvae train), or use --fit nicp");
   const nlohmann::json manifest = dir.read_manifest();
+  m.procrustes_frame = model_alignment(manifest) == AlignMode::Rigid;
   if (o.mm_per_unit) m.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, manifest, o.model_dir.string());
   else if (manifest.at("parameters").contains("mm_per_unit")) m.mm_per_unit = resolve_mm_per_unit({}, manifest, o.model_dir.string());
   if (m.mm_per_unit > 0) m.unit = "mm";
@@ -107,6 +109,13 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file) const {
     throw InputError(file.string() + text);
   }
   result.fit = register_scan(scan, m.registration, m.fit);
+  if (m.procrustes_frame) {
+    // The model's frame is its training meshes' Procrustes frame: the registered mesh is put there the
+    // same way (its own rigid fit to the mean), so that the scan's pose cannot move its codes.
+    const Alignment frame = procrustes(result.fit.registered.V, m.registration.template_mesh.V, false);
+    result.fit.registered.V = apply_alignment(frame, result.fit.registered.V);
+    result.fit.pose = compose(frame, result.fit.pose);
+  }
   const Registration& r = result.fit;
   if (r.inlier_share < o.min_pose_inliers)
     throw InputError(file.string() + ": only " + fixed(100 * r.inlier_share, 1) +

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "analysis/core/errors.h"
+#include "analysis/geometry/alignment.h"
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/io/npy.h"
@@ -25,6 +26,21 @@ void check_mesh_against_template(const Mesh& mesh, int template_vertices, const 
     if (!mesh.V.row(v).allFinite())
       throw InputError(file + ": vertex " + std::to_string(v) + " has a non-finite coordinate (NaN or infinity)");
 }
+
+namespace {
+
+VertexStatistics statistics_of(const RunningMoments& moments, int n) {
+  VertexStatistics stats;
+  stats.count = moments.count();
+  stats.mean = Eigen::Map<const Vertices>(moments.mean().data(), n, 3);
+  Eigen::VectorXd sd = moments.std_dev();
+  for (Eigen::Index i = 0; i < sd.size(); ++i)
+    if (sd[i] == 0.0) sd[i] = 1e-8;
+  stats.std = Eigen::Map<const Vertices>(sd.data(), n, 3);
+  return stats;
+}
+
+}  // namespace
 
 VertexStatistics build_coordinate_cache(const Dataset& dataset, int n, const std::vector<char>& in_statistics,
                                         const std::filesystem::path& cache_file, int threads) {
@@ -58,14 +74,62 @@ VertexStatistics build_coordinate_cache(const Dataset& dataset, int n, const std
     }
   });
   progress.finish();
-  VertexStatistics stats;
-  stats.count = moments.count();
-  stats.mean = Eigen::Map<const Vertices>(moments.mean().data(), n, 3);
-  Eigen::VectorXd sd = moments.std_dev();
-  for (Eigen::Index i = 0; i < sd.size(); ++i)
-    if (sd[i] == 0.0) sd[i] = 1e-8;
-  stats.std = Eigen::Map<const Vertices>(sd.data(), n, 3);
-  return stats;
+  return statistics_of(moments, n);
+}
+
+VertexStatistics align_coordinate_cache(const std::filesystem::path& cache_file, const std::vector<char>& in_statistics,
+                                        int threads, int* iterations) {
+  const CoordinateCache cache(cache_file);
+  const long long subjects = cache.subject_count();
+  const int n = cache.vertex_count();
+  std::vector<long long> training;
+  for (long long s = 0; s < subjects; ++s)
+    if (in_statistics[static_cast<size_t>(s)]) training.push_back(s);
+  if (training.empty()) throw InputError(cache_file.string() + ": no training subjects to align");
+  // The mean of the aligned training subjects, each Kabsch-fitted to `reference`.
+  auto aligned_mean = [&](const Vertices& reference) {
+    std::vector<Vertices> sums(static_cast<size_t>(std::max(1, threads)), Vertices::Zero(n, 3));
+    parallel_for(static_cast<long long>(training.size()), threads, [&](long long k) {
+      const Vertices v = cache.subject(training[static_cast<size_t>(k)]);
+      sums[static_cast<size_t>(k % std::max(1, threads))] += apply_alignment(procrustes(v, reference, false), v);
+    });
+    Vertices mean = Vertices::Zero(n, 3);
+    for (const Vertices& s : sums) mean += s;  // fixed order: the same bytes for any timing
+    return Vertices(mean / static_cast<double>(training.size()));
+  };
+  Vertices raw_mean = Vertices::Zero(n, 3);
+  for (const long long s : training) raw_mean += cache.subject(s);
+  raw_mean /= static_cast<double>(training.size());
+  Vertices mean = raw_mean;
+  const double size = std::sqrt((raw_mean.rowwise() - raw_mean.colwise().mean()).rowwise().squaredNorm().sum());
+  int used = 0;
+  for (; used < 20; ++used) {
+    Vertices next = aligned_mean(mean);
+    next = apply_alignment(procrustes(next, raw_mean, false), next);  // the gauge: the data's own frame
+    const double moved = std::sqrt((next - mean).rowwise().squaredNorm().sum());
+    mean = std::move(next);
+    if (moved <= 1e-9 * size) break;
+  }
+  if (iterations) *iterations = used + 1;
+  RunningMoments moments(3 * static_cast<Eigen::Index>(n));
+  ProgressBar progress("aligning meshes (Procrustes)", subjects);
+  write_file_atomically(cache_file, [&](std::ostream& out) {
+    const std::string header = make_npy_header("<f4", {subjects, n, 3});
+    out.write(header.data(), static_cast<std::streamsize>(header.size()));
+    std::vector<float> buffer(static_cast<size_t>(n) * 3);
+    for (long long s = 0; s < subjects; ++s) {
+      const Vertices v = cache.subject(s);
+      const Vertices aligned = apply_alignment(procrustes(v, mean, false), v);
+      for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) buffer[3 * static_cast<size_t>(i) + c] = static_cast<float>(aligned(i, c));
+      out.write(reinterpret_cast<const char*>(buffer.data()), static_cast<std::streamsize>(buffer.size() * 4));
+      if (in_statistics[static_cast<size_t>(s)]) moments.add(Eigen::Map<const Eigen::VectorXd>(aligned.data(), 3 * static_cast<Eigen::Index>(n)));
+      if (s % 32 == 31) cache.release(s - 31, s + 1);
+      progress.advance();
+    }
+  });
+  progress.finish();
+  return statistics_of(moments, n);
 }
 
 CoordinateCache::CoordinateCache(const std::filesystem::path& file) {

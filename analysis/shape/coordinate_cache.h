@@ -27,6 +27,14 @@ VertexStatistics build_coordinate_cache(const Dataset& dataset, int template_ver
                                         const std::vector<char>& in_statistics,
                                         const std::filesystem::path& cache_file, int threads);
 
+// Generalised Procrustes analysis (rigid: Kabsch, no scale) of the subjects with in_statistics[i] != 0:
+// each is aligned to the running mean, which is held in the frame of the unaligned training mean (its
+// own Kabsch fit to it), until the mean moves by less than 1e-9 of its size or 20 iterations. Then
+// every subject of the cache (all splits) is aligned to the final mean and the cache rewritten
+// atomically. Returns the statistics of the aligned training subjects; `iterations` the count used.
+VertexStatistics align_coordinate_cache(const std::filesystem::path& cache_file, const std::vector<char>& in_statistics,
+                                        int threads, int* iterations = nullptr);
+
 class CoordinateCache {
  public:
   explicit CoordinateCache(const std::filesystem::path& file);

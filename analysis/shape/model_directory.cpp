@@ -282,4 +282,14 @@ PreparedModel read_prepared_model(const ModelDirectory& folder) {
   return m;
 }
 
+AlignMode model_alignment(const nlohmann::json& manifest) {
+  const nlohmann::json parameters = manifest.value("parameters", nlohmann::json::object());
+  return parameters.value("align_training", std::string("none")) == "procrustes" ? AlignMode::Rigid : AlignMode::None;
+}
+
+AlignMode resolve_align_option(const std::string& text, const std::filesystem::path& model_dir) {
+  if (text == "model") return model_alignment(ModelDirectory(model_dir).read_manifest());
+  return parse_align_mode(text);
+}
+
 }  // namespace ledvae

@@ -15,6 +15,7 @@
 
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/dataset.h"
+#include "analysis/geometry/alignment.h"
 #include "analysis/geometry/hierarchy.h"
 #include "analysis/geometry/spirals.h"
 #include "analysis/shape/local_eigenprojection.h"
@@ -105,6 +106,12 @@ std::string verified_template_sha256(const ModelDirectory& folder, const nlohman
 
 // Millimetres per model unit: `given` if set, else model.json's parameters.mm_per_unit (prepare
 // --mm-per-unit); UsageError naming --mm-per-unit when neither is known or the value is not positive.
+// How scans are aligned before encoding when the user does not say: rigid for a model whose training
+// meshes were Procrustes-aligned (parameters.align_training), none otherwise.
+AlignMode model_alignment(const nlohmann::json& manifest);
+// An --align value: "model" (the default: model_alignment), "none", "rigid" or "similarity".
+AlignMode resolve_align_option(const std::string& text, const std::filesystem::path& model_dir);
+
 double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model);  // pretty, stable key order, trailing newline
 
 }  // namespace ledvae
