@@ -54,6 +54,9 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
       ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
       ("subject", po::value<std::string>(), "the subject's id (default: the scan's file stem); its own row in --reference-subjects, if any, gives bare --match values and is left out of the reference")
       ("align", po::value<std::string>()->default_value("model"), "model: what the model was prepared with (rigid after prepare --align-training procrustes, else none); or none, rigid (Kabsch) or similarity (Umeyama) alignment to the model's mean shape (use what the reference codes were encoded with)")
+      ("register", po::bool_switch(), "--scan is a raw scan (any topology, holes, any pose; also STL): register it into the "
+       "template's correspondence first, as `ledvae register` does with its defaults; the results also get registered.ply, "
+       "fit.ply and the figures scan.png and fit_distance.png; --align is not used")
       ("allow-outliers", po::bool_switch(), "profile a scan that looks out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing it");
   add_out_option(o, "results/profile");
   add_force_option(o);
@@ -74,6 +77,11 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
   p.scan = vm["scan"].as<std::string>();
   if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
   p.align = resolve_align_option(vm["align"].as<std::string>(), vm["model"].as<std::string>());
+  if (vm["register"].as<bool>()) {
+    if (!vm["align"].defaulted()) throw UsageError("--register brings the scan into the model's frame itself; drop --align");
+    p.align = AlignMode::None;
+    p.registration = RegisterOptions();
+  }
   p.allow_outliers = vm["allow-outliers"].as<bool>();
   p.out = vm["out"].as<std::string>();
   p.force = vm["force"].as<bool>();

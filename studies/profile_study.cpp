@@ -293,6 +293,34 @@ void render_figures(StudyOutput& out, const ProfileFields& f) {
   out.add_figure("displacement.png");
 }
 
+// A raw scan registered into the model's correspondence; its fit is written beside the study's files.
+AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const ShapeCoder& coder) {
+  RegisterOptions ro = *o.registration;
+  ro.model_dir = o.model_dir;
+  ro.threads = o.threads;
+  ro.device = o.device;
+  const ScanRegistrar registrar(ro);
+  const ScanRegistrar::Result r = registrar.register_file(o.scan);
+  const Mesh registered{r.fit.registered.V, coder.template_mesh().F, {}};
+  write_ply(out.folder() / "registered.ply", registered);
+  Eigen::VectorXd supported(r.fit.distance.size()), distance = r.fit.distance * registrar.mm_per_unit();
+  for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.fit.supported[static_cast<size_t>(i)] ? 1 : 0;
+  PlyWriteOptions fit;
+  fit.scalars = {{"fit_distance", distance}, {"supported", supported}};
+  write_ply(out.folder() / "fit.ply", registered, fit);
+  if (out.figures_possible()) {
+    RenderOptions view;
+    view.width = 640;
+    view.height = 560;
+    render_mesh_png(r.scan, out.folder() / "scan.png", view);
+    out.add_figure("scan.png");
+    view.field = ScalarField{distance, ColourMap::Sequential, 0.0, "registered mesh: distance to the scan (" + registrar.unit() + ")"};
+    render_mesh_png(registered, out.folder() / "fit_distance.png", view);
+    out.add_figure("fit_distance.png");
+  }
+  return AlignedScan{registered, Alignment(), vertex_spread(registered.V)};
+}
+
 ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, const std::string& subject_id, const std::string& reference_file,
                             const ReferenceSelection& selection, const Alignment& alignment,
                             const std::vector<ProfileRegionResult>& regions) {
@@ -331,7 +359,7 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   const CodeKind kind = reference_code_kind(reference);
   out.set_code_kind(code_kind_name(kind));
   const auto coder = ShapeCoder::load(o.model_dir, kind, o.device, o.threads);
-  const AlignedScan scan = read_aligned_scan(*coder, o.scan, o.align);
+  const AlignedScan scan = o.registration ? registered_scan(out, o, *coder) : read_aligned_scan(*coder, o.scan, o.align);
   const Eigen::RowVectorXd code = coder->encode({scan.mesh.V}).row(0);
   const Screening screening = screen_scan(screening_reference(*coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);

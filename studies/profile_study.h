@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -16,6 +17,8 @@
 #include "analysis/geometry/alignment.h"
 #include "studies/study_output.h"
 #include "encoder/runtime.h"
+
+#include "workflows/register.h"
 
 namespace ledvae {
 
@@ -35,6 +38,10 @@ struct ProfileOptions {
   // bare match values from its own row).
   std::string subject;
   AlignMode align = AlignMode::None;
+  // A raw scan (any topology, holes, any pose): registered into the template's correspondence first
+  // (workflows/register.h; model_dir, threads and device are taken from here). The output then also has
+  // registered.ply, fit.ply (fit_distance, supported) and the figures scan.png and fit_distance.png.
+  std::optional<RegisterOptions> registration;
   bool allow_outliers = false;               // profile a scan the screening calls an outlier (workflows/scan_screening.h)
   std::filesystem::path out = "results/profile";
   bool force = false;                        // replace `out` if it exists

@@ -117,6 +117,7 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file) const {
     result.fit.pose = compose(frame, result.fit.pose);
   }
   const Registration& r = result.fit;
+  result.scan = Mesh{apply_alignment(r.pose, scan.V), scan.F, {}};
   if (r.inlier_share < o.min_pose_inliers)
     throw InputError(file.string() + ": only " + fixed(100 * r.inlier_share, 1) +
                      " % of the scan matches the model's mean shape in the best pose; not a scan of this anatomy?");

@@ -60,6 +60,7 @@ class ScanRegistrar {
 
   struct Result {
     Registration fit;
+    Mesh scan;                          // the scan as read, moved into the model's frame (fit.pose)
     long long scan_vertices = 0;
     std::vector<std::string> warnings;  // poor fit (also printed on stderr)
   };

@@ -5,6 +5,9 @@
 // suite runs as one ctest entry (tests/CMakeLists.txt), so the model is trained once.
 #include <gtest/gtest.h>
 
+#include "analysis/synthetic/raw_scan.h"
+#include "workflows/register.h"
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <boost/math/distributions/fisher_f.hpp>
@@ -363,6 +366,31 @@ TEST_F(StudyPipeline, ProfileIsTheMahalanobisDistanceToTheMatchedControls) {
   EXPECT_NEAR(r.summary.omnibus.p, 1 - r.summary.omnibus.percentile / 100, 1e-9);
   EXPECT_EQ(read_csv(r.folder / "latents.csv").rows.size(), 60u);
   EXPECT_TRUE(fs::exists(r.folder / "displacement.ply"));
+}
+
+TEST_F(StudyPipeline, ProfileOfARawScanRegistersItFirst) {
+  // The patient's mesh as a camera would give it: its own topology, a crop, another pose.
+  ScanSimulation s;
+  s.vertices = 4000;
+  s.crop_fraction = 0.05;
+  s.rotation_degrees = {15, -20, 5};
+  s.translation = {0.3, 0.1, -0.2};
+  const Mesh truth = read_mesh(patient_scan());
+  write_stl(dir() / "patient_raw.stl", simulate_scan(truth, s).scan);
+  ProfileOptions o = profile("profile_raw");
+  o.scan = dir() / "patient_raw.stl";
+  o.subject = "patient";
+  o.registration = RegisterOptions();
+  o.registration->mm_per_unit = 100;  // the phantom's decimetres
+  const ProfileResult raw = run_profile(o, Progress(false));
+  EXPECT_TRUE(fs::exists(raw.folder / "registered.ply"));
+  EXPECT_TRUE(fs::exists(raw.folder / "fit.ply"));
+  EXPECT_EQ(raw.summary.regions.size(), 12u);
+  // The registered mesh is the patient's up to a rigid motion and sliding along the surface (measured:
+  // 2.1 % of the head's mean radius with this briefly trained LED-VAE as the prior; enough to flag the
+  // nose of this patient, which the profile of the mesh in correspondence does not; README, issue 16).
+  const double spread = (truth.V.rowwise() - truth.V.colwise().mean()).rowwise().norm().mean();
+  EXPECT_LT(correspondence_error(read_mesh(raw.folder / "registered.ply").V, truth.V), 0.03 * spread);
 }
 
 TEST_F(StudyPipeline, ProfileBareMatchTakesTheSubjectsOwnValueAndLeavesItOut) {
