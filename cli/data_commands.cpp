@@ -147,8 +147,9 @@ void add_prepare_options(po::options_description& o) {
       ("std-floor", po::value<double>()->default_value(0.25), "floor of the per-coordinate std that standardises the "
        "network input, as a fraction of its median (0: the reference's plain per-vertex std); keeps scanner noise on "
        "near-static vertices from dominating the encoder")
-      ("mm-per-unit", po::value<double>(), "millimetres per template unit, recorded in model.json (1000 for FLAME and STAR, "
-       "which are in metres; 1 for millimetres); studies that speak in mm need it")
+      ("mm-per-unit", po::value<double>(), "millimetres per template unit, recorded in model.json; studies and `register` "
+       "that speak in mm need it (1 for millimetres; the released FLAME-topology head is 0.038 units wide, so 4000 "
+       "makes it an adult's 152 mm; README, *What prepare computes*)")
       ("split", po::value<std::string>()->default_value("89/5/6"), "train/val/test percentages (by sorted index mod 100)")
       ("first-kappa", po::bool_switch(), "ablation: take the first kappa eigenvectors instead of the max-variance ones")
       ("no-standardise", po::bool_switch(), "ablation: do not standardise the eigenprojections (m* = 0, s* = 1)")

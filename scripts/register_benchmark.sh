@@ -8,6 +8,10 @@
 # nicp) and measured against its truth (`register --truth`: correspondence error after a rigid
 # Procrustes fit, code error in sd, surface distance, support, seconds). Then the robustness series:
 # one face rotated by 0/15/30/45 degrees about each axis, and one with 10 % of its surface removed.
+# Units: the released FLAME-topology template is 0.038 x 0.055 x 0.042 units, so neither 1000 mm per
+# unit (a 38 mm head) nor the reference's 121.987 (a 4.6 mm head) is physical. The benchmark takes 4000
+# mm per unit, which makes the head 152 mm wide like an adult's, so that its millimetres (noise, holes,
+# the 5 mm population, the goals) mean what they mean on a real head.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 ledvae="$root/build/cli/ledvae --quiet"
@@ -16,17 +20,17 @@ templates=${LEDVAE_TEMPLATES:-$root/../shared/data/templates}
 mkdir -p "$work" && cd "$work"
 T=$templates/head_flame5023.ply
 P=$templates/head_flame5023.regions.csv
-[[ -d pop ]] || $ledvae synth --template "$T" --palette "$P" --include-contours --out pop --subjects 400 --seed 7 --amplitude 0.06 \
+[[ -d pop ]] || $ledvae synth --template "$T" --palette "$P" --include-contours --out pop --subjects 400 --seed 7 --amplitude 0.016 \
   --region-correlation 0.5 >/dev/null
 [[ -f model/network.pt ]] || { $ledvae prepare --template "$T" --palette "$P" --include-contours --data pop/meshes --out model \
-  --mm-per-unit 1000 --force >/dev/null && $ledvae train --model model --max-minutes 4 --threads 2 >/dev/null; }
+  --mm-per-unit 4000 --force >/dev/null && $ledvae train --model model --max-minutes 4 --threads 2 >/dev/null; }
 rm -rf scans truth robust robust_truth && mkdir -p scans truth robust robust_truth
 exts=(ply obj stl)
 i=0
 for s in $(grep ',test$' model/split.csv | head -6 | cut -d, -f1); do
   cp "pop/meshes/$s.ply" truth/
-  $ledvae simulate-scan --mesh "truth/$s.ply" --out "scans/$s.${exts[$((i % 3))]}" --vertices 25000 --noise 0.0002 --holes 3 \
-    --hole-radius 0.008 --crop 0.1 --rotate 20,-15,10 --translate 0.1,0.05,-0.2 --seed $((i + 1)) >/dev/null
+  $ledvae simulate-scan --mesh "truth/$s.ply" --out "scans/$s.${exts[$((i % 3))]}" --vertices 25000 --noise 0.00005 --holes 3 \
+    --hole-radius 0.002 --crop 0.1 --rotate 20,-15,10 --translate 0.025,0.0125,-0.05 --seed $((i + 1)) >/dev/null
   i=$((i + 1))
 done
 for fit in prior+nicp prior nicp; do
@@ -38,12 +42,12 @@ for axis in 0 1 2; do
     rotation=(0 0 0); rotation[$axis]=$degrees
     name=${first}_axis${axis}_${degrees}
     cp "truth/$first.ply" "robust_truth/$name.ply"
-    $ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/$name.ply" --vertices 25000 --noise 0.0002 --crop 0.1 \
+    $ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/$name.ply" --vertices 25000 --noise 0.00005 --crop 0.1 \
       --rotate "$(IFS=,; echo "${rotation[*]}")" --seed 11 >/dev/null
   done
 done
 cp "truth/$first.ply" "robust_truth/${first}_removed10.ply"
-$ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/${first}_removed10.ply" --vertices 25000 --noise 0.0002 --remove 0.1 --seed 12 >/dev/null
+$ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/${first}_removed10.ply" --vertices 25000 --noise 0.00005 --remove 0.1 --seed 12 >/dev/null
 $ledvae register --model model --scans robust --out registered_robust --truth robust_truth --threads 2 --force >/dev/null 2>&1
 
 summary() {  # mean of the columns that matter, per registration.csv

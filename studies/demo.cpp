@@ -11,6 +11,8 @@
 #include "studies/compare_study.h"
 #include "studies/normality_studies.h"
 #include "studies/profile_study.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/synthetic/raw_scan.h"
 #include "studies/report.h"
 #include "studies/traversal_study.h"
 #include "workflows/encode.h"
@@ -159,13 +161,27 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   cmp.permutations = o.permutations;
   cmp.model = p.model;
   progress.step("      regions with q < 0.05: " + joined(run_compare(cmp, progress).summary.significant_at_q_0_05));
-  progress.step("[9/9] normative profile of the patient against the cohort's controls");
+  progress.step("[9/9] normative profile of the patient, from a raw camera-like scan, against the cohort's controls");
   auto prof = demo_study<ProfileOptions>(o, p, "profile", threads);
   prof.model_dir = p.model;
   prof.reference = p.codes;
   prof.reference_subjects = p.cohort / "subjects.csv";
   prof.match = {{"group", "control"}};
-  prof.scan = p.patient / "meshes" / "subject_00000.ply";
+  // The patient as a 3D camera would deliver it: its own topology, noise, holes, a cropped neck, another
+  // pose, as STL; the profile registers it into the template's correspondence first.
+  ScanSimulation camera;
+  camera.vertices = 8000;
+  camera.noise = 0.002;  // 0.2 mm: the phantom's unit is the decimetre
+  camera.holes = 2;
+  camera.hole_radius = 0.08;
+  camera.crop_fraction = 0.05;
+  camera.rotation_degrees = {10, 25, -5};
+  camera.translation = {0.4, -0.2, 0.3};
+  camera.seed = o.seed;
+  write_stl(p.patient / "raw_scan.stl", simulate_scan(read_mesh(p.patient / "meshes" / "subject_00000.ply"), camera).scan);
+  prof.scan = p.patient / "raw_scan.stl";
+  prof.registration = RegisterOptions();
+  prof.registration->mm_per_unit = 100;
   prof.subject = "patient";
   const ProfileSummary profile = run_profile(prof, progress).summary;
   progress.step("      regions above the 99th percentile: " + joined(profile.above_99th) + "; deviating (Holm, 5 %): " +

@@ -314,7 +314,13 @@ AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const Sha
     view.height = 560;
     render_mesh_png(r.scan, out.folder() / "scan.png", view);
     out.add_figure("scan.png");
-    view.field = ScalarField{distance, ColourMap::Sequential, 0.0, "registered mesh: distance to the scan (" + registrar.unit() + ")"};
+    // Where the scan has holes the nearest scan point is across the hole: those vertices are drawn at the
+    // top of the supported vertices' range rather than stretching the scale.
+    double top = 0;
+    for (Eigen::Index i = 0; i < distance.size(); ++i)
+      if (supported[i] > 0) top = std::max(top, distance[i]);
+    const Eigen::VectorXd shown = distance.cwiseMin(top);
+    view.field = ScalarField{shown, ColourMap::Sequential, 0.0, "distance to the scan (" + registrar.unit() + "; holes at the top)"};
     render_mesh_png(registered, out.folder() / "fit_distance.png", view);
     out.add_figure("fit_distance.png");
   }
