@@ -72,6 +72,22 @@ std::vector<std::string> parse_name_list(const std::string& text) {
   return out;
 }
 
+std::vector<double> parse_double_list(const std::string& text, const std::string& option) {
+  std::vector<double> values;
+  for (const std::string& item : parse_name_list(text)) {
+    size_t used = 0;
+    double value = 0;
+    try {
+      value = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || !std::isfinite(value)) throw UsageError(option + ": '" + item + "' is not a number");
+    values.push_back(value);
+  }
+  return values;
+}
+
 std::vector<int> parse_int_list(const std::string& text, const std::string& option, int minimum, bool allow_empty) {
   std::vector<int> values;
   size_t start = 0;

@@ -29,6 +29,8 @@ void add_out_option(po::options_description& o, const char* default_value, const
 
 // "4,4,4,4" -> {4, 4, 4, 4}; every item an integer >= minimum; empty text -> {} when allow_empty.
 std::vector<int> parse_int_list(const std::string& text, const std::string& option, int minimum, bool allow_empty = false);
+// "0.5,2,1e-3" -> numbers (finite, whole items); UsageError naming the option and the item otherwise.
+std::vector<double> parse_double_list(const std::string& text, const std::string& option);
 // "a,b,c" -> names (empty items dropped).
 std::vector<std::string> parse_name_list(const std::string& text);
 // "lo:hi" -> (lo, hi) with lo < hi.

@@ -71,17 +71,9 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   if (r.fit.prior_weight < 0) throw UsageError("--prior-weight must not be negative");
   r.fit.prior_iterations = vm["prior-iterations"].as<int>();
   if (r.fit.prior_iterations < 1) throw UsageError("--prior-iterations must be at least 1");
-  r.fit.nicp.stiffness.clear();
-  for (const std::string& item : parse_name_list(vm["stiffness"].as<std::string>())) {
-    try {
-      size_t used = 0;
-      const double value = std::stod(item, &used);
-      if (used != item.size() || !(value > 0)) throw std::invalid_argument(item);
-      r.fit.nicp.stiffness.push_back(value);
-    } catch (const std::exception&) {
-      throw UsageError("--stiffness: '" + item + "' is not a positive number");
-    }
-  }
+  r.fit.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
+  for (const double value : r.fit.nicp.stiffness)
+    if (!(value > 0)) throw UsageError("--stiffness: every value must be positive");
   if (r.fit.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
   r.fit.scan_points = vm["scan-points"].as<int>();
   if (r.fit.scan_points < 100) throw UsageError("--scan-points must be at least 100");
@@ -103,19 +95,9 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
 namespace {
 
 Eigen::Vector3d parse_three(const std::string& text, const std::string& option) {
-  const std::vector<std::string> items = parse_name_list(text);
-  if (items.size() != 3) throw UsageError(option + " '" + text + "': expected three comma-separated numbers");
-  Eigen::Vector3d v;
-  for (int k = 0; k < 3; ++k) {
-    try {
-      size_t used = 0;
-      v[k] = std::stod(items[static_cast<size_t>(k)], &used);
-      if (used != items[static_cast<size_t>(k)].size()) throw std::invalid_argument(items[static_cast<size_t>(k)]);
-    } catch (const std::exception&) {
-      throw UsageError(option + ": '" + items[static_cast<size_t>(k)] + "' is not a number");
-    }
-  }
-  return v;
+  const std::vector<double> values = parse_double_list(text, option);
+  if (values.size() != 3) throw UsageError(option + " '" + text + "': expected three comma-separated numbers");
+  return {values[0], values[1], values[2]};
 }
 
 }  // namespace
