@@ -14,7 +14,7 @@
 # the 5 mm population, the goals) mean what they mean on a real head.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-ledvae="$root/build/cli/ledvae --quiet"
+ledvae="${LEDVAE:-$root/build/cli/ledvae} --quiet"
 work=${1:-/tmp/ledvae-register-bench}
 templates=${LEDVAE_TEMPLATES:-$root/../shared/data/templates}
 mkdir -p "$work" && cd "$work"

@@ -184,19 +184,35 @@ void measure_fit(const Mesh& fitted, const SurfaceIndex& scan, const Registratio
 
 }  // namespace
 
-Registration register_scan(const Mesh& scan, const RegistrationModel& model, const RegistrationOptions& o) {
+// The scan with its faces wound like the template's: after the pose, most trusted matches of its
+// points on the mean shape must face the same way (a camera's winding is its own).
+Mesh oriented_like_template(const Mesh& scan, const Vertices& points, const Vertices& normals, const SurfaceIndex& mean_surface,
+                            const Alignment& pose, const RegistrationOptions& o) {
+  const Vertices moved = apply_alignment(pose, points), turned = normals * pose.rotation.transpose();
+  const std::vector<SurfacePoint> hits = mean_surface.closest_all(moved, o.threads);
+  const double cutoff = std::max(3 * median_distance(hits), o.max_distance);
+  double agreement = 0;
+  for (Eigen::Index p = 0; p < moved.rows(); ++p)
+    if (!hits[static_cast<size_t>(p)].on_boundary && hits[static_cast<size_t>(p)].distance <= cutoff)
+      agreement += turned.row(p).dot(hits[static_cast<size_t>(p)].normal);
+  if (agreement >= 0) return scan;
+  Mesh flipped = scan;
+  flipped.F.col(1).swap(flipped.F.col(2));
+  return flipped;
+}
+
+Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model, const RegistrationOptions& o) {
   const bool prior = o.stages != FitStages::NicpOnly;
   if (prior && !model.generator) throw UsageError("--fit " + std::string(fit_stages_name(o.stages)) + " needs a trained model (its generator is the prior); use --fit nicp");
-  const Vertices all_normals = vertex_normals(scan.V, scan.F);
-  const Eigen::VectorXi subset = even_subsample(scan.V.rows(), o.scan_points);
-  const Vertices points = rows_of(scan.V, subset), normals = rows_of(all_normals, subset);
+  const Eigen::VectorXi subset = even_subsample(raw_scan.V.rows(), o.scan_points);
+  const Vertices points = rows_of(raw_scan.V, subset), raw_normals = rows_of(vertex_normals(raw_scan.V, raw_scan.F), subset);
 
   Registration r;
   const SurfaceIndex mean_surface(model.template_mesh.V, model.template_mesh.F);
   PoseSearchOptions search;
   search.icp.min_cutoff = o.max_distance;
   search.icp.threads = o.threads;
-  IcpResult pose = search_pose(points, normals, mean_surface, search);
+  IcpResult pose = search_pose(points, raw_normals, mean_surface, search);
   if (!o.fit_scale) {
     // Keep the scan's size: a rigid fit from the similarity's rotation, centroids kept together.
     Alignment start = pose.transform;
@@ -205,8 +221,10 @@ Registration register_scan(const Mesh& scan, const RegistrationModel& model, con
     start.scale = 1;
     IcpOptions rigid = search.icp;
     rigid.with_scale = false;
-    pose = icp(points, normals, mean_surface, start, rigid);
+    pose = icp(points, raw_normals, mean_surface, start, rigid);
   }
+  const Mesh scan = oriented_like_template(raw_scan, points, raw_normals, mean_surface, pose.transform, o);
+  const Vertices normals = rows_of(vertex_normals(scan.V, scan.F), subset);
   r.pose = pose.transform;
   r.rigid_residual = pose.median_distance;
   r.inlier_share = pose.inlier_share;

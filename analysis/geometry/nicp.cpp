@@ -33,9 +33,11 @@ double median_distance(const std::vector<SurfacePoint>& hits) {
 
 }  // namespace
 
-bool match_is_trusted(const SurfacePoint& hit, const Eigen::RowVector3d& vertex_normal, double cutoff, double cos_limit) {
+bool match_is_trusted(const SurfacePoint& hit, const Eigen::RowVector3d& vertex_normal, double cutoff, double cos_limit,
+                      bool oriented) {
   if (hit.on_boundary || hit.distance > cutoff) return false;
-  return vertex_normal.squaredNorm() == 0 || std::abs(vertex_normal.dot(hit.normal)) >= cos_limit;
+  const double agreement = vertex_normal.dot(hit.normal);
+  return vertex_normal.squaredNorm() == 0 || (oriented ? agreement : std::abs(agreement)) >= cos_limit;
 }
 
 NicpResult nicp(const Mesh& start, const SurfaceIndex& scan, const NicpOptions& o) {

@@ -37,7 +37,10 @@ struct NicpResult {
 NicpResult nicp(const Mesh& start, const SurfaceIndex& scan, const NicpOptions& options);
 
 // A template vertex's match on the scan is used when it is off the scan's boundary, within the
-// cut-off and (normals given) with normals within the angle, either orientation.
-bool match_is_trusted(const SurfacePoint& hit, const Eigen::RowVector3d& vertex_normal, double cutoff, double cos_limit);
+// cut-off and (normals given) with normals within the angle: facing the same way when the two surfaces
+// are oriented alike (register orients the scan first), so that the front of an ear or a lip never
+// matches the back of one; either way when `oriented` is false.
+bool match_is_trusted(const SurfacePoint& hit, const Eigen::RowVector3d& vertex_normal, double cutoff, double cos_limit,
+                      bool oriented = true);
 
 }  // namespace ledvae

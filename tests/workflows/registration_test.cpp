@@ -94,6 +94,21 @@ TEST(RegisterScan, TheSameScanTwiceGivesTheSameVertices) {
   EXPECT_EQ(a.code, b.code);
 }
 
+TEST(RegisterScan, AScanWoundTheOtherWayIsOrientedLikeTheTemplateFirst) {
+  const LinearModel m = linear_phantom_model();
+  ScanSimulation s;
+  s.vertices = 5000;
+  s.rotation_degrees = {10, 0, 20};
+  const SimulatedScan scan = simulate_scan(Mesh{m.mean, m.model.template_mesh.F, {}}, s);
+  Mesh inside_out = scan.scan;
+  inside_out.F.col(1).swap(inside_out.F.col(2));
+  RegistrationOptions o;
+  o.noise = 0.005;
+  o.max_distance = 0.1;
+  o.prior_iterations = 3;
+  EXPECT_EQ(register_scan(inside_out, m.model, o).registered.V, register_scan(scan.scan, m.model, o).registered.V);
+}
+
 TEST(RegisterScan, APriorFitWithoutAGeneratorIsAUsageError) {
   LinearModel m = linear_phantom_model();
   m.model.generator = nullptr;
