@@ -164,7 +164,8 @@ TEST(Report, DemoReportDecodesAndRendersInHeadlessChromium) {
     names.insert(embedded[i].name);
   }
   for (const std::string figure : {"minus_log10_q.png", "effect_case.png", "effect_case_regions.png", "percentile.png", "displacement.png",
-                                   "traversal_nose.png", "traversal_distances.png", "qq_worst.png", "distribution_grid.png"})
+                                   "traversal_nose.png", "traversal_distances.png", "qq_worst.png", "distribution_grid.png", "scan.png",
+                                   "fit_distance.png"})
     EXPECT_TRUE(names.count(figure)) << figure << " missing from the demo report";
   const std::string chromium = "chromium";
   ASSERT_EQ(std::system(("command -v " + chromium + " >/dev/null").c_str()), 0) << "chromium is not installed (./setup.sh installs it)";
