@@ -197,6 +197,12 @@ RegisterReport register_scans(const RegisterOptions& o) {
       f << ',' << csv_escape(r.warnings) << '\n';
     }
   });
+  // The registered meshes as a subjects CSV (`encode --subjects`, `prepare --subjects`), since the folder
+  // also holds the <subject>_fit.ply copies.
+  write_file_atomically(staged.path() / "subjects.csv", [&](std::ostream& f) {
+    f << "subject,file\n";
+    for (const Row& r : rows) f << csv_escape(r.subject) << ',' << csv_escape(r.subject + ".ply") << '\n';
+  });
   if (!rejected.empty())
     write_file_atomically(staged.path() / "rejected.csv", [&](std::ostream& f) {
       f << "subject,file,reason\n";

@@ -1,7 +1,8 @@
 // `ledvae register`: raw scans -> meshes in the model's template correspondence and frame
 // (workflows/registration.h), written to a staged output folder: <subject>.ply, <subject>_fit.ply
-// (per-vertex fit_distance in mm or model units, supported 0/1), registration.csv (one row per scan)
-// and, with --skip-bad, rejected.csv. Bad scans are InputErrors naming the file; poor fits are written
+// (per-vertex fit_distance in mm or model units, supported 0/1), registration.csv (one row per scan),
+// subjects.csv (subject,file of the registered meshes, for `encode --subjects`) and, with --skip-bad,
+// rejected.csv. Bad scans are InputErrors naming the file; poor fits are written
 // and flagged.
 #pragma once
 #include <filesystem>

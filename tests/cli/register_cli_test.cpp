@@ -49,6 +49,9 @@ TEST_F(RegisterCli, ARawStlScanBecomesATemplateMeshAndTheSameScanGivesTheSameByt
   EXPECT_EQ(table.rows[0][table.column("subject")], "good");
   EXPECT_LT(std::stod(table.rows[0][table.column("distance_median_mm")]), 1.0);
   EXPECT_TRUE(fs::exists(dir / "reg" / "good_fit.ply"));
+  const CsvTable subjects = read_csv(dir / "reg" / "subjects.csv");  // the registered meshes only, not the _fit copies
+  ASSERT_EQ(subjects.rows.size(), 1u);
+  EXPECT_EQ(subjects.rows[0][subjects.column("file")], "good.ply");
   const std::string first = read_file_bytes(dir / "reg" / "good.ply");
   ASSERT_EQ(register_scans("--force").exit_code, 0);
   EXPECT_EQ(read_file_bytes(dir / "reg" / "good.ply"), first);
