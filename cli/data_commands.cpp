@@ -67,7 +67,7 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
       ("smooth", po::value<int>()->default_value(0), "iterations of neighbour averaging of each factor's field inside its region (0: none); "
-       "smoother fields, though on FLAME 20-40 iterations did not stop its tiny faces from folding (README)")
+       "on FLAME at amplitude 0.02, 20 iterations halve the faces that fold (about 1,850 -> 710-910 of 9,976; README)")
       ("tangential", po::value<double>()->default_value(0.0), "each factor also moves its region tangentially, with a "
        "pattern of its own, this many times its normal peak (0: along the normals only; real faces: about 2)")
       ("region-correlation", po::value<double>()->default_value(0.0), "correlation in [0, 1) between factor k of any two "

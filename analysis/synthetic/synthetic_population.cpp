@@ -30,21 +30,19 @@ Eigen::Vector3d tangent_direction(const Eigen::Vector3d& normal, const Eigen::Ve
   return t.normalized();
 }
 
-// x_v <- (x_v + mean of x over v's neighbours in the region) / 2, `iterations` times, vertices outside
-// the region kept at zero; then rescaled to its former peak, so the amplitude keeps its meaning.
+// x_v <- (x_v + mean of x over v's neighbours) / 2 for the region's vertices, `iterations` times, the
+// vertices outside kept at zero; then rescaled to its former peak, so the amplitude keeps its meaning.
 void smooth_field_in_region(Eigen::Ref<Eigen::VectorXd> field, const std::vector<int>& vertices, const Adjacency& adjacency,
                             int iterations) {
   if (iterations <= 0) return;
-  std::vector<char> inside(static_cast<size_t>(field.size() / 3), 0);
-  for (const int v : vertices) inside[static_cast<size_t>(v)] = 1;
   const double peak = field.reshaped(3, field.size() / 3).colwise().norm().maxCoeff();
   for (int it = 0; it < iterations; ++it) {
     const Eigen::VectorXd old = field;
     for (const int v : vertices) {
       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
       int count = 0;
-      for (const int* u = adjacency.begin(v); u != adjacency.end(v); ++u)
-        if (inside[static_cast<size_t>(*u)]) sum += old.segment<3>(3 * *u), ++count;
+      // Neighbours outside the region count with their zero, so the field still fades out at the border.
+      for (const int* u = adjacency.begin(v); u != adjacency.end(v); ++u) sum += old.segment<3>(3 * *u), ++count;
       if (count > 0) field.segment<3>(3 * v) = 0.5 * (old.segment<3>(3 * v) + sum / count);
     }
   }

@@ -33,7 +33,7 @@ struct SynthOptions {
   // Iterations of neighbour averaging of each factor's displacement field inside its region (0: none).
   // On an irregular template (FLAME: tiny triangles at the eyes, nostrils and lips, noisy vertex
   // normals) the fields fold triangles: at amplitude 0.02 about 1,850 of FLAME's 9,976 faces flip, which
-  // no real face does; 20-40 iterations of this smoothing did not remove that (measured).
+  // no real face does; 20 iterations of this smoothing halve it (710-910 flipped, measured).
   int smooth_iterations = 0;
   double tangential = 0.0;   // peak tangential displacement relative to the normal one (0: along normals only)
   // Factor k of every region shares a common part: f_{s,w,k} = sqrt(1 - r) e_{s,w,k} + sqrt(r) g_{s,k}, so

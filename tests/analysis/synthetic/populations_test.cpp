@@ -67,6 +67,36 @@ TEST(Phantom, ClosedOutwardHeadWithTwelveNamedRegions) {
   EXPECT_EQ(p.mesh.C(front, 0), nose.rgb[0]);
 }
 
+TEST(Synth, SmoothedFieldsStayInTheirRegionKeepTheirPeakAndVaryLessAlongEdgesOverall) {
+  const Phantom p = make_phantom(2000);
+  const Template t = make_template(p.mesh, {}, "phantom");
+  SynthOptions raw;
+  raw.factors_per_region = 2;
+  SynthOptions smoothed = raw;
+  smoothed.smooth_iterations = 10;
+  const SyntheticPopulation a = design_population(t, raw), b = design_population(t, smoothed);
+  auto roughness = [&](const Eigen::VectorXd& f) {
+    double sum = 0;
+    for (Eigen::Index e = 0; e < t.edges.rows(); ++e) sum += (f.segment<3>(3 * t.edges(e, 0)) - f.segment<3>(3 * t.edges(e, 1))).squaredNorm();
+    return sum;
+  };
+  auto peak = [](const Eigen::VectorXd& f) { return f.reshaped(3, f.size() / 3).colwise().norm().maxCoeff(); };
+  double rough_raw = 0, rough_smoothed = 0;
+  for (int r = 0; r < t.region_count(); ++r) {
+    std::set<int> inside(t.regions()[r].feature.begin(), t.regions()[r].feature.end());
+    for (int j = 0; j < 2; ++j) {
+      const Eigen::VectorXd f = b.fields.col(2 * r + j), g = a.fields.col(2 * r + j);
+      for (int v = 0; v < t.vertex_count(); ++v)
+        if (!inside.count(v)) EXPECT_EQ(f.segment<3>(3 * v).norm(), 0.0);
+      EXPECT_NEAR(peak(f), peak(g), 1e-12 * peak(g));
+      rough_smoothed += roughness(f);
+      rough_raw += roughness(g);
+    }
+  }
+  // Brought back to the same peak, a narrow field can come out steeper; over all fields they are smoother.
+  EXPECT_LT(rough_smoothed, 0.8 * rough_raw);
+}
+
 TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {
   const Phantom p = make_phantom(2000);
   const Template t = make_template(p.mesh, {}, "phantom");
