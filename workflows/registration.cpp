@@ -39,18 +39,6 @@ double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& m
 
 namespace {
 
-Vertices rows_of(const Vertices& m, const Eigen::VectorXi& rows) {
-  Vertices out(rows.size(), 3);
-  for (Eigen::Index k = 0; k < rows.size(); ++k) out.row(k) = m.row(rows[k]);
-  return out;
-}
-
-double median_distance(const std::vector<SurfacePoint>& hits) {
-  Eigen::VectorXd d(static_cast<Eigen::Index>(hits.size()));
-  for (size_t i = 0; i < hits.size(); ++i) d[static_cast<Eigen::Index>(i)] = hits[i].distance;
-  return masked_quantile(d, {}, 0.5);
-}
-
 // The scan (its vertices subsampled, with normals) and its surface, moved into the model's frame.
 struct PosedScan {
   Vertices points, normals;
@@ -205,7 +193,7 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
   const bool prior = o.stages != FitStages::NicpOnly;
   if (prior && !model.generator) throw UsageError("--fit " + std::string(fit_stages_name(o.stages)) + " needs a trained model (its generator is the prior); use --fit nicp");
   const Eigen::VectorXi subset = even_subsample(raw_scan.V.rows(), o.scan_points);
-  const Vertices points = rows_of(raw_scan.V, subset), raw_normals = rows_of(vertex_normals(raw_scan.V, raw_scan.F), subset);
+  const Vertices points = select_rows(raw_scan.V, subset), raw_normals = select_rows(vertex_normals(raw_scan.V, raw_scan.F), subset);
 
   Registration r;
   const SurfaceIndex mean_surface(model.template_mesh.V, model.template_mesh.F);
@@ -224,7 +212,7 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
     pose = icp(points, raw_normals, mean_surface, start, rigid);
   }
   const Mesh scan = oriented_like_template(raw_scan, points, raw_normals, mean_surface, pose.transform, o);
-  const Vertices normals = rows_of(vertex_normals(scan.V, scan.F), subset);
+  const Vertices normals = select_rows(vertex_normals(scan.V, scan.F), subset);
   r.pose = pose.transform;
   r.rigid_residual = pose.median_distance;
   r.inlier_share = pose.inlier_share;

@@ -23,14 +23,6 @@ std::vector<std::pair<int, int>> unique_edges(const Faces& F) {
   return {edges.begin(), edges.end()};
 }
 
-double median_distance(const std::vector<SurfacePoint>& hits) {
-  std::vector<double> d(hits.size());
-  for (size_t i = 0; i < hits.size(); ++i) d[i] = hits[i].distance;
-  const auto middle = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
-  std::nth_element(d.begin(), middle, d.end());
-  return d.empty() ? 0 : *middle;
-}
-
 }  // namespace
 
 bool match_is_trusted(const SurfacePoint& hit, const Eigen::RowVector3d& vertex_normal, double cutoff, double cos_limit,

@@ -13,20 +13,6 @@ namespace ledvae {
 
 namespace {
 
-double median_of(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
-
-Vertices rows_of(const Vertices& m, const Eigen::VectorXi& rows) {
-  if (m.rows() == 0) return m;
-  Vertices out(rows.size(), 3);
-  for (Eigen::Index k = 0; k < rows.size(); ++k) out.row(k) = m.row(rows[k]);
-  return out;
-}
-
 // Principal axes (columns, decreasing variance) of the rows about their centroid.
 Eigen::Matrix3d principal_axes(const Vertices& v) {
   const Vertices centred = v.rowwise() - v.colwise().mean();
@@ -37,6 +23,13 @@ Eigen::Matrix3d principal_axes(const Vertices& v) {
 }
 
 }  // namespace
+
+Vertices select_rows(const Vertices& m, const Eigen::VectorXi& rows) {
+  if (m.rows() == 0) return m;
+  Vertices out(rows.size(), 3);
+  for (Eigen::Index k = 0; k < rows.size(); ++k) out.row(k) = m.row(rows[k]);
+  return out;
+}
 
 Eigen::VectorXi even_subsample(Eigen::Index rows, int count) {
   const Eigen::Index stride = count <= 0 || rows <= count ? 1 : (rows + count - 1) / count;
@@ -89,9 +82,7 @@ IcpResult icp(const Vertices& points, const Vertices& normals, const SurfaceInde
   for (r.iterations = 0; r.iterations < o.iterations; ++r.iterations) {
     const Vertices moved = apply_alignment(r.transform, points);
     const std::vector<SurfacePoint> hits = surface.closest_all(moved, o.threads);
-    std::vector<double> distances(hits.size());
-    for (size_t i = 0; i < hits.size(); ++i) distances[i] = hits[i].distance;
-    const double cutoff = std::max(o.reject_factor * median_of(distances), o.min_cutoff);
+    const double cutoff = std::max(o.reject_factor * median_distance(hits), o.min_cutoff);
     Eigen::VectorXd weights = Eigen::VectorXd::Zero(points.rows());
     Vertices targets(points.rows(), 3), target_normals(points.rows(), 3);
     double sum2 = 0;
@@ -114,16 +105,14 @@ IcpResult icp(const Vertices& points, const Vertices& normals, const SurfaceInde
     if (moved_by <= o.tolerance * std::max(r.inlier_rms, 1e-300)) break;
   }
   const std::vector<SurfacePoint> hits = surface.closest_all(apply_alignment(r.transform, points), o.threads);
-  std::vector<double> distances(hits.size());
-  for (size_t i = 0; i < hits.size(); ++i) distances[i] = hits[i].distance;
-  r.median_distance = median_of(distances);
+  r.median_distance = median_distance(hits);
   return r;
 }
 
 IcpResult search_pose(const Vertices& points, const Vertices& normals, const SurfaceIndex& surface,
                       const PoseSearchOptions& o) {
   const Eigen::VectorXi subset = even_subsample(points.rows(), o.coarse_points);
-  const Vertices coarse_points = rows_of(points, subset), coarse_normals = rows_of(normals, subset);
+  const Vertices coarse_points = select_rows(points, subset), coarse_normals = select_rows(normals, subset);
   const Eigen::RowVector3d point_centre = points.colwise().mean(), surface_centre = surface.vertices().colwise().mean();
   std::vector<Eigen::Matrix3d> rotations;
   const Eigen::Matrix3d axes_points = principal_axes(points), axes_surface = principal_axes(surface.vertices());

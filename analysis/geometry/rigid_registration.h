@@ -46,6 +46,8 @@ struct PoseSearchOptions {
 IcpResult search_pose(const Vertices& points, const Vertices& normals, const SurfaceIndex& surface,
                       const PoseSearchOptions& options);
 
+// The given rows of m, in order (m itself when it has no rows: absent normals stay absent).
+Vertices select_rows(const Vertices& m, const Eigen::VectorXi& rows);
 // Every k-th row so that at most `count` remain (all when count <= 0 or fewer rows).
 Eigen::VectorXi even_subsample(Eigen::Index rows, int count);
 

@@ -46,6 +46,15 @@ std::vector<std::pair<int, int>> boundary_edges(const Faces& F) {
   return out;
 }
 
+double median_distance(const std::vector<SurfacePoint>& hits) {
+  if (hits.empty()) return 0;
+  std::vector<double> d(hits.size());
+  for (size_t i = 0; i < hits.size(); ++i) d[i] = hits[i].distance;
+  const auto middle = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), middle, d.end());
+  return *middle;
+}
+
 struct SurfaceIndex::Impl {
   Vertices V;
   Faces F;

@@ -42,6 +42,9 @@ class SurfaceIndex {
   std::unique_ptr<Impl> impl_;
 };
 
+// The median (upper, for an even count) of the hits' distances; 0 without hits.
+double median_distance(const std::vector<SurfacePoint>& hits);
+
 // Edges used by exactly one face, as (a, b) pairs with a < b.
 std::vector<std::pair<int, int>> boundary_edges(const Faces& F);
 
