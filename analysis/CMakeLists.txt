@@ -11,11 +11,11 @@ target_include_directories(led_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(led_core PUBLIC Threads::Threads PRIVATE PkgConfig::Nettle)
 
 add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry/graph.cpp geometry/hierarchy.cpp
-  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp)
+  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp)
 target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
 
-add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp io/stl.cpp io/vtk_legacy_check.cpp)
+add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/landmarks.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp io/stl.cpp io/vtk_legacy_check.cpp)
 target_link_libraries(led_io PUBLIC led_geometry PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
 
 add_library(led_stats stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp

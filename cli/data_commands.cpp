@@ -64,6 +64,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
       ("seed", po::value<std::uint64_t>()->default_value(1), "random seed (same seed, same meshes)")
       ("factors-per-region", po::value<int>()->default_value(5), "true shape factors per region (below kappa, the codes of a region are rank-deficient)")
       ("amplitude", po::value<double>()->default_value(0.02), "peak displacement of one factor, as a fraction of the bounding-box diagonal")
+      ("region-amplitude", po::value<std::vector<std::string>>()->multitoken(), "region=factor — multiply that region's amplitude "
+       "(e.g. eyes=0.2: FLAME's eyeballs at the face's amplitude vary in radius by about 9 mm, real ones by about 1); repeatable")
       ("size-std", po::value<double>()->default_value(0.03, "0.03"), "relative std of the global size factor (0: none)")
       ("fade-hops", po::value<int>()->default_value(3), "edges over which each field fades to zero at its region border")
       ("smooth", po::value<int>()->default_value(0), "iterations of neighbour averaging of each factor's field inside its region (0: none); "
@@ -91,6 +93,8 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
   s.factors_per_region = vm["factors-per-region"].as<int>();
   s.amplitude = vm["amplitude"].as<double>();
   s.size_std = vm["size-std"].as<double>();
+  if (vm.count("region-amplitude"))
+    for (const auto& text : vm["region-amplitude"].as<std::vector<std::string>>()) s.region_amplitudes.push_back(parse_region_amplitude(text, t));
   s.fade_hops = vm["fade-hops"].as<int>();
   s.smooth_iterations = vm["smooth"].as<int>();
   if (s.smooth_iterations < 0) throw UsageError("--smooth must not be negative");
@@ -203,6 +207,8 @@ int prepare_command(const std::vector<std::string>& args, const std::string& com
       ("data", po::value<std::string>(), "folder of meshes in template correspondence (recursive)")
       ("subjects", po::value<std::string>(), "or a subjects CSV with columns subject,file[,...]")
       ("out", po::value<std::string>()->required(), "model directory to write")
+      ("template-landmarks", po::value<std::string>(), "CSV name,vertex (0-based template vertices) of named landmarks, kept in "
+       "the model: `register --landmarks` then starts each scan's pose from its own landmarks of these names")
       ("force", po::bool_switch(), "replace a model directory prepared from another template or parameters");
   add_prepare_options(o);
   po::variables_map vm;
@@ -217,6 +223,7 @@ int prepare_command(const std::vector<std::string>& args, const std::string& com
   if (vm.count("data")) p.data_folder = vm["data"].as<std::string>();
   else p.subjects_csv = vm["subjects"].as<std::string>();
   p.out = vm["out"].as<std::string>();
+  if (vm.count("template-landmarks")) p.template_landmarks = vm["template-landmarks"].as<std::string>();
   p.force = vm["force"].as<bool>();
   p.command_line = command_line;
   const PrepareReport report = prepare_model(p);

@@ -166,7 +166,7 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
       ("allow-outliers", po::bool_switch(), "encode scans that look out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing them; the screening column marks them")
       ("template", po::value<std::string>()->default_value(""), "the scans' template: refused if it is not the model's")
       ("register", po::bool_switch(), "the scans are raw (any topology, holes, any pose; also STL): register each into the "
-       "template's correspondence first, as `ledvae register` does with its defaults (prior+nicp for a trained model, nicp "
+       "template's correspondence first, as `ledvae register` does with its defaults (prior+normal for a trained model, nicp "
        "for a prepared one), then encode it; --align is not used");
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);

@@ -1,9 +1,11 @@
 // register (raw scans -> template correspondence) and simulate-scan (a mesh in correspondence made to
 // look like a camera's raw scan, with the truth kept, for tests and benchmarks).
 #include <cstdio>
+#include <filesystem>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
+#include "analysis/io/landmarks.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/synthetic/raw_scan.h"
 #include "cli/commands.h"
@@ -21,14 +23,16 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("subjects", po::value<std::string>(), "or a subjects CSV subject,file,...")
       ("files", po::value<std::vector<std::string>>()->multitoken(), "or scan files (also accepted as plain arguments)")
       ("out", po::value<std::string>()->required(), "output folder: <subject>.ply, <subject>_fit.ply, registration.csv")
-      ("fit", po::value<std::string>()->default_value("prior+nicp"),
-       "prior+nicp: the trained generator's code and pose, then a free-form non-rigid ICP from it; prior: the generator "
-       "only (every output a shape the model can make); nicp: non-rigid ICP from the mean shape, no learned prior")
+      ("fit", po::value<std::string>()->default_value("prior+normal"),
+       "prior+nicp: the trained generator's code and pose, then a free-form non-rigid ICP from it; prior+normal: the "
+       "generator, then each vertex moved along its normal onto the scan (a smooth field; the correspondence along the "
+       "surface stays the prior's); prior: the generator only (every output a shape the model can make); nicp: non-rigid "
+       "ICP from the mean shape, no learned prior")
       ("scale", po::value<std::string>()->default_value("keep"),
        "keep: the scan's size is anatomy (a rigid pose); fit: a similarity pose that also removes a scale (unknown or "
        "uncalibrated camera scale); registration.csv records it")
       ("noise-mm", po::value<double>()->default_value(0.5), "the scan's expected noise (mm): the floor of every match cut-off and the prior fit's residual scale")
-      ("max-distance-mm", po::value<double>()->default_value(10.0), "scan matches within this distance are trusted whatever the median distance; "
+      ("max-distance-mm", po::value<double>()->default_value(30.0), "scan matches within this distance are trusted whatever the median distance; "
        "farther ones only within 3 x the median (holes and crops are rejected by the boundary test, not by distance)")
       ("prior-weight", po::value<double>()->default_value(1e-3), "lambda of the prior fit's  mean r^2 / (2 noise^2) + lambda |z|^2 (z in code sd)")
       ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
@@ -38,6 +42,12 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("flag-distance-mm", po::value<double>()->default_value(1.0), "flag a fit whose median surface distance is above this")
       ("flag-support", po::value<double>()->default_value(0.6), "flag a fit where less than this share of the template is supported by the scan")
       ("truth", po::value<std::string>(), "folder of the true <subject>.ply in correspondence (synthetic tests): adds the correspondence error (after a rigid Procrustes fit) and the mean eigenprojection code error in sd")
+      ("landmarks", po::value<std::string>(), "CSV subject,name,x,y,z (name,x,y,z for one scan) of landmarks on the scans, in "
+       "their own frame and units: a scan's pose starts from the fit of its landmarks to the template's of the same names "
+       "(any pose, even upside down) instead of the pose search; registration.csv adds landmark_distance (registered mesh "
+       "to the scan's landmarks). Scans without landmarks are searched and say so")
+      ("template-landmarks", po::value<std::string>(), "CSV name,vertex (0-based) of the template's landmarks (default: the "
+       "model's, from prepare --template-landmarks)")
       ("skip-bad", po::bool_switch(), "skip scans that cannot be registered, listing them in rejected.csv");
   add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
   add_device_option(o);
@@ -81,6 +91,9 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   r.flag_distance_mm = vm["flag-distance-mm"].as<double>();
   r.flag_support = vm["flag-support"].as<double>();
   if (vm.count("truth")) r.truth = vm["truth"].as<std::string>();
+  if (vm.count("landmarks")) r.landmarks = vm["landmarks"].as<std::string>();
+  if (vm.count("template-landmarks")) r.template_landmarks = vm["template-landmarks"].as<std::string>();
+  if (!r.template_landmarks.empty() && r.landmarks.empty()) throw UsageError("--template-landmarks is used with --landmarks");
   r.skip_bad = vm["skip-bad"].as<bool>();
   r.force = vm["force"].as<bool>();
   r.threads = threads_option(vm);
@@ -108,6 +121,7 @@ int simulate_scan_command(const std::vector<std::string>& args, const std::strin
       ("mesh", po::value<std::string>()->required(), "mesh (in template correspondence; it stays the truth)")
       ("out", po::value<std::string>()->required(), "the raw scan to write: .ply, .obj or .stl")
       ("vertices", po::value<int>()->default_value(25000), "re-mesh isotropically to about this many vertices (0: keep the topology)")
+      ("views", po::value<int>()->default_value(0), "keep only what cameras at this many positions spread evenly around the mesh see (20: an all-round scanner, which never sees the inside of the mouth or the backs of the eyeballs); 0: every face")
       ("noise", po::value<double>()->default_value(0.0), "normal noise, standard deviation (mesh units)")
       ("holes", po::value<int>()->default_value(0), "discs of surface removed around random vertices")
       ("hole-radius", po::value<double>()->default_value(0.0), "their radius (mesh units)")
@@ -118,6 +132,11 @@ int simulate_scan_command(const std::vector<std::string>& args, const std::strin
       ("translate", po::value<std::string>()->default_value("0,0,0"), "then a translation (mesh units)")
       ("scale", po::value<double>()->default_value(1.0), "and a scale about the centroid")
       ("no-shuffle", po::bool_switch(), "keep the re-mesh's vertex and face order")
+      ("template-landmarks", po::value<std::string>(), "with --landmarks-out: CSV name,vertex of template landmarks")
+      ("landmarks-out", po::value<std::string>(), "write those landmarks on the scan (the mesh's landmark vertices, moved with "
+       "it, with --landmark-noise) as CSV subject,name,x,y,z, the subject being --out's file name without extension")
+      ("landmark-noise", po::value<double>()->default_value(0.0), "standard deviation of each landmark coordinate (mesh units; "
+       "hand-placed landmarks: about 2 mm)")
       ("seed", po::value<unsigned long long>()->default_value(1), "random seed (noise, holes, order)");
   po::variables_map vm;
   if (!parse_options("simulate-scan", "--mesh MESH --out SCAN.(ply|obj|stl) [...]",
@@ -128,6 +147,8 @@ int simulate_scan_command(const std::vector<std::string>& args, const std::strin
   ScanSimulation s;
   s.vertices = vm["vertices"].as<int>();
   if (s.vertices < 0) throw UsageError("--vertices must not be negative");
+  s.views = vm["views"].as<int>();
+  if (s.views < 0) throw UsageError("--views must not be negative");
   s.noise = vm["noise"].as<double>();
   s.holes = vm["holes"].as<int>();
   s.hole_radius = vm["hole-radius"].as<double>();
@@ -146,13 +167,22 @@ int simulate_scan_command(const std::vector<std::string>& args, const std::strin
   s.shuffle = !vm["no-shuffle"].as<bool>();
   s.seed = vm["seed"].as<unsigned long long>();
   const std::string out = vm["out"].as<std::string>();
-  const SimulatedScan scan = simulate_scan(read_mesh(vm["mesh"].as<std::string>()), s);
+  if (vm.count("landmarks-out") != vm.count("template-landmarks")) throw UsageError("--landmarks-out and --template-landmarks go together");
+  if (!(vm["landmark-noise"].as<double>() >= 0)) throw UsageError("--landmark-noise must not be negative");
+  const Mesh truth = read_mesh(vm["mesh"].as<std::string>());
+  const SimulatedScan scan = simulate_scan(truth, s);
   const std::string ext = lower_extension(out);
   if (ext == "stl") write_stl(out, scan.scan);
   else if (ext == "obj") write_obj(out, scan.scan);
   else if (ext == "ply") write_ply(out, scan.scan);
   else throw UsageError("--out '" + out + "': expected a .ply, .obj or .stl file");
   std::printf("wrote %s: %d vertices, %d faces\n", out.c_str(), scan.scan.vertex_count(), scan.scan.face_count());
+  if (vm.count("landmarks-out")) {
+    const TemplateLandmarks on_template = read_template_landmarks(vm["template-landmarks"].as<std::string>(), truth.vertex_count());
+    const ScanLandmarks on_scan = landmarks_on_scan(truth, scan.motion, on_template, vm["landmark-noise"].as<double>(), s.seed);
+    write_scan_landmarks(vm["landmarks-out"].as<std::string>(), std::filesystem::path(out).stem().string(), on_scan);
+    std::printf("wrote %s: %zu landmarks\n", vm["landmarks-out"].as<std::string>().c_str(), on_scan.names.size());
+  }
   return 0;
 }
 

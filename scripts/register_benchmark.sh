@@ -3,9 +3,12 @@
 #   scripts/register_benchmark.sh [WORK_DIR]      (default /tmp/ledvae-register-bench; about 20 min on 2 cores)
 # A FLAME population (400 faces, mean distance to the mean shape about 5 mm), a default (led-ae) model
 # trained for 4 minutes, then test faces turned into camera-like scans by `simulate-scan`: re-meshed to
-# about 25,000 vertices, 0.2 mm normal noise, three 8 mm holes, the neck cropped by 10 %, moved and
-# shuffled, written as PLY, OBJ and STL. Each is registered with the three fits (prior+nicp, prior,
-# nicp) and measured against its truth (`register --truth`: correspondence error after a rigid
+# about 25,000 vertices, only what 20 cameras around the head see (no backs of eyeballs, no inside of
+# the mouth), 0.2 mm normal noise, three 8 mm holes, the neck cropped by 10 %, moved and shuffled,
+# written as PLY, OBJ and STL. The population is smoothed (--smooth 20: FLAME's tiny faces fold less)
+# and its eyeballs vary by about 1 mm in radius (--region-amplitude eyes=0.05; at the face's amplitude
+# FLAME's eyeballs range from 2 to 18 mm in radius, which no eye does and no camera could see inside).
+# Each is registered with the four fits (prior+normal, prior+nicp, prior, nicp) and measured against its truth (`register --truth`: correspondence error after a rigid
 # Procrustes fit, code error in sd, surface distance, support, seconds). Then the robustness series:
 # one face rotated by 0/15/30/45 degrees about each axis, and one with 10 % of its surface removed.
 # Units: the released FLAME-topology template is 0.038 x 0.055 x 0.042 units, so neither 1000 mm per
@@ -20,8 +23,8 @@ templates=${LEDVAE_TEMPLATES:-$root/../shared/data/templates}
 mkdir -p "$work" && cd "$work"
 T=$templates/head_flame5023.ply
 P=$templates/head_flame5023.regions.csv
-[[ -d pop ]] || $ledvae synth --template "$T" --palette "$P" --include-contours --out pop --subjects 400 --seed 7 --amplitude 0.016 \
-  --region-correlation 0.5 >/dev/null
+[[ -d pop ]] || $ledvae synth --template "$T" --palette "$P" --include-contours --out pop --subjects 400 --seed 7 --amplitude 0.032 \
+  --region-correlation 0.5 --smooth 20 --region-amplitude eyes=0.05 >/dev/null
 [[ -f model/network.pt ]] || { $ledvae prepare --template "$T" --palette "$P" --include-contours --data pop/meshes --out model \
   --mm-per-unit 4000 --force >/dev/null && $ledvae train --model model --max-minutes 4 --threads 2 >/dev/null; }
 rm -rf scans truth robust robust_truth && mkdir -p scans truth robust robust_truth
@@ -29,11 +32,11 @@ exts=(ply obj stl)
 i=0
 for s in $(grep ',test$' model/split.csv | head -6 | cut -d, -f1); do
   cp "pop/meshes/$s.ply" truth/
-  $ledvae simulate-scan --mesh "truth/$s.ply" --out "scans/$s.${exts[$((i % 3))]}" --vertices 25000 --noise 0.00005 --holes 3 \
+  $ledvae simulate-scan --mesh "truth/$s.ply" --out "scans/$s.${exts[$((i % 3))]}" --vertices 25000 --views 20 --noise 0.00005 --holes 3 \
     --hole-radius 0.002 --crop 0.1 --rotate 20,-15,10 --translate 0.025,0.0125,-0.05 --seed $((i + 1)) >/dev/null
   i=$((i + 1))
 done
-for fit in prior+nicp prior nicp; do
+for fit in prior+normal prior+nicp prior nicp; do
   $ledvae register --model model --scans scans --out "registered_$fit" --fit "$fit" --truth truth --threads 2 --force >/dev/null 2>&1
 done
 first=$(ls truth | head -1); first=${first%.ply}
@@ -42,25 +45,25 @@ for axis in 0 1 2; do
     rotation=(0 0 0); rotation[$axis]=$degrees
     name=${first}_axis${axis}_${degrees}
     cp "truth/$first.ply" "robust_truth/$name.ply"
-    $ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/$name.ply" --vertices 25000 --noise 0.00005 --crop 0.1 \
+    $ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/$name.ply" --vertices 25000 --views 20 --noise 0.00005 --crop 0.1 \
       --rotate "$(IFS=,; echo "${rotation[*]}")" --seed 11 >/dev/null
   done
 done
 cp "truth/$first.ply" "robust_truth/${first}_removed10.ply"
-$ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/${first}_removed10.ply" --vertices 25000 --noise 0.00005 --remove 0.1 --seed 12 >/dev/null
+$ledvae simulate-scan --mesh "truth/$first.ply" --out "robust/${first}_removed10.ply" --vertices 25000 --views 20 --noise 0.00005 --remove 0.1 --seed 12 >/dev/null
 $ledvae register --model model --scans robust --out registered_robust --truth robust_truth --threads 2 --force >/dev/null 2>&1
 
 summary() {  # mean of the columns that matter, per registration.csv
   awk -F, -v name="$1" 'NR == 1 { for (c = 1; c <= NF; ++c) col[$c] = c; next }
-    { n++; ce += $col["correspondence_error_mm"]; code += $col["code_error_sd"]; med += $col["distance_median_mm"];
+    { n++; ce += $col["correspondence_error_mm"]; cs += $col["correspondence_error_supported_mm"]; code += $col["code_error_sd"]; med += $col["distance_median_mm"];
       sup += $col["support_share"]; sec += $col["seconds"]; if ($col["correspondence_error_mm"] > worst) worst = $col["correspondence_error_mm"] }
-    END { printf "| %s | %d | %.2f (max %.2f) | %.3f | %.3f | %.2f | %.1f |\n", name, n, ce / n, worst, code / n, med / n, sup / n, sec / n }' "$2"
+    END { printf "| %s | %d | %.2f (max %.2f) | %.2f | %.3f | %.3f | %.2f | %.1f |\n", name, n, ce / n, worst, cs / n, code / n, med / n, sup / n, sec / n }' "$2"
 }
-echo "| fit | scans | correspondence error mm | code error sd | surface distance median mm | support | s per scan |"
-echo "|---|---|---|---|---|---|---|"
-for fit in prior+nicp prior nicp; do summary "$fit" "registered_$fit/registration.csv"; done
-summary "prior+nicp, rotations and 10 % removed" registered_robust/registration.csv
+echo "| fit | scans | correspondence error mm (all vertices) | on the supported vertices | code error sd | surface distance median mm | support | s per scan |"
+echo "|---|---|---|---|---|---|---|---|"
+for fit in prior+normal prior+nicp prior nicp; do summary "$fit" "registered_$fit/registration.csv"; done
+summary "prior+normal, rotations and 10 % removed" registered_robust/registration.csv
 echo
-echo "Robustness (prior+nicp): per scan"
-cut -d, -f1,5,8,11,12,13 registered_robust/registration.csv | column -s, -t
+echo "Robustness (prior+normal): per scan"
+cut -d, -f1,5,8,11,12,13,14 registered_robust/registration.csv | column -s, -t
 # The rotated copies against the unrotated one: mean vertex distance between their registered meshes.

@@ -10,6 +10,7 @@
 #include <thread>
 #include <cstdio>
 #include <fstream>
+#include <map>
 
 #include <vtkImageData.h>
 #include <vtkPNGReader.h>
@@ -90,6 +91,33 @@ PngImage read_png(const std::filesystem::path& file) {
                 image.bytes.begin() + static_cast<std::ptrdiff_t>(static_cast<size_t>(y) * static_cast<size_t>(image.width) * static_cast<size_t>(image.components)));
   }
   return image;
+}
+
+Mesh octahedron_sphere(double radius, const Eigen::RowVector3d& centre, int levels) {
+  std::vector<Eigen::RowVector3d> points = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  std::vector<Eigen::Vector3i> faces = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (int level = 0; level < levels; ++level) {
+    std::map<std::pair<int, int>, int> middle;
+    auto mid = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      const auto it = middle.find(key);
+      if (it != middle.end()) return it->second;
+      points.push_back((points[static_cast<size_t>(a)] + points[static_cast<size_t>(b)]).normalized());
+      return middle[key] = static_cast<int>(points.size() - 1);
+    };
+    std::vector<Eigen::Vector3i> finer;
+    for (const auto& f : faces) {
+      const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
+      finer.insert(finer.end(), {{f[0], ab, ca}, {ab, f[1], bc}, {ca, bc, f[2]}, {ab, bc, ca}});
+    }
+    faces = finer;
+  }
+  Mesh m;
+  m.V.resize(static_cast<Eigen::Index>(points.size()), 3);
+  for (size_t i = 0; i < points.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = centre + radius * points[i];
+  m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+  for (size_t f = 0; f < faces.size(); ++f) m.F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
+  return m;
 }
 
 }  // namespace ledvae::testing

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "analysis/geometry/mesh.h"
+
 namespace ledvae::testing {
 
 // A fresh empty folder under the system temp dir, removed at the end of the test.
@@ -52,5 +54,9 @@ struct PngImage {
   }
 };
 PngImage read_png(const std::filesystem::path& file);
+
+// An octahedron subdivided `levels` times (8 * 4^levels faces) and projected onto the sphere of `radius`
+// about `centre`; faces wound counter-clockwise seen from outside (outward normals).
+Mesh octahedron_sphere(double radius, const Eigen::RowVector3d& centre, int levels);
 
 }  // namespace ledvae::testing

@@ -39,23 +39,26 @@ int write_phantom(const fs::path& out, int target_vertices, bool force) {
   return phantom.mesh.vertex_count();
 }
 
+namespace {
+// A region given by name or 0-based index; UsageError naming the option, its text and the regions.
+int find_region(const std::string& region, const Template& t, const std::string& option, const std::string& text) {
+  for (int r = 0; r < t.region_count(); ++r)
+    if (t.regions()[r].name == region) return r;
+  if (!region.empty() && region.size() < 7 && region.find_first_not_of("0123456789") == std::string::npos &&
+      std::stoi(region) < t.region_count())
+    return std::stoi(region);
+  std::string names;
+  for (const auto& r : t.regions()) names += (names.empty() ? "" : ", ") + r.name;
+  throw UsageError("--" + option + " '" + text + "': no region '" + region + "' (regions: " + names + ")");
+}
+}  // namespace
+
 FactorShift parse_factor_shift(const std::string& text, const Template& t, int k, const std::string& option) {
   const auto a = text.find(':'), b = text.rfind(':');
   if (a == std::string::npos || a == b)
     throw UsageError("--" + option + " '" + text + "': expected region:k:delta, e.g. nose:1:2.0");
-  const std::string region = text.substr(0, a);
   FactorShift s;
-  s.region = -1;
-  for (int r = 0; r < t.region_count(); ++r)
-    if (t.regions()[r].name == region) s.region = r;
-  if (s.region < 0 && !region.empty() && region.size() < 7 && region.find_first_not_of("0123456789") == std::string::npos &&
-      std::stoi(region) < t.region_count())
-    s.region = std::stoi(region);
-  if (s.region < 0) {
-    std::string names;
-    for (const auto& r : t.regions()) names += (names.empty() ? "" : ", ") + r.name;
-    throw UsageError("--" + option + " '" + text + "': no region '" + region + "' (regions: " + names + ")");
-  }
+  s.region = find_region(text.substr(0, a), t, option, text);
   try {
     const std::string factor = text.substr(a + 1, b - a - 1);
     size_t used = 0;
@@ -69,6 +72,22 @@ FactorShift parse_factor_shift(const std::string& text, const Template& t, int k
   if (s.factor < 0 || s.factor >= k)
     throw UsageError("--" + option + " '" + text + "': k must be between 1 and " + std::to_string(k));
   return s;
+}
+
+RegionAmplitude parse_region_amplitude(const std::string& text, const Template& t) {
+  const auto equals = text.find('=');
+  if (equals == std::string::npos) throw UsageError("--region-amplitude '" + text + "': expected region=factor, e.g. eyes=0.2");
+  RegionAmplitude r;
+  r.region = find_region(text.substr(0, equals), t, "region-amplitude", text);
+  try {
+    size_t used = 0;
+    r.factor = std::stod(text.substr(equals + 1), &used);
+    if (used != text.size() - equals - 1) throw std::invalid_argument("trailing");
+  } catch (const std::exception&) {
+    throw UsageError("--region-amplitude '" + text + "': the factor after '=' must be a number");
+  }
+  if (!(r.factor >= 0 && std::isfinite(r.factor))) throw UsageError("--region-amplitude '" + text + "': the factor must be finite and non-negative");
+  return r;
 }
 
 namespace {
@@ -123,6 +142,9 @@ void write_synthetic_population(const Template& t, const SynthOptions& o, const 
   j["size_std"] = o.size_std;
   j["fade_hops"] = o.fade_hops;
   j["tangential"] = o.tangential;
+  j["smooth"] = o.smooth_iterations;
+  j["region_amplitudes"] = nlohmann::json::object();
+  for (const auto& r : o.region_amplitudes) j["region_amplitudes"][t.regions()[r.region].name] = r.factor;
   j["region_correlation"] = o.region_correlation;
   j["shift_fraction"] = o.shift_fraction;
   j["shifts"] = nlohmann::json::array();

@@ -19,6 +19,8 @@ void write_synthetic_population(const Template& t, const SynthOptions& options, 
 // "region:k:delta" with region a name or 0-based index and k 1-based; UsageError otherwise.
 FactorShift parse_factor_shift(const std::string& text, const Template& t, int factors_per_region,
                                const std::string& option = "shift");
+// "region=factor" with region a name or 0-based index; UsageError otherwise.
+RegionAmplitude parse_region_amplitude(const std::string& text, const Template& t);
 
 // <out>/sample_00000.ply ... with the mean's faces.
 void write_pca_samples(const std::filesystem::path& pca_model, const std::filesystem::path& out, int subjects,

@@ -1,5 +1,7 @@
 #include "workflows/prepare.h"
 
+#include "analysis/io/landmarks.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -238,6 +240,8 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   const int threads = resolve_threads(o.threads);
   PrepareReport report;
   const Template t = load_template(o.template_file, o.template_options);
+  const std::optional<TemplateLandmarks> landmarks =
+      o.template_landmarks.empty() ? std::nullopt : std::optional(read_template_landmarks(o.template_landmarks, t.vertex_count()));
   const Dataset dataset = o.subjects_csv.empty() ? list_mesh_folder(o.data_folder) : read_subjects_csv(o.subjects_csv);
   const nlohmann::json parameters = parameter_block(o);
   check_output_folder(o, t.sha256, parameters);
@@ -268,6 +272,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   report.hierarchy_seconds = seconds_since(hierarchy_start);
 
   copy_template(o, dir);
+  if (landmarks) write_template_landmarks(dir.landmarks_file(), *landmarks);
   std::vector<std::string> part_names;
   for (SplitPart p : parts) part_names.push_back(split_name(p));
   dir.write_split(dataset, part_names);
@@ -277,6 +282,7 @@ PrepareReport prepare_model(const PrepareOptions& o) {
   for (const auto& r : report.regions) model.region_names.push_back(r.name);
   model.manifest = model_manifest(o, t, dataset, dir, parameters, stats.count, report);
   model.manifest["normalisation"]["std_floor"] = std_floor;
+  if (landmarks) model.manifest["template_landmarks"] = {{"file", dir.landmarks_file().filename().string()}, {"count", landmarks->names.size()}};
   model.manifest["regions"] = region_table(o, t, model, dir, fit_reports, report);
   write_prepared_model(dir, model);
   staged.commit();

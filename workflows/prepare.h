@@ -32,6 +32,8 @@ struct PrepareOptions {
   // mesh of the cache aligned to its mean; recorded as parameters.align_training = "procrustes", and
   // then every scan encoded or registered with this model is rigidly aligned to the mean the same way.
   bool align_training = false;
+  // Optional CSV name,vertex of template landmarks, copied into the model for `register --landmarks`.
+  std::filesystem::path template_landmarks;
   bool force = false;
   int threads = 0;  // 0 = all cores
   std::string command_line;

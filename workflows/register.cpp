@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "analysis/core/errors.h"
@@ -21,10 +22,16 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
-double correspondence_error(const Vertices& fitted, const Vertices& truth) {
+double correspondence_error(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& only) {
   if (fitted.rows() != truth.rows()) throw InputError("correspondence error: the meshes have different vertex counts");
   const Vertices aligned = apply_alignment(procrustes(fitted, truth, false), fitted);
-  return (aligned - truth).rowwise().norm().mean();
+  const Eigen::VectorXd distance = (aligned - truth).rowwise().norm();
+  if (only.empty()) return distance.mean();
+  double sum = 0;
+  long count = 0;
+  for (Eigen::Index i = 0; i < distance.size(); ++i)
+    if (only[static_cast<size_t>(i)]) sum += distance[i], ++count;
+  return count ? sum / static_cast<double>(count) : 0.0;
 }
 
 namespace {
@@ -39,7 +46,7 @@ struct Row {
   std::string subject, file;
   long long scan_vertices = 0;
   double scale = 1, rigid_residual = 0, pose_inliers = 0, mean = 0, median = 0, p95 = 0, support = 0, seconds = 0;
-  double truth_error = -1, code_error = -1;
+  double truth_error = -1, supported_truth_error = -1, code_error = -1, landmark_distance = -1;
   std::string warnings;
 };
 
@@ -54,6 +61,7 @@ struct ScanRegistrar::Impl {
   double mm_per_unit = 0;                         // 0: unknown
   std::string unit = "units";
   bool procrustes_frame = false;                  // prepare --align-training procrustes
+  std::optional<TemplateLandmarks> template_landmarks;
 };
 
 ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
@@ -81,6 +89,9 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
   else
     std::fprintf(stderr, "register: warning: the model does not record its unit (prepare --mm-per-unit); --noise-mm, "
                          "--max-distance-mm and the flags are taken as model units\n");
+  const int vertices = static_cast<int>(m.registration.template_mesh.V.rows());
+  if (!o.template_landmarks.empty()) m.template_landmarks = read_template_landmarks(o.template_landmarks, vertices);
+  else if (fs::exists(dir.landmarks_file())) m.template_landmarks = read_template_landmarks(dir.landmarks_file(), vertices);
   m.fit = o.fit;
   m.fit.noise = o.noise_mm / mm_per_unit();
   m.fit.max_distance = o.max_distance_mm / mm_per_unit();
@@ -93,10 +104,28 @@ double ScanRegistrar::mm_per_unit() const { return impl_->mm_per_unit > 0 ? impl
 const std::string& ScanRegistrar::unit() const { return impl_->unit; }
 const ShapeCoder& ScanRegistrar::eigenprojections() const { return *impl_->eigenprojections; }
 
-ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file) const {
+bool ScanRegistrar::has_template_landmarks() const { return impl_->template_landmarks.has_value(); }
+
+Vertices ScanRegistrar::in_model_frame(const Vertices& mesh) const {
+  if (!impl_->procrustes_frame) return mesh;
+  return apply_alignment(procrustes(mesh, impl_->registration.template_mesh.V, false), mesh);
+}
+
+ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const ScanLandmarks* landmarks) const {
   const Impl& m = *impl_;
   const RegisterOptions& o = m.options;
   Result result;
+  std::optional<LandmarkPairs> pairs;
+  if (landmarks) {
+    if (!m.template_landmarks)
+      throw UsageError("scan landmarks need template landmarks: prepare --template-landmarks or register --template-landmarks");
+    pairs = pair_landmarks(*m.template_landmarks, *landmarks);
+    try {
+      check_landmark_pairs(*pairs);
+    } catch (const InputError& error) {
+      throw InputError(file.string() + ": " + error.what());
+    }
+  }
   const Mesh scan = read_scan(file);
   result.scan_vertices = scan.V.rows();
   const double ratio = vertex_spread(scan.V) / vertex_spread(m.registration.template_mesh.V);
@@ -108,7 +137,7 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file) const {
                   ratio);
     throw InputError(file.string() + text);
   }
-  result.fit = register_scan(scan, m.registration, m.fit);
+  result.fit = register_scan(scan, m.registration, m.fit, pairs ? &*pairs : nullptr);
   if (m.procrustes_frame) {
     // The model's frame is its training meshes' Procrustes frame: the registered mesh is put there the
     // same way (its own rigid fit to the mean), so that the scan's pose cannot move its codes.
@@ -137,6 +166,22 @@ RegisterReport register_scans(const RegisterOptions& o) {
   RegisterReport report;
   report.unit = registrar.unit();
 
+  std::map<std::string, ScanLandmarks> landmarks;
+  if (!o.landmarks.empty()) {
+    landmarks = read_scan_landmarks(o.landmarks);
+    if (landmarks.count("") && o.scans.entries.size() > 1)
+      throw UsageError("--landmarks " + o.landmarks.string() + " has no subject column; for " + std::to_string(o.scans.entries.size()) +
+                       " scans it needs the columns subject,name,x,y,z");
+    if (!registrar.has_template_landmarks())
+      throw UsageError("--landmarks needs template landmarks: prepare --template-landmarks or register --template-landmarks");
+  }
+  auto landmarks_of = [&](const DatasetEntry& e) -> const ScanLandmarks* {
+    if (landmarks.empty()) return nullptr;
+    if (landmarks.count("")) return &landmarks.at("");
+    const auto it = landmarks.find(e.subject);
+    return it == landmarks.end() ? nullptr : &it->second;
+  };
+
   StagedDirectory staged(o.out, o.force);
   std::vector<Row> rows;
   std::vector<std::pair<const DatasetEntry*, std::string>> rejected;
@@ -144,9 +189,12 @@ RegisterReport register_scans(const RegisterOptions& o) {
   for (const DatasetEntry& e : o.scans.entries) {
     const auto scan_start = std::chrono::steady_clock::now();
     try {
-      const ScanRegistrar::Result registered = registrar.register_file(e.file);
+      const ScanLandmarks* own_landmarks = landmarks_of(e);
+      const ScanRegistrar::Result registered = registrar.register_file(e.file, own_landmarks);
       const Registration& r = registered.fit;
       Row row;
+      if (!landmarks.empty() && !own_landmarks) row.warnings = "no landmarks for this subject: pose searched";
+      row.landmark_distance = r.landmark_distance < 0 ? -1 : r.landmark_distance * unit;
       row.subject = e.subject;
       row.file = e.relative;
       row.scan_vertices = registered.scan_vertices;
@@ -160,7 +208,8 @@ RegisterReport register_scans(const RegisterOptions& o) {
       if (!o.truth.empty()) {
         const Vertices truth = read_mesh(o.truth / (e.subject + ".ply")).V;
         row.truth_error = correspondence_error(r.registered.V, truth) * unit;
-        const Eigen::MatrixXd codes = registrar.eigenprojections().encode({r.registered.V, truth});
+        row.supported_truth_error = correspondence_error(r.registered.V, truth, r.supported) * unit;
+        const Eigen::MatrixXd codes = registrar.eigenprojections().encode({r.registered.V, registrar.in_model_frame(truth)});
         row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
       }
       const fs::path mesh_file = staged.path() / (e.subject + ".ply");
@@ -187,13 +236,14 @@ RegisterReport register_scans(const RegisterOptions& o) {
   write_file_atomically(staged.path() / "registration.csv", [&](std::ostream& f) {
     const std::string u = report.unit;
     f << "subject,file,scan_vertices,scale,rigid_residual_" << u << ",pose_inlier_share,distance_mean_" << u << ",distance_median_"
-      << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u + ",code_error_sd")
-      << ",warnings\n";
+      << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u + ",correspondence_error_supported_" + u + ",code_error_sd")
+      << (landmarks.empty() ? "" : ",landmark_distance_" + u) << ",warnings\n";
     for (const Row& r : rows) {
       f << csv_escape(r.subject) << ',' << csv_escape(r.file) << ',' << r.scan_vertices << ',' << fixed(r.scale, 6) << ','
         << fixed(r.rigid_residual) << ',' << fixed(r.pose_inliers) << ',' << fixed(r.mean) << ',' << fixed(r.median) << ','
         << fixed(r.p95) << ',' << fixed(r.support) << ',' << fixed(r.seconds, 2);
-      if (!o.truth.empty()) f << ',' << fixed(r.truth_error) << ',' << fixed(r.code_error);
+      if (!o.truth.empty()) f << ',' << fixed(r.truth_error) << ',' << fixed(r.supported_truth_error) << ',' << fixed(r.code_error);
+      if (!landmarks.empty()) f << ',' << (r.landmark_distance < 0 ? std::string() : fixed(r.landmark_distance));
       f << ',' << csv_escape(r.warnings) << '\n';
     }
   });

@@ -24,7 +24,7 @@ struct RegisterOptions {
   RegistrationOptions fit;             // noise in model units (set from noise_mm)
   std::optional<double> mm_per_unit;   // default: the model's; without one, lengths are in model units
   double noise_mm = 0.5;
-  double max_distance_mm = 10;
+  double max_distance_mm = 30;
   double flag_distance_mm = 1.0;       // median surface distance above this is flagged
   double flag_support = 0.6;           // support share below this is flagged
   double size_limit = 4.0;             // a scan whose size is off by more than this factor is refused (units)
@@ -33,6 +33,9 @@ struct RegisterOptions {
   // correspondence error (mean vertex distance after a rigid Procrustes fit) and the code error (mean
   // |eigenprojection code difference|, in the codes' standard deviations).
   std::filesystem::path truth;
+  // Optional landmarks: per-scan points (CSV [subject,]name,x,y,z in the scan's frame and units) matched
+  // by name to template vertices (CSV name,vertex; default: the model's, prepare --template-landmarks).
+  std::filesystem::path landmarks, template_landmarks;
   bool skip_bad = false;
   bool force = false;
   Device device = Device::Cpu;
@@ -67,7 +70,12 @@ class ScanRegistrar {
   };
   // InputError naming the file for a scan that cannot be registered (unreadable, no faces, too few
   // vertices, not a surface, wrong units, not this anatomy).
-  Result register_file(const std::filesystem::path& file) const;
+  // With `landmarks` (the scan's own, by name), the pose starts from them (needs template landmarks).
+  Result register_file(const std::filesystem::path& file, const ScanLandmarks* landmarks = nullptr) const;
+  bool has_template_landmarks() const;
+  // A mesh in template correspondence put in the model's frame as encode --align model does (its rigid
+  // fit to the mean shape for a Procrustes-trained model; unchanged otherwise).
+  Vertices in_model_frame(const Vertices& mesh) const;
   double mm_per_unit() const;  // 1 when the model does not know its unit
   const std::string& unit() const;  // "mm" or "units"
   const ShapeCoder& eigenprojections() const;
@@ -78,7 +86,7 @@ class ScanRegistrar {
 };
 
 // Mean per-vertex distance between two meshes in the same correspondence after a rigid Procrustes fit
-// of `fitted` onto `truth`.
-double correspondence_error(const Vertices& fitted, const Vertices& truth);
+// of `fitted` onto `truth` (over all vertices); the mean is over the vertices where `only` holds, if given.
+double correspondence_error(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& only = {});
 
 }  // namespace ledvae

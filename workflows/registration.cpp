@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <memory>
 #include <cmath>
@@ -14,16 +15,19 @@ namespace ledvae {
 
 FitStages parse_fit_stages(const std::string& text) {
   if (text == "prior+nicp") return FitStages::PriorThenNicp;
+  if (text == "prior+normal") return FitStages::PriorThenNormal;
   if (text == "prior") return FitStages::PriorOnly;
   if (text == "nicp") return FitStages::NicpOnly;
-  throw UsageError("--fit '" + text + "': expected prior+nicp, prior or nicp");
+  throw UsageError("--fit '" + text + "': expected prior+nicp, prior+normal, prior or nicp");
 }
 
 const char* fit_stages_name(FitStages stages) {
   switch (stages) {
     case FitStages::PriorOnly: return "prior";
+    case FitStages::PriorThenNormal: return "prior+normal";
     case FitStages::NicpOnly: return "nicp";
-    default: return "prior+nicp";
+    case FitStages::PriorThenNicp: return "prior+nicp";
+    default: return "prior+normal";
   }
 }
 
@@ -189,7 +193,30 @@ Mesh oriented_like_template(const Mesh& scan, const Vertices& points, const Vert
   return flipped;
 }
 
-Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model, const RegistrationOptions& o) {
+void check_landmark_pairs(const LandmarkPairs& pairs) {
+  const Eigen::Index n = pairs.scan_points.rows();
+  if (n < 3)
+    throw InputError("only " + std::to_string(n) + " of the scan's landmarks are named among the template's; a pose needs 3");
+  const Vertices centred = pairs.scan_points.rowwise() - pairs.scan_points.colwise().mean();
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred);
+  if (!(svd.singularValues()[1] > 1e-6 * svd.singularValues()[0]))
+    throw InputError("the scan's landmarks lie on one line; they cannot fix a rotation");
+}
+
+namespace {
+// The pose from landmarks: their Procrustes fit onto the mean shape's landmark vertices, refined by ICP.
+IcpResult landmark_pose(const Vertices& points, const Vertices& normals, const SurfaceIndex& mean_surface, const LandmarkPairs& pairs,
+                        const IcpOptions& icp_options) {
+  check_landmark_pairs(pairs);
+  Vertices targets(pairs.scan_points.rows(), 3);
+  for (Eigen::Index k = 0; k < targets.rows(); ++k) targets.row(k) = mean_surface.vertices().row(pairs.template_vertices[static_cast<size_t>(k)]);
+  const Alignment start = procrustes(pairs.scan_points, targets, icp_options.with_scale);
+  return icp(points, normals, mean_surface, start, icp_options);
+}
+}  // namespace
+
+Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model, const RegistrationOptions& o,
+                           const LandmarkPairs* landmarks) {
   const bool prior = o.stages != FitStages::NicpOnly;
   if (prior && !model.generator) throw UsageError("--fit " + std::string(fit_stages_name(o.stages)) + " needs a trained model (its generator is the prior); use --fit nicp");
   const Eigen::VectorXi subset = even_subsample(raw_scan.V.rows(), o.scan_points);
@@ -200,8 +227,15 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
   PoseSearchOptions search;
   search.icp.min_cutoff = o.max_distance;
   search.icp.threads = o.threads;
-  IcpResult pose = search_pose(points, raw_normals, mean_surface, search);
-  if (!o.fit_scale) {
+  IcpResult pose;
+  if (landmarks) {
+    IcpOptions options = search.icp;
+    options.with_scale = o.fit_scale;
+    pose = landmark_pose(points, raw_normals, mean_surface, *landmarks, options);
+  } else {
+    pose = search_pose(points, raw_normals, mean_surface, search);
+  }
+  if (!o.fit_scale && !landmarks) {
     // Keep the scan's size: a rigid fit from the similarity's rotation, centroids kept together.
     Alignment start = pose.transform;
     const Eigen::RowVector3d centre = points.colwise().mean();
@@ -226,11 +260,19 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
     fitted.V = model.generator(state.z).front();
   }
   const SurfaceIndex posed_scan(apply_alignment(r.pose, scan.V), scan.F);
-  if (o.stages != FitStages::PriorOnly) {
+  if (o.stages == FitStages::PriorThenNicp || o.stages == FitStages::NicpOnly) {
     NicpOptions nicp = o.nicp;
     nicp.min_cutoff = std::max(nicp.min_cutoff, o.max_distance);
     nicp.threads = o.threads;
     fitted.V = ledvae::nicp(fitted, posed_scan, nicp).V;
+  } else if (o.stages == FitStages::PriorThenNormal) {
+    NormalRefinementOptions normal = o.normal;
+    // After the prior fit the scan is within a few noise levels of the surface; a match farther than
+    // that is another part of the scan (measured: with --max-distance-mm as the floor, as NICP has it,
+    // the refinement moved vertices onto wrong surfaces and undid the prior's correspondence).
+    normal.min_cutoff = std::max(normal.min_cutoff, 4 * o.noise);
+    normal.threads = o.threads;
+    fitted.V = refine_along_normals(fitted, posed_scan, normal).V;
   }
   measure_fit(fitted, posed_scan, o, r);
   r.registered = std::move(fitted);
@@ -243,6 +285,13 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
   for (Eigen::Index i = 0; i < r.distance.size(); ++i)
     if (r.supported[static_cast<size_t>(i)]) sum += r.distance[i], ++count;
   r.distance_mean = count ? sum / count : 0;
+  if (landmarks) {
+    const Vertices posed = apply_alignment(r.pose, landmarks->scan_points);
+    double total = 0;
+    for (Eigen::Index k = 0; k < posed.rows(); ++k)
+      total += (r.registered.V.row(landmarks->template_vertices[static_cast<size_t>(k)]) - posed.row(k)).norm();
+    r.landmark_distance = total / static_cast<double>(posed.rows());
+  }
   return r;
 }
 

@@ -3,7 +3,8 @@
 //   1. pose: a multi-start similarity ICP of the scan's vertices onto the model's mean shape;
 //   2. prior: the trained generator's code z (and the pose) fitted by Gauss-Newton to a robust,
 //      symmetric, point-to-plane closest-point distance, with ||z||^2 as the prior;
-//   3. free form: optimal-step non-rigid ICP (analysis/geometry/nicp.h) from G(z), topology kept.
+//   3. free form from G(z), topology kept: by default each vertex moved along its normal onto the scan
+//      (analysis/geometry/normal_refinement.h), or optimal-step non-rigid ICP (analysis/geometry/nicp.h).
 // Vertices that no scan point supports stay where the prior puts them and are flagged. Torch-free:
 // the generator is a function from codes (rows) to meshes.
 #pragma once
@@ -15,7 +16,9 @@
 #include "analysis/geometry/alignment.h"
 #include "analysis/geometry/mesh.h"
 #include "analysis/geometry/nicp.h"
+#include "analysis/geometry/normal_refinement.h"
 #include "analysis/geometry/surface_index.h"
+#include "analysis/io/landmarks.h"
 
 namespace ledvae {
 
@@ -28,15 +31,15 @@ struct RegistrationModel {
   int latent_size = 0;
 };
 
-enum class FitStages { PriorThenNicp, PriorOnly, NicpOnly };
-FitStages parse_fit_stages(const std::string& text);  // prior+nicp, prior, nicp; UsageError naming --fit
+enum class FitStages { PriorThenNicp, PriorThenNormal, PriorOnly, NicpOnly };
+FitStages parse_fit_stages(const std::string& text);  // prior+nicp, prior+normal, prior, nicp; UsageError naming --fit
 const char* fit_stages_name(FitStages stages);
 
 struct RegistrationOptions {
-  FitStages stages = FitStages::PriorThenNicp;
+  FitStages stages = FitStages::PriorThenNormal;
   bool fit_scale = false;        // keep the similarity's scale in the output (else rigid after the pose search)
   double noise = 0.0005;         // expected scan noise, model units (the prior fit's residual scale)
-  double max_distance = 0.01;    // model units: matches within this are trusted whatever the median
+  double max_distance = 0.01;    // model units (register: --max-distance-mm): matches within this are trusted whatever the median
                                  // distance (the cut-off is max(3 x median, this)); holes and crops are
                                  // rejected by the boundary test, not by distance
   double prior_weight = 1e-3;    // lambda in  mean r^2 / noise^2 + lambda ||z||^2
@@ -45,6 +48,7 @@ struct RegistrationOptions {
   double jacobian_step = 0.25;   // central differences of the generator, code units
   int scan_points = 6000;        // scan vertices used for the pose and the scan -> template term
   NicpOptions nicp;
+  NormalRefinementOptions normal;
   int threads = 1;
 };
 
@@ -58,9 +62,17 @@ struct Registration {
   double inlier_share = 0;         // of scan points matched in the pose search
   double distance_mean = 0, distance_median = 0, distance_p95 = 0;  // over supported vertices
   double support_share = 0;
+  double landmark_distance = -1;   // with landmarks: mean distance, model frame, from the registered
+                                   // mesh's landmark vertices to the scan's landmarks (-1: none given)
 };
 
-Registration register_scan(const Mesh& scan, const RegistrationModel& model, const RegistrationOptions& options);
+// With landmarks (at least three, not on one line), the pose starts from their Procrustes fit onto the
+// mean shape's landmark vertices instead of the multi-start search (any pose, even upside down).
+Registration register_scan(const Mesh& scan, const RegistrationModel& model, const RegistrationOptions& options,
+                           const LandmarkPairs* landmarks = nullptr);
+
+// InputError unless the pairs can fix a pose: at least three, not all on one line.
+void check_landmark_pairs(const LandmarkPairs& pairs);
 
 // The q-quantile (0..1, nearest rank) of the values where mask holds (all when mask is empty).
 double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& mask, double q);

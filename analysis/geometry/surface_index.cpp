@@ -110,6 +110,10 @@ SurfacePoint SurfaceIndex::closest(const Eigen::RowVector3d& query) const {
   return s;
 }
 
+bool SurfaceIndex::segment_blocked(const Eigen::RowVector3d& from, const Eigen::RowVector3d& to) const {
+  return impl_->tree->do_intersect(Kernel::Segment_3(cgal_point(from), cgal_point(to)));
+}
+
 std::vector<SurfacePoint> SurfaceIndex::closest_all(const Vertices& queries, int threads) const {
   std::vector<SurfacePoint> out(static_cast<size_t>(queries.rows()));
   parallel_for(queries.rows(), threads, [&](long long i) { out[static_cast<size_t>(i)] = closest(queries.row(i)); });

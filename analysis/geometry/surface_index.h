@@ -31,6 +31,8 @@ class SurfaceIndex {
   SurfacePoint closest(const Eigen::RowVector3d& query) const;
   // One per row of `queries`, on `threads` threads (the tree is read-only once built).
   std::vector<SurfacePoint> closest_all(const Vertices& queries, int threads = 1) const;
+  // Whether the segment from `from` to `to` (end points included) meets any face: a blocked line of sight.
+  bool segment_blocked(const Eigen::RowVector3d& from, const Eigen::RowVector3d& to) const;
 
   const Vertices& vertices() const;
   const Faces& faces() const;

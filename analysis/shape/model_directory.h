@@ -45,6 +45,8 @@ class ModelDirectory {
   std::filesystem::path mean_file() const { return root_ / "mean.npy"; }
   std::filesystem::path std_file() const { return root_ / "std.npy"; }
   std::filesystem::path normals_file() const { return root_ / "normals.npy"; }
+  // Named template vertices (prepare --template-landmarks; name,vertex), for registration's pose.
+  std::filesystem::path landmarks_file() const { return root_ / "template_landmarks.csv"; }
   std::filesystem::path local_basis_folder(const std::string& region) const { return root_ / "local_eigenbases" / region; }
   std::filesystem::path hierarchy_folder() const { return root_ / "hierarchy"; }
   // template.<ext of the source template> (a byte copy).

@@ -13,6 +13,7 @@
 #include "analysis/core/errors.h"
 #include "analysis/core/random.h"
 #include "analysis/geometry/normals.h"
+#include "analysis/geometry/surface_index.h"
 
 namespace ledvae {
 
@@ -54,7 +55,45 @@ Eigen::RowVector3d face_centre(const Mesh& m, Eigen::Index f) {
   return (m.V.row(m.F(f, 0)) + m.V.row(m.F(f, 1)) + m.V.row(m.F(f, 2))) / 3.0;
 }
 
+// Six times the signed volume enclosed (positive when the faces wind counter-clockwise seen from outside).
+double signed_volume6(const Mesh& m) {
+  double v = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) v += m.V.row(m.F(f, 0)).dot(m.V.row(m.F(f, 1)).cross(m.V.row(m.F(f, 2))));
+  return v;
+}
+
 }  // namespace
+
+std::vector<bool> visible_faces(const Mesh& mesh, int views) {
+  std::vector<bool> seen(static_cast<size_t>(mesh.F.rows()), false);
+  if (views <= 0 || mesh.F.rows() == 0) return seen;
+  const SurfaceIndex surface(mesh.V, mesh.F);
+  const Eigen::RowVector3d low = mesh.V.colwise().minCoeff(), high = mesh.V.colwise().maxCoeff();
+  const Eigen::RowVector3d centre = 0.5 * (low + high);
+  const double diagonal = (high - low).norm(), start_offset = 1e-6 * diagonal;
+  const double outward = signed_volume6(mesh) >= 0 ? 1.0 : -1.0;
+  const double golden_angle = M_PI * (3.0 - std::sqrt(5.0));
+  std::vector<Eigen::RowVector3d> cameras;
+  for (int k = 0; k < views; ++k) {
+    const double z = 1.0 - (2.0 * k + 1.0) / views, r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    cameras.push_back(centre + 2.0 * diagonal * Eigen::RowVector3d(r * std::cos(golden_angle * k), r * std::sin(golden_angle * k), z));
+  }
+  const double min_cos = std::cos(84.0 * M_PI / 180.0);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Eigen::RowVector3d a = mesh.V.row(mesh.F(f, 0)), b = mesh.V.row(mesh.F(f, 1)), c = mesh.V.row(mesh.F(f, 2));
+    const Eigen::RowVector3d n = outward * (b - a).cross(c - a), p = (a + b + c) / 3.0;
+    if (n.squaredNorm() <= 0) continue;
+    for (const Eigen::RowVector3d& camera : cameras) {
+      const Eigen::RowVector3d sight = (camera - p).normalized();
+      if (sight.dot(n.normalized()) < min_cos) continue;
+      if (!surface.segment_blocked(p + start_offset * sight, camera)) {
+        seen[static_cast<size_t>(f)] = true;
+        break;
+      }
+    }
+  }
+  return seen;
+}
 
 Mesh remesh_isotropic(const Mesh& mesh, int vertices) {
   if (vertices < 4) throw UsageError("a re-mesh needs at least 4 vertices");
@@ -91,6 +130,10 @@ Mesh remesh_isotropic(const Mesh& mesh, int vertices) {
 SimulatedScan simulate_scan(const Mesh& truth, const ScanSimulation& o) {
   Rng rng(o.seed);
   Mesh m = o.vertices > 0 ? remesh_isotropic(truth, o.vertices) : Mesh{truth.V, truth.F, {}};
+  if (o.views > 0) {
+    const std::vector<bool> seen = visible_faces(m, o.views);
+    m = keep_faces(m, [&](Eigen::Index f) { return seen[static_cast<size_t>(f)]; });
+  }
   if (o.noise > 0) {
     const Vertices normals = vertex_normals(m.V, m.F);
     for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.V.row(i) += o.noise * rng.normal() * normals.row(i);
@@ -155,6 +198,21 @@ SimulatedScan simulate_scan(const Mesh& truth, const ScanSimulation& o) {
   m.V = apply_alignment(s.motion, m.V);
   s.scan = std::move(m);
   return s;
+}
+
+ScanLandmarks landmarks_on_scan(const Mesh& truth, const Alignment& motion, const TemplateLandmarks& landmarks, double noise,
+                                std::uint64_t seed) {
+  ScanLandmarks out;
+  out.names = landmarks.names;
+  out.points.resize(static_cast<Eigen::Index>(landmarks.vertices.size()), 3);
+  Rng rng = Rng::stream(seed, 1ULL << 43);
+  for (size_t k = 0; k < landmarks.vertices.size(); ++k) {
+    Eigen::RowVector3d p = truth.V.row(landmarks.vertices[k]);
+    if (noise > 0) p += noise * Eigen::RowVector3d(rng.normal(), rng.normal(), rng.normal());
+    out.points.row(static_cast<Eigen::Index>(k)) = p;
+  }
+  out.points = apply_alignment(motion, out.points);
+  return out;
 }
 
 }  // namespace ledvae

@@ -5,14 +5,19 @@
 #pragma once
 #include <Eigen/Core>
 #include <cstdint>
+#include <vector>
 
 #include "analysis/geometry/alignment.h"
 #include "analysis/geometry/mesh.h"
+#include "analysis/io/landmarks.h"
 
 namespace ledvae {
 
 struct ScanSimulation {
   int vertices = 25000;            // target vertex count of the re-mesh; 0 keeps the input's topology
+  int views = 0;                   // cameras spread evenly on a sphere around the mesh: faces none of them
+                                   // sees (the inside of the mouth, the backs of the eyeballs) are dropped;
+                                   // 0 keeps every face
   double noise = 0;                // standard deviation of the displacement along the normal
   int holes = 0;                   // discs of faces removed around random vertices
   double hole_radius = 0;
@@ -32,6 +37,17 @@ struct SimulatedScan {
 };
 
 SimulatedScan simulate_scan(const Mesh& truth, const ScanSimulation& options);
+
+// The truth's landmark vertices moved as the scan was (scan.motion), each coordinate with Gaussian
+// noise of standard deviation `noise` (its own random stream of `seed`).
+ScanLandmarks landmarks_on_scan(const Mesh& truth, const Alignment& motion, const TemplateLandmarks& landmarks, double noise,
+                                std::uint64_t seed);
+
+// The faces of `mesh` that a camera at one of `views` positions evenly spread on a sphere around it
+// (Fibonacci lattice, radius twice the bounding-box diagonal) sees: facing it at less than 84 degrees,
+// with nothing in the line of sight. The outside is where the normals point (winding fixed by the
+// sign of the enclosed volume).
+std::vector<bool> visible_faces(const Mesh& mesh, int views);
 
 // Isotropic remeshing (CGAL Polygon Mesh Processing) to about `vertices` vertices.
 Mesh remesh_isotropic(const Mesh& mesh, int vertices);

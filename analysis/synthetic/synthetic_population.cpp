@@ -59,7 +59,7 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
   SyntheticPopulation p;
   p.fields = Eigen::MatrixXd::Zero(3 * static_cast<Eigen::Index>(n), regions * k);
   const Eigen::Vector3d lo = t.mesh.V.colwise().minCoeff(), hi = t.mesh.V.colwise().maxCoeff();
-  const double a = o.amplitude * (hi - lo).norm();
+  const double region_peak = o.amplitude * (hi - lo).norm();
   for (int r = 0; r < regions; ++r) {
     const Region& region = t.regions()[r];
     const int size = static_cast<int>(region.feature.size());
@@ -67,6 +67,9 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
       throw InputError("region '" + region.name + "' has " + std::to_string(size) + " vertices, too few for " +
                        std::to_string(k) + " factors");
     const Eigen::VectorXd fade = border_fade(region.feature, t.adjacency, o.fade_hops);
+    double a = region_peak;
+    for (const RegionAmplitude& scaled : o.region_amplitudes)
+      if (scaled.region == r) a *= scaled.factor;
     const bool tangential = o.tangential != 0;
     if (tangential && 2 * k > size - 1)
       throw InputError("region '" + region.name + "' has " + std::to_string(size) + " vertices, too few for " +

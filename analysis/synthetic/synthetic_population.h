@@ -23,11 +23,19 @@ struct FactorShift {
   double delta = 0.0;  // added to the factor of every case subject
 };
 
+struct RegionAmplitude {
+  int region = 0;      // index into the template's regions
+  double factor = 1.0;  // multiplies the amplitude of every factor of the region
+};
+
 struct SynthOptions {
   int subjects = 100;
   std::uint64_t seed = 1;
   int factors_per_region = 5;  // = the default kappa, so that a region's codes and eigenprojections are full rank
   double amplitude = 0.02;   // per-factor peak displacement, fraction of the bounding-box diagonal
+  // Per-region multipliers of the amplitude: anatomy does not vary alike everywhere (FLAME's eyeballs
+  // at the face's amplitude grow to 36 mm or shrink to 5 mm across a population; real ones vary by ~1 mm).
+  std::vector<RegionAmplitude> region_amplitudes;
   double size_std = 0.03;    // relative std of the global size factor (0 disables it)
   int fade_hops = 3;
   // Iterations of neighbour averaging of each factor's displacement field inside its region (0: none).

@@ -102,6 +102,64 @@ TEST_F(RegisterCli, EncodeRegisterGoesFromARawScanToTheCodesOfItsRegisteredMesh)
   EXPECT_EQ(run_ledvae("encode --model " + model + " --out " + (dir / "x.csv").string() + " " + (dir / "scans" / "raw.stl").string()).exit_code, 3);
 }
 
+// Six landmarks at the phantom template's extremes along each axis, as CSV name,vertex.
+fs::path write_extreme_landmarks(const fs::path& template_file, const fs::path& out) {
+  const Mesh t = read_mesh(template_file);
+  std::string text = "name,vertex\n";
+  for (int axis = 0; axis < 3; ++axis) {
+    Eigen::Index low = 0, high = 0;
+    t.V.col(axis).minCoeff(&low);
+    t.V.col(axis).maxCoeff(&high);
+    text += "low" + std::to_string(axis) + "," + std::to_string(low) + "\nhigh" + std::to_string(axis) + "," + std::to_string(high) + "\n";
+  }
+  write_file_atomically(out, [&](std::ostream& f) { f << text; });
+  return out;
+}
+
+TEST_F(RegisterCli, LandmarksFromPrepareOrTheCommandLinePoseAnUpsideDownScan) {
+  const fs::path landmarks = write_extreme_landmarks(dir / "ph" / "phantom.ply", dir / "template_landmarks.csv");
+  const std::string mesh = (dir / "pop" / "meshes" / "subject_00000.ply").string();
+  ASSERT_EQ(run_ledvae("simulate-scan --mesh " + mesh + " --out " + (dir / "scans" / "upside.ply").string() +
+                       " --vertices 2500 --rotate 180,0,30 --translate 2,0,1 --template-landmarks " + landmarks.string() +
+                       " --landmarks-out " + (dir / "upside_landmarks.csv").string() + " --landmark-noise 0.005").exit_code, 0);
+  fs::create_directories(dir / "truth");
+  fs::copy_file(mesh, dir / "truth" / "upside.ply");
+  const std::string truth = " --truth " + (dir / "truth").string();
+  const CommandResult with = register_scans("--landmarks " + (dir / "upside_landmarks.csv").string() + " --template-landmarks " +
+                                            landmarks.string() + truth);
+  ASSERT_EQ(with.exit_code, 0) << with.output;
+  const CsvTable table = read_csv(dir / "reg" / "registration.csv");
+  const double with_error = table.number(0, table.column("correspondence_error_mm"));
+  EXPECT_LT(with_error, 3.0);  // the phantom is 200 mm across; 1 % of it
+  EXPECT_LT(table.number(0, table.column("landmark_distance_mm")), 8.0);  // a wrong pose: about 100
+  EXPECT_EQ(table.rows[0][table.column("warnings")], "");
+
+  // The same landmarks kept in the model by prepare: the same result without --template-landmarks.
+  const std::string tmpl = (dir / "ph" / "phantom.ply").string(), palette = (dir / "ph" / "palette.csv").string();
+  const CommandResult p = run_ledvae("prepare --template " + tmpl + " --palette " + palette + " --kappa 3 --eigen-k 3 --split 100/0/0 " +
+                                     "--mm-per-unit 100 --data " + (dir / "pop" / "meshes").string() + " --out " + (dir / "model").string() +
+                                     " --force --template-landmarks " + landmarks.string());
+  ASSERT_EQ(p.exit_code, 0) << p.output;
+  ASSERT_EQ(register_scans("--force --landmarks " + (dir / "upside_landmarks.csv").string() + truth).exit_code, 0);
+  EXPECT_EQ(read_csv(dir / "reg" / "registration.csv").number(0, table.column("correspondence_error_mm")), with_error);
+
+  // Refused: landmarks without a subject column for two scans (2), too few shared names (3), and a
+  // template landmark that is not a vertex (3).
+  ASSERT_EQ(simulate("second.ply", "").exit_code, 0);
+  EXPECT_EQ(register_scans("--force --landmarks " + (dir / "upside_landmarks.csv").string()).exit_code, 0);  // has subjects
+  write_file_atomically(dir / "one.csv", [](std::ostream& f) { f << "name,x,y,z\nlow0,0,0,0\nhigh0,1,0,0\nnot_on_template,0,1,0\n"; });
+  EXPECT_EQ(register_scans("--force --landmarks " + (dir / "one.csv").string()).exit_code, 2);
+  fs::remove(dir / "scans" / "second.ply");
+  const CommandResult few = register_scans("--force --landmarks " + (dir / "one.csv").string());
+  EXPECT_EQ(few.exit_code, 3) << few.output;
+  EXPECT_NE(few.output.find("upside.ply"), std::string::npos) << few.output;
+  write_file_atomically(dir / "bad_template.csv", [](std::ostream& f) { f << "name,vertex\nlow0,999999\n"; });
+  EXPECT_EQ(run_ledvae("prepare --template " + tmpl + " --palette " + palette + " --kappa 3 --eigen-k 3 --split 100/0/0 --data " +
+                       (dir / "pop" / "meshes").string() + " --out " + (dir / "model2").string() + " --template-landmarks " +
+                       (dir / "bad_template.csv").string()).exit_code, 3);
+  EXPECT_FALSE(fs::exists(dir / "model2"));
+}
+
 TEST_F(RegisterCli, BadOptionValuesExitWithTwo) {
   ASSERT_EQ(simulate("good.ply", "").exit_code, 0);
   EXPECT_EQ(register_scans("--fit icp").exit_code, 2);

@@ -115,5 +115,59 @@ TEST(RegisterScan, APriorFitWithoutAGeneratorIsAUsageError) {
   EXPECT_THROW(register_scan(m.model.template_mesh, m.model, RegistrationOptions()), UsageError);
 }
 
+// Six landmarks at the template's extremes along each axis.
+TemplateLandmarks extreme_landmarks(const Vertices& V) {
+  TemplateLandmarks l;
+  const char* names[3][2] = {{"right", "left"}, {"bottom", "top"}, {"back", "front"}};
+  for (int axis = 0; axis < 3; ++axis) {
+    Eigen::Index low = 0, high = 0;
+    V.col(axis).minCoeff(&low);
+    V.col(axis).maxCoeff(&high);
+    l.names.insert(l.names.end(), {names[axis][0], names[axis][1]});
+    l.vertices.insert(l.vertices.end(), {static_cast<int>(low), static_cast<int>(high)});
+  }
+  return l;
+}
+
+TEST(RegisterScan, LandmarksFixAnUpsideDownScansPoseAndEndOnTheirVertices) {
+  const LinearModel m = linear_phantom_model();
+  Rng rng(4);
+  Eigen::RowVectorXd truth_code(m.model.latent_size);
+  for (Eigen::Index j = 0; j < truth_code.size(); ++j) truth_code[j] = rng.normal();
+  const Mesh truth{m.model.generator(truth_code).front(), m.model.template_mesh.F, {}};
+  const double spread = mean_vertex_distance(truth.V, m.mean);
+  ScanSimulation s;
+  s.vertices = 6000;
+  s.rotation_degrees = {170, 150, 0};  // far outside the pose search's +-45 degree starts
+  s.translation = {1.0, 2.0, -0.5};
+  const SimulatedScan scan = simulate_scan(truth, s);
+  const TemplateLandmarks on_template = extreme_landmarks(m.mean);
+  const LandmarkPairs pairs = pair_landmarks(on_template, landmarks_on_scan(truth, scan.motion, on_template, 0.002, 9));
+  ASSERT_EQ(pairs.names.size(), 6u);
+  RegistrationOptions o;
+  o.noise = 0.005;
+  o.max_distance = 0.1;
+  const Registration r = register_scan(scan.scan, m.model, o, &pairs);
+  EXPECT_LT(mean_vertex_distance(r.registered.V, truth.V), 0.1 * spread);
+  EXPECT_LT((r.code - truth_code).cwiseAbs().mean(), 0.25);
+  EXPECT_GE(r.landmark_distance, 0);
+  EXPECT_LT(r.landmark_distance, 0.1 * spread);
+  EXPECT_EQ(register_scan(scan.scan, m.model, o).landmark_distance, -1);
+}
+
+TEST(RegisterScan, TwoOrCollinearLandmarksCannotFixAPoseAndAreRefused) {
+  LandmarkPairs pairs;
+  pairs.scan_points.resize(2, 3);
+  pairs.scan_points << 0, 0, 0, 1, 0, 0;
+  pairs.template_vertices = {0, 1};
+  EXPECT_THROW(check_landmark_pairs(pairs), InputError);
+  pairs.scan_points.resize(4, 3);
+  pairs.scan_points << 0, 0, 0, 1, 1, 1, 2, 2, 2, -3, -3, -3;
+  pairs.template_vertices = {0, 1, 2, 3};
+  EXPECT_THROW(check_landmark_pairs(pairs), InputError);
+  pairs.scan_points(3, 0) = -2;
+  EXPECT_NO_THROW(check_landmark_pairs(pairs));
+}
+
 }  // namespace
 }  // namespace ledvae

@@ -33,6 +33,15 @@ TEST(SurfaceIndex, ClosestPointsBarycentricWeightsAndNormalsAreExact) {
   EXPECT_FALSE(above.on_boundary);
 }
 
+TEST(SurfaceIndex, ASegmentThroughTheSurfaceIsBlockedAndOneBesideOrShortOfItIsNot) {
+  const Square s;
+  const SurfaceIndex index(s.V, s.F);
+  EXPECT_TRUE(index.segment_blocked(Eigen::RowVector3d(0.5, 0.25, 1), Eigen::RowVector3d(0.5, 0.25, -1)));
+  EXPECT_TRUE(index.segment_blocked(Eigen::RowVector3d(0.9, 0.9, 1), Eigen::RowVector3d(0.1, 0.1, -1)));
+  EXPECT_FALSE(index.segment_blocked(Eigen::RowVector3d(2, 2, 1), Eigen::RowVector3d(2, 2, -1)));
+  EXPECT_FALSE(index.segment_blocked(Eigen::RowVector3d(0.5, 0.25, 1), Eigen::RowVector3d(0.5, 0.25, 0.01)));
+}
+
 TEST(SurfaceIndex, PointsBeyondAnOuterEdgeLandOnTheBoundaryAndTheDiagonalDoesNot) {
   const Square s;
   const SurfaceIndex index(s.V, s.F);

@@ -136,6 +136,23 @@ TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {
   EXPECT_EQ(design_population(t, o).factors, pop.factors);
 }
 
+TEST(Synth, ARegionAmplitudeScalesThatRegionsFieldsOnlyAndTheSameFactorsAreDrawn) {
+  const Phantom p = make_phantom(2000);
+  const Template t = make_template(p.mesh, {}, "phantom");
+  SynthOptions o;
+  o.subjects = 20;
+  o.factors_per_region = 3;
+  const SyntheticPopulation plain = design_population(t, o);
+  o.region_amplitudes = {{1, 0.25}, {4, 0.0}};
+  const SyntheticPopulation scaled = design_population(t, o);
+  EXPECT_EQ(scaled.factors, plain.factors);
+  for (int r = 0; r < t.region_count(); ++r) {
+    const double expected = r == 1 ? 0.25 : r == 4 ? 0.0 : 1.0;
+    for (int j = 0; j < 3; ++j)
+      EXPECT_LT((scaled.fields.col(3 * r + j) - expected * plain.fields.col(3 * r + j)).cwiseAbs().maxCoeff(), 1e-15) << r;
+  }
+}
+
 // --region-correlation r: factor k of two regions correlates by r (a shared part per factor index),
 // factors of different index stay uncorrelated, every factor keeps unit variance, and a shift is added
 // to the cases after the correlation.

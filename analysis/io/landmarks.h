@@ -1,0 +1,43 @@
+// Named landmarks. Template landmarks name vertices of the template (CSV name,vertex; vertex 0-based);
+// scan landmarks are points in a raw scan's own frame (CSV name,x,y,z, or subject,name,x,y,z for many
+// scans), in the scan's units. Names match case-sensitively.
+#pragma once
+#include <Eigen/Core>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "analysis/geometry/mesh.h"
+
+namespace ledvae {
+
+struct TemplateLandmarks {
+  std::vector<std::string> names;
+  std::vector<int> vertices;
+};
+
+struct ScanLandmarks {
+  std::vector<std::string> names;
+  Vertices points;  // one row per name
+};
+
+// InputError naming file and line for a missing column, a vertex that is not an integer in
+// [0, vertex_count), a repeated or empty name, or no rows.
+TemplateLandmarks read_template_landmarks(const std::filesystem::path& file, int vertex_count);
+void write_template_landmarks(const std::filesystem::path& file, const TemplateLandmarks& landmarks);
+
+// Keyed by subject; "" when the file has no subject column. InputError naming file and line for
+// non-finite coordinates, a name repeated within a subject, or no rows.
+std::map<std::string, ScanLandmarks> read_scan_landmarks(const std::filesystem::path& file);
+void write_scan_landmarks(const std::filesystem::path& file, const std::string& subject, const ScanLandmarks& landmarks);
+
+// The landmarks both sets name, in the template's order: scan points (rows) and template vertices.
+struct LandmarkPairs {
+  Vertices scan_points;
+  std::vector<int> template_vertices;
+  std::vector<std::string> names;
+};
+LandmarkPairs pair_landmarks(const TemplateLandmarks& on_template, const ScanLandmarks& on_scan);
+
+}  // namespace ledvae
