@@ -1,30 +1,16 @@
 #!/usr/bin/env bash
 # Registration of simulated raw scans against their known truth (issue 16), on the FLAME template:
 #   scripts/register_benchmark.sh [WORK_DIR]      (default /tmp/ledvae-register-bench; about 20 min on 2 cores)
-# A FLAME population (400 faces, mean distance to the mean shape about 5 mm), a default (led-ae) model
-# trained for 4 minutes, then test faces turned into camera-like scans by `simulate-scan`: re-meshed to
-# about 25,000 vertices, only what 20 cameras around the head see (no backs of eyeballs, no inside of
-# the mouth), 0.2 mm normal noise, three 8 mm holes, the neck cropped by 10 %, moved and shuffled,
-# written as PLY, OBJ and STL. The population is smoothed (--smooth 20: FLAME's tiny faces fold less)
-# and its eyeballs vary by about 1 mm in radius (--region-amplitude eyes=0.05; at the face's amplitude
-# FLAME's eyeballs range from 2 to 18 mm in radius, which no eye does and no camera could see inside).
-# Each is registered with the four fits (prior+normal, prior+nicp, prior, nicp) and measured against its truth (`register --truth`: correspondence error after a rigid
-# Procrustes fit, code error in sd, surface distance, support, seconds). Then the robustness series:
-# one face rotated by 0/15/30/45 degrees about each axis, and one with 10 % of its surface removed.
-# Units: the released FLAME-topology template is 0.038 x 0.055 x 0.042 units, so neither 1000 mm per
-# unit (a 38 mm head) nor the reference's 121.987 (a 4.6 mm head) is physical. The benchmark takes 4000
-# mm per unit, which makes the head 152 mm wide like an adult's, so that its millimetres (noise, holes,
-# the 5 mm population, the goals) mean what they mean on a real head.
+# The FLAME population of flame_benchmark_setup.sh, a default (led-ae) model trained for at most 4
+# minutes, then test faces turned into camera-like scans by `simulate-scan`: re-meshed to about 25,000
+# vertices, only what 20 cameras around the head see (no backs of eyeballs, no inside of the mouth),
+# 0.2 mm normal noise, three 8 mm holes, the neck cropped by 10 %, moved and shuffled, written as PLY,
+# OBJ and STL. Each is registered with the four fits (prior+normal, prior+nicp, prior, nicp) and
+# measured against its truth (`register --truth`: correspondence error after a rigid Procrustes fit,
+# code error in sd, surface distance, support, seconds). Then the robustness series: one face rotated
+# by 0/15/30/45 degrees about each axis, and one with 10 % of its surface removed.
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-ledvae="${LEDVAE:-$root/build/cli/ledvae} --quiet"
-work=${1:-/tmp/ledvae-register-bench}
-templates=${LEDVAE_TEMPLATES:-$root/../shared/data/templates}
-mkdir -p "$work" && cd "$work"
-T=$templates/head_flame5023.ply
-P=$templates/head_flame5023.regions.csv
-[[ -d pop ]] || $ledvae synth --template "$T" --palette "$P" --include-contours --out pop --subjects 400 --seed 7 --amplitude 0.032 \
-  --region-correlation 0.5 --smooth 20 --region-amplitude eyes=0.05 >/dev/null
+source "$(dirname "${BASH_SOURCE[0]}")/flame_benchmark_setup.sh" /tmp/ledvae-register-bench "$@"
 [[ -f model/network.pt ]] || { $ledvae prepare --template "$T" --palette "$P" --include-contours --data pop/meshes --out model \
   --mm-per-unit 4000 --force >/dev/null && $ledvae train --model model --max-minutes 4 --threads 2 >/dev/null; }
 rm -rf scans truth robust robust_truth && mkdir -p scans truth robust robust_truth

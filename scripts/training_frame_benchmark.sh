@@ -2,22 +2,13 @@
 # Which frame should a model be trained in (issue 16: prepare --align-training none | procrustes)?
 #   scripts/training_frame_benchmark.sh [WORK_DIR]     (default /tmp/ledvae-frame-bench; about 15 min on 2 cores)
 # Real training meshes come out of a registration in their camera's pose, not in one common frame. The
-# benchmark takes the FLAME population of scripts/register_benchmark.sh (400 faces, about 5 mm from the
-# mean), moves every mesh by a random rigid motion (up to 10 degrees about each axis and 5 mm along
-# each, at 4000 mm per unit), prepares and trains a default model on the moved meshes in both frames,
+# benchmark takes the FLAME population of flame_benchmark_setup.sh (400 faces, about 5 mm from the mean),
+# moves every mesh by a random rigid motion (up to 10 degrees about each axis and 5 mm along each), prepares and trains a default model on the moved meshes in both frames,
 # and measures (1) the test reconstruction error (`evaluate`), and (2) how far the codes of a test face
 # move when only its pose changes: the eigenprojection codes (`encode`, its default --align model) of
 # the unmoved test faces against those of the moved ones, in the codes' test-split standard deviations.
 set -euo pipefail
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-ledvae="${LEDVAE:-$root/build/cli/ledvae} --quiet"
-work=${1:-/tmp/ledvae-frame-bench}
-templates=${LEDVAE_TEMPLATES:-$root/../shared/data/templates}
-mkdir -p "$work" && cd "$work"
-T=$templates/head_flame5023.ply
-P=$templates/head_flame5023.regions.csv
-[[ -d pop ]] || $ledvae synth --template "$T" --palette "$P" --include-contours --out pop --subjects 400 --seed 7 --amplitude 0.032 \
-  --region-correlation 0.5 --smooth 20 --region-amplitude eyes=0.05 >/dev/null
+source "$(dirname "${BASH_SOURCE[0]}")/flame_benchmark_setup.sh" /tmp/ledvae-frame-bench "$@"
 if [[ ! -d moved ]]; then
   mkdir -p moved.tmp
   i=0

@@ -1,5 +1,7 @@
 #include "test_support.h"
 
+#include "analysis/core/errors.h"
+
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -118,6 +120,15 @@ Mesh octahedron_sphere(double radius, const Eigen::RowVector3d& centre, int leve
   m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
   for (size_t f = 0; f < faces.size(); ++f) m.F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
   return m;
+}
+
+std::string input_error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace ledvae::testing

@@ -55,6 +55,9 @@ struct PngImage {
 };
 PngImage read_png(const std::filesystem::path& file);
 
+// The message of the InputError that f throws, or "" when it throws none.
+std::string input_error_of(const std::function<void()>& f);
+
 // An octahedron subdivided `levels` times (8 * 4^levels faces) and projected onto the sphere of `radius`
 // about `centre`; faces wound counter-clockwise seen from outside (outward normals).
 Mesh octahedron_sphere(double radius, const Eigen::RowVector3d& centre, int levels);

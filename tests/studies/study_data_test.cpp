@@ -12,14 +12,7 @@ namespace {
 using testing::ScratchDir;
 using testing::write_text;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::input_error_of;
 
 TEST(StudyData, BlocksFollowTheColumnNames) {
   const auto blocks = blocks_from_column_names({"nose_1", "nose_2", "age", "jaw_1", "nose_3", "left_eye_10", "x_"});
@@ -35,7 +28,7 @@ TEST(StudyData, BlocksFollowTheColumnNames) {
 TEST(StudyData, NumericTableNamesTheBadCellAndSkipsTextColumns) {
   ScratchDir dir;
   write_text(dir / "a.csv", "subject,file,nose_1,nose_2,nose_1_sigma\ns1,a.ply,1,2,0.1\ns2,b.ply,3,x4,0.1\n");
-  const std::string e = error_of([&] { read_numeric_table(dir / "a.csv", {}, true); });
+  const std::string e = input_error_of([&] { read_numeric_table(dir / "a.csv", {}, true); });
   EXPECT_NE(e.find("line 3"), std::string::npos) << e;
   EXPECT_NE(e.find("nose_2"), std::string::npos) << e;
   write_text(dir / "b.csv", "subject,file,nose_1,nose_2,nose_1_sigma\ns1,a.ply,1,2,0.1\ns2,b.ply,3,4,0.1\n");
@@ -47,9 +40,9 @@ TEST(StudyData, NumericTableNamesTheBadCellAndSkipsTextColumns) {
 
 TEST(StudyData, SubjectMismatchesAreCountedAndNamedBothWays) {
   const CsvTable subjects = parse_csv("subject,group\na,x\nb,y\nc,x\n", "subjects.csv");
-  const std::string missing = error_of([&] { match_subjects(subjects, {"a", "b", "z1", "z2"}, "codes.csv"); });
+  const std::string missing = input_error_of([&] { match_subjects(subjects, {"a", "b", "z1", "z2"}, "codes.csv"); });
   EXPECT_NE(missing.find("2 subject(s) of codes.csv are not in subjects.csv: z1, z2"), std::string::npos) << missing;
-  const std::string extra = error_of([&] { match_subjects(subjects, {"a", "b"}, "codes.csv"); });
+  const std::string extra = input_error_of([&] { match_subjects(subjects, {"a", "b"}, "codes.csv"); });
   EXPECT_NE(extra.find("1 subject(s) of subjects.csv are not in codes.csv: c"), std::string::npos) << extra;
   EXPECT_EQ(match_subjects(subjects, {"c", "a"}, "codes.csv", true), (std::vector<size_t>{2, 0}));
 }
@@ -62,7 +55,7 @@ TEST(StudyData, CategoricalCovariatesAreDummyCoded) {
   expected << 30, 1, 0, 40, 0, 0, 50, 1, 0, 60, 0, 1;
   EXPECT_EQ(d.columns, expected);
   const CsvTable gap = parse_csv("subject,sex\na,M\nb,\n", "s.csv");
-  EXPECT_NE(error_of([&] { covariate_design(gap, {0, 1}, {"sex"}); }).find("line 3"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { covariate_design(gap, {0, 1}, {"sex"}); }).find("line 3"), std::string::npos);
 }
 
 }  // namespace

@@ -16,15 +16,7 @@ std::filesystem::path write_text(const std::filesystem::path& file, const std::s
   return file;
 }
 
-// The InputError's message, or "" when none is thrown.
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::input_error_of;
 
 TEST(Landmarks, TemplateLandmarksRoundTripAndBadRowsNameTheirLine) {
   const testing::ScratchDir dir;
@@ -35,15 +27,15 @@ TEST(Landmarks, TemplateLandmarksRoundTripAndBadRowsNameTheirLine) {
   const TemplateLandmarks back = read_template_landmarks(dir.path() / "t.csv", 4);
   EXPECT_EQ(back.names, l.names);
   EXPECT_EQ(back.vertices, l.vertices);
-  EXPECT_NE(error_of([&] { read_template_landmarks(dir.path() / "t.csv", 3); }).find("t.csv: line 2"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { read_template_landmarks(dir.path() / "t.csv", 3); }).find("t.csv: line 2"), std::string::npos);
   const auto twice = write_text(dir.path() / "twice.csv", "name,vertex\na,1\nb,2\na,3\n");
-  EXPECT_NE(error_of([&] { read_template_landmarks(twice, 10); }).find("twice.csv: line 4"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { read_template_landmarks(twice, 10); }).find("twice.csv: line 4"), std::string::npos);
   const auto fraction = write_text(dir.path() / "fraction.csv", "name,vertex\na,1.5\n");
-  EXPECT_NE(error_of([&] { read_template_landmarks(fraction, 10); }).find("fraction.csv: line 2"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { read_template_landmarks(fraction, 10); }).find("fraction.csv: line 2"), std::string::npos);
   const auto no_column = write_text(dir.path() / "nocolumn.csv", "name,index\na,1\n");
-  EXPECT_NE(error_of([&] { read_template_landmarks(no_column, 10); }).find("vertex"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { read_template_landmarks(no_column, 10); }).find("vertex"), std::string::npos);
   const auto empty = write_text(dir.path() / "empty.csv", "name,vertex\n");
-  EXPECT_NE(error_of([&] { read_template_landmarks(empty, 10); }), "");
+  EXPECT_NE(input_error_of([&] { read_template_landmarks(empty, 10); }), "");
 }
 
 TEST(Landmarks, ScanLandmarksBySubjectOrForOneScan) {
@@ -56,9 +48,9 @@ TEST(Landmarks, ScanLandmarksBySubjectOrForOneScan) {
   const auto one = write_text(dir.path() / "one.csv", "name,x,y,z\na,1,2,3\n");
   EXPECT_EQ(read_scan_landmarks(one).count(""), 1u);
   const auto repeated = write_text(dir.path() / "repeated.csv", "subject,name,x,y,z\ns1,a,1,2,3\ns2,a,1,2,3\ns1,a,1,2,3\n");
-  EXPECT_NE(error_of([&] { read_scan_landmarks(repeated); }).find("repeated.csv: line 4"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { read_scan_landmarks(repeated); }).find("repeated.csv: line 4"), std::string::npos);
   const auto not_a_number = write_text(dir.path() / "nan.csv", "name,x,y,z\na,1,two,3\n");
-  EXPECT_NE(error_of([&] { read_scan_landmarks(not_a_number); }).find("nan.csv: line 2"), std::string::npos);
+  EXPECT_NE(input_error_of([&] { read_scan_landmarks(not_a_number); }).find("nan.csv: line 2"), std::string::npos);
   ScanLandmarks written;
   written.names = {"a"};
   written.points = Eigen::RowVector3d(0.125, -2, 1e-7);
