@@ -162,9 +162,11 @@ void add_prepare_options(po::options_description& o) {
       ("spiral-length", po::value<int>()->default_value(9), "spiral length L (vertices per spiral)")
       ("dilation", po::value<int>()->default_value(1), "spiral dilation d (every d-th of the first L*d)")
       ("align-training", po::value<std::string>()->default_value("none"),
-       "none: the meshes' own frame is the model's frame; procrustes: a generalised Procrustes (rigid) alignment of the "
-       "training meshes first, every mesh aligned to their mean, and later every scan that `encode`, `register` or "
-       "`study profile` reads is aligned to it the same way (so a scan's pose never moves its codes)")
+       "none: the meshes' own frame is the model's frame (right when they already share one, e.g. the outputs of "
+       "`ledvae register`); procrustes: a generalised Procrustes (rigid) alignment of the training meshes first, every "
+       "mesh aligned to their mean, and later every scan that `encode`, `register` or `study profile` reads is aligned "
+       "to it the same way (so a scan's pose never moves its codes; for training meshes in their cameras' poses: 6x "
+       "smaller reconstruction error, README)")
       ("threads", po::value<int>()->default_value(0), "worker threads (0: all cores)");
 }
 

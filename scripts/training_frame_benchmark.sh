@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Which frame should a model be trained in (issue 16: prepare --align-training none | procrustes)?
-#   scripts/training_frame_benchmark.sh [WORK_DIR]     (default /tmp/ledvae-frame-bench; about 15 min on 2 cores)
+#   scripts/training_frame_benchmark.sh [WORK_DIR]     (default /tmp/ledvae-frame-bench; about 30 min on 2 cores)
 # Real training meshes come out of a registration in their camera's pose, not in one common frame. The
 # benchmark takes the FLAME population of flame_benchmark_setup.sh (400 faces, about 5 mm from the mean),
-# moves every mesh by a random rigid motion (up to 10 degrees about each axis and 5 mm along each), prepares and trains a default model on the moved meshes in both frames,
-# and measures (1) the test reconstruction error (`evaluate`), and (2) how far the codes of a test face
+# moves every mesh by a random rigid motion (up to 10 degrees about each axis and 5 mm along each),
+# prepares and trains a default model in both frames on the moved meshes and on the unmoved ones (as
+# synthesised: already in one frame), and measures (1) the test reconstruction error (`evaluate`), and (2) how far the codes of a test face
 # move when only its pose changes: the eigenprojection codes (`encode`, its default --align model) of
 # the unmoved test faces against those of the moved ones, in the codes' test-split standard deviations.
 set -euo pipefail
@@ -21,14 +22,19 @@ if [[ ! -d moved ]]; then
   done
   mv moved.tmp moved
 fi
-for frame in none procrustes; do
-  [[ -f model_$frame/network.pt ]] && continue
-  $ledvae prepare --template "$T" --palette "$P" --include-contours --data moved --out "model_$frame" --mm-per-unit 4000 \
-    --align-training "$frame" --force >/dev/null
-  $ledvae train --model "model_$frame" --max-minutes 4 --threads 2 >/dev/null
+# Both frames on the moved meshes and on the population as synthesised (already in one frame).
+for meshes in moved:moved unmoved:pop/meshes; do
+  data=${meshes#*:}
+  for frame in none procrustes; do
+    model=model_${frame}_${meshes%%:*}
+    [[ -f $model/network.pt ]] && continue
+    $ledvae prepare --template "$T" --palette "$P" --include-contours --data "$data" --out "$model" --mm-per-unit 4000 \
+      --align-training "$frame" --force >/dev/null
+    $ledvae train --model "$model" --max-minutes 4 --threads 2 >/dev/null
+  done
 done
 mkdir -p test_unmoved test_moved
-for s in $(grep ',test$' model_none/split.csv | cut -d, -f1); do
+for s in $(grep ',test$' model_none_moved/split.csv | cut -d, -f1); do
   cp "pop/meshes/$s.ply" test_unmoved/; cp "moved/$s.ply" test_moved/
 done
 # Mean over subjects and codes of |code(moved) - code(unmoved)| / sd(code over the unmoved test faces).
@@ -40,12 +46,13 @@ shift_sd() {
                  for (c in d) { sd = sqrt(ss[c] / n - (s[c] / n) ^ 2); if (sd > 0) { total += d[c] / (n * sd); k++ } }
                  printf "%.4f", total / k }' "$1" "$2"
 }
-echo "| training frame | test reconstruction error mm | code shift from the pose alone, sd |"
-echo "|---|---|---|"
-for frame in none procrustes; do
-  $ledvae evaluate --model "model_$frame" --split test --json "eval_$frame.json" >/dev/null
-  error=$(grep -o '"reconstruction_error": *[0-9.e+-]*' "eval_$frame.json" | awk -F: '{ printf "%.3f", 4000 * $2 }')
-  $ledvae encode --model "model_$frame" --scans test_unmoved --out "codes_unmoved_$frame.csv" --allow-outliers >/dev/null
-  $ledvae encode --model "model_$frame" --scans test_moved --out "codes_moved_$frame.csv" --allow-outliers >/dev/null
-  echo "| $frame | $error | $(shift_sd "codes_unmoved_$frame.csv" "codes_moved_$frame.csv") |"
+echo "| training meshes | training frame | test reconstruction error mm | code shift of a test face from its pose alone, sd |"
+echo "|---|---|---|---|"
+for model in model_none_moved model_procrustes_moved model_none_unmoved model_procrustes_unmoved; do
+  $ledvae evaluate --model "$model" --split test --json "eval_$model.json" >/dev/null
+  error=$(grep -o '"reconstruction_error": *[0-9.e+-]*' "eval_$model.json" | awk -F: '{ printf "%.3f", 4000 * $2 }')
+  $ledvae encode --model "$model" --scans test_unmoved --out "codes_unmoved_$model.csv" --allow-outliers >/dev/null
+  $ledvae encode --model "$model" --scans test_moved --out "codes_moved_$model.csv" --allow-outliers >/dev/null
+  frame=${model#model_}
+  echo "| ${frame#*_} | ${frame%%_*} | $error | $(shift_sd "codes_unmoved_$model.csv" "codes_moved_$model.csv") |"
 done

@@ -31,6 +31,9 @@ struct PrepareOptions {
   // Generalised Procrustes alignment (rigid) of the training meshes before anything is computed, every
   // mesh of the cache aligned to its mean; recorded as parameters.align_training = "procrustes", and
   // then every scan encoded or registered with this model is rigidly aligned to the mean the same way.
+  // Not the default: measured (scripts/training_frame_benchmark.sh, README), it is worth a 6x smaller
+  // reconstruction error when the training meshes come in their cameras' poses, but costs when they
+  // already share a frame (3.6x larger reconstruction error there).
   bool align_training = false;
   // Optional CSV name,vertex of template landmarks, copied into the model for `register --landmarks`.
   std::filesystem::path template_landmarks;
