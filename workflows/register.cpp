@@ -25,13 +25,7 @@ namespace fs = std::filesystem;
 double correspondence_error(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& only) {
   if (fitted.rows() != truth.rows()) throw InputError("correspondence error: the meshes have different vertex counts");
   const Vertices aligned = apply_alignment(procrustes(fitted, truth, false), fitted);
-  const Eigen::VectorXd distance = (aligned - truth).rowwise().norm();
-  if (only.empty()) return distance.mean();
-  double sum = 0;
-  long count = 0;
-  for (Eigen::Index i = 0; i < distance.size(); ++i)
-    if (only[static_cast<size_t>(i)]) sum += distance[i], ++count;
-  return count ? sum / static_cast<double>(count) : 0.0;
+  return masked_mean((aligned - truth).rowwise().norm(), only);
 }
 
 namespace {
@@ -104,11 +98,18 @@ double ScanRegistrar::mm_per_unit() const { return impl_->mm_per_unit > 0 ? impl
 const std::string& ScanRegistrar::unit() const { return impl_->unit; }
 const ShapeCoder& ScanRegistrar::eigenprojections() const { return *impl_->eigenprojections; }
 
-bool ScanRegistrar::has_template_landmarks() const { return impl_->template_landmarks.has_value(); }
+void ScanRegistrar::require_template_landmarks() const {
+  if (!impl_->template_landmarks)
+    throw UsageError("--landmarks needs template landmarks: prepare --template-landmarks or register --template-landmarks");
+}
+
+Alignment ScanRegistrar::model_frame_of(const Vertices& mesh) const {
+  return procrustes(mesh, impl_->registration.template_mesh.V, false);
+}
 
 Vertices ScanRegistrar::in_model_frame(const Vertices& mesh) const {
   if (!impl_->procrustes_frame) return mesh;
-  return apply_alignment(procrustes(mesh, impl_->registration.template_mesh.V, false), mesh);
+  return apply_alignment(model_frame_of(mesh), mesh);
 }
 
 ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const ScanLandmarks* landmarks) const {
@@ -117,8 +118,7 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
   Result result;
   std::optional<LandmarkPairs> pairs;
   if (landmarks) {
-    if (!m.template_landmarks)
-      throw UsageError("scan landmarks need template landmarks: prepare --template-landmarks or register --template-landmarks");
+    require_template_landmarks();
     pairs = pair_landmarks(*m.template_landmarks, *landmarks);
     try {
       check_landmark_pairs(*pairs);
@@ -141,7 +141,7 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
   if (m.procrustes_frame) {
     // The model's frame is its training meshes' Procrustes frame: the registered mesh is put there the
     // same way (its own rigid fit to the mean), so that the scan's pose cannot move its codes.
-    const Alignment frame = procrustes(result.fit.registered.V, m.registration.template_mesh.V, false);
+    const Alignment frame = model_frame_of(result.fit.registered.V);
     result.fit.registered.V = apply_alignment(frame, result.fit.registered.V);
     result.fit.pose = compose(frame, result.fit.pose);
   }
@@ -172,8 +172,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
     if (landmarks.count("") && o.scans.entries.size() > 1)
       throw UsageError("--landmarks " + o.landmarks.string() + " has no subject column; for " + std::to_string(o.scans.entries.size()) +
                        " scans it needs the columns subject,name,x,y,z");
-    if (!registrar.has_template_landmarks())
-      throw UsageError("--landmarks needs template landmarks: prepare --template-landmarks or register --template-landmarks");
+    registrar.require_template_landmarks();
   }
   auto landmarks_of = [&](const DatasetEntry& e) -> const ScanLandmarks* {
     if (landmarks.empty()) return nullptr;

@@ -72,7 +72,8 @@ class ScanRegistrar {
   // vertices, not a surface, wrong units, not this anatomy).
   // With `landmarks` (the scan's own, by name), the pose starts from them (needs template landmarks).
   Result register_file(const std::filesystem::path& file, const ScanLandmarks* landmarks = nullptr) const;
-  bool has_template_landmarks() const;
+  // UsageError unless the model or the command gives template landmarks (scan landmarks need them).
+  void require_template_landmarks() const;
   // A mesh in template correspondence put in the model's frame as encode --align model does (its rigid
   // fit to the mean shape for a Procrustes-trained model; unchanged otherwise).
   Vertices in_model_frame(const Vertices& mesh) const;
@@ -81,6 +82,7 @@ class ScanRegistrar {
   const ShapeCoder& eigenprojections() const;
 
  private:
+  Alignment model_frame_of(const Vertices& mesh) const;  // the rigid fit of a mesh to the mean shape
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

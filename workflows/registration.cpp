@@ -41,6 +41,14 @@ double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& m
   return kept[k];
 }
 
+double masked_mean(const Eigen::VectorXd& values, const std::vector<bool>& mask) {
+  double sum = 0;
+  long count = 0;
+  for (Eigen::Index i = 0; i < values.size(); ++i)
+    if (mask.empty() || mask[static_cast<size_t>(i)]) sum += values[i], ++count;
+  return count ? sum / static_cast<double>(count) : 0.0;
+}
+
 namespace {
 
 // The scan (its vertices subsampled, with normals) and its surface, moved into the model's frame.
@@ -280,11 +288,7 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
                     static_cast<double>(std::max<size_t>(1, r.supported.size()));
   r.distance_median = masked_quantile(r.distance, r.supported, 0.5);
   r.distance_p95 = masked_quantile(r.distance, r.supported, 0.95);
-  double sum = 0;
-  int count = 0;
-  for (Eigen::Index i = 0; i < r.distance.size(); ++i)
-    if (r.supported[static_cast<size_t>(i)]) sum += r.distance[i], ++count;
-  r.distance_mean = count ? sum / count : 0;
+  r.distance_mean = masked_mean(r.distance, r.supported);
   if (landmarks) {
     const Vertices posed = apply_alignment(r.pose, landmarks->scan_points);
     double total = 0;

@@ -77,4 +77,7 @@ void check_landmark_pairs(const LandmarkPairs& pairs);
 // The q-quantile (0..1, nearest rank) of the values where mask holds (all when mask is empty).
 double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& mask, double q);
 
+// The mean of the values where mask holds (all when mask is empty); 0 when none does.
+double masked_mean(const Eigen::VectorXd& values, const std::vector<bool>& mask);
+
 }  // namespace ledvae

@@ -44,7 +44,8 @@ INSTANTIATE_TEST_SUITE_P(Readers, CorpusReplay,
                                          NamedTarget{"vtk", ledvae::fuzz::vtk}, NamedTarget{"vtp", ledvae::fuzz::vtp},
                                          NamedTarget{"csv", ledvae::fuzz::csv}, NamedTarget{"npy", ledvae::fuzz::npy},
                                          NamedTarget{"codes", ledvae::fuzz::codes}, NamedTarget{"subjects", ledvae::fuzz::subjects},
-                                         NamedTarget{"dosage", ledvae::fuzz::dosage}, NamedTarget{"manifest", ledvae::fuzz::manifest}),
+                                         NamedTarget{"dosage", ledvae::fuzz::dosage}, NamedTarget{"manifest", ledvae::fuzz::manifest},
+                                         NamedTarget{"stl", ledvae::fuzz::stl}, NamedTarget{"landmarks", ledvae::fuzz::landmarks}),
                          [](const testing::TestParamInfo<NamedTarget>& info) { return std::string(info.param.name); });
 
 }  // namespace

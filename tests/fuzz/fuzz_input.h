@@ -45,6 +45,8 @@ int codes(const std::uint8_t* data, std::size_t size);
 int subjects(const std::uint8_t* data, std::size_t size);
 int dosage(const std::uint8_t* data, std::size_t size);
 int manifest(const std::uint8_t* data, std::size_t size);
+int stl(const std::uint8_t* data, std::size_t size);
+int landmarks(const std::uint8_t* data, std::size_t size);
 using Target = int (*)(const std::uint8_t*, std::size_t);
 
 }  // namespace ledvae::fuzz
