@@ -19,7 +19,7 @@ add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/landmarks.cpp 
 target_link_libraries(led_io PUBLIC led_geometry PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
 
 add_library(led_stats stats/association.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp
-  stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
+  stats/disentanglement.cpp stats/generation_metrics.cpp stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
 target_link_libraries(led_stats PUBLIC led_core Eigen3::Eigen)
 
 add_library(led_shape shape/code_agreement.cpp shape/coordinate_cache.cpp shape/eigenprojection_codes.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp

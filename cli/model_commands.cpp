@@ -272,44 +272,139 @@ int generate_command(const std::vector<std::string>& args, const std::string&) {
   return 0;
 }
 
+namespace {
+
+// --points: a count, or "all" (0: every vertex).
+int points_option(const std::string& text) {
+  if (text == "all") return 0;
+  std::size_t used = 0;
+  long value = -1;
+  try {
+    value = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || value < 1 || value > 1000000) throw UsageError("--points must be a count from 1 to 1000000 or 'all', not '" + text + "'");
+  return static_cast<int>(value);
+}
+
+void print_generation(const GenerationScores& g) {
+  std::printf("generation (%lld samples against %lld references, %s points per cloud%s, %.1f s):\n", g.samples, g.references,
+              g.points == 0 ? "all" : std::to_string(g.points).c_str(), g.reference_protocol ? ", the authors' protocol" : "", g.seconds);
+  std::printf("  MMD-CD %.6g %s   COV %.1f %%   1-NNA %.1f %% (delta %.1f %%)   JSD %.6g\n", g.mmd, g.chamfer_unit.c_str(),
+              100 * g.coverage, 100 * g.one_nna, g.one_nna_delta_percent, g.jsd);
+}
+
+void write_json_option(const po::variables_map& vm, const nlohmann::json& j) {
+  const std::string json = vm["json"].as<std::string>();
+  if (!json.empty()) write_file_atomically(json, [&](std::ostream& out) { out << write_json_text(j); });
+}
+
+// evaluate --samples DIR --reference DIR: two folders of meshes scored against each other.
+int evaluate_folders(const po::variables_map& vm, GenerationScoreOptions g) {
+  if (vm.count("model")) throw UsageError("--samples/--reference score two folders without a model; leave out --model");
+  if (!vm.count("samples") || !vm.count("reference")) throw UsageError("--samples and --reference go together");
+  if (vm.count("mm-per-unit")) {
+    g.mm_per_unit = vm["mm-per-unit"].as<double>();
+    if (!(g.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
+    g.unit = "mm";
+  }
+  const std::vector<Vertices> samples = read_mesh_folder_vertices(vm["samples"].as<std::string>());
+  const std::vector<Vertices> references = read_mesh_folder_vertices(vm["reference"].as<std::string>());
+  const GenerationScores scores = score_generation(samples, references, g);
+  print_generation(scores);
+  write_json_option(vm, generation_scores_json(scores));
+  return 0;
+}
+
+}  // namespace
+
 int evaluate_command(const std::vector<std::string>& args, const std::string&) {
   po::options_description o("options");
   o.add_options()
-      ("model", po::value<std::string>()->required(), "trained model directory")
+      ("model", po::value<std::string>(), "trained model directory")
       ("split", po::value<std::string>()->default_value("test"), "train, val or test meshes of the model's dataset")
-      ("factors", po::value<std::string>()->default_value(""), "factors.csv of a synthetic population (ledvae synth)")
+      ("factors", po::value<std::string>()->default_value(""), "factors.csv of a synthetic population (ledvae synth): "
+       "canonical correlations per region, MIG, DCI and DCI on region blocks")
+      ("generation", po::bool_switch(), "also the generation metrics: as many samples z ~ N(0, I) as the split has meshes, "
+       "against them: MMD-CD, COV, 1-NNA, JSD (Chamfer distances squared, in mm^2 when the unit is known)")
+      ("points", po::value<std::string>()->default_value("2048"), "points per cloud for the generation metrics, drawn with "
+       "replacement from the vertices (the same indices for the generated and reference mesh of one batch position, "
+       "as the authors' code does); 'all': every vertex, no randomness")
+      ("reference-protocol", po::bool_switch(), "the generation metrics as the authors' code computes them (MMD/COV roles "
+       "swapped, 1-NNA cross block transposed, JSD and Chamfer on raw units without normalisation), to compare with the "
+       "paper's Table 1")
+      ("diversity-pairs", po::value<long long>()->default_value(10000), "pairs of random samples for the diversity "
+       "(the authors: 500 x 20); 0 skips it")
+      ("specificity-samples", po::value<int>()->default_value(100), "random samples for the specificity (the distance "
+       "to the nearest training mesh); 0 skips it")
+      ("samples", po::value<std::string>(), "without --model: a folder of generated meshes to score against --reference")
+      ("reference", po::value<std::string>(), "without --model: a folder of reference meshes (the same template's "
+       "correspondence as --samples)")
       ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file")
       ("retest-noise-mm", po::value<double>(), "also encode every mesh again with this Gaussian noise (mm per coordinate; "
        "0.2 is what clinical cameras specify) and report the shift of the codes in their standard deviations")
-      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, prepare --mm-per-unit)")
-      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the retest noise");
+      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, prepare --mm-per-unit; "
+       "distances are in mm when known, in model units otherwise)")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the random samples, the point sampling and the retest noise");
+  add_threads_option(o);
   add_device_option(o);
   po::variables_map vm;
-  if (!parse_options("evaluate", "--model MODEL_DIR [--split test] [--factors factors.csv]",
-                     "Reconstruction error on a split, and (with --factors) the correlation of the codes with the\n"
-                     "true per-region factors.", o, args, vm))
+  if (!parse_options("evaluate", "--model MODEL_DIR [--split test] [--generation] [--factors factors.csv]\n"
+                     "       ledvae evaluate --samples DIR --reference DIR [--points N|all] [--reference-protocol]",
+                     "The paper's evaluation of a trained model: reconstruction error (mean, median, max), diversity,\n"
+                     "train-set diversity and specificity, with --generation the generation metrics, with --factors\n"
+                     "how the codes carry the true factors. With --samples and --reference, the generation metrics of\n"
+                     "any two folders of meshes in one template's correspondence.", o, args, vm))
     return 0;
-  EvaluateOptions e{vm["model"].as<std::string>(), vm["split"].as<std::string>(), vm["factors"].as<std::string>(), device_option(vm)};
+  GenerationScoreOptions g;
+  g.points = points_option(vm["points"].as<std::string>());
+  g.reference_protocol = vm["reference-protocol"].as<bool>();
+  g.seed = vm["seed"].as<std::uint64_t>();
+  g.threads = threads_option(vm);
+  if (vm.count("samples") || vm.count("reference")) return evaluate_folders(vm, g);
+  if (!vm.count("model")) throw UsageError("evaluate needs --model (or --samples and --reference)");
+  EvaluateOptions e;
+  e.model_dir = vm["model"].as<std::string>();
+  e.split = vm["split"].as<std::string>();
+  e.factors = vm["factors"].as<std::string>();
+  e.device = device_option(vm);
   if (e.split != "train" && e.split != "val" && e.split != "test") throw UsageError("--split must be train, val or test, not '" + e.split + "'");
   if (vm.count("retest-noise-mm")) e.retest_noise_mm = vm["retest-noise-mm"].as<double>();
   if (e.retest_noise_mm && !(*e.retest_noise_mm >= 0)) throw UsageError("--retest-noise-mm must be non-negative");
   if (vm.count("mm-per-unit")) e.mm_per_unit = vm["mm-per-unit"].as<double>();
-  e.seed = vm["seed"].as<std::uint64_t>();
+  e.seed = g.seed;
+  e.threads = g.threads;
+  e.diversity_pairs = vm["diversity-pairs"].as<long long>();
+  e.specificity_samples = vm["specificity-samples"].as<int>();
+  e.generation = vm["generation"].as<bool>();
+  e.generation_options = g;
   const EvaluateResult r = run_evaluate(e);
-  std::printf("%s split, %zu meshes: mean reconstruction error %.5g (template units), mean distance to the mean "
-              "shape %.5g, ratio %.3f\n", r.split.c_str(), r.meshes, r.reconstruction_error, r.mean_distance_to_mean_shape,
-              r.relative_error);
+  const char* u = r.unit.c_str();
+  std::printf("%s split, %zu meshes: reconstruction error mean %.5g %s (median %.5g, max %.5g); mean distance to the mean "
+              "shape %.5g %s, ratio %.3f\n", r.split.c_str(), r.meshes, r.reconstruction_error, u, r.reconstruction_median,
+              r.reconstruction_max, r.mean_distance_to_mean_shape, u, r.relative_error);
+  if (r.diversity_pairs > 0)
+    std::printf("diversity %.5g %s (%lld pairs of samples); train-set diversity %.5g %s\n", r.diversity, u, r.diversity_pairs,
+                r.train_diversity, u);
+  if (r.specificity_samples > 0) std::printf("specificity %.5g %s (%d samples)\n", r.specificity, u, r.specificity_samples);
+  if (r.generation) print_generation(*r.generation);
   if (!e.factors.empty()) {
     std::printf("%-12s %10s %14s %14s\n", "region", "CCA(own)", "mean|r| own", "mean|r| other");
     for (const RegionFactorCarry& c : r.factors)
       std::printf("%-12s %10.3f %14.3f %14.3f\n", c.region.c_str(), c.cca_own, c.mean_abs_corr_own, c.mean_abs_corr_other);
     std::printf("%-12s %10.3f %14.3f %14.3f\n", "mean", r.mean_cca_own, r.mean_abs_corr_own, r.mean_abs_corr_other);
   }
+  if (r.disentanglement) {
+    const DisentanglementScores& d = *r.disentanglement;
+    std::printf("MIG %.3f; DCI disentanglement %.3f, completeness %.3f, informativeness %.3f; on region blocks: "
+                "disentanglement %.3f, completeness %.3f\n", d.mig, d.dci_disentanglement, d.dci_completeness,
+                d.dci_informativeness, d.region_disentanglement, d.region_completeness);
+  }
   if (r.retest_mean_sd)
     std::printf("test-retest with %.3g mm noise: codes move %.3f sd on average (max %.3f)\n", *e.retest_noise_mm,
                 *r.retest_mean_sd, *r.retest_max_sd);
-  const std::string json = vm["json"].as<std::string>();
-  if (!json.empty()) write_file_atomically(json, [&](std::ostream& out) { out << write_json_text(evaluation_json(r)); });
+  write_json_option(vm, evaluation_json(r));
   return 0;
 }
 

@@ -49,8 +49,9 @@ shift_sd() {
 echo "| training meshes | training frame | test reconstruction error mm | code shift of a test face from its pose alone, sd |"
 echo "|---|---|---|---|"
 for model in model_none_moved model_procrustes_moved model_none_unmoved model_procrustes_unmoved; do
-  $ledvae evaluate --model "$model" --split test --json "eval_$model.json" >/dev/null
-  error=$(grep -o '"reconstruction_error": *[0-9.e+-]*' "eval_$model.json" | awk -F: '{ printf "%.3f", 4000 * $2 }')
+  # evaluate reports mm for a model that knows its unit (prepare --mm-per-unit 4000 above).
+  $ledvae evaluate --model "$model" --split test --diversity-pairs 0 --specificity-samples 0 --json "eval_$model.json" >/dev/null
+  error=$(grep -o '"reconstruction_error": *[0-9.e+-]*' "eval_$model.json" | awk -F: '{ printf "%.3f", $2 }')
   $ledvae encode --model "$model" --scans test_unmoved --out "codes_unmoved_$model.csv" --allow-outliers >/dev/null
   $ledvae encode --model "$model" --scans test_moved --out "codes_moved_$model.csv" --allow-outliers >/dev/null
   frame=${model#model_}

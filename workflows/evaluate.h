@@ -1,7 +1,13 @@
-// `ledvae evaluate`: reconstruction error of a trained model on a split of its dataset, and, with a
-// synthetic population's factors.csv, how the codes carry the true factors: per region the first
-// canonical correlation between mu_w and w's true factors, and the mean |correlation| of mu_w with
-// its own and with every other region's factors.
+// `ledvae evaluate`: the paper's evaluation of a trained model on a split of its dataset (METHOD.md 7),
+// distances in mm when the model knows its unit ("units" otherwise):
+//  - reconstruction: mean, median and max over meshes of the mean vertex distance (codes: the model's own);
+//  - diversity (mean distance between pairs of random samples z ~ N(0, I)), train-set diversity (random
+//    disjoint pairs of training meshes), specificity (a sample's distance to its nearest training mesh);
+//  - with `generation`, MMD-CD, COV, 1-NNA and JSD of as many samples as the split has meshes against
+//    them (workflows/generation_scores.h);
+//  - with a synthetic population's factors.csv: per region the first canonical correlation between the
+//    region's codes and its true factors and the mean |correlation| with its own and every other region's
+//    factors; MIG, DCI, and DCI on region blocks.
 #pragma once
 #include <cstdint>
 #include <filesystem>
@@ -10,6 +16,7 @@
 #include <string>
 #include <vector>
 #include "encoder/runtime.h"
+#include "workflows/generation_scores.h"
 
 namespace ledvae {
 
@@ -22,6 +29,11 @@ struct EvaluateOptions {
   std::optional<double> retest_noise_mm;
   std::optional<double> mm_per_unit;  // default: the model's
   std::uint64_t seed = 1;
+  long long diversity_pairs = 10000;  // the authors' 500 x 20
+  int specificity_samples = 100;
+  bool generation = false;
+  GenerationScoreOptions generation_options;  // points, reference protocol, threads (unit and seed set here)
+  int threads = 0;
 };
 
 struct RegionFactorCarry {
@@ -29,14 +41,27 @@ struct RegionFactorCarry {
   double cca_own = 0, mean_abs_corr_own = 0, mean_abs_corr_other = 0;
 };
 
+struct DisentanglementScores {
+  double mig = 0;
+  double dci_disentanglement = 0, dci_completeness = 0, dci_informativeness = 0;
+  double region_disentanglement = 0, region_completeness = 0;  // DCI on region blocks
+};
+
 struct EvaluateResult {
-  std::string split;
+  std::string split, unit = "units";
+  double mm_per_unit = 1;
   size_t meshes = 0;
-  double reconstruction_error = 0;         // mean per-mesh mean vertex distance, template units
+  double reconstruction_error = 0;         // mean per-mesh mean vertex distance
+  double reconstruction_median = 0, reconstruction_max = 0;
   double mean_distance_to_mean_shape = 0;
-  double relative_error = 0;               // the ratio of the two
+  double relative_error = 0;               // reconstruction_error / mean_distance_to_mean_shape
+  double diversity = 0, train_diversity = 0, specificity = 0;
+  long long diversity_pairs = 0, train_diversity_pairs = 0;
+  int specificity_samples = 0;
+  std::optional<GenerationScores> generation;
   std::vector<RegionFactorCarry> factors;  // with factors.csv, regions that have factors
   double mean_cca_own = 0, mean_abs_corr_own = 0, mean_abs_corr_other = 0;
+  std::optional<DisentanglementScores> disentanglement;
   // With retest_noise_mm: |mu(X + e) - mu(X)| in standard deviations of each code over the split.
   std::optional<double> retest_mean_sd, retest_max_sd;
 };

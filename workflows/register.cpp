@@ -77,9 +77,9 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
                      " fits the trained generator (ledvae train), or use --fit nicp");
   const nlohmann::json manifest = dir.read_manifest();
   m.procrustes_frame = model_alignment(manifest) == AlignMode::Rigid;
-  if (o.mm_per_unit) m.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, manifest, o.model_dir.string());
-  else if (manifest.at("parameters").contains("mm_per_unit")) m.mm_per_unit = resolve_mm_per_unit({}, manifest, o.model_dir.string());
-  if (m.mm_per_unit > 0) m.unit = "mm";
+  const DistanceUnit unit = distance_unit(o.mm_per_unit, manifest, o.model_dir.string());
+  m.unit = unit.name;
+  if (unit.known()) m.mm_per_unit = unit.mm_per_unit;
   else
     std::fprintf(stderr, "register: warning: the model does not record its unit (prepare --mm-per-unit); --noise-mm, "
                          "--max-distance-mm and the flags are taken as model units\n");

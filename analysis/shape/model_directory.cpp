@@ -143,6 +143,11 @@ double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& ma
   return mm;
 }
 
+DistanceUnit distance_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model) {
+  if (!given && !(manifest.contains("parameters") && manifest["parameters"].contains("mm_per_unit"))) return {};
+  return {resolve_mm_per_unit(given, manifest, model), "mm"};
+}
+
 std::string verified_template_sha256(const ModelDirectory& folder, const nlohmann::json& manifest) {
   const fs::path file = folder.root() / manifest.at("template").at("file").get<std::string>();
   const std::string sha = sha256_hex(read_file_bytes(file));

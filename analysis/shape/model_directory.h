@@ -106,14 +106,23 @@ std::string write_json_text(const nlohmann::json& j);
 // (the template was changed after prepare).
 std::string verified_template_sha256(const ModelDirectory& folder, const nlohmann::json& manifest);
 
-// Millimetres per model unit: `given` if set, else model.json's parameters.mm_per_unit (prepare
-// --mm-per-unit); UsageError naming --mm-per-unit when neither is known or the value is not positive.
 // How scans are aligned before encoding when the user does not say: rigid for a model whose training
 // meshes were Procrustes-aligned (parameters.align_training), none otherwise.
 AlignMode model_alignment(const nlohmann::json& manifest);
 // An --align value: "model" (the default: model_alignment), "none", "rigid" or "similarity".
 AlignMode resolve_align_option(const std::string& text, const std::filesystem::path& model_dir);
 
-double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model);  // pretty, stable key order, trailing newline
+// Millimetres per model unit: `given` if set, else model.json's parameters.mm_per_unit (prepare
+// --mm-per-unit); UsageError naming --mm-per-unit when neither is known or the value is not positive.
+double resolve_mm_per_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model);
+
+// The unit distances reach users in: millimetres when `given` or the model knows its unit, else the
+// model's own units (scale 1, named "units"). UsageError for a given value that is not positive.
+struct DistanceUnit {
+  double mm_per_unit = 1;
+  std::string name = "units";
+  bool known() const { return name == "mm"; }
+};
+DistanceUnit distance_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model);
 
 }  // namespace ledvae

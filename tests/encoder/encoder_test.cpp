@@ -651,6 +651,42 @@ TEST_F(TinyModel, EarlyStoppingKeepsTheBestEpochsWeights) {
   EXPECT_NEAR(val.relative_error, log.number(static_cast<size_t>(best - 1), log.column("val_relative_error")), 1e-4);
 }
 
+// The paper's evaluation: a unit scales every distance by itself (Chamfer by its square) and leaves
+// the shares alone; the authors' protocol stays in raw units; the factors give MIG and DCI in [0, 1].
+TEST_F(TinyModel, EvaluationReportsMillimetresWhenTheUnitIsKnown) {
+  EvaluateOptions e;
+  e.model_dir = model();
+  e.diversity_pairs = 300;
+  e.specificity_samples = 20;
+  e.generation = true;
+  e.generation_options.points = 256;
+  e.generation_options.progress = false;
+  e.factors = dir_->path() / "pop" / "factors.csv";
+  const EvaluateResult units = run_evaluate(e);
+  e.mm_per_unit = 7.0;
+  const EvaluateResult mm = run_evaluate(e);
+  EXPECT_EQ(units.unit, "units");
+  EXPECT_EQ(mm.unit, "mm");
+  for (auto [a, b] : {std::pair{units.reconstruction_error, mm.reconstruction_error}, {units.reconstruction_max, mm.reconstruction_max},
+                      {units.diversity, mm.diversity}, {units.train_diversity, mm.train_diversity}, {units.specificity, mm.specificity}})
+    EXPECT_NEAR(b, 7 * a, 1e-9 * b);
+  EXPECT_NEAR(mm.generation->mmd, 49 * units.generation->mmd, 1e-5 * mm.generation->mmd);
+  EXPECT_EQ(mm.generation->coverage, units.generation->coverage);
+  EXPECT_LE(units.reconstruction_median, units.reconstruction_max);
+  EXPECT_GT(units.diversity, 0);
+  EXPECT_GT(units.specificity, 0);
+  ASSERT_TRUE(units.disentanglement);
+  for (double score : {units.disentanglement->mig, units.disentanglement->dci_disentanglement, units.disentanglement->region_completeness}) {
+    EXPECT_GE(score, 0);
+    EXPECT_LE(score, 1);
+  }
+  e.generation_options.reference_protocol = true;
+  const EvaluateResult code = run_evaluate(e);
+  e.mm_per_unit.reset();
+  EXPECT_NEAR(code.generation->mmd, run_evaluate(e).generation->mmd, 1e-12);
+  EXPECT_EQ(code.generation->chamfer_unit, "units^2");
+}
+
 // Two processes training (or preparing) one model directory: the second is refused, never interleaved.
 TEST_F(TinyModel, ASecondTrainingOfTheSameModelIsRefused) {
   const fs::path busy = fresh_copy("busy");
