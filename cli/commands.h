@@ -31,6 +31,9 @@ LEDVAE_COMMAND(compare_study_command);
 LEDVAE_COMMAND(associate_study_command);
 LEDVAE_COMMAND(profile_study_command);
 LEDVAE_COMMAND(traversal_study_command);
+LEDVAE_COMMAND(interpolate_study_command);
+LEDVAE_COMMAND(swap_study_command);
+LEDVAE_COMMAND(manipulate_study_command);
 #undef LEDVAE_COMMAND
 
 }  // namespace ledvae

@@ -334,6 +334,11 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
       ("reference-protocol", po::bool_switch(), "the generation metrics as the authors' code computes them (MMD/COV roles "
        "swapped, 1-NNA cross block transposed, JSD and Chamfer on raw units without normalisation), to compare with the "
        "paper's Table 1")
+      ("vp", po::bool_switch(), "also the variation predictability: a fresh spiral encoder learns which latent changed "
+       "from G(z1) - G(z2) (the paper's protocol: 10,000 pairs, 10 % to train on, 5 epochs, lr 1e-4, 3 splits)")
+      ("vp-protocol", po::value<std::string>()->default_value("paper"), "paper, or code: the authors' code's 100 epochs, 1 % to "
+       "train on and the best test accuracy over the epochs it evaluates (its n/(n-1) accuracy bug left out)")
+      ("vp-pairs", po::value<int>()->default_value(10000), "pairs of codes for the VP")
       ("diversity-pairs", po::value<long long>()->default_value(10000), "pairs of random samples for the diversity "
        "(the authors: 500 x 20); 0 skips it")
       ("specificity-samples", po::value<int>()->default_value(100), "random samples for the specificity (the distance "
@@ -379,6 +384,11 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
   e.specificity_samples = vm["specificity-samples"].as<int>();
   e.generation = vm["generation"].as<bool>();
   e.generation_options = g;
+  e.vp = vm["vp"].as<bool>();
+  const std::string vp_protocol = vm["vp-protocol"].as<std::string>();
+  if (vp_protocol == "code") e.vp_options = VpOptions::code_protocol();
+  else if (vp_protocol != "paper") throw UsageError("--vp-protocol must be paper or code, not '" + vp_protocol + "'");
+  e.vp_options.pairs = vm["vp-pairs"].as<int>();
   const EvaluateResult r = run_evaluate(e);
   const char* u = r.unit.c_str();
   std::printf("%s split, %zu meshes: reconstruction error mean %.5g %s (median %.5g, max %.5g); mean distance to the mean "
@@ -389,6 +399,11 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
                 r.train_diversity, u);
   if (r.specificity_samples > 0) std::printf("specificity %.5g %s (%d samples)\n", r.specificity, u, r.specificity_samples);
   if (r.generation) print_generation(*r.generation);
+  if (r.vp) {
+    std::printf("variation predictability %.1f %% (chance %.1f %%; splits", 100 * r.vp->accuracy, 100 * r.vp->chance);
+    for (double a : r.vp->split_accuracy) std::printf(" %.1f", 100 * a);
+    std::printf("; %d pairs to train on, %d to test, %.0f s)\n", r.vp->train_pairs, r.vp->test_pairs, r.vp->seconds);
+  }
   if (!e.factors.empty()) {
     std::printf("%-12s %10s %14s %14s\n", "region", "CCA(own)", "mean|r| own", "mean|r| other");
     for (const RegionFactorCarry& c : r.factors)

@@ -21,11 +21,11 @@ const std::vector<CommandEntry>& command_registry() {
       {"", "simulate-scan", "a mesh in correspondence made to look like a raw camera scan (tests and benchmarks)", simulate_scan_command},
       {"", "encode", "scans -> per-region codes CSV through a trained model", encode_command},
       {"", "generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
-      {"", "evaluate", "reconstruction error on a split; with factors.csv, how the codes carry the true factors", evaluate_command},
+      {"", "evaluate", "the paper's metrics: reconstruction (mm), diversity, specificity, generation (MMD, COV, 1-NNA, JSD); MIG and DCI with factors", evaluate_command},
       {"", "render", "render a mesh with its region colours to PNG", render_command},
       {"", "edit", "interactive latent editor: a region's sliders move its part of the generated head", edit_command},
       {"", "info", "version, LibTorch threads, CUDA and BLAS speed", info_command},
-      {"", "study", "statistical studies: eigenprojections, normality, signed-distance, locality, compare, associate, profile, traversals", nullptr},
+      {"", "study", "statistical studies: eigenprojections, normality, signed-distance, locality, compare, associate, profile, traversals, interpolate, swap, manipulate", nullptr},
       {"", "report", "one self-contained HTML page from study results folders", report_command},
       {"", "bench", "benchmark the eigendecomposition and prepare on a template", bench_command},
       {"study", "eigenprojections", "distributions and normality of the local eigenprojections of a model's meshes", eigenprojection_study_command},
@@ -36,6 +36,9 @@ const std::vector<CommandEntry>& command_registry() {
       {"study", "associate", "per-region canonical correlation of codes with genotype dosages", associate_study_command},
       {"study", "profile", "one subject's normative profile against a reference cohort", profile_study_command},
       {"study", "traversals", "per-latent traversals of the generator: displacement per region, in-region share", traversal_study_command},
+      {"study", "interpolate", "interpolation and progressive per-region replacement between two subjects", interpolate_study_command},
+      {"study", "swap", "latent swapping: each region's codes of one subject put into another", swap_study_command},
+      {"study", "manipulate", "direct manipulation: move chosen vertices to targets through their region's codes only", manipulate_study_command},
   };
   return registry;
 }

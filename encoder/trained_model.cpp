@@ -90,6 +90,43 @@ std::vector<Vertices> TrainedModel::generate(const Eigen::MatrixXd& codes, int b
   return out;
 }
 
+Eigen::RowVectorXd TrainedModel::fit_vertices(const Eigen::RowVectorXd& start, const std::vector<int>& vertices, const Vertices& targets,
+                                              const std::vector<int>& latents, int iterations, double learning_rate) const {
+  Impl& i = *impl_;
+  const int latent = i.config.shape.latent;
+  if (start.size() != latent) throw UsageError("the start code has " + std::to_string(start.size()) + " entries; the model's latent size is " + std::to_string(latent));
+  if (vertices.empty() || static_cast<Eigen::Index>(vertices.size()) != targets.rows())
+    throw UsageError("direct manipulation needs one target per selected vertex");
+  if (iterations < 0 || !(learning_rate > 0)) throw UsageError("direct manipulation: iterations must be non-negative and the learning rate positive");
+  const int n = i.template_mesh.vertex_count();
+  std::vector<int64_t> index;
+  for (int v : vertices) {
+    if (v < 0 || v >= n) throw UsageError("vertex " + std::to_string(v) + " is not one of the template's " + std::to_string(n));
+    index.push_back(v);
+  }
+  torch::Tensor mask = torch::zeros({1, latent});
+  for (int l : latents) {
+    if (l < 0 || l >= latent) throw UsageError("latent " + std::to_string(l) + " is out of range");
+    mask[0][l] = 1.0;
+  }
+  for (auto& parameter : i.net->parameters()) parameter.set_requires_grad(false);
+  const Eigen::Matrix<float, 1, Eigen::Dynamic> z0 = start.cast<float>();
+  torch::Tensor z = torch::from_blob(const_cast<float*>(z0.data()), {1, latent}, torch::kFloat).clone().to(i.device).requires_grad_(true);
+  const torch::Tensor selected = torch::tensor(index, torch::kLong).to(i.device);
+  const torch::Tensor goal = vertices_to_tensor(targets).to(i.device);
+  mask = mask.to(i.device);
+  torch::optim::Adam adam({z}, torch::optim::AdamOptions(learning_rate));
+  for (int step = 0; step < iterations; ++step) {
+    adam.zero_grad();
+    const torch::Tensor x = i.net->generate(z)[0] * i.std + i.mean;
+    const torch::Tensor loss = torch::mse_loss(x.index_select(0, selected), goal);
+    loss.backward();
+    z.mutable_grad().mul_(mask);
+    adam.step();
+  }
+  return tensor_to_matrix(z.detach().to(torch::kCPU).to(torch::kDouble)).row(0);
+}
+
 bool TrainedModel::has_sigma() const { return impl_->config.code_source == CodeSource::Encoder; }
 std::string TrainedModel::arch() const { return impl_->config.hyperparameters.value("arch", std::string("led-vae")); }
 int TrainedModel::latent_size() const { return impl_->config.shape.latent; }

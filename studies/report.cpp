@@ -20,6 +20,8 @@
 #include "studies/compare_study.h"
 #include "studies/normality_studies.h"
 #include "studies/profile_study.h"
+#include "studies/direct_manipulation.h"
+#include "studies/latent_protocols.h"
 #include "studies/locality_study.h"
 #include "studies/signed_distance_study.h"
 #include "studies/study_output.h"
@@ -135,6 +137,16 @@ std::string headline(const LocalitySummary& s) {
   return h;
 }
 
+std::string headline(const LatentPairSummary& s) {
+  return s.from + " to " + s.to + ": mean in-region share of each region's step " + number(s.mean_in_region_share) + " (chance " +
+         number(s.chance_share) + ")";
+}
+
+std::string headline(const ManipulationSummary& s) {
+  return std::to_string(s.vertices) + " vertices moved from " + number(s.mean_distance_before) + " to " + number(s.mean_distance_after) +
+         " " + s.unit + " of their targets; displacement outside the edited regions " + number(s.outside_to_inside) + " of that inside";
+}
+
 std::string headline(const SignedDistanceSummary& s) {
   std::string h = "linear read-out of the test shapes (PCA " + number(s.pca_readout_error) + ")";
   for (const VariantMeasures& v : s.variants)
@@ -152,6 +164,8 @@ std::string headline(const nlohmann::json& s, const std::string& study) {
   if (study == "traversals") return headline(s.get<TraversalSummary>());
   if (study == "signed-distance") return headline(s.get<SignedDistanceSummary>());
   if (study == "locality") return headline(s.get<LocalitySummary>());
+  if (study == "interpolate" || study == "swap") return headline(s.get<LatentPairSummary>());
+  if (study == "manipulate") return headline(s.get<ManipulationSummary>());
   return "results";
 }
 

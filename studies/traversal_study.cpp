@@ -1,5 +1,7 @@
 #include "studies/traversal_study.h"
 
+#include "analysis/shape/regions.h"
+
 #include <Eigen/Cholesky>
 #include <cstdint>
 #include <cstdio>
@@ -101,16 +103,6 @@ LatentFactorMove factor_move(const FactorFit& fit, const Vertices& delta, const 
 }
 
 // The mean of a per-vertex distance over each region's vertices (0 for an empty region).
-Eigen::RowVectorXd region_means(const Eigen::VectorXd& d, const std::vector<std::vector<int>>& members) {
-  Eigen::RowVectorXd means(static_cast<Eigen::Index>(members.size()));
-  for (size_t r = 0; r < members.size(); ++r) {
-    double sum = 0;
-    for (int v : members[r]) sum += d[v];
-    means[static_cast<Eigen::Index>(r)] = members[r].empty() ? 0.0 : sum / static_cast<double>(members[r].size());
-  }
-  return means;
-}
-
 LatentTraversal describe_latent(int i, int kappa, const std::vector<std::string>& regions, const Eigen::RowVectorXd& means,
                                 double max_distance) {
   const int own = i / kappa;

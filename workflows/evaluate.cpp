@@ -209,6 +209,13 @@ EvaluateResult run_evaluate(const EvaluateOptions& o) {
   evaluate_diversity(o, *model, train, result);
   evaluate_specificity(o, *model, train, result);
   if (o.generation) evaluate_generation(o, *model, meshes, result);
+  if (o.vp) {
+    VpOptions vp = o.vp_options;
+    vp.seed = o.seed;
+    vp.threads = o.threads;
+    vp.device = o.device;
+    result.vp = variation_predictability(o.model_dir, vp);
+  }
   if (!o.factors.empty()) {
     evaluate_factors(*model, mu, read_true_factors(o.factors, split.names), result);
     std::vector<Vertices> every;
@@ -232,6 +239,10 @@ nlohmann::json evaluation_json(const EvaluateResult& r) {
                       {"train_diversity", r.train_diversity}, {"train_diversity_pairs", r.train_diversity_pairs},
                       {"specificity", r.specificity}, {"specificity_samples", r.specificity_samples}};
   if (r.generation) j["generation"] = generation_scores_json(*r.generation);
+  if (r.vp)
+    j["vp"] = {{"accuracy", r.vp->accuracy}, {"split_accuracy", r.vp->split_accuracy}, {"chance", r.vp->chance},
+               {"latents", r.vp->latents}, {"train_pairs", r.vp->train_pairs}, {"test_pairs", r.vp->test_pairs},
+               {"seconds", r.vp->seconds}};
   if (r.disentanglement) {
     const DisentanglementScores& d = *r.disentanglement;
     j["disentanglement"] = {{"mig", d.mig}, {"dci_disentanglement", d.dci_disentanglement}, {"dci_completeness", d.dci_completeness},

@@ -3,6 +3,7 @@
 //  - reconstruction: mean, median and max over meshes of the mean vertex distance (codes: the model's own);
 //  - diversity (mean distance between pairs of random samples z ~ N(0, I)), train-set diversity (random
 //    disjoint pairs of training meshes), specificity (a sample's distance to its nearest training mesh);
+//  - with `vp`, variation predictability (encoder/variation_predictability.h);
 //  - with `generation`, MMD-CD, COV, 1-NNA and JSD of as many samples as the split has meshes against
 //    them (workflows/generation_scores.h);
 //  - with a synthetic population's factors.csv: per region the first canonical correlation between the
@@ -16,6 +17,7 @@
 #include <string>
 #include <vector>
 #include "encoder/runtime.h"
+#include "encoder/variation_predictability.h"
 #include "workflows/generation_scores.h"
 
 namespace ledvae {
@@ -33,6 +35,8 @@ struct EvaluateOptions {
   int specificity_samples = 100;
   bool generation = false;
   GenerationScoreOptions generation_options;  // points, reference protocol, threads (unit and seed set here)
+  bool vp = false;                 // variation predictability
+  VpOptions vp_options;            // the paper's protocol by default (seed, threads, device set here)
   int threads = 0;
 };
 
@@ -59,6 +63,7 @@ struct EvaluateResult {
   long long diversity_pairs = 0, train_diversity_pairs = 0;
   int specificity_samples = 0;
   std::optional<GenerationScores> generation;
+  std::optional<VpResult> vp;
   std::vector<RegionFactorCarry> factors;  // with factors.csv, regions that have factors
   double mean_cca_own = 0, mean_abs_corr_own = 0, mean_abs_corr_other = 0;
   std::optional<DisentanglementScores> disentanglement;

@@ -188,4 +188,14 @@ void apply_palette(Segmentation& s, const std::vector<PaletteEntry>& palette, co
         throw InputError(file + ": two template colours are both named '" + s.regions[a].name + "'");
 }
 
+Eigen::RowVectorXd region_means(const Eigen::VectorXd& field, const std::vector<std::vector<int>>& members) {
+  Eigen::RowVectorXd means(static_cast<Eigen::Index>(members.size()));
+  for (size_t r = 0; r < members.size(); ++r) {
+    double sum = 0;
+    for (int v : members[r]) sum += field[v];
+    means[static_cast<Eigen::Index>(r)] = members[r].empty() ? 0.0 : sum / static_cast<double>(members[r].size());
+  }
+  return means;
+}
+
 }  // namespace ledvae

@@ -2,6 +2,7 @@
 // has another key (RGBA colour or label), else `feature`; regions in first-appearance order of their key
 // in vertex order; keys with fewer than 3 feature vertices dropped. Index lists are ascending global indices.
 #pragma once
+#include <Eigen/Core>
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -58,5 +59,9 @@ std::vector<PaletteEntry> read_palette(const std::filesystem::path& path);
 // label-keyed regions the palette supplies display colours by name.
 void apply_palette(Segmentation& segmentation, const std::vector<PaletteEntry>& palette,
                    const std::string& palette_file, bool colour_keyed);
+
+// The mean of a per-vertex field (N values) over each region's vertices (members: index lists); 0 for
+// an empty list.
+Eigen::RowVectorXd region_means(const Eigen::VectorXd& field, const std::vector<std::vector<int>>& members);
 
 }  // namespace ledvae
