@@ -61,7 +61,7 @@ int interpolate_study_command(const std::vector<std::string>& args, const std::s
   o.add_options()("steps", po::value<int>()->default_value(12), "codes from z_from to z_to, both ends included");
   po::variables_map vm;
   if (!parse_options("study interpolate", "--model MODEL_DIR [--from SUBJECT] [--to SUBJECT] [--steps 12] [--out DIR]",
-                     "The paper's interpolation (METHOD.md 7.6): G of codes evenly spaced from the start subject's to\n"
+                     "The paper's interpolation: G of codes evenly spaced from the start subject's to\n"
                      "the end subject's (interpolation/, steps.csv with each step's distance to both ends), and the\n"
                      "progressive per-region replacement: region by region in model order, the start's codes of that\n"
                      "region set to the end's, cumulatively (replacement/). regions.csv gives, per replaced region, the\n"
@@ -82,7 +82,7 @@ int swap_study_command(const std::vector<std::string>& args, const std::string& 
                    "the subject whose region codes are swapped in (default: the split's second)");
   po::variables_map vm;
   if (!parse_options("study swap", "--model MODEL_DIR [--from SUBJECT] [--to SUBJECT] [--out DIR]",
-                     "Latent swapping (METHOD.md 7.6): for each region, the source's codes with that region's taken\n"
+                     "Latent swapping (as the authors' test code does it): for each region, the source's codes with that region's taken\n"
                      "from the other subject (swap/<region>.ply). regions.csv gives the share of the change inside the\n"
                      "swapped region (1: only it moved; chance 1/regions), its mean displacement and the distance left\n"
                      "to the other subject there. With an X display, swap.png: each swapped mesh and its distance maps\n"
@@ -111,7 +111,7 @@ int manipulate_study_command(const std::vector<std::string>& args, const std::st
   add_device_option(o);
   po::variables_map vm;
   if (!parse_options("study manipulate", "--model MODEL_DIR --targets targets.csv [--codes codes.csv --subject S] [--out DIR]",
-                     "Direct manipulation (METHOD.md 7.7): move the given vertices towards their targets by optimising\n"
+                     "Direct manipulation (the paper's min over z_w of |S G(z) - Y|^2): move the given vertices towards their targets by optimising\n"
                      "only the codes of the region(s) that own them (Adam; one optimisation per region when several\n"
                      "are touched), from the mean training code or a subject's. Writes initial.ply, edited.ply,\n"
                      "markers.ply, vertices.csv (distance to each target before and after) and summary.json with the\n"

@@ -25,7 +25,7 @@ class TrainedModel {
   // Codes (M x latent) -> raw meshes.
   std::vector<Vertices> generate(const Eigen::MatrixXd& codes, int batch = 64) const;
 
-  // Direct manipulation (METHOD.md 7.7): Adam on the code from `start`, moving only the entries listed
+  // Direct manipulation (the paper's; 50 Adam steps at lr 0.1 there): Adam on the code from `start`, moving only the entries listed
   // in `latents` (the others' gradients are zeroed, so their Adam moments stay 0), minimising the mean
   // over `vertices` and coordinates of (G(z)[v] - target)^2, raw units, targets one row per vertex.
   Eigen::RowVectorXd fit_vertices(const Eigen::RowVectorXd& start, const std::vector<int>& vertices, const Vertices& targets,

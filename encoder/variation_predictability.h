@@ -1,4 +1,4 @@
-// Variation predictability (VP; Zhu et al. 2020, the paper's METHOD.md 7.4): pairs of codes z1 ~ N(0, I)
+// Variation predictability (VP; Zhu et al. 2020, as the paper uses it): pairs of codes z1 ~ N(0, I)
 // and z2 = z1 with one latent k redrawn from N(0, 1); a fresh spiral encoder of the model's architecture
 // (its spirals and pooling, Linear to one logit per latent; xavier weights, zero biases) learns k from
 // G(z1) - G(z2) in standardised coordinates (cross-entropy, Adam, batches of 32, the last partial batch

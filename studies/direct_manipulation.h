@@ -1,4 +1,4 @@
-// `study manipulate`: direct manipulation (METHOD.md 7.7; the paper's min over z_w of |S o G(z) - Y|^2).
+// `study manipulate`: direct manipulation (the paper's min over z_w of |S o G(z) - Y|^2).
 // The user gives vertices and where they should go; only the codes of the region(s) that own them move
 // (Adam, 50 iterations, lr 0.1 by default), one optimisation per region in model order when several are
 // touched, each on its own vertices. Results: initial.ply and edited.ply (template colours), markers.ply

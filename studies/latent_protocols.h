@@ -1,4 +1,4 @@
-// The paper's latent protocols between two subjects (METHOD.md 7.6), made into numbers.
+// The paper's latent protocols between two subjects (the paper's interpolation and the authors' latent swapping), made into numbers.
 // `study interpolate`: G of 12 codes evenly spaced from z_from to z_to (ends included), and the
 // progressive per-region replacement: region by region in model order, the region's codes set to
 // z_to's, cumulatively (one column per region). `study swap`: for each region, z_from with that

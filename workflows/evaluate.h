@@ -1,4 +1,4 @@
-// `ledvae evaluate`: the paper's evaluation of a trained model on a split of its dataset (METHOD.md 7),
+// `ledvae evaluate`: the paper's evaluation of a trained model on a split of its dataset (Foti et al. 2023 and the authors' test code),
 // distances in mm when the model knows its unit ("units" otherwise):
 //  - reconstruction: mean, median and max over meshes of the mean vertex distance (codes: the model's own);
 //  - diversity (mean distance between pairs of random samples z ~ N(0, I)), train-set diversity (random

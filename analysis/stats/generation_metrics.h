@@ -3,7 +3,7 @@
 // paper's code uses it) and, from CD matrices, MMD-CD, COV and 1-NNA (PointFlow, Yang et al. 2019;
 // Achlioptas et al. 2018), and the JSD of occupancy histograms on a 28^3 grid. Matrices are indexed
 // [reference, sample] unless named otherwise; the *_reference_protocol functions reproduce the
-// authors' evaluation code with its role swap and transposition (METHOD.md 7.3).
+// authors' evaluation code with its role swap and transposition (evaluation_metrics.py: lgan_mmd_cov(M_sr^T), knn with M_sr as the cross block).
 #pragma once
 #include <Eigen/Core>
 #include <functional>

@@ -92,7 +92,7 @@ TEST(GenerationMetrics, WellSeparatedSetsAreToldApartAndCoverLittle) {
   EXPECT_GT(minimum_matching_distance(rs), 10 * minimum_matching_distance(chamfer_matrix(refs, shapes(rng, 50, 0.1, 0.2), false, 2)));
 }
 
-// By hand (METHOD.md 7.3): CD(s0,r0)=1, CD(s0,r1)=4, CD(s1,r0)=2, CD(s1,r1)=3; CD(r0,r1)=2.5; CD(s0,s1)=10.
+// By hand, from the standard definitions and the authors' code's: CD(s0,r0)=1, CD(s0,r1)=4, CD(s1,r0)=2, CD(s1,r1)=3; CD(r0,r1)=2.5; CD(s0,s1)=10.
 // Standard: MMD = mean over refs of the nearest sample = (1 + 3)/2 = 2; COV: s0 -> r0, s1 -> r0, 1 of 2.
 // Code: MMD = mean over samples of the nearest ref = (1 + 2)/2 = 1.5; COV: r0 -> s0, r1 -> s1, 2 of 2.
 // 1-NNA standard: r0 -> s0 (1) wrong, r1 -> r0 (2.5 < 3, 4) right, s0 -> r0 wrong, s1 -> r0 wrong: 1/4.
