@@ -2,7 +2,7 @@
 # The whole test suite built with AddressSanitizer + UndefinedBehaviorSanitizer (GCC), in build-asan/.
 #   scripts/sanitize.sh [CTEST ARGS...]      e.g. -R 'Ply|Npy' for a part
 # Any sanitizer report fails the test that triggered it (halt_on_error); every test's time limit is ten
-# times the Release one (the slowest entry needs about 8x under both sanitizers). LibTorch and VTK are not
+# times the Release one (the demo report once took 2,955 s of the former x6 limit). LibTorch and VTK are not
 # instrumented; their own leaks at exit are not ours and are not reported (detect_leaks=0), every
 # out-of-bounds access, use-after-free and undefined operation in our code is. Takes about ten times
 # the Release suite (two hours on 2 cores; the demo report alone near 50 min), so it is not part of CI; see the README for the last clean run.
