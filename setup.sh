@@ -16,7 +16,8 @@ build_dir="${BUILD_DIR:-build}"
 jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make pkg-config libtorch-dev libvtk9-dev libcgal-dev libspectra-dev libeigen3-dev
-          libboost-program-options-dev libgtest-dev nettle-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium)
+          libboost-program-options-dev libgtest-dev nettle-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium
+          libhts-dev libopenmpi-dev openmpi-bin plink2)
 [[ "$action" == fuzz ]] && packages+=(clang-14 libfuzzer-14-dev)
 
 missing=()

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "analysis/stats/multiplicity.h"
+#include "analysis/core/errors.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "studies/compare_study.h"
@@ -22,6 +23,7 @@ void add_compare_options(po::options_description& o) {
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the permutations")
       ("shrinkage", po::bool_switch(), "Ledoit-Wolf shrinkage of the pooled covariance (two groups, no covariates; read the permutation p)")
       ("model", po::value<std::string>(), "trained model directory: also write decoded effect maps (effect_<level>.ply/.csv)");
+  add_mm_per_unit_option(o);
   add_out_option(o, "results/compare");
   add_force_option(o);
   o.add_options()
@@ -45,6 +47,8 @@ CompareOptions compare_options(const po::variables_map& vm, const std::string& c
   if (vm.count("reference")) c.reference = vm["reference"].as<std::string>();
   c.seed = vm["seed"].as<std::uint64_t>();
   if (vm.count("model")) c.model = vm["model"].as<std::string>();
+  c.mm_per_unit = mm_per_unit_option(vm);
+  if (c.mm_per_unit && !c.model) throw UsageError("--mm-per-unit scales the effect maps: it needs --model");
   c.device = parse_device(vm["device"].as<std::string>());
   c.command_line = command_line;
   return c;

@@ -17,8 +17,8 @@ void add_pair_options(po::options_description& o, const char* out, const char* f
       ("model", po::value<std::string>()->required(), "trained model directory")
       ("split", po::value<std::string>()->default_value("test"), "the split of the model's dataset the subjects come from")
       ("from", po::value<std::string>()->default_value(""), from_help)
-      ("to", po::value<std::string>()->default_value(""), to_help)
-      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's; distances in model units when unknown)");
+      ("to", po::value<std::string>()->default_value(""), to_help);
+  add_mm_per_unit_option(o);
   add_out_option(o, out);
   o.add_options()("figure-size", po::value<int>()->default_value(200), "pixel size of one render in the grids (64..2000)");
   add_force_option(o);
@@ -32,7 +32,7 @@ LatentPairOptions pair_options(const po::variables_map& vm, const std::string& c
   p.split = vm["split"].as<std::string>();
   p.from = vm["from"].as<std::string>();
   p.to = vm["to"].as<std::string>();
-  if (vm.count("mm-per-unit")) p.mm_per_unit = vm["mm-per-unit"].as<double>();
+  p.mm_per_unit = mm_per_unit_option(vm);
   p.out = vm["out"].as<std::string>();
   p.figure_size = vm["figure-size"].as<int>();
   p.force = vm["force"].as<bool>();
@@ -102,8 +102,8 @@ int manipulate_study_command(const std::vector<std::string>& args, const std::st
       ("codes", po::value<std::string>()->default_value(""), "start from a subject's code in this codes CSV (ledvae encode)")
       ("subject", po::value<std::string>()->default_value(""), "the subject of --codes")
       ("iterations", po::value<int>()->default_value(50), "Adam iterations per edited region")
-      ("lr", po::value<double>()->default_value(0.1), "Adam learning rate")
-      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's)");
+      ("lr", po::value<double>()->default_value(0.1), "Adam learning rate");
+  add_mm_per_unit_option(o);
   add_out_option(o, "results/manipulate");
   o.add_options()("figure-size", po::value<int>()->default_value(260), "pixel size of one render in the grid (64..2000)");
   add_force_option(o);
@@ -125,7 +125,7 @@ int manipulate_study_command(const std::vector<std::string>& args, const std::st
   m.subject = vm["subject"].as<std::string>();
   m.iterations = vm["iterations"].as<int>();
   m.learning_rate = vm["lr"].as<double>();
-  if (vm.count("mm-per-unit")) m.mm_per_unit = vm["mm-per-unit"].as<double>();
+  m.mm_per_unit = mm_per_unit_option(vm);
   m.out = vm["out"].as<std::string>();
   m.figure_size = vm["figure-size"].as<int>();
   m.force = vm["force"].as<bool>();

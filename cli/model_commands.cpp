@@ -304,9 +304,8 @@ void write_json_option(const po::variables_map& vm, const nlohmann::json& j) {
 int evaluate_folders(const po::variables_map& vm, GenerationScoreOptions g) {
   if (vm.count("model")) throw UsageError("--samples/--reference score two folders without a model; leave out --model");
   if (!vm.count("samples") || !vm.count("reference")) throw UsageError("--samples and --reference go together");
-  if (vm.count("mm-per-unit")) {
-    g.mm_per_unit = vm["mm-per-unit"].as<double>();
-    if (!(g.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
+  if (const std::optional<double> mm = mm_per_unit_option(vm)) {
+    g.mm_per_unit = *mm;
     g.unit = "mm";
   }
   const std::vector<Vertices> samples = read_mesh_folder_vertices(vm["samples"].as<std::string>());
@@ -349,9 +348,8 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
       ("json", po::value<std::string>()->default_value(""), "also write the figures to this JSON file")
       ("retest-noise-mm", po::value<double>(), "also encode every mesh again with this Gaussian noise (mm per coordinate; "
        "0.2 is what clinical cameras specify) and report the shift of the codes in their standard deviations")
-      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, prepare --mm-per-unit; "
-       "distances are in mm when known, in model units otherwise)")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the random samples, the point sampling and the retest noise");
+  add_mm_per_unit_option(o);
   add_threads_option(o);
   add_device_option(o);
   po::variables_map vm;
@@ -377,7 +375,7 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
   if (e.split != "train" && e.split != "val" && e.split != "test") throw UsageError("--split must be train, val or test, not '" + e.split + "'");
   if (vm.count("retest-noise-mm")) e.retest_noise_mm = vm["retest-noise-mm"].as<double>();
   if (e.retest_noise_mm && !(*e.retest_noise_mm >= 0)) throw UsageError("--retest-noise-mm must be non-negative");
-  if (vm.count("mm-per-unit")) e.mm_per_unit = vm["mm-per-unit"].as<double>();
+  e.mm_per_unit = mm_per_unit_option(vm);
   e.seed = g.seed;
   e.threads = g.threads;
   e.diversity_pairs = vm["diversity-pairs"].as<long long>();
@@ -434,15 +432,21 @@ int edit_command(const std::vector<std::string>& args, const std::string&) {
       ("range", po::value<double>()->default_value(3.0), "the latent sliders span -range..range")
       ("save-to", po::value<std::string>()->default_value("."), "folder for saved meshes (key s) and screenshots (key p)")
       ("width", po::value<int>()->default_value(1100), "window width in pixels")
-      ("height", po::value<int>()->default_value(800), "window height in pixels");
+      ("height", po::value<int>()->default_value(800), "window height in pixels")
+      ("drag-iterations", po::value<int>()->default_value(50), "Adam iterations of one drag (key d), as study manipulate")
+      ("drag-lr", po::value<double>()->default_value(0.1), "Adam learning rate of one drag");
+  add_mm_per_unit_option(o);
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::variables_map vm;
   if (!parse_options("edit", "--model MODEL_DIR [--codes codes.csv --subject ID]",
                      "An interactive window with the generated head: pick a region (slider, or keys n / b) and move its\n"
                      "kappa latents with the sliders. Keys: r random code, 0 back to the start, h heat map of the\n"
-                     "distance from the starting shape, s save the mesh as PLY, p save a screenshot, q quit. Starts\n"
-                     "from the zero code, or from a subject's code. Needs an X display.",
+                     "distance from the starting shape (mm when the model knows its unit), s save the mesh as PLY,\n"
+                     "p save a screenshot, q quit. Key d switches to direct manipulation: press on a vertex, drag\n"
+                     "to where it should go, release; only the codes of the region owning the vertex are fitted\n"
+                     "(Adam, --drag-iterations, --drag-lr) and the status line gives the distance before and\n"
+                     "after. Starts from the zero code, or from a subject's code. Needs an X display.",
                      o, args, vm))
     return 0;
   EditOptions e;
@@ -455,6 +459,9 @@ int edit_command(const std::vector<std::string>& args, const std::string&) {
   e.editor.slider_range = vm["range"].as<double>();
   e.editor.seed = vm["seed"].as<std::uint64_t>();
   e.editor.save_folder = vm["save-to"].as<std::string>();
+  e.drag.iterations = vm["drag-iterations"].as<int>();
+  e.drag.learning_rate = vm["drag-lr"].as<double>();
+  e.mm_per_unit = mm_per_unit_option(vm);
   e.threads = threads_option(vm);
   e.device = device_option(vm);
   run_edit(e);

@@ -50,6 +50,19 @@ void add_out_option(po::options_description& o, const char* default_value, const
   o.add_options()("out", po::value<std::string>()->default_value(default_value), what);
 }
 
+void add_mm_per_unit_option(po::options_description& o) {
+  o.add_options()("mm-per-unit", po::value<double>(),
+                  "millimetres per model unit (default: the model's, prepare --mm-per-unit); distances are in mm when "
+                  "the unit is known, in model units (\"units\") otherwise");
+}
+
+std::optional<double> mm_per_unit_option(const po::variables_map& vm) {
+  if (!vm.count("mm-per-unit")) return std::nullopt;
+  const double v = vm["mm-per-unit"].as<double>();
+  if (!(v > 0) || !std::isfinite(v)) throw UsageError("--mm-per-unit must be a positive number, not " + std::to_string(v));
+  return v;
+}
+
 int parse_int(const std::string& text, const std::string& option) {
   errno = 0;
   char* end = nullptr;

@@ -3,6 +3,7 @@
 // is a UsageError (exit 2) that names the option and what was expected.
 #pragma once
 #include <boost/program_options.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -26,6 +27,9 @@ void add_device_option(po::options_description& o);
 Device device_option(const po::variables_map& vm);  // UsageError for anything but cpu or cuda
 void add_force_option(po::options_description& o, const char* what = "replace --out if it exists");
 void add_out_option(po::options_description& o, const char* default_value, const char* what = "results folder");
+// --mm-per-unit X: the given value (positive and finite, else UsageError), or nothing when not given.
+void add_mm_per_unit_option(po::options_description& o);
+std::optional<double> mm_per_unit_option(const po::variables_map& vm);
 
 // "4,4,4,4" -> {4, 4, 4, 4}; every item an integer >= minimum; empty text -> {} when allow_empty.
 std::vector<int> parse_int_list(const std::string& text, const std::string& option, int minimum, bool allow_empty = false);

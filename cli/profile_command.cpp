@@ -58,6 +58,7 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
        "template's correspondence first, as `ledvae register` does with its defaults; the results also get registered.ply, "
        "fit.ply and the figures scan.png and fit_distance.png; --align is not used")
       ("allow-outliers", po::bool_switch(), "profile a scan that looks out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing it");
+  add_mm_per_unit_option(o);
   add_out_option(o, "results/profile");
   add_force_option(o);
   add_threads_option(o, "LibTorch threads (0: all cores)");
@@ -66,7 +67,8 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
   if (!parse_options("study profile", "--model MODEL_DIR --reference codes.csv --scan FILE [--reference-subjects CSV --match sex=F] [--align rigid]",
                      "Per region: the Mahalanobis distance of the subject's code from the reference cohort, its chi^2(kappa)\n"
                      "percentile (and the exact F-based one for a new draw), per-latent z-scores, flags above the 95th and\n"
-                     "99th percentile; the per-vertex displacement of the scan from the decoded reference mean.",
+                     "99th percentile; the per-vertex displacement of the scan from the decoded reference mean (in mm when\n"
+                     "the model knows its unit, else in model units; summary.json says which).",
                      o, args, vm))
     return 0;
   ProfileOptions p;
@@ -82,6 +84,7 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
     p.align = AlignMode::None;
     p.registration = RegisterOptions();
   }
+  p.mm_per_unit = mm_per_unit_option(vm);
   p.allow_outliers = vm["allow-outliers"].as<bool>();
   p.out = vm["out"].as<std::string>();
   p.force = vm["force"].as<bool>();

@@ -38,7 +38,6 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
       ("stiffness", po::value<std::string>()->default_value("50,20,10,5,2"), "non-rigid ICP stiffness schedule (decreasing; normalised frame)")
       ("scan-points", po::value<int>()->default_value(6000), "scan vertices used for the pose and the scan-to-template term (evenly subsampled)")
-      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, from prepare --mm-per-unit)")
       ("flag-distance-mm", po::value<double>()->default_value(1.0), "flag a fit whose median surface distance is above this")
       ("flag-support", po::value<double>()->default_value(0.6), "flag a fit where less than this share of the template is supported by the scan")
       ("truth", po::value<std::string>(), "folder of the true <subject>.ply in correspondence (synthetic tests): adds the correspondence error (after a rigid Procrustes fit) and the mean eigenprojection code error in sd")
@@ -49,6 +48,7 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("template-landmarks", po::value<std::string>(), "CSV name,vertex (0-based) of the template's landmarks (default: the "
        "model's, from prepare --template-landmarks)")
       ("skip-bad", po::bool_switch(), "skip scans that cannot be registered, listing them in rejected.csv");
+  add_mm_per_unit_option(o);
   add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
   add_device_option(o);
   add_force_option(o);
@@ -87,7 +87,7 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   if (r.fit.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
   r.fit.scan_points = vm["scan-points"].as<int>();
   if (r.fit.scan_points < 100) throw UsageError("--scan-points must be at least 100");
-  if (vm.count("mm-per-unit")) r.mm_per_unit = vm["mm-per-unit"].as<double>();
+  r.mm_per_unit = mm_per_unit_option(vm);
   r.flag_distance_mm = vm["flag-distance-mm"].as<double>();
   r.flag_support = vm["flag-support"].as<double>();
   if (vm.count("truth")) r.truth = vm["truth"].as<std::string>();

@@ -1,5 +1,7 @@
 #include "cli/registry.h"
 
+#include "analysis/core/process_group.h"
+
 #include <iostream>
 
 #include "analysis/core/errors.h"
@@ -68,21 +70,26 @@ const CommandEntry* find_command(const std::string& group, const std::string& na
   return nullptr;
 }
 
+int report_error(int code) {
+  ProcessGroup::abort_if_distributed(code);  // the other ranks of an mpirun job would wait for this one forever
+  return code;
+}
+
 int run_guarded(const std::string& name, CommandFunction run, const std::vector<std::string>& args, const std::string& command_line) {
   try {
     return run(args, command_line);
   } catch (const UsageError& e) {
     std::cerr << "ledvae " << name << ": " << e.what() << "\n";
-    return kExitUsage;
+    return report_error(kExitUsage);
   } catch (const InputError& e) {
     std::cerr << "ledvae " << name << ": error: " << e.what() << "\n";
-    return kExitInput;
+    return report_error(kExitInput);
   } catch (const DivergedError& e) {
     std::cerr << "ledvae " << name << ": diverged: " << e.what() << "\n";
-    return kExitDiverged;
+    return report_error(kExitDiverged);
   } catch (const std::exception& e) {
     std::cerr << "ledvae " << name << ": internal error: " << e.what() << "\n";
-    return kExitInternal;
+    return report_error(kExitInternal);
   }
 }
 

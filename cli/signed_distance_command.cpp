@@ -14,8 +14,8 @@ int signed_distance_study_command(const std::vector<std::string>& args, const st
       ("model", po::value<std::string>()->required(), "model directory (ledvae prepare; training not needed)")
       ("variants", po::value<std::string>()->default_value("norm,normal,xyz"), "comma-separated fields to compare: norm, normal, xyz")
       ("noise-mm", po::value<double>()->default_value(0.2), "vertex noise of the test-retest measure, mm per coordinate")
-      ("mm-per-unit", po::value<double>(), "millimetres per model unit (default: the model's, from prepare --mm-per-unit)")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the noise");
+  add_mm_per_unit_option(o);
   add_out_option(o, "results/signed-distance", "results folder (results.csv, components.csv, summary.json)");
   add_force_option(o);
   add_threads_option(o);
@@ -33,7 +33,7 @@ int signed_distance_study_command(const std::vector<std::string>& args, const st
   s.variants.clear();
   for (const std::string& name : parse_name_list(vm["variants"].as<std::string>())) s.variants.push_back(parse_signed_distance(name));
   s.noise_mm = vm["noise-mm"].as<double>();
-  if (vm.count("mm-per-unit")) s.mm_per_unit = vm["mm-per-unit"].as<double>();
+  s.mm_per_unit = mm_per_unit_option(vm);
   s.seed = vm["seed"].as<std::uint64_t>();
   s.out = vm["out"].as<std::string>();
   s.force = vm["force"].as<bool>();

@@ -12,8 +12,9 @@ namespace {
 
 void print_traversals(const TraversalResult& result) {
   const TraversalSummary& s = result.summary;
-  std::printf("%d latents traversed over +-%g: mean in-region share of the displacement %.3f (chance %.3f)\n", s.latents, s.range,
-              s.mean_in_region_share, s.chance_share);
+  std::printf("%d latents traversed over +-%g: mean in-region share of the displacement %.3f (chance %.3f); "
+              "mean displacement of the own region %.4g %s\n",
+              s.latents, s.range, s.mean_in_region_share, s.chance_share, s.mean_own_region_distance, s.unit.c_str());
   for (const std::string& region : result.regions)
     std::printf("  %-14s %.3f\n", region.c_str(), s.in_region_share_by_region.at(region));
   if (s.mean_own_region_factor_share)
@@ -29,6 +30,7 @@ int traversal_study_command(const std::vector<std::string>& args, const std::str
   o.add_options()
       ("model", po::value<std::string>()->required(), "trained model directory")
       ("range", po::value<double>()->default_value(3.0), "traverse each latent from -range to +range (in code units)");
+  add_mm_per_unit_option(o);
   add_out_option(o, "results/traversals");
   o.add_options()
       ("factors", po::value<std::string>()->default_value(""),
@@ -39,7 +41,8 @@ int traversal_study_command(const std::vector<std::string>& args, const std::str
   add_device_option(o);
   po::variables_map vm;
   if (!parse_options("study traversals", "--model MODEL_DIR [--range 3] [--factors factors.csv] [--out DIR]",
-                     "For each latent: the per-vertex distance between G(+range e_i) and G(-range e_i), its mean over\n"
+                     "For each latent: the per-vertex distance between G(+range e_i) and G(-range e_i) (in mm when the\n"
+                     "model knows its unit, else in model units; summary.json says which), its mean over\n"
                      "every region (matrix.csv), and the share of that displacement inside the latent's own region\n"
                      "(results.csv; summary.json holds the mean share). distances.npy (latents x vertices, float32)\n"
                      "holds the fields for heat maps. With --factors, the traversal displacement is regressed on the\n"
@@ -53,6 +56,7 @@ int traversal_study_command(const std::vector<std::string>& args, const std::str
   TraversalOptions t;
   t.model_dir = vm["model"].as<std::string>();
   t.range = vm["range"].as<double>();
+  t.mm_per_unit = mm_per_unit_option(vm);
   t.out = vm["out"].as<std::string>();
   t.factors = vm["factors"].as<std::string>();
   t.figure_size = vm["figure-size"].as<int>();

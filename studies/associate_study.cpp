@@ -1,32 +1,35 @@
-// With one variant per test the canonical correlation is the multiple correlation of the dosage on the
-// codes: r^2 = |Q_w' g|^2 / |g|^2 with Q_w an orthonormal basis of the residualised codes and g the
-// residualised dosage, so a chunk of variants is one matrix product per region.
 #include "studies/associate_study.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <map>
-#include <numeric>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/core/parallel.h"
+#include "analysis/core/process_group.h"
 #include "analysis/io/csv.h"
-#include "analysis/io/dosage_table.h"
-#include "analysis/stats/association.h"
-#include "analysis/stats/f_tests.h"
-#include "analysis/stats/multiplicity.h"
+#include "analysis/io/genotype_source.h"
+#include "analysis/io/sumstats.h"
+#include "analysis/stats/gwas_summary.h"
+#include "studies/gwas_figures.h"
 #include "studies/study_data.h"
 
 namespace ledvae {
 
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 // ---- summary.json -------------------------------------------------------------------------------
 
 void to_json(json& j, const AssociationHit& h) {
-  j = {{"region", h.region}, {"variant", h.variant}, {"canonical_correlation", h.canonical_correlation}, {"p", h.p}, {"q", h.q}};
+  j = {{"region", h.region}, {"variant", h.variant}, {"canonical_correlation", h.canonical_correlation}, {"p", h.p}};
 }
 
 void from_json(const json& j, AssociationHit& h) {
@@ -34,24 +37,41 @@ void from_json(const json& j, AssociationHit& h) {
   h.variant = j.at("variant").get<std::string>();
   h.canonical_correlation = j.at("canonical_correlation").get<double>();
   h.p = j.at("p").get<double>();
-  h.q = j.at("q").get<double>();
 }
 
 void to_json(json& j, const AssociateSummary& s) {
   j = s.header;
-  if (s.header.figures.files.empty() && s.header.figures.skipped.empty()) j.erase("figures");  // renders none
   j["codes"] = s.codes;
   j["genotypes"] = s.genotypes;
-  j["subjects_analysed"] = s.subjects_analysed;
+  j["genotype_format"] = s.genotype_format;
+  j["missing_calls"] = s.missing_calls;
+  j["processes"] = s.processes;
+  const JoinCounts& c = s.join;
+  j["join"] = {{"genotype_samples", c.genotype_samples}, {"code_subjects", c.code_subjects}, {"analysed", c.analysed},
+               {"codes_without_genotypes", c.codes_without_genotypes}, {"genotypes_without_codes", c.genotypes_without_codes},
+               {"without_covariates", c.without_covariates}, {"matched_on", c.matched_on}};
   j["covariates"] = s.covariates;
+  const VariantCounts& v = s.variants;
+  j["variants"] = {{"read", v.read}, {"tested", v.tested}, {"monomorphic", v.monomorphic}, {"untestable", v.untestable},
+                   {"filtered_chromosome", v.filtered_chromosome}, {"filtered_extract", v.filtered_extract},
+                   {"filtered_maf", v.filtered_maf}, {"filtered_missing_rate", v.filtered_missing_rate},
+                   {"multiallelic_skipped", v.multiallelic_skipped}};
   j["regions"] = s.regions;
-  j["variants"] = s.variants;
-  j["monomorphic_variants_skipped"] = s.monomorphic_variants_skipped;
-  j["missing_dosages_imputed"] = s.missing_dosages_imputed;
   j["tests"] = s.tests;
   j["bonferroni_threshold"] = s.bonferroni_threshold;
   j["significant_bonferroni"] = s.significant_bonferroni;
-  j["significant_q_0.05"] = s.significant_q_0_05;
+  j["genome_wide"] = s.genome_wide;
+  j["suggestive"] = s.suggestive;
+  j["clump_kb"] = s.clump_kb;
+  j["per_test"] = json::array();
+  for (const GwasTestSummary& t : s.per_test)
+    j["per_test"].push_back({{"test", t.test}, {"df1", t.df1}, {"file", t.file}, {"tests", t.tests}, {"lambda_gc", t.lambda_gc},
+                             {"share_p_below_0.05", t.share_p_below_0_05}, {"genome_wide_hits", t.genome_wide_hits},
+                             {"suggestive_hits", t.suggestive_hits}, {"leads", t.leads}});
+  j["leads"] = json::array();
+  for (const LeadVariant& l : s.leads)
+    j["leads"].push_back({{"test", l.test}, {"chrom", l.chrom}, {"pos", l.pos}, {"id", l.id}, {"p", l.p}, {"minus_log10_p", l.minus_log10_p},
+                          {"canonical_correlation", l.canonical_correlation}, {"clump_size", l.clump_size}, {"genome_wide", l.genome_wide}});
   j["top"] = s.top;
 }
 
@@ -59,16 +79,38 @@ void from_json(const json& j, AssociateSummary& s) {
   s.header = j.get<StudyHeader>();
   s.codes = j.at("codes").get<std::string>();
   s.genotypes = j.at("genotypes").get<std::string>();
-  s.subjects_analysed = j.at("subjects_analysed").get<long>();
+  s.genotype_format = j.at("genotype_format").get<std::string>();
+  s.missing_calls = j.at("missing_calls").get<std::string>();
+  s.processes = j.at("processes").get<int>();
+  const json& c = j.at("join");
+  s.join = {c.at("genotype_samples").get<long>(), c.at("code_subjects").get<long>(), c.at("analysed").get<long>(),
+            c.at("codes_without_genotypes").get<long>(), c.at("genotypes_without_codes").get<long>(),
+            c.at("without_covariates").get<long>(), c.at("matched_on").get<std::string>()};
   s.covariates = j.at("covariates").get<std::vector<std::string>>();
+  const json& v = j.at("variants");
+  s.variants = {v.at("read").get<long long>(), v.at("tested").get<long long>(), v.at("monomorphic").get<long long>(),
+                v.at("untestable").get<long long>(), v.at("filtered_chromosome").get<long long>(), v.at("filtered_extract").get<long long>(),
+                v.at("filtered_maf").get<long long>(), v.at("filtered_missing_rate").get<long long>(),
+                v.at("multiallelic_skipped").get<long long>()};
   s.regions = j.at("regions").get<std::size_t>();
-  s.variants = j.at("variants").get<std::size_t>();
-  s.monomorphic_variants_skipped = j.at("monomorphic_variants_skipped").get<long>();
-  s.missing_dosages_imputed = j.at("missing_dosages_imputed").get<long long>();
-  s.tests = j.at("tests").get<std::size_t>();
+  s.tests = j.at("tests").get<long long>();
   s.bonferroni_threshold = j.at("bonferroni_threshold").get<double>();
-  s.significant_bonferroni = j.at("significant_bonferroni").get<long>();
-  s.significant_q_0_05 = j.at("significant_q_0.05").get<long>();
+  s.significant_bonferroni = j.at("significant_bonferroni").get<long long>();
+  s.genome_wide = j.at("genome_wide").get<double>();
+  s.suggestive = j.at("suggestive").get<double>();
+  s.clump_kb = j.at("clump_kb").get<double>();
+  s.per_test.clear();
+  for (const json& t : j.at("per_test"))
+    s.per_test.push_back({t.at("test").get<std::string>(), t.at("df1").get<int>(), t.at("file").get<std::string>(), t.at("tests").get<long long>(),
+                          t.at("genome_wide_hits").get<long long>(), t.at("suggestive_hits").get<long long>(),
+                          t.at("lambda_gc").is_null() ? std::nan("") : t.at("lambda_gc").get<double>(),
+                          t.at("share_p_below_0.05").is_null() ? std::nan("") : t.at("share_p_below_0.05").get<double>(),
+                          t.at("leads").get<long>()});
+  s.leads.clear();
+  for (const json& l : j.at("leads"))
+    s.leads.push_back({l.at("test").get<std::string>(), l.at("chrom").get<std::string>(), l.at("id").get<std::string>(), l.at("pos").get<long long>(),
+                       l.at("p").get<double>(), l.at("minus_log10_p").get<double>(), l.at("canonical_correlation").get<double>(),
+                       l.at("clump_size").get<int>(), l.at("genome_wide").get<bool>()});
   s.top = j.at("top").get<std::vector<AssociationHit>>();
 }
 
@@ -76,167 +118,616 @@ void from_json(const json& j, AssociateSummary& s) {
 
 namespace {
 
-// The row of `g` of every subject of `codes`, in the order of `codes`; InputError for duplicates and
-// for subjects without genotypes.
-std::vector<size_t> genotype_rows(const NumericTable& codes, const DosageTable& g) {
-  std::map<std::string, size_t> genotype_row;
-  for (size_t r = 0; r < g.subjects.size(); ++r)
-    if (!genotype_row.emplace(g.subjects[r], r).second) throw InputError(g.file + ": subject '" + g.subjects[r] + "' appears twice");
-  std::vector<size_t> rows;
-  std::vector<std::string> missing;
-  for (const std::string& id : codes.ids) {
-    const auto it = genotype_row.find(id);
-    if (it == genotype_row.end()) missing.push_back(id);
-    else rows.push_back(it->second);
-  }
-  if (!missing.empty())
-    throw InputError(std::to_string(missing.size()) + " subject(s) of " + codes.file + " have no row in " + g.file + ", e.g. '" + missing.front() + "'");
-  return rows;
+void check_options(const AssociateOptions& o) {
+  if (!o.covariates.empty() && !o.subjects) throw UsageError("--covariates needs --subjects");
+  if (o.block < 1) throw UsageError("--block must be at least 1 variant");
+  if (!(o.maf >= 0 && o.maf <= 0.5)) throw UsageError("--maf must be in [0, 0.5]");
+  if (!(o.geno >= 0 && o.geno <= 1)) throw UsageError("--geno must be in [0, 1]");
+  if (!(o.genome_wide > 0 && o.genome_wide < 1) || !(o.suggestive > 0 && o.suggestive < 1) || o.suggestive < o.genome_wide)
+    throw UsageError("--genome-wide and --suggestive must be in (0, 1), the suggestive threshold not below the genome-wide one");
+  if (!(o.clump_kb >= 0)) throw UsageError("--clump-kb must be non-negative");
+  if (!(o.alpha > 0 && o.alpha < 1)) throw UsageError("--alpha must be in (0, 1)");
 }
 
-// 1 and the covariates (from the subjects file, matched to the codes' subjects).
-CovariateDesign covariate_matrix(const AssociateOptions& o, const NumericTable& codes) {
-  const Eigen::Index n = static_cast<Eigen::Index>(codes.ids.size());
-  CovariateDesign c{Eigen::MatrixXd::Ones(n, 1), {}};
-  if (!o.subjects) return c;
-  const CsvTable subjects = read_csv(*o.subjects);
-  const std::vector<size_t> rows = match_subjects(subjects, codes.ids, codes.file, true);
-  const CovariateDesign d = covariate_design(subjects, rows, o.covariates);
-  c.columns.conservativeResize(n, 1 + d.columns.cols());
-  c.columns.rightCols(d.columns.cols()) = d.columns;
-  c.names = d.names;
-  return c;
-}
-
-// r^2 per region (rows) and variant (columns), NaN for variants without variation; chunks of variants in parallel.
-Eigen::MatrixXd association_r2(const NumericTable& codes, const DosageTable& g, const std::vector<size_t>& g_rows, const Eigen::MatrixXd& C,
-                               int chunk, int threads) {
-  const Eigen::Index n = static_cast<Eigen::Index>(codes.ids.size());
-  std::vector<Eigen::MatrixXd> region_codes;
-  std::vector<std::string> region_names;
-  for (const Block& b : codes.blocks) {
-    Eigen::MatrixXd Y(n, static_cast<Eigen::Index>(b.columns.size()));
-    for (size_t k = 0; k < b.columns.size(); ++k) Y.col(static_cast<Eigen::Index>(k)) = codes.values.col(b.columns[k]);
-    region_codes.push_back(Y);
-    region_names.push_back(codes.file + ", region " + b.name);
-  }
-  const RegionAssociation association(region_codes, region_names, C);
-  const size_t V = g.variants.size();
-  Eigen::MatrixXd r2(static_cast<Eigen::Index>(codes.blocks.size()), static_cast<Eigen::Index>(V));
-  const size_t chunks = (V + static_cast<size_t>(chunk) - 1) / static_cast<size_t>(chunk);
-  ProgressBar progress("association tests", static_cast<long long>(V));
-  parallel_for(static_cast<long long>(chunks), threads, [&](long long c) {
-    const size_t first = static_cast<size_t>(c) * static_cast<size_t>(chunk), count = std::min<size_t>(static_cast<size_t>(chunk), V - first);
-    r2.middleCols(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = association.r2(g.columns(g_rows, first, count));
-    progress.advance(static_cast<long long>(count));
-  });
-  progress.finish();
-  return r2;
-}
-
-struct Tests {
-  std::vector<std::pair<size_t, size_t>> tests;  // (region, variant), variant-major
-  std::vector<std::array<double, 5>> stats;      // r, wilks, f, df1, df2
-  std::vector<double> p_values;
-  Eigen::VectorXd q;
-  long monomorphic = 0;
+// The analysed subjects: codes row, genotype sample and covariate values of each, in codes order.
+struct GeneticSubjects {
+  std::vector<size_t> code_rows, sample_rows;
+  Eigen::MatrixXd covariates;  // analysed x c, the intercept first
+  std::vector<std::string> covariate_names;
+  JoinCounts counts;
 };
 
-// Rao's F for one variant (q = 1) equals the exact regression F on (kappa, n - removed - kappa - 1).
-Tests rao_tests(const Eigen::MatrixXd& r2, const NumericTable& codes, Eigen::Index n, int removed) {
-  Tests t;
-  for (Eigen::Index v = 0; v < r2.cols(); ++v) {
-    if (std::isnan(r2(0, v))) {
-      ++t.monomorphic;
-      continue;
-    }
-    for (size_t b = 0; b < codes.blocks.size(); ++b) {
-      const double rr = r2(static_cast<Eigen::Index>(b), v);
-      const double p = static_cast<double>(codes.blocks[b].columns.size());
-      const double n_eff = static_cast<double>(n - removed);
-      const RaoF f = rao_f(1 - rr, p, 1, n_eff - 2);  // error df n - 1 - q with q = 1, as canonical_correlation_tests
-      t.tests.emplace_back(b, static_cast<size_t>(v));
-      t.p_values.push_back(std::isnan(f.p_value) ? 1.0 : f.p_value);
-      t.stats.push_back({std::sqrt(rr), 1 - rr, f.f, f.df1, f.df2});
-    }
+GeneticSubjects join_subjects(const AssociateOptions& o, const NumericTable& codes, const GenotypeSource& g) {
+  GeneticSubjects s;
+  JoinCounts& n = s.counts;
+  const std::vector<SampleId>& samples = g.samples();
+  n.genotype_samples = static_cast<long>(samples.size());
+  n.code_subjects = static_cast<long>(codes.ids.size());
+  // IID where it is unique among the samples, FID_IID always (where there is an FID).
+  std::unordered_map<std::string, size_t> by_iid, by_fid_iid;
+  std::unordered_set<std::string> repeated;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (!by_iid.emplace(samples[i].iid, i).second) repeated.insert(samples[i].iid);
+    if (!samples[i].fid.empty() && !by_fid_iid.emplace(samples[i].fid + "_" + samples[i].iid, i).second)
+      throw InputError(g.file() + ": sample " + samples[i].fid + " " + samples[i].iid + " appears twice");
   }
-  return t;
-}
-
-void write_results_table(const StudyOutput& out, const Tests& t, const NumericTable& codes, const DosageTable& g) {
-  write_file_atomically(out.folder() / "results.csv", [&](std::ostream& f) {
-    f << "region,variant,canonical_correlation,wilks,f,df1,df2,p,q\n";
-    for (size_t i = 0; i < t.tests.size(); ++i) {
-      f << csv_escape(codes.blocks[t.tests[i].first].name) << ',' << csv_escape(g.variants[t.tests[i].second]);
-      for (double v : t.stats[i]) f << ',' << format_number(v);
-      f << ',' << format_number(t.p_values[i]) << ',' << format_number(t.q[static_cast<Eigen::Index>(i)]) << '\n';
+  for (const std::string& r : repeated) by_iid.erase(r);
+  if (!repeated.empty() && by_fid_iid.empty())
+    throw InputError(g.file() + ": sample '" + *repeated.begin() + "' appears twice");
+  bool used_iid = false, used_fid_iid = false;
+  std::vector<size_t> rows, sample_of;
+  std::vector<char> sample_used(samples.size(), 0);
+  for (size_t r = 0; r < codes.ids.size(); ++r) {
+    const std::string& id = codes.ids[r];
+    auto it = by_iid.find(id);
+    if (it != by_iid.end()) {
+      used_iid = true;
+    } else {
+      it = by_fid_iid.find(id);
+      if (it == by_fid_iid.end()) {
+        ++n.codes_without_genotypes;
+        continue;
+      }
+      used_fid_iid = true;
     }
-  });
-}
-
-std::vector<AssociationHit> strongest(const Tests& t, const NumericTable& codes, const DosageTable& g, size_t how_many) {
-  std::vector<size_t> order(t.tests.size());
-  std::iota(order.begin(), order.end(), 0);
-  const size_t top = std::min(how_many, order.size());
-  std::partial_sort(order.begin(), order.begin() + static_cast<long>(top), order.end(),
-                    [&](size_t a, size_t b) { return t.p_values[a] < t.p_values[b]; });
-  std::vector<AssociationHit> hits;
-  for (size_t k = 0; k < top; ++k) {
-    const size_t i = order[k];
-    hits.push_back({codes.blocks[t.tests[i].first].name, g.variants[t.tests[i].second], t.stats[i][0], t.p_values[i],
-                    t.q[static_cast<Eigen::Index>(i)]});
+    if (sample_used[it->second]) throw InputError(codes.file + ": subject '" + id + "' appears twice");
+    sample_used[it->second] = 1;
+    rows.push_back(r);
+    sample_of.push_back(it->second);
   }
-  return hits;
-}
-
-AssociateSummary associate_summary(const Tests& t, const NumericTable& codes, const DosageTable& g, const CovariateDesign& c, double alpha) {
-  AssociateSummary s;
-  s.codes = codes.file;
-  s.genotypes = g.file;
-  s.subjects_analysed = static_cast<long>(codes.ids.size());
-  s.covariates = c.names;
-  s.regions = codes.blocks.size();
-  s.variants = g.variants.size();
-  s.monomorphic_variants_skipped = t.monomorphic;
-  s.missing_dosages_imputed = g.missing;
-  s.tests = t.tests.size();
-  s.bonferroni_threshold = alpha / static_cast<double>(t.tests.size());
-  for (size_t i = 0; i < t.tests.size(); ++i) {
-    s.significant_bonferroni += t.p_values[i] < s.bonferroni_threshold;
-    s.significant_q_0_05 += t.q[static_cast<Eigen::Index>(i)] < 0.05;
+  n.genotypes_without_codes = n.genotype_samples - static_cast<long>(rows.size());
+  n.matched_on = used_iid && used_fid_iid ? "IID and FID_IID" : used_fid_iid ? "FID_IID" : "IID";
+  if (rows.empty())
+    throw InputError("no subject of " + codes.file + " is among the " + std::to_string(samples.size()) + " samples of " + g.file() +
+                     " (compared with their IID and FID_IID), e.g. '" + codes.ids.front() + "' against '" + samples.front().iid + "'");
+  // Covariates: subjects without a row, or with a missing value, are left out (counted).
+  std::vector<size_t> kept;
+  CsvTable table;
+  std::vector<size_t> table_rows;
+  if (o.subjects) {
+    table = read_csv(*o.subjects);
+    const int subject_column = table.column("subject");
+    std::unordered_map<std::string, size_t> row_of;
+    for (size_t r = 0; r < table.rows.size(); ++r)
+      if (!row_of.emplace(table.rows[r][static_cast<size_t>(subject_column)], r).second)
+        throw InputError(table.file + ": line " + std::to_string(table.line_numbers[r]) + ": subject '" +
+                         table.rows[r][static_cast<size_t>(subject_column)] + "' appears twice");
+    std::vector<int> columns;
+    for (const std::string& c : o.covariates) columns.push_back(table.column(c));
+    for (size_t k = 0; k < rows.size(); ++k) {
+      const auto it = row_of.find(codes.ids[rows[k]]);
+      bool complete = it != row_of.end();
+      for (int c : columns)
+        if (complete && is_missing_cell(table.rows[it->second][static_cast<size_t>(c)])) complete = false;
+      if (!complete) {
+        ++n.without_covariates;
+        continue;
+      }
+      kept.push_back(k);
+      table_rows.push_back(it->second);
+    }
+  } else {
+    for (size_t k = 0; k < rows.size(); ++k) kept.push_back(k);
   }
-  s.top = strongest(t, codes, g, 20);
+  for (size_t k : kept) {
+    s.code_rows.push_back(rows[k]);
+    s.sample_rows.push_back(sample_of[k]);
+  }
+  n.analysed = static_cast<long>(s.code_rows.size());
+  const Eigen::Index m = static_cast<Eigen::Index>(s.code_rows.size());
+  s.covariates = Eigen::MatrixXd::Ones(m, 1);
+  if (o.subjects && !o.covariates.empty() && m > 0) {
+    const CovariateDesign d = covariate_design(table, table_rows, o.covariates);
+    s.covariates.conservativeResize(m, 1 + d.columns.cols());
+    s.covariates.rightCols(d.columns.cols()) = d.columns;
+    s.covariate_names = d.names;
+  }
   return s;
 }
 
-int resolved_threads(const AssociateOptions& o) {
-  if (!o.covariates.empty() && !o.subjects) throw UsageError("--covariates needs --subjects");
-  if (o.chunk < 1) throw UsageError("--chunk must be positive");
-  return resolve_threads(o.threads);
+// The variant filters that need no genotypes: --chr and --extract.
+struct SiteFilter {
+  std::set<std::string> chromosomes;
+  std::unordered_set<std::string> ids;
+  bool by_id = false;
+};
+
+SiteFilter site_filter(const AssociateOptions& o) {
+  SiteFilter f;
+  f.chromosomes.insert(o.chromosomes.begin(), o.chromosomes.end());
+  if (o.extract) {
+    std::ifstream in(*o.extract);
+    if (!in) throw InputError(o.extract->string() + ": cannot open the --extract list");
+    std::string line;
+    while (std::getline(in, line)) {
+      while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
+      const size_t start = line.find_first_not_of(" \t");
+      if (start != std::string::npos) f.ids.insert(line.substr(start, line.find_first_of(" \t", start) - start));
+    }
+    f.by_id = true;
+  }
+  return f;
+}
+
+// A candidate for the lead table and the top list.
+struct Hit {
+  int test = 0;
+  Association a;
+};
+
+// What one block contributes: per test its summary-statistics lines and -log10 p of its tested
+// variants; the hits below the suggestive threshold, and the block's 20 strongest region tests.
+struct BlockOutput {
+  std::vector<std::string> text;
+  std::vector<std::vector<double>> minus_log10_p;
+  std::vector<Hit> hits, strongest;
+  std::vector<ManhattanPoint> omnibus_points;
+  VariantCounts counts;
+};
+
+// ---- serialisation of a block's output for MPI ----
+class Bytes {
+ public:
+  void put(const std::string& s) {
+    put(static_cast<std::uint64_t>(s.size()));
+    data_ += s;
+  }
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable<T>::value, "plain values only");
+    data_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  const std::string& data() const { return data_; }
+
+ private:
+  std::string data_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& d) : d_(d) {}
+  template <class T>
+  T get() {
+    T v;
+    if (at_ + sizeof v > d_.size()) throw std::runtime_error("truncated message between MPI ranks");
+    std::memcpy(&v, d_.data() + at_, sizeof v);
+    at_ += sizeof v;
+    return v;
+  }
+  std::string text() {
+    const auto n = get<std::uint64_t>();
+    if (at_ + n > d_.size()) throw std::runtime_error("truncated message between MPI ranks");
+    std::string s = d_.substr(at_, n);
+    at_ += n;
+    return s;
+  }
+
+ private:
+  const std::string& d_;
+  size_t at_ = 0;
+};
+
+void put_hit(Bytes& b, const Hit& h) {
+  b.put(h.test);
+  b.put(h.a.chrom);
+  b.put(h.a.id);
+  b.put(h.a.pos);
+  b.put(h.a.minus_log10_p);
+  b.put(h.a.canonical_correlation);
+}
+
+Hit get_hit(Reader& r) {
+  Hit h;
+  h.test = r.get<int>();
+  h.a.chrom = r.text();
+  h.a.id = r.text();
+  h.a.pos = r.get<long long>();
+  h.a.minus_log10_p = r.get<double>();
+  h.a.canonical_correlation = r.get<double>();
+  return h;
+}
+
+std::string serialise(const BlockOutput& o) {
+  Bytes b;
+  b.put(static_cast<std::uint64_t>(o.text.size()));
+  for (size_t t = 0; t < o.text.size(); ++t) {
+    b.put(o.text[t]);
+    b.put(static_cast<std::uint64_t>(o.minus_log10_p[t].size()));
+    for (double v : o.minus_log10_p[t]) b.put(v);
+  }
+  for (const std::vector<Hit>* list : {&o.hits, &o.strongest}) {
+    b.put(static_cast<std::uint64_t>(list->size()));
+    for (const Hit& h : *list) put_hit(b, h);
+  }
+  b.put(static_cast<std::uint64_t>(o.omnibus_points.size()));
+  for (const ManhattanPoint& p : o.omnibus_points) {
+    b.put(p.chrom);
+    b.put(p.pos);
+    b.put(p.minus_log10_p);
+  }
+  b.put(o.counts);
+  return b.data();
+}
+
+BlockOutput deserialise(const std::string& bytes) {
+  Reader r(bytes);
+  BlockOutput o;
+  const auto tests = r.get<std::uint64_t>();
+  o.text.resize(tests);
+  o.minus_log10_p.resize(tests);
+  for (size_t t = 0; t < tests; ++t) {
+    o.text[t] = r.text();
+    o.minus_log10_p[t].resize(r.get<std::uint64_t>());
+    for (double& v : o.minus_log10_p[t]) v = r.get<double>();
+  }
+  for (std::vector<Hit>* list : {&o.hits, &o.strongest}) {
+    list->resize(r.get<std::uint64_t>());
+    for (Hit& h : *list) h = get_hit(r);
+  }
+  o.omnibus_points.resize(r.get<std::uint64_t>());
+  for (ManhattanPoint& p : o.omnibus_points) {
+    p.chrom = r.text();
+    p.pos = r.get<long long>();
+    p.minus_log10_p = r.get<double>();
+  }
+  o.counts = r.get<VariantCounts>();
+  return o;
+}
+
+// ---- testing a block ----
+struct Study {
+  const AssociateOptions& o;
+  const RegionGwas& gwas;
+  const std::vector<std::string>& test_names;  // regions, then "omnibus"
+  const std::vector<size_t>& sample_rows;
+  int threads;
+};
+
+void append_line(std::string& out, const VariantInfo& v, double frequency, int observed, double r2, double f, double df1, double df2,
+                 double minus_log10_p) {
+  char numbers[256];
+  std::snprintf(numbers, sizeof numbers, "\t%.6g\t%d\t%.8g\t%.8g\t%.0f\t%.0f\t", frequency, observed, std::sqrt(r2), f, df1, df2);
+  out += v.chrom;
+  out += '\t';
+  out += std::to_string(v.pos);
+  out += '\t';
+  out += v.id;
+  out += '\t';
+  out += v.ref;
+  out += '\t';
+  out += v.alt;
+  out += '\t';
+  out += v.alt;  // A1: the counted allele
+  out += numbers;
+  out += format_p_value(minus_log10_p);
+  char log_p[32];
+  std::snprintf(log_p, sizeof log_p, "\t%.8g\n", minus_log10_p);
+  out += log_p;
+}
+
+// Tests variants [first, first + count) of `kept` (columns of `dosages`) into `out` (lines in order).
+BlockOutput test_slice(const Study& s, const GenotypeBlock& block, long long block_start, const std::vector<Eigen::Index>& kept, size_t first,
+                       size_t count) {
+  const int tests = static_cast<int>(s.test_names.size()), regions = tests - 1;
+  BlockOutput out;
+  out.text.assign(static_cast<size_t>(tests), std::string());
+  out.minus_log10_p.assign(static_cast<size_t>(tests), {});
+  const Eigen::Index n = static_cast<Eigen::Index>(s.sample_rows.size());
+  Eigen::MatrixXf x(n, static_cast<Eigen::Index>(count));
+  for (size_t k = 0; k < count; ++k)
+    for (Eigen::Index i = 0; i < n; ++i)
+      x(i, static_cast<Eigen::Index>(k)) = block.dosages(static_cast<Eigen::Index>(s.sample_rows[static_cast<size_t>(i)]), kept[first + k]);
+  // --geno and --maf on the analysed subjects, before testing.
+  std::vector<Eigen::Index> pass;
+  for (Eigen::Index k = 0; k < x.cols(); ++k) {
+    double sum = 0;
+    long present = 0;
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (!std::isnan(x(i, k))) {
+        sum += x(i, k);
+        ++present;
+      }
+    const double missing_rate = 1 - static_cast<double>(present) / static_cast<double>(n);
+    const double freq = present ? sum / (2.0 * static_cast<double>(present)) : 0.0;
+    if (missing_rate > s.o.geno) {
+      ++out.counts.filtered_missing_rate;
+    } else if (s.o.maf > 0 && std::min(freq, 1 - freq) < s.o.maf) {
+      ++out.counts.filtered_maf;
+    } else {
+      pass.push_back(k);
+    }
+  }
+  Eigen::MatrixXf tested(n, static_cast<Eigen::Index>(pass.size()));
+  for (size_t j = 0; j < pass.size(); ++j) tested.col(static_cast<Eigen::Index>(j)) = x.col(pass[j]);
+  const BlockTests t = s.gwas.test(tested, s.o.missing);
+  const double suggestive = -std::log10(s.o.suggestive);
+  for (size_t j = 0; j < pass.size(); ++j) {
+    const Eigen::Index v = static_cast<Eigen::Index>(j);
+    const VariantInfo& info = block.variants[static_cast<size_t>(kept[first + static_cast<size_t>(pass[j])])];
+    if (!t.tested[j]) {
+      if (t.observed[v] > 0 && !std::isnan(t.alt_frequency[v]) && (t.alt_frequency[v] == 0 || t.alt_frequency[v] == 1)) ++out.counts.monomorphic;
+      else ++out.counts.untestable;
+      continue;
+    }
+    ++out.counts.tested;
+    for (int test = 0; test < tests; ++test) {
+      const double lp = t.minus_log10_p(test, v);
+      append_line(out.text[static_cast<size_t>(test)], info, t.alt_frequency[v], t.observed[v], t.r2(test, v), t.f(test, v), t.df1(test, v),
+                  t.df2(test, v), lp);
+      out.minus_log10_p[static_cast<size_t>(test)].push_back(lp);
+      const Hit hit{test, {info.chrom, info.id, info.pos, lp, std::sqrt(t.r2(test, v))}};
+      if (lp >= suggestive) out.hits.push_back(hit);
+      if (test < regions) out.strongest.push_back(hit);
+      const long long index = block_start + kept[first + static_cast<size_t>(pass[j])];
+      if (test == regions && (lp >= 2 || index % 10 == 0))  // the figure's points, thinned below p = 0.01
+        out.omnibus_points.push_back({info.chrom, info.pos, lp});
+    }
+  }
+  return out;
+}
+
+void keep_strongest(std::vector<Hit>& hits, size_t how_many) {
+  const auto stronger = [](const Hit& a, const Hit& b) { return a.a.minus_log10_p > b.a.minus_log10_p; };
+  if (hits.size() > how_many) {
+    std::nth_element(hits.begin(), hits.begin() + static_cast<long>(how_many), hits.end(), stronger);
+    hits.resize(how_many);
+  }
+  std::stable_sort(hits.begin(), hits.end(), stronger);
+}
+
+void add_counts(VariantCounts& a, const VariantCounts& b) {
+  a.tested += b.tested;
+  a.monomorphic += b.monomorphic;
+  a.untestable += b.untestable;
+  a.filtered_maf += b.filtered_maf;
+  a.filtered_missing_rate += b.filtered_missing_rate;
+}
+
+// One block: the site filters, then slices of the kept variants on the threads, joined in order.
+BlockOutput compute_block(const Study& s, const SiteFilter& filter, const GenotypeBlock& block, long long block_start) {
+  std::vector<Eigen::Index> kept;
+  VariantCounts site;
+  for (size_t v = 0; v < block.variants.size(); ++v) {
+    const VariantInfo& info = block.variants[v];
+    if (!filter.chromosomes.empty() && !filter.chromosomes.count(info.chrom)) ++site.filtered_chromosome;
+    else if (filter.by_id && !filter.ids.count(info.id)) ++site.filtered_extract;
+    else kept.push_back(static_cast<Eigen::Index>(v));
+  }
+  const size_t slices = std::max<size_t>(1, std::min<size_t>(static_cast<size_t>(s.threads), (kept.size() + 63) / 64));
+  std::vector<BlockOutput> parts(slices);
+  parallel_for(static_cast<long long>(slices), s.threads, [&](long long p) {
+    const size_t first = kept.size() * static_cast<size_t>(p) / slices, last = kept.size() * static_cast<size_t>(p + 1) / slices;
+    parts[static_cast<size_t>(p)] = test_slice(s, block, block_start, kept, first, last - first);
+  });
+  BlockOutput out = std::move(parts[0]);
+  for (size_t p = 1; p < slices; ++p) {
+    for (size_t t = 0; t < out.text.size(); ++t) {
+      out.text[t] += parts[p].text[t];
+      out.minus_log10_p[t].insert(out.minus_log10_p[t].end(), parts[p].minus_log10_p[t].begin(), parts[p].minus_log10_p[t].end());
+    }
+    out.hits.insert(out.hits.end(), parts[p].hits.begin(), parts[p].hits.end());
+    out.strongest.insert(out.strongest.end(), parts[p].strongest.begin(), parts[p].strongest.end());
+    out.omnibus_points.insert(out.omnibus_points.end(), parts[p].omnibus_points.begin(), parts[p].omnibus_points.end());
+    add_counts(out.counts, parts[p].counts);
+  }
+  out.counts.read = static_cast<long long>(block.variants.size());
+  out.counts.filtered_chromosome = site.filtered_chromosome;
+  out.counts.filtered_extract = site.filtered_extract;
+  keep_strongest(out.strongest, 20);
+  return out;
+}
+
+// ---- what process 0 gathers ----
+struct Gathered {
+  std::vector<std::unique_ptr<SumstatsWriter>> writers;
+  std::vector<InflationAccumulator> inflation;
+  std::vector<long long> genome_wide_hits, suggestive_hits;
+  std::vector<Hit> hits, strongest;
+  std::vector<ManhattanPoint> omnibus_points;
+  VariantCounts counts;
+  std::vector<double> strong_region_tests;  // -log10 p of every region test below alpha / regions (Bonferroni candidates)
+};
+
+// The Bonferroni threshold alpha / tests is at most alpha / regions: the region tests below that are kept.
+void absorb(Gathered& g, BlockOutput&& b, double genome_wide, double bonferroni_candidate) {
+  const size_t regions = b.text.size() - 1;
+  for (size_t t = 0; t < b.text.size(); ++t) {
+    g.writers[t]->write(b.text[t]);
+    for (double lp : b.minus_log10_p[t]) {
+      g.inflation[t].add(lp);
+      if (lp >= genome_wide) ++g.genome_wide_hits[t];
+      if (t < regions && lp >= bonferroni_candidate) g.strong_region_tests.push_back(lp);
+    }
+  }
+  for (const Hit& h : b.hits) ++g.suggestive_hits[static_cast<size_t>(h.test)];
+  g.hits.insert(g.hits.end(), b.hits.begin(), b.hits.end());
+  g.strongest.insert(g.strongest.end(), b.strongest.begin(), b.strongest.end());
+  keep_strongest(g.strongest, 20);
+  g.omnibus_points.insert(g.omnibus_points.end(), b.omnibus_points.begin(), b.omnibus_points.end());
+  g.counts.read += b.counts.read;
+  g.counts.filtered_chromosome += b.counts.filtered_chromosome;
+  g.counts.filtered_extract += b.counts.filtered_extract;
+  add_counts(g.counts, b.counts);
+}
+
+std::string safe_file_stem(const std::string& name) {
+  std::string s = name;
+  for (char& c : s)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') c = '_';
+  return s;
+}
+
+// The stream: every process reads every block; block b is tested by process b mod P and gathered, in
+// block order, by process 0.
+void read_and_test(const Study& s, GenotypeSource& source, const ProcessGroup& group, Gathered* gathered) {
+  const double bonferroni_candidate = -std::log10(s.o.alpha / static_cast<double>(s.test_names.size() - 1));
+  const SiteFilter filter = site_filter(s.o);
+  const double genome_wide = -std::log10(s.o.genome_wide);
+  GenotypeBlock block;
+  long long index = 0, start = 0;
+  std::unique_ptr<ProgressBar> bar;
+  if (group.rank() == 0) bar = std::make_unique<ProgressBar>("variants", -1);
+  while (source.next_block(static_cast<size_t>(s.o.block), block)) {
+    const int owner = static_cast<int>(index % group.size());
+    if (owner == group.rank()) {
+      BlockOutput out = compute_block(s, filter, block, start);
+      if (group.rank() == 0) absorb(*gathered, std::move(out), genome_wide, bonferroni_candidate);
+      else group.send(0, serialise(out));
+    } else if (group.rank() == 0) {
+      absorb(*gathered, deserialise(group.receive(owner)), genome_wide, bonferroni_candidate);
+    }
+    if (bar) bar->advance(static_cast<long long>(block.variants.size()));
+    ++index;
+    start += static_cast<long long>(block.variants.size());
+  }
+  if (bar) bar->finish();
+  if (gathered) gathered->counts.multiallelic_skipped = source.skipped_multiallelic();
+}
+
+void write_leads(const StudyOutput& out, const std::vector<LeadVariant>& leads) {
+  write_file_atomically(out.folder() / "leads.tsv", [&](std::ostream& f) {
+    f << "TEST\t#CHROM\tPOS\tID\tP\tLOG10_P\tCANCOR\tCLUMP_SIZE\tGENOME_WIDE\n";
+    for (const LeadVariant& l : leads) {
+      char numbers[96];
+      std::snprintf(numbers, sizeof numbers, "%.6g\t%.6g", l.minus_log10_p, l.canonical_correlation);
+      f << l.test << '\t' << l.chrom << '\t' << l.pos << '\t' << l.id << '\t' << format_p_value(l.minus_log10_p) << '\t' << numbers << '\t'
+        << l.clump_size << '\t' << (l.genome_wide ? "yes" : "no") << '\n';
+    }
+  });
+}
+
+void write_regions_table(const StudyOutput& out, const std::vector<GwasTestSummary>& per_test) {
+  std::vector<std::vector<std::string>> rows;
+  for (const GwasTestSummary& t : per_test)
+    rows.push_back({t.test, std::to_string(t.df1), t.file, std::to_string(t.tests), format_number(t.lambda_gc), format_number(t.share_p_below_0_05),
+                    std::to_string(t.genome_wide_hits), std::to_string(t.suggestive_hits), std::to_string(t.leads)});
+  out.write_csv("regions.csv", {"test", "df1", "file", "tests", "lambda_gc", "share_p_below_0.05", "genome_wide_hits", "suggestive_hits", "leads"},
+                rows);
+}
+
+// Summaries, leads, tables and figures from what process 0 gathered.
+AssociateSummary finish(StudyOutput& out, const AssociateOptions& o, const std::vector<std::string>& names, const RegionGwas& gwas,
+                        Gathered& g) {
+  AssociateSummary s;
+  s.genome_wide = o.genome_wide;
+  s.suggestive = o.suggestive;
+  s.clump_kb = o.clump_kb;
+  s.variants = g.counts;
+  s.regions = names.size() - 1;
+  s.tests = g.counts.tested * static_cast<long long>(s.regions);
+  s.bonferroni_threshold = o.alpha / static_cast<double>(s.tests);
+  const double bonferroni = -std::log10(s.bonferroni_threshold);
+  s.significant_bonferroni = std::count_if(g.strong_region_tests.begin(), g.strong_region_tests.end(), [&](double lp) { return lp >= bonferroni; });
+  const double genome_wide = -std::log10(o.genome_wide);
+  for (size_t t = 0; t < names.size(); ++t) {
+    g.writers[t]->close();
+    GwasTestSummary ts;
+    ts.test = names[t];
+    ts.df1 = t + 1 < names.size() ? gwas.kappa(static_cast<int>(t)) : gwas.latents();
+    ts.file = "sumstats/" + safe_file_stem(names[t]) + (o.gzip ? ".tsv.gz" : ".tsv");
+    ts.tests = g.inflation[t].count();
+    ts.lambda_gc = g.inflation[t].lambda_gc();
+    ts.share_p_below_0_05 = g.inflation[t].share_below_0_05();
+    ts.genome_wide_hits = g.genome_wide_hits[t];
+    ts.suggestive_hits = g.suggestive_hits[t];
+    std::vector<Association> hits;
+    for (const Hit& h : g.hits)
+      if (static_cast<size_t>(h.test) == t) hits.push_back(h.a);
+    for (const Lead& lead : clump_by_distance(hits, static_cast<long long>(std::llround(o.clump_kb * 1000)))) {
+      s.leads.push_back({names[t], lead.variant.chrom, lead.variant.id, lead.variant.pos, std::pow(10.0, -lead.variant.minus_log10_p),
+                         lead.variant.minus_log10_p, lead.variant.canonical_correlation, lead.clump_size, lead.variant.minus_log10_p >= genome_wide});
+      ++ts.leads;
+    }
+    s.per_test.push_back(ts);
+  }
+  std::stable_sort(s.leads.begin(), s.leads.end(), [](const LeadVariant& a, const LeadVariant& b) { return a.minus_log10_p > b.minus_log10_p; });
+  for (const Hit& h : g.strongest)
+    s.top.push_back({names[static_cast<size_t>(h.test)], h.a.id, h.a.canonical_correlation, std::pow(10.0, -h.a.minus_log10_p)});
+  write_leads(out, s.leads);
+  write_regions_table(out, s.per_test);
+  if (out.figures_possible() && g.counts.tested > 0) {
+    render_manhattan_png(g.omnibus_points, o.genome_wide, o.suggestive, "omnibus test of all latents", out.folder() / "manhattan.png");
+    out.add_figure("manhattan.png");
+    std::vector<QqSeries> qq;
+    for (size_t t = 0; t < names.size(); ++t) qq.push_back({names[t], g.inflation[t].lambda_gc(), g.inflation[t].qq_points()});
+    render_gwas_qq_png(qq, out.folder() / "qq.png");
+    out.add_figure("qq.png");
+  }
+  return s;
+}
+
+std::vector<Eigen::MatrixXd> region_codes(const NumericTable& codes, const std::vector<size_t>& rows) {
+  std::vector<Eigen::MatrixXd> out;
+  for (const Block& b : codes.blocks) {
+    Eigen::MatrixXd y(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(b.columns.size()));
+    for (size_t i = 0; i < rows.size(); ++i)
+      for (size_t k = 0; k < b.columns.size(); ++k)
+        y(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = codes.values(static_cast<Eigen::Index>(rows[i]), b.columns[k]);
+    out.push_back(y);
+  }
+  return out;
 }
 
 }  // namespace
 
-AssociateResult run_associate(const AssociateOptions& options, const Progress&) {
-  const int threads = resolved_threads(options);
-  StudyOutput out(options.out, options.force, "associate", options.command_line);
-  const NumericTable codes = read_numeric_table(options.codes, {}, true);
-  out.set_code_kind(codes.code_kind);
+AssociateResult run_associate(const AssociateOptions& o, const Progress& progress) {
+  check_options(o);
+  const int threads = resolve_threads(o.threads);
+  const ProcessGroup& group = ProcessGroup::world();
+  std::unique_ptr<StudyOutput> out;
+  if (group.rank() == 0) out = std::make_unique<StudyOutput>(o.out, o.force, "associate", o.command_line);
+  const NumericTable codes = read_numeric_table(o.codes, {}, true);
   require_no_constant_columns(codes);
-  const DosageTable g = read_dosage_table(options.genotypes);
-  const std::vector<size_t> g_rows = genotype_rows(codes, g);
-  const CovariateDesign c = covariate_matrix(options, codes);
-  const Eigen::MatrixXd r2 = association_r2(codes, g, g_rows, c.columns, options.chunk, threads);
-  Tests t = rao_tests(r2, codes, static_cast<Eigen::Index>(codes.ids.size()), static_cast<int>(c.columns.cols()) - 1);
-  if (t.tests.empty()) throw InputError(g.file + ": every variant is monomorphic in the analysed subjects");
-  t.q = adjust_p_values(Eigen::Map<const Eigen::VectorXd>(t.p_values.data(), static_cast<Eigen::Index>(t.p_values.size())),
-                        Adjustment::BenjaminiHochberg);
-  write_results_table(out, t, codes, g);
+  std::unique_ptr<GenotypeSource> source = open_genotypes(o.genotypes);
+  const GeneticSubjects subjects = join_subjects(o, codes, *source);
+  const JoinCounts& n = subjects.counts;
+  if (group.rank() == 0)
+    progress.step(std::to_string(n.analysed) + " subjects analysed: " + std::to_string(n.code_subjects) + " with codes, " +
+                  std::to_string(n.genotype_samples) + " genotyped (matched on " + n.matched_on + "); left out: " +
+                  std::to_string(n.codes_without_genotypes) + " without genotypes, " + std::to_string(n.without_covariates) +
+                  " without covariates; " + std::to_string(n.genotypes_without_codes) + " genotyped samples have no codes");
+  std::vector<std::string> names;
+  for (const Block& b : codes.blocks) names.push_back(b.name);
+  const RegionGwas gwas(region_codes(codes, subjects.code_rows), names, subjects.covariates);
+  const int minimum = gwas.covariate_columns() + gwas.latents() + 2;
+  if (n.analysed < minimum)
+    throw InputError(std::to_string(n.analysed) + " subjects join " + codes.file + ", " + source->file() +
+                     (o.subjects ? " and " + o.subjects->string() : std::string()) + ": the omnibus test of " + std::to_string(gwas.latents()) +
+                     " latents with " + std::to_string(gwas.covariate_columns()) + " covariate columns needs at least " + std::to_string(minimum));
+  names.push_back("omnibus");
+  std::unique_ptr<Gathered> gathered;
+  if (group.rank() == 0) {
+    out->set_code_kind(codes.code_kind);
+    fs::create_directories(out->folder() / "sumstats");
+    gathered = std::make_unique<Gathered>();
+    for (const std::string& name : names)
+      gathered->writers.push_back(
+          std::make_unique<SumstatsWriter>(out->folder() / "sumstats" / (safe_file_stem(name) + (o.gzip ? ".tsv.gz" : ".tsv")), o.gzip));
+    gathered->inflation.resize(names.size());
+    gathered->genome_wide_hits.assign(names.size(), 0);
+    gathered->suggestive_hits.assign(names.size(), 0);
+  }
+  const Study study{o, gwas, names, subjects.sample_rows, threads};
+  read_and_test(study, *source, group, gathered.get());
   AssociateResult result;
-  result.summary = associate_summary(t, codes, g, c, options.alpha);
-  result.summary.header = out.header();
-  out.commit(result.summary);
-  result.folder = out.destination();
+  if (group.rank() != 0) return result;
+  if (gathered->counts.tested == 0)
+    throw InputError(source->file() + ": no variant left to test (" + std::to_string(gathered->counts.read) + " read; monomorphic " +
+                     std::to_string(gathered->counts.monomorphic) + ", filtered " +
+                     std::to_string(gathered->counts.filtered_maf + gathered->counts.filtered_missing_rate +
+                                    gathered->counts.filtered_chromosome + gathered->counts.filtered_extract) + ")");
+  AssociateSummary s = finish(*out, o, names, gwas, *gathered);
+  s.codes = codes.file;
+  s.genotypes = source->file();
+  s.genotype_format = source->format();
+  s.missing_calls = missing_calls_name(o.missing);
+  s.processes = group.size();
+  s.join = n;
+  s.covariates = subjects.covariate_names;
+  s.header = out->header();
+  result.summary = s;
+  out->commit(s);
+  result.folder = out->destination();
   return result;
 }
 

@@ -11,6 +11,7 @@
 #include "analysis/core/parallel.h"
 #include "analysis/core/random.h"
 #include "analysis/geometry/normals.h"
+#include "analysis/shape/model_directory.h"
 #include "analysis/stats/group_tests.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
@@ -71,6 +72,8 @@ void to_json(json& j, const CompareSummary& s) {
   if (!s.model.empty()) {
     j["effect_maps"] = s.effect_maps;
     j["model"] = s.model;
+    j["unit"] = s.unit;
+    j["mm_per_unit"] = s.mm_per_unit;
   }
 }
 
@@ -90,6 +93,8 @@ void from_json(const json& j, CompareSummary& s) {
   s.regions = j.at("regions").get<std::vector<CompareRegionSummary>>();
   s.significant_at_q_0_05 = j.at("significant_at_q_0.05").get<std::vector<std::string>>();
   s.model = j.value("model", "");
+  s.unit = j.value("unit", "units");
+  s.mm_per_unit = j.value("mm_per_unit", 1.0);
   s.effect_maps = j.contains("effect_maps") ? j["effect_maps"].get<std::map<std::string, EffectMapSummary>>()
                                             : std::map<std::string, EffectMapSummary>();
 }
@@ -363,6 +368,7 @@ struct EffectModel {
   std::vector<int> latent_columns;  // of the code table, in the model's latent order
   std::vector<std::string> vertex_region;
   Vertices normals;  // of the template
+  DistanceUnit unit;
 };
 
 Eigen::RowVectorXd mean_code(const NumericTable& codes, const std::vector<int>& columns, const Rows& members) {
@@ -394,11 +400,12 @@ std::string effect_stem(const std::string& level) {  // the level as a safe file
 
 // The whole difference on the reference shape, and each region's part on one colour scale.
 void render_effect_figures(const fs::path& folder, const std::string& stem, const std::string& title, const Mesh& shape,
-                           const std::vector<NamedField>& fields, const std::vector<CompareRegion>& results, const TrainedModel& model) {
+                           const std::vector<NamedField>& fields, const std::vector<CompareRegion>& results, const TrainedModel& model,
+                           const DistanceUnit& unit) {
   RenderOptions whole;
   whole.width = 640;
   whole.height = 560;
-  whole.field = ScalarField{fields[0].second, ColourMap::Diverging, 0.0, title + " (units)"};
+  whole.field = ScalarField{fields[0].second, ColourMap::Diverging, 0.0, unit.titled(title)};
   render_mesh_png(shape, folder / (stem + ".png"), whole);
   double scale = 0;
   for (size_t f = 1; f < fields.size(); ++f) scale = std::max(scale, fields[f].second.cwiseAbs().maxCoeff());
@@ -410,7 +417,7 @@ void render_effect_figures(const fs::path& folder, const std::string& stem, cons
     std::snprintf(caption, sizeof caption, "%s", name.c_str());
     for (const CompareRegion& result : results)
       if (result.region == name) std::snprintf(caption, sizeof caption, "%s  q = %.2g", name.c_str(), result.q);
-    cells.back().push_back({shape.V, Colours(), ScalarField{fields[1 + r].second, ColourMap::Diverging, scale, "units"}, caption});
+    cells.back().push_back({shape.V, Colours(), ScalarField{fields[1 + r].second, ColourMap::Diverging, scale, unit.name}, caption});
   }
   GridOptions grid;
   grid.title = title + ": each region's code difference alone, decoded";
@@ -423,10 +430,11 @@ EffectMapSummary write_effect_map(StudyOutput& out, const EffectModel& m, const 
   const Groups& g = d.groups;
   const std::vector<Vertices> decoded = decode_effect(model, mean_code(d.codes, m.latent_columns, g.rows_of.at(g.reference)),
                                                       mean_code(d.codes, m.latent_columns, g.rows_of.at(level)));
-  std::vector<NamedField> fields = {{"displacement", normal_displacement(decoded[0], decoded[1], m.normals)}};
+  const double scale = m.unit.mm_per_unit;
+  std::vector<NamedField> fields = {{"displacement", normal_displacement(decoded[0], decoded[1], m.normals) * scale}};
   EffectMapSummary map;
   for (size_t r = 0; r < model.region_names().size(); ++r) {
-    const Eigen::VectorXd dr = normal_displacement(decoded[0], decoded[2 + r], m.normals);
+    const Eigen::VectorXd dr = normal_displacement(decoded[0], decoded[2 + r], m.normals) * scale;
     fields.push_back({"displacement_" + model.region_names()[r], dr});
     double peak = 0;
     for (int v : model.region_vertices()[r]) peak = std::max(peak, std::fabs(dr[v]));
@@ -439,7 +447,7 @@ EffectMapSummary write_effect_map(StudyOutput& out, const EffectModel& m, const 
   map.files = {stem + ".ply", stem + ".csv"};
   map.max_abs_displacement = fields[0].second.cwiseAbs().maxCoeff();
   if (out.figures_possible()) {
-    render_effect_figures(out.folder(), stem, level + " - " + g.reference, shape, fields, results, model);
+    render_effect_figures(out.folder(), stem, level + " - " + g.reference, shape, fields, results, model, m.unit);
     map.figures = {stem + ".png", stem + "_regions.png"};
   }
   return map;
@@ -453,6 +461,9 @@ void write_effect_maps(StudyOutput& out, const CompareOptions& o, int threads, c
   m.vertex_region = vertex_regions(*m.model);
   const Mesh& tmpl = m.model->template_mesh();
   m.normals = vertex_normals(tmpl.V, tmpl.F);
+  m.unit = distance_unit(o.mm_per_unit, ModelDirectory(*o.model).read_manifest(), o.model->string());
+  s.unit = m.unit.name;
+  s.mm_per_unit = m.unit.mm_per_unit;
   for (const std::string& level : d.groups.others) s.effect_maps[level] = write_effect_map(out, m, d, results, level);
   s.model = fs::absolute(*o.model).lexically_normal().string();
 }

@@ -32,6 +32,7 @@ struct CompareOptions {
   std::uint64_t seed = 1;                // region b permutes with splitmix64(seed + b)
   bool shrinkage = false;  // Ledoit-Wolf pooled covariance (two groups, no covariates)
   std::optional<std::filesystem::path> model;  // trained model directory: also write effect maps
+  std::optional<double> mm_per_unit;  // of the effect maps; default: the model's (model units when unknown)
   std::filesystem::path out = "results/compare";
   bool force = false;  // replace `out` if it exists
   Adjustment adjustment = Adjustment::BenjaminiHochberg;  // across regions (and across latents)
@@ -64,7 +65,7 @@ void from_json(const nlohmann::json& j, CompareRegionSummary& r);
 struct EffectMapSummary {
   std::vector<std::string> files;  // effect_<level>.ply, effect_<level>.csv
   std::map<std::string, double> peak_in_region_displacement;  // region -> max |d| of its own part, in it
-  double max_abs_displacement = 0;   // of the whole difference
+  double max_abs_displacement = 0;   // of the whole difference (in the summary's unit)
   std::vector<std::string> figures;  // empty (no key): rendered none
 };
 void to_json(nlohmann::json& j, const EffectMapSummary& m);
@@ -84,7 +85,9 @@ struct CompareSummary {
   std::string p_values = "parametric";
   std::vector<CompareRegionSummary> regions;
   std::vector<std::string> significant_at_q_0_05;  // key "significant_at_q_0.05"
-  std::string model;  // absolute model directory; empty: no model, and no "model"/"effect_maps" keys
+  std::string model;  // absolute model directory; empty: no model, and no "model"/"effect_maps"/"unit" keys
+  std::string unit = "units";  // of the effect maps: "mm" when the model knows its unit
+  double mm_per_unit = 1;
   std::map<std::string, EffectMapSummary> effect_maps;  // level -> map
 };
 void to_json(nlohmann::json& j, const CompareSummary& s);

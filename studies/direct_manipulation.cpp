@@ -9,6 +9,7 @@
 #include "analysis/io/mesh_io.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/model_directory.h"
+#include "analysis/shape/regions.h"
 #include "encoder/trained_model.h"
 #include "studies/study_data.h"
 #include "viz/render.h"
@@ -60,22 +61,12 @@ void check_options(const ManipulationOptions& o) {
   if (o.codes.empty() != o.subject.empty()) throw UsageError("--codes and --subject go together");
 }
 
-// The region owning each vertex (the first whose vertex list holds it); -1 for none.
-std::vector<int> vertex_regions(const TrainedModel& model) {
-  std::vector<int> owner(static_cast<size_t>(model.template_mesh().vertex_count()), -1);
-  const auto& members = model.region_vertices();
-  for (size_t r = 0; r < members.size(); ++r)
-    for (int v : members[r])
-      if (owner[static_cast<size_t>(v)] < 0) owner[static_cast<size_t>(v)] = static_cast<int>(r);
-  return owner;
-}
-
 std::vector<Target> read_targets(const fs::path& file, const TrainedModel& model, const Vertices& start, double mm_per_unit) {
   const CsvTable t = read_csv(file);
   const int vertex = t.column("vertex");
   const bool offsets = t.find_column("dx") >= 0;
   const int cx = t.column(offsets ? "dx" : "x"), cy = t.column(offsets ? "dy" : "y"), cz = t.column(offsets ? "dz" : "z");
-  const std::vector<int> owner = vertex_regions(model);
+  const std::vector<int> owner = owning_regions(model.region_vertices(), model.template_mesh().vertex_count());
   std::vector<Target> out;
   std::map<int, long> seen;
   for (size_t row = 0; row < t.rows.size(); ++row) {

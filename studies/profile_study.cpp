@@ -9,6 +9,7 @@
 #include "analysis/io/csv.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/shape/coordinate_cache.h"
+#include "analysis/shape/model_directory.h"
 #include "analysis/stats/mahalanobis.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
@@ -73,6 +74,9 @@ void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j["reference"] = s.reference;
   j["reference_n"] = s.reference_n;
   j["match"] = s.match;
+  j["unit"] = s.unit;
+  j["mm_per_unit"] = s.mm_per_unit;
+  j["max_abs_displacement"] = s.max_abs_displacement;
   j["alignment"] = s.alignment;
   j["regions"] = s.regions;
   j["above_95th"] = s.above_95th;
@@ -91,6 +95,9 @@ void from_json(const nlohmann::json& j, ProfileSummary& s) {
   s.reference = j.at("reference").get<std::string>();
   s.reference_n = j.at("reference_n").get<std::size_t>();
   s.match = j.at("match").get<std::string>();
+  s.unit = j.value("unit", "units");
+  s.mm_per_unit = j.value("mm_per_unit", 1.0);
+  s.max_abs_displacement = j.value("max_abs_displacement", 0.0);
   s.alignment = j.at("alignment").get<ProfileAlignment>();
   s.regions = j.at("regions").get<std::vector<ProfileRegion>>();
   s.above_95th = j.at("above_95th").get<std::vector<std::string>>();
@@ -103,6 +110,7 @@ void from_json(const nlohmann::json& j, ProfileSummary& s) {
 namespace {
 
 void check_options(const ProfileOptions& o) {
+  if (o.mm_per_unit && !(*o.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
   for (const MatchRule& r : o.match)
     if (r.column.empty()) throw UsageError("--match '=" + r.value + "': expected column or column=value");
   if (!o.match.empty() && o.reference_subjects.empty()) throw UsageError("--match needs --reference-subjects");
@@ -261,26 +269,26 @@ struct ProfileFields {
 
 // displacement.ply/.csv: the scan and its decoded code against the decoded reference-mean code.
 ProfileFields write_displacement(const StudyOutput& out, const TrainedModel& model, const Mesh& scan, const Eigen::MatrixXd& ref_codes,
-                                 const Eigen::RowVectorXd& code, const std::vector<ProfileRegionResult>& regions) {
+                                 const Eigen::RowVectorXd& code, const std::vector<ProfileRegionResult>& regions, double mm_per_unit) {
   Eigen::MatrixXd decode(2, code.size());
   decode.row(0) = ref_codes.colwise().mean();
   decode.row(1) = code;
   const std::vector<Vertices> decoded = model.generate(decode);
   const Mesh& tmpl = model.template_mesh();
   const Vertices normals = vertex_normals(tmpl.V, tmpl.F);
-  ProfileFields f{tmpl, Eigen::VectorXd::Constant(tmpl.vertex_count(), std::nan("")), normal_displacement(decoded[0], scan.V, normals)};
+  ProfileFields f{tmpl, Eigen::VectorXd::Constant(tmpl.vertex_count(), std::nan("")), normal_displacement(decoded[0], scan.V, normals) * mm_per_unit};
   f.shape.V = scan.V;
   for (size_t r = 0; r < regions.size(); ++r)
     for (int v : model.region_vertices()[r]) f.percentile[v] = regions[r].percentile;
   write_displacement_files(out.folder() / "displacement", f.shape, vertex_regions(model),
                            {{"scan_vs_reference_mean", f.scan_displacement},
-                            {"decoded_vs_reference_mean", normal_displacement(decoded[0], decoded[1], normals)},
+                            {"decoded_vs_reference_mean", normal_displacement(decoded[0], decoded[1], normals) * mm_per_unit},
                             {"region_percentile", f.percentile}});
   return f;
 }
 
 // The scan coloured by its regions' percentiles, and its displacement from the reference mean.
-void render_figures(StudyOutput& out, const ProfileFields& f) {
+void render_figures(StudyOutput& out, const ProfileFields& f, const DistanceUnit& unit) {
   if (!out.figures_possible()) return;
   RenderOptions r;
   r.width = 640;
@@ -288,7 +296,7 @@ void render_figures(StudyOutput& out, const ProfileFields& f) {
   r.field = ScalarField{f.percentile, ColourMap::Sequential, 100.0, "region percentile"};
   render_mesh_png(f.shape, out.folder() / "percentile.png", r);
   out.add_figure("percentile.png");
-  r.field = ScalarField{f.scan_displacement, ColourMap::Diverging, 0.0, "scan - reference mean (units)"};
+  r.field = ScalarField{f.scan_displacement, ColourMap::Diverging, 0.0, unit.titled("scan - reference mean")};
   render_mesh_png(f.shape, out.folder() / "displacement.png", r);
   out.add_figure("displacement.png");
 }
@@ -297,6 +305,7 @@ void render_figures(StudyOutput& out, const ProfileFields& f) {
 AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const ShapeCoder& coder) {
   RegisterOptions ro = *o.registration;
   ro.model_dir = o.model_dir;
+  if (!ro.mm_per_unit) ro.mm_per_unit = o.mm_per_unit;
   ro.threads = o.threads;
   ro.device = o.device;
   const ScanRegistrar registrar(ro);
@@ -328,7 +337,7 @@ AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const Sha
 }
 
 ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, const std::string& subject_id, const std::string& reference_file,
-                            const ReferenceSelection& selection, const Alignment& alignment,
+                            const ReferenceSelection& selection, const Alignment& alignment, const DistanceUnit& unit,
                             const std::vector<ProfileRegionResult>& regions) {
   ProfileSummary s;
   s.header = out.header();
@@ -338,7 +347,9 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
   s.reference = reference_file;
   s.reference_n = selection.members.size();
   s.match = selection.match;
-  s.alignment = {align_mode_name(o.align), alignment.rms_before, alignment.rms_after};
+  s.unit = unit.name;
+  s.mm_per_unit = unit.mm_per_unit;
+  s.alignment = {align_mode_name(o.align), alignment.rms_before * unit.mm_per_unit, alignment.rms_after * unit.mm_per_unit};
   for (const ProfileRegionResult& x : regions) {
     s.regions.push_back({x.region, x.mahalanobis, x.percentile, x.p, x.holm_p, x.chi2_percentile, x.flag, x.deviates});
     if (x.percentile > 95) s.above_95th.push_back(x.region);
@@ -375,8 +386,11 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   ProfileResult result;
   result.regions = region_deviations(*model, ref_codes, code, reference.file);
   write_tables(out, result.regions, selection.members.size());
-  render_figures(out, write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions));
-  result.summary = make_summary(out, o, subject_id, reference.file, selection, scan.alignment, result.regions);
+  const DistanceUnit unit = distance_unit(o.mm_per_unit, ModelDirectory(o.model_dir).read_manifest(), o.model_dir.string());
+  const ProfileFields fields = write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions, unit.mm_per_unit);
+  render_figures(out, fields, unit);
+  result.summary = make_summary(out, o, subject_id, reference.file, selection, scan.alignment, unit, result.regions);
+  result.summary.max_abs_displacement = fields.scan_displacement.cwiseAbs().maxCoeff();
   result.summary.omnibus = omnibus_deviation(ref_codes, code);
   result.summary.screening = screening_note(screening, o.allow_outliers);
   out.commit(result.summary);

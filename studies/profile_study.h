@@ -1,7 +1,8 @@
 // `study profile`: one subject's normative profile. The scan is encoded through the trained model
 // (optionally Procrustes-aligned to the model's mean shape first); per region its code is compared
 // with a reference cohort's codes (Mahalanobis distance, chi^2 and exact F percentiles, per-latent z),
-// and the scan's per-vertex displacement from the decoded reference-mean code is written for maps.
+// and the scan's per-vertex displacement from the decoded reference-mean code is written for maps
+// (in mm when the model knows its unit).
 // Results folder: results.csv (per region), latents.csv (per latent), displacement.ply/.csv,
 // percentile.png and displacement.png (with a display), summary.json (ProfileSummary).
 #pragma once
@@ -38,6 +39,7 @@ struct ProfileOptions {
   // bare match values from its own row).
   std::string subject;
   AlignMode align = AlignMode::None;
+  std::optional<double> mm_per_unit;         // of the displacement and RMS; default: the model's (model units when unknown)
   // A raw scan (any topology, holes, any pose): registered into the template's correspondence first
   // (workflows/register.h; model_dir, threads and device are taken from here). The output then also has
   // registered.ply, fit.ply (fit_distance, supported) and the figures scan.png and fit_distance.png.
@@ -80,6 +82,9 @@ struct ProfileSummary {
   std::string subject, scan, reference;
   std::size_t reference_n = 0;
   std::string match;      // the applied rules, "column=value,..."; empty without rules
+  std::string unit = "units";  // of the displacement files, the figure and the alignment RMS: "mm" when known
+  double mm_per_unit = 1;
+  double max_abs_displacement = 0;  // of the scan from the decoded reference mean, along the normals
   ProfileAlignment alignment;
   std::vector<ProfileRegion> regions;
   std::vector<std::string> above_95th, above_99th;  // region names, by the exact percentile

@@ -106,23 +106,41 @@ std::string headline(const NormalitySummary& s) {
 }
 
 std::string headline(const CompareSummary& s) {
-  return "groups by <b>" + html_escape(s.group) + "</b> (reference " + html_escape(s.reference) + "), " + html_escape(s.test) +
-         "; regions with q &lt; 0.05: " + bold_list(s.significant_at_q_0_05);
+  std::string h = "groups by <b>" + html_escape(s.group) + "</b> (reference " + html_escape(s.reference) + "), " + html_escape(s.test) +
+                  "; regions with q &lt; 0.05: " + bold_list(s.significant_at_q_0_05);
+  for (const auto& [level, map] : s.effect_maps)
+    h += "; largest effect of " + html_escape(level) + " " + number(map.max_abs_displacement) + " " + html_escape(s.unit);
+  return h;
 }
 
 std::string headline(const AssociateSummary& s) {
-  return std::to_string(s.tests) + " region × variant tests, Bonferroni threshold " + number(s.bonferroni_threshold) + ": " +
-         std::to_string(s.significant_bonferroni) + " significant, " + std::to_string(s.significant_q_0_05) + " at q &lt; 0.05";
+  std::string h = std::to_string(s.join.analysed) + " subjects, " + std::to_string(s.variants.tested) + " variants × " + std::to_string(s.regions) +
+                  " regions (+ omnibus); Bonferroni " + number(s.bonferroni_threshold) + ": " + std::to_string(s.significant_bonferroni) +
+                  " significant region tests";
+  double low = 1e300, high = -1e300;
+  long long genome_wide = 0;
+  for (const GwasTestSummary& t : s.per_test) {
+    low = std::min(low, t.lambda_gc);
+    high = std::max(high, t.lambda_gc);
+    genome_wide += t.genome_wide_hits;
+  }
+  if (!s.per_test.empty()) h += "; λ<sub>GC</sub> " + number(low) + "–" + number(high);
+  h += "; " + std::to_string(genome_wide) + " genome-wide tests, " + std::to_string(s.leads.size()) + " lead variants";
+  if (!s.leads.empty())
+    h += " (strongest <b>" + html_escape(s.leads.front().id) + "</b> in " + html_escape(s.leads.front().test) + ", p " + number(s.leads.front().p) + ")";
+  return h;
 }
 
 std::string headline(const ProfileSummary& s) {
   return html_escape(s.subject) + " against " + std::to_string(s.reference_n) + " reference subjects; above the 99th percentile: " +
-         bold_list(s.above_99th) + "; deviating (Holm across regions, 5 %): " + bold_list(s.deviating);
+         bold_list(s.above_99th) + "; deviating (Holm across regions, 5 %): " + bold_list(s.deviating) +
+         "; largest displacement from the reference mean " + number(s.max_abs_displacement) + " " + html_escape(s.unit);
 }
 
 std::string headline(const TraversalSummary& s) {
   std::string h = "mean in-region share of a latent's displacement " + number(s.mean_in_region_share) + " (chance " +
-                  number(s.chance_share) + ")";
+                  number(s.chance_share) + "), its own region moving " + number(s.mean_own_region_distance) + " " + html_escape(s.unit) +
+                  " on average";
   if (s.mean_own_region_factor_share)
     h += "; share of the true factors it moves that belong to its region " + number(*s.mean_own_region_factor_share);
   return h;
@@ -179,7 +197,7 @@ std::string folder_contents_html(const fs::path& folder, size_t max_rows) {
   for (const auto& entry : fs::directory_iterator(folder)) {
     if (lower_extension(entry.path()) == "png") pngs.push_back(entry.path());
     const std::string name = entry.path().filename().string();
-    if (name == "results.csv" || name == "blocks.csv" || name == "latents.csv" || name == "agreement.csv" ||
+    if (name == "results.csv" || name == "blocks.csv" || name == "latents.csv" || name == "agreement.csv" || name == "regions.csv" ||
         (name.rfind("matrix", 0) == 0 && lower_extension(entry.path()) == "csv"))
       csvs.push_back(entry.path());
   }

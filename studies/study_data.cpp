@@ -138,6 +138,17 @@ CovariateDesign covariate_design(const CsvTable& subjects, const std::vector<siz
                          "': missing value (every analysed subject needs one)");
       numeric = numeric && is_number(cell);
     }
+    if (!numeric) {  // a numeric column with a stray word is a typo, not a factor with hundreds of levels
+      size_t numbers = 0, first_word = rows.size();
+      for (size_t i = 0; i < rows.size(); ++i) {
+        if (is_number(subjects.rows[rows[i]][static_cast<size_t>(c)])) ++numbers;
+        else if (first_word == rows.size()) first_word = i;
+      }
+      if (2 * numbers >= rows.size())
+        throw InputError(subjects.file + ": line " + std::to_string(subjects.line_numbers[rows[first_word]]) + ", column '" + name +
+                         "': '" + subjects.rows[rows[first_word]][static_cast<size_t>(c)] + "' is not a number, but " +
+                         std::to_string(numbers) + " of the column's " + std::to_string(rows.size()) + " values are");
+    }
     if (numeric) {
       Eigen::VectorXd v(static_cast<Eigen::Index>(rows.size()));
       for (size_t i = 0; i < rows.size(); ++i) v[static_cast<Eigen::Index>(i)] = subjects.number(rows[i], c);

@@ -43,7 +43,8 @@ std::vector<size_t> match_subjects(const CsvTable& subjects, const std::vector<s
                                    const std::string& ids_file, bool allow_extra_subjects = false);
 
 // One or more columns of the subjects table for the given rows: numeric columns as they are, any other
-// column dummy-coded (sorted levels, the first dropped). Empty or NA cells are InputError (line named).
+// column dummy-coded (sorted levels, the first dropped). Empty or NA cells are InputError (line named),
+// and so is a non-numeric cell in a column whose values are at least half numbers (a typo, not a factor).
 struct CovariateDesign {
   Eigen::MatrixXd columns;
   std::vector<std::string> names;

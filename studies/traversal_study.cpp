@@ -24,7 +24,10 @@ void to_json(nlohmann::json& j, const TraversalSummary& s) {
   j["model"] = s.model;
   if (!s.arch.empty()) j["arch"] = s.arch;
   j["range"] = s.range;
+  j["unit"] = s.unit;
+  j["mm_per_unit"] = s.mm_per_unit;
   j["latents"] = s.latents;
+  j["mean_own_region_distance"] = s.mean_own_region_distance;
   j["chance_share"] = s.chance_share;
   j["mean_in_region_share"] = s.mean_in_region_share;
   if (!s.factors.empty()) j["factors"] = s.factors;
@@ -38,7 +41,10 @@ void from_json(const nlohmann::json& j, TraversalSummary& s) {
   s.model = j.at("model").get<std::string>();
   s.arch = j.value("arch", "");
   s.range = j.at("range").get<double>();
+  s.unit = j.value("unit", "units");
+  s.mm_per_unit = j.value("mm_per_unit", 1.0);
   s.latents = j.at("latents").get<int>();
+  s.mean_own_region_distance = j.value("mean_own_region_distance", 0.0);
   s.chance_share = j.at("chance_share").get<double>();
   s.mean_in_region_share = j.at("mean_in_region_share").get<double>();
   s.factors = j.value("factors", "");
@@ -120,7 +126,8 @@ LatentTraversal describe_latent(int i, int kappa, const std::vector<std::string>
 }
 
 // Fills the result's distances, matrix and per-latent rows.
-void traverse_latents(const TrainedModel& model, const std::vector<Vertices>& shapes, const FactorFit& fit, TraversalResult& r) {
+void traverse_latents(const TrainedModel& model, const std::vector<Vertices>& shapes, const FactorFit& fit, double mm_per_unit,
+                      TraversalResult& r) {
   const int latents = model.latent_size();
   r.regions = model.region_names();
   r.distances.resize(latents, model.template_mesh().vertex_count());
@@ -128,7 +135,7 @@ void traverse_latents(const TrainedModel& model, const std::vector<Vertices>& sh
   if (fit.active()) r.factor_names = fit.truth.names;
   for (int i = 0; i < latents; ++i) {
     const Vertices delta = shapes[static_cast<size_t>(2 * i)] - shapes[static_cast<size_t>(2 * i + 1)];
-    const Eigen::VectorXd d = delta.rowwise().norm();
+    const Eigen::VectorXd d = delta.rowwise().norm() * mm_per_unit;
     r.distances.row(i) = d.transpose().cast<float>();
     r.matrix.row(i) = region_means(d, model.region_vertices());
     LatentTraversal t = describe_latent(i, model.kappa(), r.regions, r.matrix.row(i), d.maxCoeff());
@@ -174,7 +181,7 @@ void write_tables(const StudyOutput& out, const TraversalResult& r) {
 
 // Per region: G(-r e_i), G(+r e_i) in region colours and the distance map, one row per latent.
 void render_region_grids(StudyOutput& out, const TrainedModel& model, const std::vector<Vertices>& shapes, const TraversalOptions& o,
-                         const TraversalResult& r) {
+                         const DistanceUnit& unit, const TraversalResult& r) {
   const Mesh& t = model.template_mesh();
   const int kappa = model.kappa();
   Mesh framing = t;
@@ -183,7 +190,7 @@ void render_region_grids(StudyOutput& out, const TrainedModel& model, const std:
   grid.cell_width = grid.cell_height = o.figure_size;
   char range_text[32];
   std::snprintf(range_text, sizeof range_text, "%g", o.range);
-  grid.column_labels = {std::string("G(-") + range_text + " e_i)", std::string("G(+") + range_text + " e_i)", "distance"};
+  grid.column_labels = {std::string("G(-") + range_text + " e_i)", std::string("G(+") + range_text + " e_i)", unit.titled("distance")};
   for (size_t region = 0; region < r.regions.size(); ++region) {
     std::vector<std::vector<GridCell>> cells;
     grid.row_labels.clear();
@@ -193,7 +200,7 @@ void render_region_grids(StudyOutput& out, const TrainedModel& model, const std:
       ScalarField field;
       field.values = r.distances.row(i).transpose().cast<double>();
       field.max = region_max;
-      field.title = "distance";
+      field.title = unit.titled("distance");
       cells.push_back({{shapes[static_cast<size_t>(2 * i + 1)], t.C, std::nullopt, ""},
                        {shapes[static_cast<size_t>(2 * i)], t.C, std::nullopt, ""},
                        {shapes.back(), Colours(), field, ""}});
@@ -207,7 +214,7 @@ void render_region_grids(StudyOutput& out, const TrainedModel& model, const std:
 }
 
 // The paper's traversal plot: per region, the mean distance against the latent index.
-void render_distance_chart(StudyOutput& out, const TraversalResult& r) {
+void render_distance_chart(StudyOutput& out, const DistanceUnit& unit, const TraversalResult& r) {
   const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189}, {140, 86, 75},
                                     {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}, {0, 0, 0}, {120, 60, 160}};
   std::vector<ChartSeries> series;
@@ -222,30 +229,35 @@ void render_distance_chart(StudyOutput& out, const TraversalResult& r) {
   ChartOptions chart;
   chart.title = "mean distance between G(+r e_i) and G(-r e_i) per region";
   chart.x_label = "latent i (kappa per region, in region order)";
-  chart.y_label = "mean distance";
+  chart.y_label = unit.titled("mean distance");
   chart.width = 900;
   render_line_chart_png(series, out.folder() / "traversal_distances.png", chart);
   out.add_figure("traversal_distances.png");
 }
 
-TraversalSummary make_summary(const StudyOutput& out, const TraversalOptions& o, const TraversalResult& r, int kappa) {
+TraversalSummary make_summary(const StudyOutput& out, const TraversalOptions& o, const DistanceUnit& unit, const TraversalResult& r,
+                              int kappa) {
   TraversalSummary s;
   s.header = out.header();
   s.model = fs::absolute(o.model_dir).lexically_normal().string();
   const nlohmann::json manifest = ModelDirectory(o.model_dir).read_manifest();
   if (manifest.contains("training") && manifest["training"].contains("arch")) s.arch = manifest["training"]["arch"].get<std::string>();
   s.range = o.range;
+  s.unit = unit.name;
+  s.mm_per_unit = unit.mm_per_unit;
   s.latents = static_cast<int>(r.latents.size());
   s.chance_share = 1.0 / static_cast<double>(r.regions.size());
-  double share_sum = 0, factor_share_sum = 0;
+  double share_sum = 0, factor_share_sum = 0, own_distance_sum = 0;
   std::vector<double> region_share(r.regions.size(), 0.0);
   for (size_t i = 0; i < r.latents.size(); ++i) {
     const LatentTraversal& t = r.latents[i];
     share_sum += t.in_region_share;
+    own_distance_sum += t.own_region_mean_distance;
     region_share[i / static_cast<size_t>(kappa)] += t.in_region_share / kappa;
     if (t.factors) factor_share_sum += t.factors->own_region_factor_share;
   }
   s.mean_in_region_share = share_sum / s.latents;
+  s.mean_own_region_distance = own_distance_sum / s.latents;
   if (!r.factor_names.empty()) {
     s.factors = fs::absolute(o.factors).lexically_normal().string();
     s.mean_own_region_factor_share = factor_share_sum / s.latents;
@@ -259,20 +271,21 @@ TraversalSummary make_summary(const StudyOutput& out, const TraversalOptions& o,
 // The progress lines are left to the caller: the study prints nothing while it works.
 TraversalResult run_traversals(const TraversalOptions& o, const Progress&) {
   check_options(o);
+  const DistanceUnit unit = distance_unit(o.mm_per_unit, ModelDirectory(o.model_dir).read_manifest(), o.model_dir.string());
   StudyOutput out(o.out, o.force, "traversals", o.command_line);
   const auto model = TrainedModel::load(o.model_dir, o.device, o.threads);
   const std::vector<Vertices> shapes = traversal_shapes(*model, o.range);
   const FactorFit fit = fit_factors(o);
   TraversalResult result;
-  traverse_latents(*model, shapes, fit, result);
+  traverse_latents(*model, shapes, fit, unit.mm_per_unit, result);
   write_tables(out, result);
   if (out.figures_possible()) {
-    render_region_grids(out, *model, shapes, o, result);
-    render_distance_chart(out, result);
+    render_region_grids(out, *model, shapes, o, unit, result);
+    render_distance_chart(out, unit, result);
   }
   write_npy(out.folder() / "distances.npy", result.distances.data(),
             {static_cast<std::int64_t>(result.distances.rows()), static_cast<std::int64_t>(result.distances.cols())});
-  result.summary = make_summary(out, o, result, model->kappa());
+  result.summary = make_summary(out, o, unit, result, model->kappa());
   out.commit(result.summary);
   result.folder = out.destination();
   return result;

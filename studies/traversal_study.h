@@ -1,6 +1,6 @@
 // `study traversals`: the paper's qualitative disentanglement check (Foti et al., CGF 2023, latent
 // traversals) made into numbers. For every latent i, G(+r e_i) and G(-r e_i) from the zero code; the
-// per-vertex distance between the two; the latents x regions matrix of its mean over each region's
+// per-vertex distance between the two (mm when the model knows its unit); the latents x regions matrix of its mean over each region's
 // vertices; and the share of a latent's total (sum over regions of the mean distances) that falls in
 // the region owning its latent slice. With the population's true factors, the traversal displacement
 // is regressed on the factors' displacement fields (fitted on the model's training meshes).
@@ -25,6 +25,7 @@ namespace ledvae {
 struct TraversalOptions {
   std::filesystem::path model_dir;
   double range = 3.0;              // traverse each latent from -range to +range (code units); > 0
+  std::optional<double> mm_per_unit;  // default: the model's; distances in model units when unknown
   std::filesystem::path out = "results/traversals";
   // factors.csv of the population the model was trained on (ledvae synth); empty: no factor regression.
   std::filesystem::path factors;
@@ -40,7 +41,10 @@ struct TraversalSummary {
   std::string model;               // absolute, normalised
   std::string arch;                // model.json's training.arch; empty (and not written) when absent
   double range = 0;
+  std::string unit;                // of every distance written: "mm", or "units" when the model does not know its unit
+  double mm_per_unit = 1;
   int latents = 0;
+  double mean_own_region_distance = 0;  // mean over latents of the own region's mean distance
   double chance_share = 0;         // 1 / regions
   double mean_in_region_share = 0;
   std::string factors;             // absolute factors.csv; empty (and not written) without factors

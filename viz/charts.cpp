@@ -156,7 +156,16 @@ void render_line_chart_png(const std::vector<ChartSeries>& series, const std::fi
   canvas.view->GetScene()->AddItem(chart);
   label_chart(chart, options.title, options.x_label, options.y_label);
   canvas.add_lines(chart, series);
-  chart->SetShowLegend(true);
+  chart->SetShowLegend(options.legend);
+  if (!options.x_ticks.empty()) {
+    auto positions = vtkSmartPointer<vtkDoubleArray>::New();
+    auto names = vtkSmartPointer<vtkStringArray>::New();
+    for (const auto& [at, name] : options.x_ticks) {
+      positions->InsertNextValue(at);
+      names->InsertNextValue(name);
+    }
+    chart->GetAxis(vtkAxis::BOTTOM)->SetCustomTickPositions(positions, names);
+  }
   canvas.write(png);
 }
 

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "viz/colour_maps.h"
@@ -29,6 +30,9 @@ struct ChartSeries {
 struct ChartOptions {
   int width = 640, height = 420;
   std::string title, x_label, y_label;
+  bool legend = true;
+  // Labelled ticks on the x axis instead of numbers (e.g. chromosomes at their midpoints); empty: numbers.
+  std::vector<std::pair<double, std::string>> x_ticks;
 };
 
 // One series per column (its histogram density over [-range, range]) and last the N(0,1) density, dashed.

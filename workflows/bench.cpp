@@ -22,7 +22,7 @@
 #include "analysis/shape/model_directory.h"
 #include "analysis/core/parallel.h"
 #include "analysis/core/random.h"
-#include "analysis/stats/association.h"
+#include "analysis/stats/region_gwas.h"
 #include "analysis/stats/f_tests.h"
 #include "encoder/benchmark.h"
 #include "workflows/bench.h"
@@ -74,7 +74,8 @@ ChildRun run_self(const std::vector<std::string>& args) {
 }
 
 // Codes of `regions` x 5 latents and `variants` dosages (binomial, MAF in [0.05, 0.5]) for `subjects`,
-// generated chunk by chunk so that memory stays small; timed: the r^2 products and the F p-values.
+// generated chunk by chunk so that memory stays small; timed: RegionGwas::test (the region tests and the
+// omnibus, r^2, F and p) on every chunk.
 nlohmann::json benchmark_association(long variants, int subjects, int regions, int repeats, int threads) {
   const int kappa = 5, chunk = 4096;
   std::vector<Eigen::MatrixXd> codes;
@@ -86,16 +87,16 @@ nlohmann::json benchmark_association(long variants, int subjects, int regions, i
     codes.push_back(Y);
     names.push_back("region " + std::to_string(r));
   }
-  const RegionAssociation association(codes, names, Eigen::MatrixXd::Ones(subjects, 1));
+  const RegionGwas association(codes, names, Eigen::MatrixXd::Ones(subjects, 1));
   const long chunks = (variants + chunk - 1) / chunk;
-  std::vector<Eigen::MatrixXd> dosage_chunks(static_cast<size_t>(chunks));
+  std::vector<Eigen::MatrixXf> dosage_chunks(static_cast<size_t>(chunks));
   parallel_for(chunks, threads, [&](long long c) {
     Rng g = Rng::stream(11, static_cast<std::uint64_t>(c));
     const long count = std::min<long>(chunk, variants - c * chunk);
-    Eigen::MatrixXd G(subjects, count);
+    Eigen::MatrixXf G(subjects, count);
     for (long v = 0; v < count; ++v) {
       const double maf = 0.05 + 0.45 * g.uniform();
-      for (int s = 0; s < subjects; ++s) G(s, v) = (g.uniform() < maf) + (g.uniform() < maf);
+      for (int s = 0; s < subjects; ++s) G(s, v) = static_cast<float>((g.uniform() < maf) + (g.uniform() < maf));
     }
     dosage_chunks[static_cast<size_t>(c)] = G;
   });
@@ -105,8 +106,9 @@ nlohmann::json benchmark_association(long variants, int subjects, int regions, i
     const auto start = std::chrono::steady_clock::now();
     std::vector<double> sums(static_cast<size_t>(chunks), 0.0);
     parallel_for(chunks, threads, [&](long long c) {
-      const Eigen::MatrixXd r2 = association.r2(dosage_chunks[static_cast<size_t>(c)]);
-      for (Eigen::Index i = 0; i < r2.size(); ++i) sums[static_cast<size_t>(c)] += rao_f(1 - r2.data()[i], kappa, 1, subjects - 2).p_value;
+      const BlockTests t = association.test(dosage_chunks[static_cast<size_t>(c)], MissingCalls::MeanImputation);
+      for (Eigen::Index v = 0; v < t.p.cols(); ++v)
+        for (int w = 0; w < regions; ++w) sums[static_cast<size_t>(c)] += t.p(w, v);
     });
     runs.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     checksum = std::accumulate(sums.begin(), sums.end(), 0.0);

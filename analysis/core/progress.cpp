@@ -27,11 +27,15 @@ ProgressBar::~ProgressBar() { finish(); }
 void ProgressBar::advance(long long steps) {
   std::lock_guard<std::mutex> lock(mutex_);
   done_ += steps;
-  if (!g_enabled || total_ <= 0) return;
+  if (!g_enabled || total_ == 0) return;
   const auto now = std::chrono::steady_clock::now();
   const double since_start = std::chrono::duration<double>(now - start_).count();
   const double since_draw = std::chrono::duration<double>(now - last_draw_).count();
   if (since_start < 1.0) return;
+  if (total_ < 0) {  // unknown total: a count and a rate now and then
+    if (since_draw >= (terminal_ ? 0.2 : 5.0)) draw(false);
+    return;
+  }
   if (terminal_) {
     if (since_draw >= 0.2 || done_ == total_) draw(false);
   } else {
@@ -49,6 +53,14 @@ void ProgressBar::draw(bool final) {
   const double rate = elapsed > 0 ? done_ / elapsed : 0;
   const double eta = rate > 0 ? (total_ - done_) / rate : 0;
   const double fraction = total_ > 0 ? static_cast<double>(done_) / total_ : 1.0;
+  if (total_ < 0) {
+    std::fprintf(stderr, terminal_ ? "\r%s: %lld  %.1f/s  %s %.0fs   " : "%s: %lld, %.1f/s, %s %.0fs\n", label_.c_str(), done_, rate,
+                 final ? "took" : "elapsed", elapsed);
+    if (final && terminal_) std::fputc('\n', stderr);
+    std::fflush(stderr);
+    drawn_ = true;
+    return;
+  }
   if (terminal_) {
     char bar[31];
     const int filled = static_cast<int>(30 * fraction);

@@ -10,6 +10,7 @@ namespace ledvae {
 
 class ProgressBar {
  public:
+  // total < 0: not known in advance (a count and a rate are shown instead of a bar and an ETA).
   ProgressBar(std::string label, long long total);
   ~ProgressBar();
   void advance(long long steps = 1);

@@ -122,6 +122,7 @@ struct DistanceUnit {
   double mm_per_unit = 1;
   std::string name = "units";
   bool known() const { return name == "mm"; }
+  std::string titled(const std::string& what) const { return what + " (" + name + ")"; }  // "distance (mm)"
 };
 DistanceUnit distance_unit(std::optional<double> given, const nlohmann::json& manifest, const std::string& model);
 

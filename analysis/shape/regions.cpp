@@ -198,4 +198,16 @@ Eigen::RowVectorXd region_means(const Eigen::VectorXd& field, const std::vector<
   return means;
 }
 
+std::vector<int> owning_regions(const std::vector<std::vector<int>>& members, int vertex_count) {
+  std::vector<int> owner(static_cast<size_t>(std::max(vertex_count, 0)), -1);
+  for (size_t r = 0; r < members.size(); ++r)
+    for (int v : members[r]) {
+      if (v < 0 || v >= vertex_count)
+        throw InputError("region " + std::to_string(r) + " lists vertex " + std::to_string(v) + " of a mesh with " +
+                         std::to_string(vertex_count) + " vertices");
+      if (owner[static_cast<size_t>(v)] < 0) owner[static_cast<size_t>(v)] = static_cast<int>(r);
+    }
+  return owner;
+}
+
 }  // namespace ledvae

@@ -64,4 +64,8 @@ void apply_palette(Segmentation& segmentation, const std::vector<PaletteEntry>& 
 // an empty list.
 Eigen::RowVectorXd region_means(const Eigen::VectorXd& field, const std::vector<std::vector<int>>& members);
 
+// The region owning each of `vertex_count` vertices: the first whose index list holds it; -1 for none.
+// InputError for an index outside 0..vertex_count-1.
+std::vector<int> owning_regions(const std::vector<std::vector<int>>& members, int vertex_count);
+
 }  // namespace ledvae

@@ -3,71 +3,46 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <set>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/parallel.h"
+#include "analysis/geometry/point_grid.h"
 
 namespace ledvae {
 
 namespace {
 
-constexpr int kLanes = 8;
-constexpr float kFar = 1e15f;  // padding coordinate: its squared distances never win a minimum
-
-// A cloud as three float arrays padded to a multiple of kLanes, for a loop the compiler vectorises.
-struct LaneCloud {
-  std::vector<float> x, y, z;
-  size_t points = 0;
-};
-
-LaneCloud to_lanes(const PointCloud& cloud) {
-  if (cloud.rows() == 0) throw UsageError("Chamfer distance of an empty point cloud");
-  LaneCloud out;
-  out.points = static_cast<size_t>(cloud.rows());
-  const size_t padded = (out.points + kLanes - 1) / kLanes * kLanes;
-  out.x.assign(padded, kFar);
-  out.y.assign(padded, kFar);
-  out.z.assign(padded, kFar);
-  for (size_t i = 0; i < out.points; ++i) {
-    const auto r = static_cast<Eigen::Index>(i);
-    out.x[i] = static_cast<float>(cloud(r, 0));
-    out.y[i] = static_cast<float>(cloud(r, 1));
-    out.z[i] = static_cast<float>(cloud(r, 2));
+// The mean over `from`'s points of the squared distance to the nearest point of `to`. The queries go in
+// `from`'s bucket order, each starting from the bound the previous one gives by the triangle inequality.
+double mean_nearest_squared(const PointGrid& from, const PointGrid& to) {
+  const std::vector<float>& p = from.points_in_bucket_order();
+  double sum = 0;
+  float previous = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    const float* q = p.data() + 3 * i;
+    float bound = std::numeric_limits<float>::infinity();
+    if (i > 0) {
+      const float dx = q[0] - q[-3], dy = q[1] - q[-2], dz = q[2] - q[-1];
+      const float reach = std::sqrt(previous) + std::sqrt(dx * dx + dy * dy + dz * dz);
+      bound = reach * reach * (1 + 1e-5f) + 1e-30f;
+    }
+    previous = to.nearest_squared(q[0], q[1], q[2], bound);
+    sum += previous;
   }
-  return out;
+  return sum / static_cast<double>(from.size());
 }
 
-double chamfer_lanes(const LaneCloud& a, const LaneCloud& b, std::vector<float>& column_min) {
-  const size_t nb = b.x.size();
-  column_min.assign(nb, std::numeric_limits<float>::infinity());
-  float* __restrict cm = column_min.data();
-  const float* __restrict bx = b.x.data();
-  const float* __restrict by = b.y.data();
-  const float* __restrict bz = b.z.data();
-  double row_sum = 0;
-  for (size_t i = 0; i < a.points; ++i) {
-    const float ax = a.x[i], ay = a.y[i], az = a.z[i];
-    float lane[kLanes];
-    std::fill(lane, lane + kLanes, std::numeric_limits<float>::infinity());
-    for (size_t j = 0; j < nb; j += kLanes)
-      for (int k = 0; k < kLanes; ++k) {
-        const float dx = ax - bx[j + k], dy = ay - by[j + k], dz = az - bz[j + k];
-        const float d = dx * dx + dy * dy + dz * dz;
-        lane[k] = d < lane[k] ? d : lane[k];
-        cm[j + k] = d < cm[j + k] ? d : cm[j + k];
-      }
-    row_sum += *std::min_element(lane, lane + kLanes);
-  }
-  double column_sum = 0;
-  for (size_t j = 0; j < b.points; ++j) column_sum += cm[j];
-  return row_sum / static_cast<double>(a.points) + column_sum / static_cast<double>(b.points);
-}
+double chamfer_grids(const PointGrid& a, const PointGrid& b) { return mean_nearest_squared(a, b) + mean_nearest_squared(b, a); }
 
-std::vector<LaneCloud> to_lanes(const std::vector<PointCloud>& clouds) {
-  std::vector<LaneCloud> out;
+std::vector<PointGrid> to_grids(const std::vector<PointCloud>& clouds, int threads) {
+  std::vector<std::optional<PointGrid>> built(clouds.size());
+  parallel_for(static_cast<long long>(clouds.size()), threads,
+               [&](long long i) { built[static_cast<size_t>(i)].emplace(clouds[static_cast<size_t>(i)]); });
+  std::vector<PointGrid> out;
   out.reserve(clouds.size());
-  for (const PointCloud& c : clouds) out.push_back(to_lanes(c));
+  for (auto& g : built) out.push_back(std::move(*g));
   return out;
 }
 
@@ -100,22 +75,18 @@ double knn_accuracy(const Eigen::MatrixXd& ref_by_ref, const Eigen::MatrixXd& to
 
 }  // namespace
 
-double chamfer_distance(const PointCloud& a, const PointCloud& b) {
-  std::vector<float> column_min;
-  return chamfer_lanes(to_lanes(a), to_lanes(b), column_min);
-}
+double chamfer_distance(const PointCloud& a, const PointCloud& b) { return chamfer_grids(PointGrid(a), PointGrid(b)); }
 
 Eigen::MatrixXd chamfer_matrix(const std::vector<PointCloud>& rows, const std::vector<PointCloud>& cols, bool symmetric,
                                int threads, const std::function<void()>& tick) {
   if (symmetric && rows.size() != cols.size()) throw UsageError("a symmetric Chamfer matrix needs one set");
-  const std::vector<LaneCloud> r = to_lanes(rows);
-  const std::vector<LaneCloud> c = symmetric ? std::vector<LaneCloud>{} : to_lanes(cols);
-  const std::vector<LaneCloud>& columns = symmetric ? r : c;
+  const std::vector<PointGrid> r = to_grids(rows, threads);
+  const std::vector<PointGrid> c = symmetric ? std::vector<PointGrid>{} : to_grids(cols, threads);
+  const std::vector<PointGrid>& columns = symmetric ? r : c;
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols.size()));
   parallel_for(static_cast<long long>(rows.size()), threads, [&](long long i) {
-    std::vector<float> column_min;
     for (size_t j = symmetric ? static_cast<size_t>(i) + 1 : 0; j < columns.size(); ++j)
-      out(i, static_cast<Eigen::Index>(j)) = chamfer_lanes(r[static_cast<size_t>(i)], columns[j], column_min);
+      out(i, static_cast<Eigen::Index>(j)) = chamfer_grids(r[static_cast<size_t>(i)], columns[j]);
     if (tick) tick();
   });
   if (symmetric) out.triangularView<Eigen::StrictlyLower>() = out.transpose().triangularView<Eigen::StrictlyLower>();

@@ -16,7 +16,8 @@ namespace ledvae {
 using PointCloud = Vertices;
 
 // Exact, in single precision on the differences (the minima kept in float, the means summed in double):
-// one pass over the |A| x |B| distances gives both directions. Throws UsageError for an empty cloud.
+// nearest neighbours through a bucket grid per cloud (point_grid.h), built once per cloud in the
+// matrices. Throws UsageError for an empty cloud.
 double chamfer_distance(const PointCloud& a, const PointCloud& b);
 
 // CD(rows[i], cols[j]) for every pair, on `threads` threads; with `symmetric` (rows and cols the same

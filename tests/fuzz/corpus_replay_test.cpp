@@ -45,7 +45,8 @@ INSTANTIATE_TEST_SUITE_P(Readers, CorpusReplay,
                                          NamedTarget{"csv", ledvae::fuzz::csv}, NamedTarget{"npy", ledvae::fuzz::npy},
                                          NamedTarget{"codes", ledvae::fuzz::codes}, NamedTarget{"subjects", ledvae::fuzz::subjects},
                                          NamedTarget{"dosage", ledvae::fuzz::dosage}, NamedTarget{"manifest", ledvae::fuzz::manifest},
-                                         NamedTarget{"stl", ledvae::fuzz::stl}, NamedTarget{"landmarks", ledvae::fuzz::landmarks}),
+                                         NamedTarget{"stl", ledvae::fuzz::stl}, NamedTarget{"landmarks", ledvae::fuzz::landmarks},
+                                         NamedTarget{"plink", ledvae::fuzz::plink}, NamedTarget{"vcf", ledvae::fuzz::vcf}),
                          [](const testing::TestParamInfo<NamedTarget>& info) { return std::string(info.param.name); });
 
 }  // namespace

@@ -47,6 +47,8 @@ int dosage(const std::uint8_t* data, std::size_t size);
 int manifest(const std::uint8_t* data, std::size_t size);
 int stl(const std::uint8_t* data, std::size_t size);
 int landmarks(const std::uint8_t* data, std::size_t size);
+int plink(const std::uint8_t* data, std::size_t size);
+int vcf(const std::uint8_t* data, std::size_t size);
 using Target = int (*)(const std::uint8_t*, std::size_t);
 
 }  // namespace ledvae::fuzz

@@ -58,5 +58,11 @@ TEST(StudyData, CategoricalCovariatesAreDummyCoded) {
   EXPECT_NE(input_error_of([&] { covariate_design(gap, {0, 1}, {"sex"}); }).find("line 3"), std::string::npos);
 }
 
+TEST(StudyData, ANumericCovariateWithAStrayWordIsRefusedNamingTheLine) {
+  const CsvTable subjects = parse_csv("subject,age\na,30\nb,41\nc,thirty\nd,60\n", "subjects.csv");
+  const std::string e = input_error_of([&] { covariate_design(subjects, {0, 1, 2, 3}, {"age"}); });
+  EXPECT_NE(e.find("subjects.csv: line 4, column 'age': 'thirty' is not a number"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace ledvae

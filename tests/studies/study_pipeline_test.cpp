@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <cmath>
 #include <boost/math/distributions/fisher_f.hpp>
 #include <nlohmann/json.hpp>
 
@@ -229,6 +230,40 @@ void check_editor_moves_only_the_nose(const fs::path& model_dir) {
   EXPECT_GE(appreciable, 10);
   EXPECT_GE(appreciable_inside, 0.95 * appreciable);
   EXPECT_GT(inside_sum / n_in, 5 * outside_sum / (moved.size() - n_in));
+
+  // Key d, then drag a nose vertex the camera sees 40 pixels sideways: the trained decoder's nose codes
+  // alone are fitted (Adam, TrainedModel::fit_vertices) and the vertex approaches the target.
+  interactor->SetKeyEventInformation(0, 0, 'd', 1, "d");
+  interactor->InvokeEvent(vtkCommand::KeyPressEvent);
+  interactor->InvokeEvent(vtkCommand::CharEvent);
+  ASSERT_TRUE(editor.drag_mode());
+  int picked = -1;
+  Eigen::Vector3d at;
+  const auto& nose_vertices = model->region_vertices()[static_cast<size_t>(nose)];
+  for (size_t k = 0; k < nose_vertices.size() && picked < 0; k += 5) {
+    at = editor.display_position(nose_vertices[k]);
+    const int v = editor.pick_vertex(static_cast<int>(std::lround(at[0])), static_cast<int>(std::lround(at[1])));
+    if (v >= 0 && inside[static_cast<size_t>(v)]) picked = v;
+  }
+  ASSERT_GE(picked, 0) << "no nose vertex under the cursor";
+  at = editor.display_position(picked);
+  const Eigen::VectorXd code_before = editor.code();
+  interactor->SetEventInformation(static_cast<int>(std::lround(at[0])), static_cast<int>(std::lround(at[1])), 0, 0);
+  interactor->InvokeEvent(vtkCommand::MouseMoveEvent);
+  interactor->InvokeEvent(vtkCommand::LeftButtonPressEvent);
+  interactor->SetEventInformation(static_cast<int>(std::lround(at[0])) + 40, static_cast<int>(std::lround(at[1])), 0, 0);
+  interactor->InvokeEvent(vtkCommand::MouseMoveEvent);
+  interactor->InvokeEvent(vtkCommand::LeftButtonReleaseEvent);
+  const DragReport& drag = editor.last_drag();
+  std::printf("editor drag: vertex %d, %.4g -> %.4g units from the target\n", drag.vertex, drag.distance_before, drag.distance_after);
+  EXPECT_EQ(drag.region, nose);
+  EXPECT_EQ(editor.selected_region(), nose);
+  EXPECT_LT(drag.distance_after, 0.5 * drag.distance_before);
+  for (Eigen::Index j = 0; j < code_before.size(); ++j)
+    if (j / model->kappa() != nose) {
+      EXPECT_EQ(editor.code()[j], code_before[j]) << j;
+    }
+  EXPECT_NE(editor.code(), code_before);
   const fs::path shot = editor.save_screenshot();
   EXPECT_TRUE(fs::exists(shot));
   EXPECT_GT(fs::file_size(shot), 10000u);
@@ -447,6 +482,50 @@ TEST_F(StudyPipeline, TraversalDistancesAreThoseOfGenerateTraverse) {
   const CsvTable latents = read_csv(r.folder / "results.csv");
   EXPECT_EQ(latents.rows[static_cast<size_t>(nose_2)][0], "nose_2");
   EXPECT_LT((distances.row(nose_2).transpose() - expected).cwiseAbs().maxCoeff(), 1e-5 * expected.maxCoeff() + 1e-6);
+}
+
+// The phantom model was prepared without a unit: its distances say "units". Given --mm-per-unit 100,
+// the traversal distances and the effect maps are exactly 100 times theirs and say "mm"; a unit that is
+// not positive is refused before anything is written.
+TEST_F(StudyPipeline, DistancesAreInMillimetresWhenTheUnitIsKnown) {
+  const TraversalResult& plain = traversals();
+  EXPECT_EQ(plain.summary.unit, "units");
+  TraversalOptions t;
+  t.model_dir = model();
+  t.mm_per_unit = 100;
+  t.out = dir() / "trav_mm";
+  const TraversalResult mm = run_traversals(t, Progress(false));
+  EXPECT_EQ(mm.summary.unit, "mm");
+  const auto summary = nlohmann::json::parse(read_file_bytes(mm.folder / "summary.json"));
+  EXPECT_EQ(summary.at("unit"), "mm");
+  EXPECT_EQ(summary.at("mm_per_unit"), 100.0);
+  const Eigen::MatrixXd a = read_npy_matrix(plain.folder / "distances.npy"), b = read_npy_matrix(mm.folder / "distances.npy");
+  EXPECT_LT((b - 100 * a).cwiseAbs().maxCoeff(), 1e-5 * b.cwiseAbs().maxCoeff());
+  EXPECT_NEAR(mm.summary.mean_own_region_distance, 100 * plain.summary.mean_own_region_distance,
+              1e-9 * mm.summary.mean_own_region_distance);
+  EXPECT_DOUBLE_EQ(mm.summary.mean_in_region_share, plain.summary.mean_in_region_share);
+
+  CompareOptions c = compare("plain", "cmp_units");
+  c.permutations = 0;
+  c.model = model();
+  const CompareResult units = run_compare(c, Progress(false));
+  c.out = dir() / "cmp_mm";
+  c.mm_per_unit = 100;
+  const CompareResult millimetres = run_compare(c, Progress(false));
+  EXPECT_EQ(units.summary.unit, "units");
+  EXPECT_EQ(millimetres.summary.unit, "mm");
+  const CsvTable u = read_csv(units.folder / "effect_case.csv"), m = read_csv(millimetres.folder / "effect_case.csv");
+  ASSERT_EQ(u.rows.size(), m.rows.size());
+  const int column = u.column("displacement");
+  for (size_t r = 0; r < u.rows.size(); r += 97)
+    EXPECT_NEAR(m.number(r, column), 100 * u.number(r, column), 1e-6 * std::abs(m.number(r, column)) + 1e-9) << r;
+  EXPECT_NEAR(millimetres.summary.effect_maps.at("case").max_abs_displacement, 100 * units.summary.effect_maps.at("case").max_abs_displacement,
+              1e-9 * millimetres.summary.effect_maps.at("case").max_abs_displacement);
+
+  t.mm_per_unit = -1;
+  t.out = dir() / "trav_bad_unit";
+  EXPECT_THROW(run_traversals(t, Progress(false)), UsageError);
+  EXPECT_FALSE(fs::exists(t.out));
 }
 
 TEST_F(StudyPipeline, TraversalsStayMostlyInTheirRegionAndMoveItsTrueFactors) {

@@ -1,6 +1,9 @@
 #include "viz/latent_editor.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 #include <vtkCoordinate.h>
 #include <vtkRenderWindow.h>
 #include <vtkRenderer.h>
@@ -121,6 +124,103 @@ TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
   const auto q = along(editor.region_slider(), controls, 0.0);  // the region slider's low end: region 1
   click(interactor, q[0], q[1]);
   EXPECT_EQ(editor.selected_region(), 0);
+}
+
+// Key d, then press on a vertex of the head, drag, release: the owning region's latents alone are fitted
+// (here by the exact least-squares fit of the linear decoder, which can only move vertices along z), the
+// vertex reaches the target's z, and the report and the status follow.
+TEST(LatentEditor, DragToTargetFitsOnlyTheOwningRegion) {
+  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
+  const Phantom phantom = make_phantom(3000);
+  EditableModel model;
+  model.template_mesh = phantom.mesh;
+  model.kappa = 2;
+  for (const auto& entry : phantom.palette) {
+    model.region_names.push_back(entry.name);
+    model.region_vertices.emplace_back();
+    for (Eigen::Index i = 0; i < phantom.mesh.C.rows(); ++i)
+      if (phantom.mesh.C(i, 0) == entry.rgb[0] && phantom.mesh.C(i, 1) == entry.rgb[1] && phantom.mesh.C(i, 2) == entry.rgb[2])
+        model.region_vertices.back().push_back(static_cast<int>(i));
+  }
+  const auto members = model.region_vertices;
+  const Vertices base = phantom.mesh.V;
+  model.generate = [members, base](const Eigen::VectorXd& z) {
+    Vertices v = base;
+    for (size_t w = 0; w < members.size(); ++w)
+      for (int i : members[w]) v(i, 2) += 0.01 * (z[2 * w] + 2 * z[2 * w + 1]);
+    return v;
+  };
+  std::vector<int> fitted_latents;
+  Eigen::RowVector3d fitted_target = Eigen::RowVector3d::Zero();
+  model.fit_vertices = [&](const Eigen::VectorXd& z, const std::vector<int>& vertices, const Vertices& targets,
+                           const std::vector<int>& latents) {
+    fitted_latents = latents;
+    fitted_target = targets.row(0);
+    const Vertices now = model.generate(z);
+    const double dz = targets(0, 2) - now(vertices[0], 2);  // the minimum-norm change of 0.01 (a + 2 b) = dz
+    Eigen::VectorXd out = z;
+    out[latents[0]] += dz / 0.05;
+    out[latents[1]] += 2 * dz / 0.05;
+    return out;
+  };
+  model.mm_per_unit = 10;
+  model.unit = "mm";
+  EditorOptions options;
+  options.width = 800;
+  options.height = 600;
+  const Eigen::Index latents = 2 * static_cast<Eigen::Index>(members.size());
+  LatentEditor editor(model, Eigen::VectorXd::Zero(latents), options);
+  vtkRenderWindowInteractor* interactor = editor.interactor();
+
+  // A vertex the camera sees: the one picked at the display position of a region's vertex.
+  int vertex = -1;
+  Eigen::Vector3d at;
+  for (const auto& region : members) {
+    for (size_t k = 0; k < region.size() && vertex < 0; k += 7) {
+      at = editor.display_position(region[k]);
+      const int picked = editor.pick_vertex(static_cast<int>(std::lround(at[0])), static_cast<int>(std::lround(at[1])));
+      if (picked >= 0 && (editor.vertices().row(picked) - editor.vertices().row(region[k])).norm() < 0.02) vertex = picked;
+    }
+    if (vertex >= 0) break;
+  }
+  ASSERT_GE(vertex, 0) << "no vertex could be picked";
+  at = editor.display_position(vertex);
+  const int x = static_cast<int>(std::lround(at[0])), y = static_cast<int>(std::lround(at[1]));
+
+  press(interactor, 'd');
+  ASSERT_TRUE(editor.drag_mode());
+  interactor->SetEventInformation(x, y, 0, 0);
+  interactor->InvokeEvent(vtkCommand::MouseMoveEvent);
+  interactor->InvokeEvent(vtkCommand::LeftButtonPressEvent);
+  interactor->SetEventInformation(x + 30, y + 25, 0, 0);
+  interactor->InvokeEvent(vtkCommand::MouseMoveEvent);
+  EXPECT_EQ(editor.code().cwiseAbs().maxCoeff(), 0.0) << "moving the cursor fits nothing before the release";
+  interactor->InvokeEvent(vtkCommand::LeftButtonReleaseEvent);
+
+  const DragReport& r = editor.last_drag();
+  int owner = -1;
+  for (size_t w = 0; w < members.size() && owner < 0; ++w)
+    if (std::find(members[w].begin(), members[w].end(), r.vertex) != members[w].end()) owner = static_cast<int>(w);
+  ASSERT_GE(owner, 0);
+  EXPECT_EQ(r.region, owner);
+  EXPECT_EQ(editor.selected_region(), owner);
+  EXPECT_EQ(fitted_latents, (std::vector<int>{2 * owner, 2 * owner + 1}));
+  for (Eigen::Index j = 0; j < latents; ++j)
+    if (j / 2 != owner) {
+      EXPECT_EQ(editor.code()[j], 0.0) << j;
+    }
+  EXPECT_GT(r.distance_before, 0.0);
+  EXPECT_LT(r.distance_after, r.distance_before);
+  EXPECT_DOUBLE_EQ(editor.latent_slider(0)->GetValue(), editor.code()[2 * owner]);
+  // The vertex now has the target's z; what is left is the target's offset in x and y, in mm (x 10).
+  const Eigen::RowVector3d offset = fitted_target - editor.starting_vertices().row(r.vertex);
+  EXPECT_NEAR(r.distance_before, 10 * offset.norm(), 1e-9);
+  EXPECT_NEAR(r.distance_after, 10 * offset.head<2>().norm(), 1e-9);
+  EXPECT_GT(std::abs(offset[2]), 1e-4) << "the drag target should leave the vertex's z";
+  const Eigen::VectorXd displacement = (editor.vertices() - editor.starting_vertices()).rowwise().norm();
+  for (size_t w = 0; w < members.size(); ++w)
+    if (static_cast<int>(w) != owner)
+      for (int i : members[w]) EXPECT_EQ(displacement[i], 0.0);
 }
 
 TEST(LatentEditor, WithoutADisplayTheCliSaysSoInOneLine) {
