@@ -26,29 +26,12 @@ std::vector<std::string> fields_of(const std::string& line) {
   return out;
 }
 
-std::vector<SampleId> read_fam(const fs::path& file) {
+// Calls `use(fields, where)` for every non-empty line of a whitespace-separated text file that must
+// have `expected` fields (`layout` names them in the error).
+template <class Use>
+void for_each_line(const fs::path& file, const char* kind, size_t expected, const char* layout, Use&& use) {
   std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open the PLINK .fam file");
-  std::vector<SampleId> out;
-  std::string line;
-  long number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const std::vector<std::string> f = fields_of(line);
-    if (f.empty()) continue;
-    if (f.size() != 6)
-      throw InputError(file.string() + ": line " + std::to_string(number) + ": " + std::to_string(f.size()) +
-                       " fields; a .fam line has 6 (FID IID father mother sex phenotype)");
-    out.push_back({f[0], f[1]});
-  }
-  if (out.empty()) throw InputError(file.string() + ": no samples");
-  return out;
-}
-
-std::vector<VariantInfo> read_bim(const fs::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open the PLINK .bim file");
-  std::vector<VariantInfo> out;
+  if (!in) throw InputError(file.string() + ": cannot open the PLINK " + kind + " file");
   std::string line;
   long number = 0;
   while (std::getline(in, line)) {
@@ -56,8 +39,23 @@ std::vector<VariantInfo> read_bim(const fs::path& file) {
     const std::vector<std::string> f = fields_of(line);
     if (f.empty()) continue;
     const std::string where = file.string() + ": line " + std::to_string(number);
-    if (f.size() != 6)
-      throw InputError(where + ": " + std::to_string(f.size()) + " fields; a .bim line has 6 (CHROM ID cM POS A1 A2)");
+    if (f.size() != expected)
+      throw InputError(where + ": " + std::to_string(f.size()) + " fields; a " + kind + " line has " + std::to_string(expected) + " (" + layout + ")");
+    use(f, where);
+  }
+}
+
+std::vector<SampleId> read_fam(const fs::path& file) {
+  std::vector<SampleId> out;
+  for_each_line(file, ".fam", 6, "FID IID father mother sex phenotype",
+                [&](const std::vector<std::string>& f, const std::string&) { out.push_back({f[0], f[1]}); });
+  if (out.empty()) throw InputError(file.string() + ": no samples");
+  return out;
+}
+
+std::vector<VariantInfo> read_bim(const fs::path& file) {
+  std::vector<VariantInfo> out;
+  for_each_line(file, ".bim", 6, "CHROM ID cM POS A1 A2", [&](const std::vector<std::string>& f, const std::string& where) {
     VariantInfo v;
     v.chrom = f[0];
     v.id = f[1];
@@ -67,7 +65,7 @@ std::vector<VariantInfo> read_bim(const fs::path& file) {
     v.alt = f[4];  // A1, counted
     v.ref = f[5];
     out.push_back(std::move(v));
-  }
+  });
   return out;
 }
 

@@ -43,11 +43,9 @@ std::array<int, 2> along(vtkSliderRepresentation2D* rep, vtkViewport* viewport, 
   return {static_cast<int>(a0 + t * (b[0] - a0)), static_cast<int>(a1 + t * (b[1] - a1))};
 }
 
-// The editor on a linear decoder whose latent (w, k) moves only region w's vertices, by k + 1 along z:
-// clicks and keys go through the interactor, and the shape, the code and the files follow them.
-TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
-  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
-  testing::ScratchDir dir;
+// The phantom's regions and a linear decoder whose latent (w, k) moves only region w's vertices, by
+// 0.01 (k + 1) along z.
+EditableModel linear_phantom_model() {
   const Phantom phantom = make_phantom(3000);
   EditableModel model;
   model.template_mesh = phantom.mesh;
@@ -67,6 +65,16 @@ TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
       for (int i : members[w]) v(i, 2) += 0.01 * (z[2 * w] + 2 * z[2 * w + 1]);
     return v;
   };
+  return model;
+}
+
+// The editor on a linear decoder whose latent (w, k) moves only region w's vertices, by k + 1 along z:
+// clicks and keys go through the interactor, and the shape, the code and the files follow them.
+TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
+  if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
+  testing::ScratchDir dir;
+  EditableModel model = linear_phantom_model();
+  const auto members = model.region_vertices;
   EditorOptions options;
   options.width = 800;
   options.height = 600;
@@ -131,25 +139,8 @@ TEST(LatentEditor, SlidersAndKeysDrivenThroughTheInteractor) {
 // vertex reaches the target's z, and the report and the status follow.
 TEST(LatentEditor, DragToTargetFitsOnlyTheOwningRegion) {
   if (!display_available()) GTEST_SKIP() << "no X display; run the suite under xvfb-run -a";
-  const Phantom phantom = make_phantom(3000);
-  EditableModel model;
-  model.template_mesh = phantom.mesh;
-  model.kappa = 2;
-  for (const auto& entry : phantom.palette) {
-    model.region_names.push_back(entry.name);
-    model.region_vertices.emplace_back();
-    for (Eigen::Index i = 0; i < phantom.mesh.C.rows(); ++i)
-      if (phantom.mesh.C(i, 0) == entry.rgb[0] && phantom.mesh.C(i, 1) == entry.rgb[1] && phantom.mesh.C(i, 2) == entry.rgb[2])
-        model.region_vertices.back().push_back(static_cast<int>(i));
-  }
+  EditableModel model = linear_phantom_model();
   const auto members = model.region_vertices;
-  const Vertices base = phantom.mesh.V;
-  model.generate = [members, base](const Eigen::VectorXd& z) {
-    Vertices v = base;
-    for (size_t w = 0; w < members.size(); ++w)
-      for (int i : members[w]) v(i, 2) += 0.01 * (z[2 * w] + 2 * z[2 * w + 1]);
-    return v;
-  };
   std::vector<int> fitted_latents;
   Eigen::RowVector3d fitted_target = Eigen::RowVector3d::Zero();
   model.fit_vertices = [&](const Eigen::VectorXd& z, const std::vector<int>& vertices, const Vertices& targets,
@@ -218,9 +209,10 @@ TEST(LatentEditor, DragToTargetFitsOnlyTheOwningRegion) {
   EXPECT_NEAR(r.distance_after, 10 * offset.head<2>().norm(), 1e-9);
   EXPECT_GT(std::abs(offset[2]), 1e-4) << "the drag target should leave the vertex's z";
   const Eigen::VectorXd displacement = (editor.vertices() - editor.starting_vertices()).rowwise().norm();
-  for (size_t w = 0; w < members.size(); ++w)
-    if (static_cast<int>(w) != owner)
-      for (int i : members[w]) EXPECT_EQ(displacement[i], 0.0);
+  for (size_t w = 0; w < members.size(); ++w) {
+    if (static_cast<int>(w) == owner) continue;
+    for (int i : members[w]) EXPECT_EQ(displacement[i], 0.0);
+  }
 }
 
 TEST(LatentEditor, WithoutADisplayTheCliSaysSoInOneLine) {
