@@ -14,36 +14,27 @@ namespace ledvae {
 
 namespace {
 
-// The mean over `from`'s points of the squared distance to the nearest point of `to`. The queries go in
-// `from`'s bucket order, each starting from the bound the previous one gives by the triangle inequality.
-double mean_nearest_squared(const PointGrid& from, const PointGrid& to) {
-  const std::vector<float>& p = from.points_in_bucket_order();
-  double sum = 0;
-  float previous = std::numeric_limits<float>::infinity();
-  for (std::size_t i = 0; i < from.size(); ++i) {
-    const float* q = p.data() + 3 * i;
-    float bound = std::numeric_limits<float>::infinity();
-    if (i > 0) {
-      const float dx = q[0] - q[-3], dy = q[1] - q[-2], dz = q[2] - q[-1];
-      const float reach = std::sqrt(previous) + std::sqrt(dx * dx + dy * dy + dz * dz);
-      bound = reach * reach * (1 + 1e-5f) + 1e-30f;
-    }
-    previous = to.nearest_squared(q[0], q[1], q[2], bound);
-    sum += previous;
-  }
-  return sum / static_cast<double>(from.size());
+double chamfer_grids(const PointGrid& a, const PointGrid& b) {
+  return a.sum_nearest_squared(b) / static_cast<double>(a.size()) + b.sum_nearest_squared(a) / static_cast<double>(b.size());
 }
 
-double chamfer_grids(const PointGrid& a, const PointGrid& b) { return mean_nearest_squared(a, b) + mean_nearest_squared(b, a); }
-
-std::vector<PointGrid> to_grids(const std::vector<PointCloud>& clouds, int threads) {
+std::vector<PointGrid> to_grids(const std::vector<PointCloud>& clouds, const GridFrame& frame, int threads) {
+  for (const PointCloud& c : clouds)
+    if (c.rows() == 0) throw UsageError("Chamfer distance of an empty point cloud");
   std::vector<std::optional<PointGrid>> built(clouds.size());
   parallel_for(static_cast<long long>(clouds.size()), threads,
-               [&](long long i) { built[static_cast<size_t>(i)].emplace(clouds[static_cast<size_t>(i)]); });
+               [&](long long i) { built[static_cast<size_t>(i)].emplace(clouds[static_cast<size_t>(i)], frame); });
   std::vector<PointGrid> out;
   out.reserve(clouds.size());
   for (auto& g : built) out.push_back(std::move(*g));
   return out;
+}
+
+GridFrame frame_of(const std::vector<PointCloud>& a, const std::vector<PointCloud>& b) {
+  std::vector<const Vertices*> all;
+  for (const auto* set : {&a, &b})
+    for (const PointCloud& c : *set) all.push_back(&c);
+  return shared_grid_frame(all);
 }
 
 // Index of the smallest entry of a row or column (the first on ties).
@@ -75,13 +66,18 @@ double knn_accuracy(const Eigen::MatrixXd& ref_by_ref, const Eigen::MatrixXd& to
 
 }  // namespace
 
-double chamfer_distance(const PointCloud& a, const PointCloud& b) { return chamfer_grids(PointGrid(a), PointGrid(b)); }
+double chamfer_distance(const PointCloud& a, const PointCloud& b) {
+  if (a.rows() == 0 || b.rows() == 0) throw UsageError("Chamfer distance of an empty point cloud");
+  const GridFrame frame = shared_grid_frame({&a, &b});
+  return chamfer_grids(PointGrid(a, frame), PointGrid(b, frame));
+}
 
 Eigen::MatrixXd chamfer_matrix(const std::vector<PointCloud>& rows, const std::vector<PointCloud>& cols, bool symmetric,
                                int threads, const std::function<void()>& tick) {
   if (symmetric && rows.size() != cols.size()) throw UsageError("a symmetric Chamfer matrix needs one set");
-  const std::vector<PointGrid> r = to_grids(rows, threads);
-  const std::vector<PointGrid> c = symmetric ? std::vector<PointGrid>{} : to_grids(cols, threads);
+  const GridFrame frame = frame_of(rows, symmetric ? std::vector<PointCloud>{} : cols);
+  const std::vector<PointGrid> r = to_grids(rows, frame, threads);
+  const std::vector<PointGrid> c = symmetric ? std::vector<PointGrid>{} : to_grids(cols, frame, threads);
   const std::vector<PointGrid>& columns = symmetric ? r : c;
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(cols.size()));
   parallel_for(static_cast<long long>(rows.size()), threads, [&](long long i) {

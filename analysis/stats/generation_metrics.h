@@ -16,8 +16,8 @@ namespace ledvae {
 using PointCloud = Vertices;
 
 // Exact, in single precision on the differences (the minima kept in float, the means summed in double):
-// nearest neighbours through a bucket grid per cloud (point_grid.h), built once per cloud in the
-// matrices. Throws UsageError for an empty cloud.
+// nearest neighbours through bucket grids (point_grid.h) in one frame shared by every cloud of a
+// matrix, each built once and matched bucket against bucket. Throws UsageError for an empty cloud.
 double chamfer_distance(const PointCloud& a, const PointCloud& b);
 
 // CD(rows[i], cols[j]) for every pair, on `threads` threads; with `symmetric` (rows and cols the same
