@@ -1,7 +1,7 @@
 // PLINK 1 binary genotypes: .fam (FID IID father mother sex phenotype), .bim (CHROM ID cM POS A1 A2)
 // and .bed (magic 0x6c 0x1b, 0x01 = SNP-major, then per variant ceil(samples / 4) bytes, 2 bits per
 // sample, low bits first: 00 hom A1, 01 missing, 10 het, 11 hom A2). A1 (.bim column 5) is ALT and is
-// counted, A2 is REF, as plink2 reads a .bed.
+// counted, A2 is REF, as plink2 reads a .bed. The .bim and the .bed are both read a block at a time.
 #pragma once
 #include <cstdint>
 #include <fstream>
@@ -20,14 +20,15 @@ class PlinkBedSource : public GenotypeSource {
   const std::string& format() const override { return format_; }
   const std::vector<SampleId>& samples() const override { return samples_; }
   bool next_block(std::size_t max_variants, GenotypeBlock& block) override;
-  std::size_t variant_count() const { return variants_.size(); }
+  std::size_t variant_count() const { return variant_count_; }
 
  private:
   std::string bed_file_, format_ = "plink-bed";
   std::vector<SampleId> samples_;
-  std::vector<VariantInfo> variants_;
-  std::ifstream bed_;
-  std::size_t next_ = 0, bytes_per_variant_ = 0;
+  std::string bim_file_;
+  std::ifstream bed_, bim_;
+  std::size_t variant_count_ = 0, next_ = 0, bytes_per_variant_ = 0;
+  long bim_line_ = 0;
   std::vector<std::uint8_t> buffer_;
 };
 

@@ -80,7 +80,12 @@ TEST(PlinkBed, MalformedFilesAreRefusedNamingTheFile) {
   EXPECT_NE(e.find("not a PLINK 1 .bed file"), std::string::npos) << e;
   write_small_bed(dir / "g");
   write_text(dir / "g.bim", "1\trs1\t0\t100\tA\tG\n1\trs2\t0\tx200\tC\tT\n2\trs3\t0\t50\tG\tA\n");
-  e = input_error_of([&] { PlinkBedSource bed(dir / "g"); });
+  e = input_error_of([&] {  // the .bim is read with the blocks
+    PlinkBedSource bed(dir / "g");
+    GenotypeBlock block;
+    while (bed.next_block(2, block)) {
+    }
+  });
   EXPECT_NE(e.find("g.bim: line 2: position 'x200'"), std::string::npos) << e;
   write_text(dir / "g.fam", "f1 s1 0 0 1\n");
   e = input_error_of([&] { PlinkBedSource bed(dir / "g"); });
