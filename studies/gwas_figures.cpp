@@ -53,7 +53,7 @@ void render_manhattan_png(const std::vector<ManhattanPoint>& points, double geno
 
 void render_gwas_qq_png(const std::vector<QqSeries>& series, const std::filesystem::path& png) {
   const std::vector<Rgb> colours = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189}, {140, 86, 75},
-                                    {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}, {0, 0, 0}, {120, 60, 160}};
+                                    {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}, {90, 130, 40}, {120, 60, 160}};  // black is the omnibus
   std::vector<ChartSeries> out;
   double top = 0;
   for (size_t k = 0; k < series.size(); ++k) {
