@@ -47,9 +47,21 @@ def vertices(path, colours=False):
         x, y, z = struct.unpack_from('<fff', row)
         rgb = tuple(row[12:15]) if colours else None
         out.append(((x, y, z), rgb))
-    return out
-template = vertices('ph/phantom.ply', colours=True)
-nose = [i for i, (_, rgb) in enumerate(template) if rgb == (241, 107, 91)]
+    faces = []
+    at = end + n * stride
+    nf = int([l for l in header if l.startswith('element face')][0].split()[2]) if colours else 0
+    for f in range(nf):
+        k = data[at]
+        faces.append(struct.unpack_from('<%di' % k, data, at + 1))
+        at += 1 + 4 * k
+    return (out, faces) if colours else out
+template, faces = vertices('ph/phantom.ply', colours=True)
+# The nose's feature vertices: nose-coloured, with no neighbour of another colour (contours belong to no
+# region of a model prepared without --include-contours).
+contour = set()
+for f in faces:
+    if len({template[v][1] for v in f}) > 1: contour.update(f)
+nose = [i for i, (_, rgb) in enumerate(template) if rgb == (241, 107, 91) and i not in contour]
 goal = vertices(glob.glob('goal/*.ply')[0])
 with open('targets.csv', 'w') as f:
     f.write('vertex,x,y,z\n')
