@@ -34,7 +34,7 @@ add_library(led_stats stats/region_gwas.cpp stats/gwas_summary.cpp stats/canonic
 target_link_libraries(led_stats PUBLIC led_core Eigen3::Eigen PRIVATE led_geometry)
 
 add_library(led_shape shape/code_agreement.cpp shape/coordinate_cache.cpp shape/eigenprojection_codes.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp
-  shape/pca_model.cpp shape/regions.cpp shape/template.cpp)
+  shape/pca_model.cpp shape/regions.cpp shape/shape_pca.cpp shape/template.cpp)
 target_link_libraries(led_shape PUBLIC led_io led_geometry nlohmann_json::nlohmann_json)
 
 add_library(led_synthetic synthetic/phantom.cpp synthetic/raw_scan.cpp synthetic/synthetic_population.cpp)

@@ -100,7 +100,10 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("model", po::value<std::string>()->required(), "model directory written by `ledvae prepare`")
       ("arch", po::value<std::string>(), "led-ae (default; beyond the paper): the code is the local eigenprojection itself "
        "(mu = zhat exactly, no KL) and only the generator is trained, so the codes are local by construction and the model "
-       "learns in an epoch; led-vae: the paper's LED-VAE (the reference preset's); vae: the same network with eta1 = eta2 = 0")
+       "learns in an epoch; led-vae: the paper's LED-VAE (the reference preset's); vae: the same network with eta1 = eta2 = 0; "
+       "pca: one PCA of the training shapes with latent-size components (whitened codes, fitted in seconds); pca-bundle: one "
+       "PCA per region with kappa components each, other vertices at the mean (the paper's baseline; discontinuous at the "
+       "region borders)")
       ("preset", po::value<std::string>()->default_value("default"),
        "default: settings that converge on a CPU budget (led-ae, linear-spiral generator, lr 1e-3, warm-up 1 epoch, "
        "halving every 10, batch 4, alpha 0, eta1 0.5, eta2 0.05, early stopping 5); reference: the authors' (led-vae, spiral "
@@ -132,7 +135,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::variables_map vm;
-  if (!parse_options("train", "--model MODEL_DIR [--arch led-ae|led-vae|vae] [--epochs 40] [...]",
+  if (!parse_options("train", "--model MODEL_DIR [--arch led-ae|led-vae|vae|pca|pca-bundle] [--epochs 40] [...]",
                      "Trains the generative model of a prepared model directory (led-ae by default, the paper's\n"
                      "LED-VAE with --arch led-vae); writes network.pt, train_log.csv,\n"
                      "checkpoint/ and a training block in model.json.", o, args, vm))

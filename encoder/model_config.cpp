@@ -8,13 +8,17 @@ Arch parse_arch(const std::string& name) {
   if (name == "led-vae") return Arch::LedVae;
   if (name == "vae") return Arch::Vae;
   if (name == "led-ae") return Arch::LedAe;
-  throw UsageError("--arch '" + name + "': expected led-vae, vae or led-ae");
+  if (name == "pca") return Arch::Pca;
+  if (name == "pca-bundle") return Arch::PcaBundle;
+  throw UsageError("--arch '" + name + "': expected led-ae, led-vae, vae, pca or pca-bundle");
 }
 
 const char* arch_name(Arch arch) {
   switch (arch) {
     case Arch::Vae: return "vae";
     case Arch::LedAe: return "led-ae";
+    case Arch::Pca: return "pca";
+    case Arch::PcaBundle: return "pca-bundle";
     case Arch::LedVae: break;
   }
   return "led-vae";
@@ -41,7 +45,31 @@ TrainOptions preset_train_options(TrainPreset preset) {
   return o;
 }
 
+namespace {
+
+// A linear shape model has no network and no loss weights; the channels are kept for the variation
+// predictability classifier, which is the same for every model.
+ModelConfig linear_model_config(const PreparedModel& model, const TrainOptions& o, int levels) {
+  if (o.alpha || o.beta || o.eta1 || o.eta2 || o.local_encoder || o.region_mixing > 0 || o.paper_losses)
+    throw UsageError(std::string("--arch ") + arch_name(o.arch) + " is fitted in closed form: --alpha, --beta, --eta1, --eta2, "
+                     "--encoder, --region-mixing and --paper-losses do not apply");
+  ModelConfig c;
+  c.weights = {0, 0, 0, 0};
+  c.shape.latent = model.manifest.at("latent_size").get<int>();
+  c.shape.variational = false;
+  c.shape.channels.assign(static_cast<size_t>(levels), 32);
+  c.shape.channels.back() = 64;
+  const int kappa = model.manifest.at("parameters").at("kappa").get<int>();
+  c.hyperparameters = {{"arch", arch_name(o.arch)}, {"latent", c.shape.latent}, {"seed", o.seed},
+                       {"components", o.arch == Arch::Pca ? c.shape.latent : kappa},
+                       {"components_of", o.arch == Arch::Pca ? "the whole shape" : "each region"}};
+  return c;
+}
+
+}  // namespace
+
 ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions& o) {
+  if (is_linear_arch(o.arch)) return linear_model_config(model, o, static_cast<int>(model.hierarchy.levels.size()));
   const bool led = o.arch != Arch::Vae, reference = o.preset == TrainPreset::Reference;
   const bool fixed_encoder = o.arch == Arch::LedAe;
   ModelConfig c;
@@ -89,16 +117,20 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   return c;
 }
 
+namespace {
+Arch parse_arch_or_input_error(const nlohmann::json& recorded) {
+  try {
+    return parse_arch(recorded.get<std::string>());
+  } catch (const UsageError& e) {
+    throw InputError(std::string("recorded hyper-parameters: ") + e.what());
+  }
+}
+}  // namespace
+
 TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   TrainOptions o;
   o.arch = Arch::LedVae;  // absent: the only model of the first formats
-  if (h.contains("arch")) {
-    try {
-      o.arch = parse_arch(h["arch"].get<std::string>());
-    } catch (const UsageError& e) {
-      throw InputError(std::string("recorded hyper-parameters: ") + e.what());
-    }
-  }
+  if (h.contains("arch")) o.arch = parse_arch_or_input_error(h["arch"]);
   if (h.contains("epochs")) o.epochs = h["epochs"].get<int>();
   if (h.contains("batch_size")) o.batch_size = h["batch_size"].get<int>();
   if (h.contains("lr")) o.lr = h["lr"].get<double>();
@@ -125,8 +157,9 @@ ModelConfig model_config_from_manifest(const PreparedModel& model, const std::fi
     throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": the model has not been trained (run `ledvae train`)");
   try {
     const nlohmann::json& t = model.manifest.at("training");
+    const bool linear = t.contains("arch") && t["arch"].is_string() && is_linear_arch(parse_arch_or_input_error(t["arch"]));
     for (const char* key : {"arch", "epochs", "batch_size", "lr", "alpha", "beta", "channels", "seed", "losses", "latent"})
-      if (!t.contains(key)) throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training block without '" + key + "'");
+      if (!t.contains(key) && (!linear || std::string(key) == "latent")) throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training block without '" + key + "'");
     TrainOptions o = train_options_from_hyperparameters(t);
     if (o.arch == Arch::Vae) o.eta1 = o.eta2 = std::nullopt;
     if (o.arch == Arch::LedAe) o.eta1 = o.beta = std::nullopt;

@@ -5,11 +5,13 @@
 #include "analysis/io/mesh_io.h"
 #include "analysis/shape/eigenprojection_codes.h"
 #include "analysis/shape/model_directory.h"
+#include "analysis/shape/shape_pca.h"
 #include "analysis/core/hash.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
 #include "encoder/runtime.h"
 #include "encoder/torch_io.h"
+#include "encoder/trainer.h"
 
 namespace ledvae {
 
@@ -18,7 +20,8 @@ namespace fs = std::filesystem;
 struct TrainedModel::Impl {
   PreparedModel model;
   ModelConfig config;
-  LedVaeNetwork net{nullptr};
+  LedVaeNetwork net{nullptr};        // undefined for a linear shape model
+  std::optional<LinearShapeModel> linear;  // train --arch pca | pca-bundle
   torch::Device device{torch::kCPU};
   torch::Tensor mean, std;
   Mesh template_mesh;
@@ -36,17 +39,24 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device dev
   i.config = model_config_from_manifest(i.model, dir);
   i.sha = verified_template_sha256(dir, i.model.manifest);
   i.template_mesh = i.model.hierarchy.meshes.at(0);
+  for (const auto& b : i.model.local_bases) i.regions.push_back(b.vertices);
+  const fs::path weights = dir / i.model.manifest.at("training").value("weights", std::string(ModelDirectory::weights_name()));
+  if (!fs::exists(weights)) throw InputError(weights.string() + ": no trained weights (run `ledvae train`)");
+  if (is_linear_arch(parse_arch(m->arch()))) {
+    i.linear = read_linear_shape_model(weights);
+    if (i.linear->latent_size() != i.config.shape.latent || i.linear->vertex_count() != i.template_mesh.vertex_count())
+      throw InputError(weights.string() + ": the linear model's " + std::to_string(i.linear->latent_size()) + " codes of " +
+                       std::to_string(i.linear->vertex_count()) + " vertices do not fit model.json");
+    return m;
+  }
   configure_torch({device, threads});
   i.device = torch::Device(device == Device::Cuda ? torch::kCUDA : torch::kCPU);
   i.net = LedVaeNetwork(i.model, i.config.shape);
-  const fs::path weights = dir / i.model.manifest.at("training").value("weights", std::string(ModelDirectory::weights_name()));
-  if (!fs::exists(weights)) throw InputError(weights.string() + ": no trained weights (run `ledvae train`)");
   load_weights(*i.net, weights);
   i.net->to(i.device);
   i.net->eval();
   i.mean = vertices_to_tensor(i.model.mean).to(i.device);
   i.std = vertices_to_tensor(i.model.std).to(i.device);
-  for (const auto& b : i.model.local_bases) i.regions.push_back(b.vertices);
   return m;
 }
 
@@ -55,6 +65,12 @@ Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen:
   if (i.config.code_source == CodeSource::Eigenprojection) {
     if (sigma) throw UsageError("an led-ae model's codes are its eigenprojections: no sigma");
     return eigenprojection_codes(i.model, meshes);
+  }
+  if (i.linear) {
+    if (sigma) throw UsageError("a " + arch() + " model has no posterior: no sigma");
+    Eigen::MatrixXd shapes(static_cast<Eigen::Index>(meshes.size()), 3 * static_cast<Eigen::Index>(i.template_mesh.vertex_count()));
+    for (size_t r = 0; r < meshes.size(); ++r) shapes.row(static_cast<Eigen::Index>(r)) = flatten_vertices(meshes[r]);
+    return linear_codes(*i.linear, shapes);
   }
   const int latent = i.config.shape.latent;
   Eigen::MatrixXd mu(static_cast<Eigen::Index>(meshes.size()), latent);
@@ -78,8 +94,13 @@ std::vector<Vertices> TrainedModel::generate(const Eigen::MatrixXd& codes, int b
   if (codes.cols() != i.config.shape.latent)
     throw InputError("codes have " + std::to_string(codes.cols()) + " columns; the model's latent size is " +
                      std::to_string(i.config.shape.latent));
-  torch::NoGradGuard no_grad;
   std::vector<Vertices> out;
+  if (i.linear) {
+    const Eigen::MatrixXd shapes = linear_shapes(*i.linear, codes);
+    for (Eigen::Index r = 0; r < shapes.rows(); ++r) out.push_back(unflatten_vertices(shapes.row(r)));
+    return out;
+  }
+  torch::NoGradGuard no_grad;
   for (Eigen::Index first = 0; first < codes.rows(); first += batch) {
     const Eigen::Index count = std::min<Eigen::Index>(codes.rows() - first, batch);
     const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> z = codes.middleRows(first, count).cast<float>();
@@ -98,6 +119,7 @@ Eigen::RowVectorXd TrainedModel::fit_vertices(const Eigen::RowVectorXd& start, c
   if (vertices.empty() || static_cast<Eigen::Index>(vertices.size()) != targets.rows())
     throw UsageError("direct manipulation needs one target per selected vertex");
   if (iterations < 0 || !(learning_rate > 0)) throw UsageError("direct manipulation: iterations must be non-negative and the learning rate positive");
+  if (i.linear) return fit_linear_vertices(*i.linear, start, vertices, targets, latents);
   const int n = i.template_mesh.vertex_count();
   std::vector<int64_t> index;
   for (int v : vertices) {
@@ -127,7 +149,7 @@ Eigen::RowVectorXd TrainedModel::fit_vertices(const Eigen::RowVectorXd& start, c
   return tensor_to_matrix(z.detach().to(torch::kCPU).to(torch::kDouble)).row(0);
 }
 
-bool TrainedModel::has_sigma() const { return impl_->config.code_source == CodeSource::Encoder; }
+bool TrainedModel::has_sigma() const { return impl_->config.code_source == CodeSource::Encoder && !impl_->linear; }
 std::string TrainedModel::arch() const { return impl_->config.hyperparameters.value("arch", std::string("led-vae")); }
 int TrainedModel::latent_size() const { return impl_->config.shape.latent; }
 int TrainedModel::kappa() const { return impl_->model.manifest.at("parameters").at("kappa").get<int>(); }

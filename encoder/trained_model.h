@@ -25,13 +25,15 @@ class TrainedModel {
   // Codes (M x latent) -> raw meshes.
   std::vector<Vertices> generate(const Eigen::MatrixXd& codes, int batch = 64) const;
 
+  // A linear shape model (pca, pca-bundle) solves this exactly instead (the least-norm change of the
+  // latents; iterations and learning_rate unused).
   // Direct manipulation (the paper's; 50 Adam steps at lr 0.1 there): Adam on the code from `start`, moving only the entries listed
   // in `latents` (the others' gradients are zeroed, so their Adam moments stay 0), minimising the mean
   // over `vertices` and coordinates of (G(z)[v] - target)^2, raw units, targets one row per vertex.
   Eigen::RowVectorXd fit_vertices(const Eigen::RowVectorXd& start, const std::vector<int>& vertices, const Vertices& targets,
                                   const std::vector<int>& latents, int iterations, double learning_rate) const;
 
-  bool has_sigma() const;    // false for led-ae, whose mu is the eigenprojection
+  bool has_sigma() const;    // false for led-ae (its mu is the eigenprojection) and the linear models
   std::string arch() const;  // model.json's training.arch
   int latent_size() const;
   int kappa() const;

@@ -16,6 +16,7 @@
 #include "analysis/shape/model_directory.h"
 #include "analysis/core/progress.h"
 #include "analysis/core/random.h"
+#include "encoder/linear_training.h"
 #include "encoder/model_config.h"
 #include "encoder/runtime.h"
 #include "encoder/torch_io.h"
@@ -45,7 +46,9 @@ torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration
   return torch::randn({batch, latent}, generator, torch::TensorOptions().dtype(torch::kFloat));
 }
 
-void write_log(const fs::path& file, const std::vector<EpochLog>& rows) {
+}  // namespace
+
+void write_train_log(const fs::path& file, const std::vector<EpochLog>& rows) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "epoch,train_total,train_reconstruction,train_kl,train_laplacian,train_le_encoder,train_le_generator,"
            "val_total,val_reconstruction,seconds,lr,val_vertex_error,val_relative_error\n";
@@ -57,6 +60,30 @@ void write_log(const fs::path& file, const std::vector<EpochLog>& rows) {
           << e.val_relative_error << '\n';
   });
 }
+
+nlohmann::json training_block(const nlohmann::json& hyperparameters, const TrainReport& report, const TrainOptions& o,
+                              const std::string& weights) {
+  nlohmann::json t = hyperparameters;
+  t["epochs_completed"] = report.last_epoch;
+  t["weights_epoch"] = report.best_epoch;
+  t["stopped_by"] = stop_reason_name(report.stopped_by);
+  t["preset"] = o.preset == TrainPreset::Reference ? "reference" : "default";
+  t["mean_shape_baseline"] = report.mean_shape_baseline;
+  t["val_reconstruction"] = report.best_val_reconstruction;
+  if (o.max_minutes) t["max_minutes"] = *o.max_minutes;
+  if (!report.val_code_agreement.empty()) {
+    nlohmann::json agreement = nlohmann::json::object();
+    for (const auto& [region, values] : report.val_code_agreement)
+      agreement[region] = {{"correlation", values.first}, {"mean_abs_difference", values.second}};
+    t["val_code_agreement"] = agreement;
+  }
+  t["weights"] = weights;
+  t["log"] = ModelDirectory::train_log_name();
+  t["command"] = o.command_line;
+  return t;
+}
+
+namespace {
 
 nlohmann::json log_json(const std::vector<EpochLog>& rows) {
   nlohmann::json j = nlohmann::json::array();
@@ -206,7 +233,7 @@ class TrainingRun {
       const EpochLog row = run_epoch(epoch);
       log.push_back(row);
       report.epochs.push_back(row);
-      write_log(dir_.train_log_file(), log);
+      write_train_log(dir_.train_log_file(), log);
       if (early_.update(epoch, row.val_total) && keeps_best()) best_ = snapshot_weights(*net_);
       std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
                    epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
@@ -486,23 +513,7 @@ class TrainingRun {
     net_->to(torch::kCPU);
     save_atomically(*net_, dir_.weights_file());
     nlohmann::json manifest = dir_.read_manifest();
-    manifest["training"] = config_.hyperparameters;
-    manifest["training"]["epochs_completed"] = report.last_epoch;
-    manifest["training"]["weights_epoch"] = report.best_epoch;
-    manifest["training"]["stopped_by"] = stop_reason_name(report.stopped_by);
-    manifest["training"]["preset"] = o_.preset == TrainPreset::Reference ? "reference" : "default";
-    manifest["training"]["mean_shape_baseline"] = report.mean_shape_baseline;
-    manifest["training"]["val_reconstruction"] = report.best_val_reconstruction;
-    if (o_.max_minutes) manifest["training"]["max_minutes"] = *o_.max_minutes;
-    if (!report.val_code_agreement.empty()) {
-      nlohmann::json agreement = nlohmann::json::object();
-      for (const auto& [region, values] : report.val_code_agreement)
-        agreement[region] = {{"correlation", values.first}, {"mean_abs_difference", values.second}};
-      manifest["training"]["val_code_agreement"] = agreement;
-    }
-    manifest["training"]["weights"] = ModelDirectory::weights_name();
-    manifest["training"]["log"] = ModelDirectory::train_log_name();
-    manifest["training"]["command"] = o_.command_line;
+    manifest["training"] = training_block(config_.hyperparameters, report, o_, ModelDirectory::weights_name());
     dir_.write_manifest(manifest);
   }
 
@@ -530,6 +541,9 @@ class TrainingRun {
 
 }  // namespace
 
-TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) { return TrainingRun(model_dir, o).run(); }
+TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
+  if (is_linear_arch(o.arch)) return fit_linear_model(model_dir, o);
+  return TrainingRun(model_dir, o).run();
+}
 
 }  // namespace ledvae

@@ -17,9 +17,12 @@ namespace ledvae {
 // led-ae, beyond the paper: an autoencoder whose encoder is the local eigenprojection itself (mu = zhat(X)
 // exactly, deterministic, no KL), so that only the generator is learned and the codes are local by
 // construction.
-enum class Arch { LedVae, Vae, LedAe };
-Arch parse_arch(const std::string& name);  // "led-vae", "vae" or "led-ae"; UsageError naming --arch otherwise
+// pca and pca-bundle: the classical linear baselines (analysis/shape/shape_pca.h), fitted in one pass:
+// one PCA of the training shapes with latent-size components, or one PCA per region with kappa each.
+enum class Arch { LedVae, Vae, LedAe, Pca, PcaBundle };
+Arch parse_arch(const std::string& name);  // "led-vae", "vae", "led-ae", "pca", "pca-bundle"; UsageError naming --arch otherwise
 const char* arch_name(Arch arch);
+inline bool is_linear_arch(Arch arch) { return arch == Arch::Pca || arch == Arch::PcaBundle; }
 
 // Two sets of defaults. Default: what converges on a CPU budget (measured in the README: Adam 1e-3
 // with a one-epoch warm-up and halving every 10 epochs, batch 4, alpha 0, eta1 0.5, eta2 0.05, early
@@ -111,6 +114,12 @@ struct TrainReport {
 };
 
 TrainReport train_model(const std::filesystem::path& model_dir, const TrainOptions& options);
+
+// train_log.csv: one row per epoch, the columns of EpochLog.
+void write_train_log(const std::filesystem::path& file, const std::vector<EpochLog>& rows);
+// model.json's "training" block: the hyper-parameters and what the run ended with.
+nlohmann::json training_block(const nlohmann::json& hyperparameters, const TrainReport& report, const TrainOptions& options,
+                              const std::string& weights);
 
 // The options recorded as a checkpoint's or model.json's hyper-parameters (the inverse of what
 // training records; keys absent keep the defaults). nlohmann::json::exception on a mistyped value.

@@ -61,6 +61,14 @@ class ModelDirectory {
   // The best validation epoch's weights so far (early stopping), for a resumed run.
   static std::filesystem::path checkpoint_best_weights(const std::filesystem::path& checkpoint) { return checkpoint / "best_network.pt"; }
   static std::filesystem::path checkpoint_state(const std::filesystem::path& checkpoint) { return checkpoint / "state.json"; }
+  // A linear shape model (train --arch pca | pca-bundle) in place of network.pt: linear_model/ with
+  // basis.npy (3N x L), variances.npy (L), mean.npy (N x 3), column_regions.npy (L int64, -1 global).
+  std::filesystem::path linear_model_folder() const { return root_ / linear_model_name(); }
+  static const char* linear_model_name() { return "linear_model"; }
+  static std::filesystem::path linear_basis(const std::filesystem::path& folder) { return folder / "basis.npy"; }
+  static std::filesystem::path linear_variances(const std::filesystem::path& folder) { return folder / "variances.npy"; }
+  static std::filesystem::path linear_mean(const std::filesystem::path& folder) { return folder / "mean.npy"; }
+  static std::filesystem::path linear_column_regions(const std::filesystem::path& folder) { return folder / "column_regions.npy"; }
   static const char* weights_name() { return "network.pt"; }
   static const char* train_log_name() { return "train_log.csv"; }
 
