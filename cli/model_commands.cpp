@@ -50,6 +50,12 @@ void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::p
   if (defaulted("region-mixing")) t.region_mixing = saved.region_mixing;
   if (defaulted("encoder")) t.local_encoder = saved.local_encoder;
   if (defaulted("generator")) t.linear_generator = saved.linear_generator;
+  if (defaulted("dip-weight")) t.dip_weight = saved.dip_weight;
+  if (defaulted("dip-lambda-od")) t.dip_lambda_od = saved.dip_lambda_od;
+  if (defaulted("dip-lambda-d")) t.dip_lambda_d = saved.dip_lambda_d;
+  if (defaulted("dip-covariance")) t.dip_reference_covariance = saved.dip_reference_covariance;
+  if (defaulted("consistency-weight")) t.consistency_weight = saved.consistency_weight;
+  if (defaulted("consistency-margin")) t.consistency_margin = saved.consistency_margin;
   if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
 }
 
@@ -81,6 +87,16 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();
   if (vm.count("eta2")) t.eta2 = vm["eta2"].as<double>();
   t.channels = parse_int_list(vm["channels"].as<std::string>(), "--channels", 1, true);
+  t.dip_weight = vm["dip-weight"].as<double>();
+  t.dip_lambda_od = vm["dip-lambda-od"].as<double>();
+  t.dip_lambda_d = vm["dip-lambda-d"].as<double>();
+  const std::string covariance = vm["dip-covariance"].as<std::string>();
+  if (covariance != "batch" && covariance != "reference") throw UsageError("--dip-covariance '" + covariance + "': expected batch or reference");
+  t.dip_reference_covariance = covariance == "reference";
+  t.consistency_weight = vm["consistency-weight"].as<double>();
+  t.consistency_margin = vm["consistency-margin"].as<double>();
+  // The reference SD-VAE draws 4 meshes a batch (16 once swapped), not the other models' 16.
+  if (t.arch == Arch::SdVae && t.preset == TrainPreset::Reference && !vm.count("batch-size")) t.batch_size = 4;
   t.paper_losses = vm["paper-losses"].as<bool>();
   t.seed = vm["seed"].as<std::uint64_t>();
   t.checkpoint_every = vm["checkpoint-every"].as<int>();
@@ -101,7 +117,8 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("arch", po::value<std::string>(), "led-ae (default; beyond the paper): the code is the local eigenprojection itself "
        "(mu = zhat exactly, no KL) and only the generator is trained, so the codes are local by construction and the model "
        "learns in an epoch; led-vae: the paper's LED-VAE (the reference preset's); vae: the same network with eta1 = eta2 = 0; "
-       "pca: one PCA of the training shapes with latent-size components (whitened codes, fitted in seconds); pca-bundle: one "
+       "dip-vae-i: the VAE with the DIP-VAE-I covariance regulariser (--dip-*); sd-vae: the swap-disentangled VAE "
+       "(--consistency-*), about B times the cost per iteration; pca: one PCA of the training shapes with latent-size components (whitened codes, fitted in seconds); pca-bundle: one "
        "PCA per region with kappa components each, other vertices at the mean (the paper's baseline; discontinuous at the "
        "region borders)")
       ("preset", po::value<std::string>()->default_value("default"),
@@ -128,6 +145,15 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("eta1", po::value<double>(), "local eigenprojection weight, encoder term (preset: 0.5; reference 1)")
       ("eta2", po::value<double>(), "local eigenprojection weight, generator term (preset: 0.05; reference 0.5)")
       ("channels", po::value<std::string>()->default_value(""), "channels per level, e.g. 32,32,32,64 (default: 32 per level, 64 at the coarsest)")
+      ("dip-weight", po::value<double>()->default_value(1), "dip-vae-i: weight of the DIP regulariser")
+      ("dip-lambda-od", po::value<double>()->default_value(10), "dip-vae-i: weight of the squared off-diagonal covariances")
+      ("dip-lambda-d", po::value<double>()->default_value(100), "dip-vae-i: weight of the squared diagonal deviations from 1")
+      ("dip-covariance", po::value<std::string>()->default_value("batch"), "dip-vae-i: batch: the covariance of mu over the "
+       "batch (the standard definition, divided by B); reference: the authors' code's (mu centred over its latents, not "
+       "divided by B)")
+      ("consistency-weight", po::value<double>()->default_value(1), "sd-vae: weight of the latent consistency of swapped meshes "
+       "(each batch of B meshes becomes B^2 with one region swapped between every pair; reference batch 4)")
+      ("consistency-margin", po::value<double>()->default_value(0.5), "sd-vae: margin of both consistency hinges")
       ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the initialisation, the shuffling and the noise")
       ("checkpoint-every", po::value<int>()->default_value(5), "epochs between checkpoints (also written at the end)")
@@ -135,7 +161,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::variables_map vm;
-  if (!parse_options("train", "--model MODEL_DIR [--arch led-ae|led-vae|vae|pca|pca-bundle] [--epochs 40] [...]",
+  if (!parse_options("train", "--model MODEL_DIR [--arch led-ae|led-vae|vae|dip-vae-i|sd-vae|pca|pca-bundle] [--epochs 40] [...]",
                      "Trains the generative model of a prepared model directory (led-ae by default, the paper's\n"
                      "LED-VAE with --arch led-vae); writes network.pt, train_log.csv,\n"
                      "checkpoint/ and a training block in model.json.", o, args, vm))

@@ -97,4 +97,43 @@ torch::Tensor LossTerms::local_eigenprojection_to(const torch::Tensor& z, const 
   return form_ == LossForm::Reference ? loss : loss / static_cast<double>(regions_);
 }
 
+torch::Tensor dip_vae_i_regulariser(const torch::Tensor& mu, double lambda_od, double lambda_d, DipCovariance form) {
+  torch::Tensor covariance;
+  if (form == DipCovariance::Batch) {
+    const torch::Tensor centred = mu - mu.mean(0, true);
+    covariance = centred.t().mm(centred) / static_cast<double>(mu.size(0));
+  } else {
+    const torch::Tensor centred = mu - mu.mean(1, true);
+    covariance = centred.t().mm(centred);
+  }
+  const torch::Tensor diagonal = covariance.diagonal();
+  const torch::Tensor off_diagonal = covariance.pow(2).sum() - diagonal.pow(2).sum();
+  return lambda_od * off_diagonal + lambda_d * (diagonal - 1).pow(2).sum();
+}
+
+torch::Tensor swap_region_batch(const torch::Tensor& x, const torch::Tensor& region) {
+  const int64_t b = x.size(0);
+  const torch::Tensor base = x.repeat_interleave(b, 0);  // row i * B + j: mesh i
+  const torch::Tensor source = x.repeat({b, 1, 1});      // row i * B + j: mesh j
+  return base.index_copy(1, region, source.index_select(1, region));
+}
+
+namespace {
+// d[a, b, c] = |t[b, c] - t[a, c]|^2 for t (B, B, K).
+torch::Tensor first_index_distances(const torch::Tensor& t) { return (t.unsqueeze(0) - t.unsqueeze(1)).pow(2).sum(-1); }
+}  // namespace
+
+torch::Tensor swap_consistency(const torch::Tensor& z, int64_t b, int64_t first, int64_t kappa, double margin_region,
+                               double margin_rest) {
+  const int64_t latent = z.size(1);
+  const torch::Tensor grid = z.view({b, b, latent});
+  const torch::Tensor own = grid.narrow(2, first, kappa);
+  const torch::Tensor rest = torch::cat({grid.narrow(2, 0, first), grid.narrow(2, first + kappa, latent - first - kappa)}, 2);
+  const torch::Tensor lg = first_index_distances(own), dg = first_index_distances(own.transpose(0, 1));
+  const torch::Tensor dr = first_index_distances(rest), lr = first_index_distances(rest.transpose(0, 1));
+  const torch::Tensor pairs = torch::ones({b, b}, z.options()).triu(1).unsqueeze(2);  // a < b, every c
+  const torch::Tensor loss = (torch::relu(lg - dg + margin_region) * pairs).sum() + (torch::relu(lr - dr + margin_rest) * pairs).sum();
+  return loss / static_cast<double>(b * b * b - b * b);
+}
+
 }  // namespace ledvae

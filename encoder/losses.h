@@ -40,4 +40,22 @@ class LossTerms {
   int regions_ = 0, kappa_ = 0;
 };
 
+// DIP-VAE-I (Kumar et al. 2018): lambda_od sum_{i != j} C_ij^2 + lambda_d sum_i (C_ii - 1)^2 of the
+// covariance C of mu (B x L). Batch: the standard definition, C = (1/B) sum_b (mu_b - mean_b mu)(...)'.
+// Reference: the authors' code, mu centred over its latents (each row minus its own mean) and C =
+// centred' centred without the 1/B.
+enum class DipCovariance { Batch, Reference };
+torch::Tensor dip_vae_i_regulariser(const torch::Tensor& mu, double lambda_od, double lambda_d, DipCovariance form);
+
+// SD-VAE's swap (the authors' SwapFeatures): B meshes (B, N, 3) -> B^2, mesh i * B + j = mesh i with the
+// vertices `region` (int64) taken from mesh j; the originals are at (B + 1) i.
+torch::Tensor swap_region_batch(const torch::Tensor& x, const torch::Tensor& region);
+// Its latent consistency on the codes z (B^2, L) of a swapped batch, the region's latents [first,
+// first + kappa): for every pair a < b and every c, with squared distances,
+//   lg = |zf[b,c] - zf[a,c]|^2 (same swapped-in source: close), dg = |zf[c,b] - zf[c,a]|^2 (far),
+//   dr = |zr[b,c] - zr[a,c]|^2 (the rest, different bases: far), lr = |zr[c,b] - zr[c,a]|^2 (close);
+//   L = [sum max(0, lg - dg + margin_region) + sum max(0, lr - dr + margin_rest)] / (B^3 - B^2).
+torch::Tensor swap_consistency(const torch::Tensor& z, int64_t batch, int64_t first, int64_t kappa, double margin_region,
+                               double margin_rest);
+
 }  // namespace ledvae

@@ -10,7 +10,9 @@ Arch parse_arch(const std::string& name) {
   if (name == "led-ae") return Arch::LedAe;
   if (name == "pca") return Arch::Pca;
   if (name == "pca-bundle") return Arch::PcaBundle;
-  throw UsageError("--arch '" + name + "': expected led-ae, led-vae, vae, pca or pca-bundle");
+  if (name == "dip-vae-i") return Arch::DipVaeI;
+  if (name == "sd-vae") return Arch::SdVae;
+  throw UsageError("--arch '" + name + "': expected led-ae, led-vae, vae, dip-vae-i, sd-vae, pca or pca-bundle");
 }
 
 const char* arch_name(Arch arch) {
@@ -19,6 +21,8 @@ const char* arch_name(Arch arch) {
     case Arch::LedAe: return "led-ae";
     case Arch::Pca: return "pca";
     case Arch::PcaBundle: return "pca-bundle";
+    case Arch::DipVaeI: return "dip-vae-i";
+    case Arch::SdVae: return "sd-vae";
     case Arch::LedVae: break;
   }
   return "led-vae";
@@ -70,7 +74,7 @@ ModelConfig linear_model_config(const PreparedModel& model, const TrainOptions& 
 
 ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions& o) {
   if (is_linear_arch(o.arch)) return linear_model_config(model, o, static_cast<int>(model.hierarchy.levels.size()));
-  const bool led = o.arch != Arch::Vae, reference = o.preset == TrainPreset::Reference;
+  const bool led = o.arch == Arch::LedVae || o.arch == Arch::LedAe, reference = o.preset == TrainPreset::Reference;
   const bool fixed_encoder = o.arch == Arch::LedAe;
   ModelConfig c;
   c.code_source = fixed_encoder ? CodeSource::Eigenprojection : CodeSource::Encoder;
@@ -79,7 +83,7 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   c.weights.eta1 = led && !fixed_encoder ? o.eta1.value_or(reference ? 1.0 : 0.5) : 0.0;
   c.weights.eta2 = led ? o.eta2.value_or(reference ? 0.5 : 0.05) : 0.0;
   if (!led && (o.eta1.value_or(0) != 0 || o.eta2.value_or(0) != 0))
-    throw UsageError("--arch vae has no local eigenprojection terms; drop --eta1/--eta2");
+    throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no local eigenprojection terms; drop --eta1/--eta2");
   if (fixed_encoder && (o.eta1.value_or(0) != 0 || o.beta.value_or(0) != 0))
     throw UsageError("--arch led-ae (the default) has no encoder to train (its code is the eigenprojection): drop --eta1/--beta, "
                      "or train the LED-VAE with --arch led-vae");
@@ -100,6 +104,17 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
     throw UsageError("--encoder local: an led-ae model (the default) has no encoder to choose (its code is the "
                      "eigenprojection); the encoder is chosen for --arch led-vae or vae");
   c.paper_losses = o.paper_losses;
+  if (o.arch == Arch::DipVaeI) {
+    c.weights.dip = o.dip_weight;
+    c.weights.dip_lambda_od = o.dip_lambda_od;
+    c.weights.dip_lambda_d = o.dip_lambda_d;
+    c.weights.dip_covariance = o.dip_reference_covariance ? DipCovariance::Reference : DipCovariance::Batch;
+  }
+  if (o.arch == Arch::SdVae) {
+    c.weights.consistency = o.consistency_weight;
+    c.weights.margin_region = c.weights.margin_rest = o.consistency_margin;
+    if (o.batch_size < 2) throw UsageError("--arch sd-vae swaps regions between the meshes of a batch: --batch-size must be at least 2");
+  }
   c.hyperparameters = {{"arch", arch_name(o.arch)}, {"epochs", o.epochs}, {"batch_size", o.batch_size}, {"lr", o.lr},
                        {"alpha", c.weights.alpha}, {"beta", c.weights.beta}, {"eta1", c.weights.eta1},
                        {"eta2", c.weights.eta2}, {"channels", c.shape.channels}, {"latent", c.shape.latent},
@@ -114,6 +129,10 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   if (o.region_mixing > 0) c.hyperparameters["region_mixing"] = o.region_mixing;
   if (o.local_encoder) c.hyperparameters["encoder"] = "local";
   if (o.linear_generator) c.hyperparameters["generator"] = "linear-spiral";
+  if (o.arch == Arch::DipVaeI)
+    c.hyperparameters["dip"] = {{"weight", o.dip_weight}, {"lambda_od", o.dip_lambda_od}, {"lambda_d", o.dip_lambda_d},
+                                {"covariance", o.dip_reference_covariance ? "reference" : "batch"}};
+  if (o.arch == Arch::SdVae) c.hyperparameters["consistency"] = {{"weight", o.consistency_weight}, {"margin", o.consistency_margin}};
   return c;
 }
 
@@ -149,6 +168,17 @@ TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   if (h.contains("channels")) o.channels = h["channels"].get<std::vector<int>>();
   if (h.contains("seed")) o.seed = h["seed"].get<std::uint64_t>();
   if (h.contains("losses")) o.paper_losses = h["losses"].get<std::string>() == "paper";
+  if (h.contains("dip")) {
+    const nlohmann::json& d = h["dip"];
+    o.dip_weight = d.at("weight").get<double>();
+    o.dip_lambda_od = d.at("lambda_od").get<double>();
+    o.dip_lambda_d = d.at("lambda_d").get<double>();
+    o.dip_reference_covariance = d.at("covariance").get<std::string>() == "reference";
+  }
+  if (h.contains("consistency")) {
+    o.consistency_weight = h["consistency"].at("weight").get<double>();
+    o.consistency_margin = h["consistency"].at("margin").get<double>();
+  }
   return o;
 }
 
@@ -161,7 +191,7 @@ ModelConfig model_config_from_manifest(const PreparedModel& model, const std::fi
     for (const char* key : {"arch", "epochs", "batch_size", "lr", "alpha", "beta", "channels", "seed", "losses", "latent"})
       if (!t.contains(key) && (!linear || std::string(key) == "latent")) throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training block without '" + key + "'");
     TrainOptions o = train_options_from_hyperparameters(t);
-    if (o.arch == Arch::Vae) o.eta1 = o.eta2 = std::nullopt;
+    if (o.arch == Arch::Vae || o.arch == Arch::DipVaeI || o.arch == Arch::SdVae) o.eta1 = o.eta2 = std::nullopt;
     if (o.arch == Arch::LedAe) o.eta1 = o.beta = std::nullopt;
     ModelConfig c = resolve_model_config(model, o);
     if (t.at("latent").get<int>() != c.shape.latent)

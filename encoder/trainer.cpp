@@ -51,13 +51,13 @@ torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration
 void write_train_log(const fs::path& file, const std::vector<EpochLog>& rows) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "epoch,train_total,train_reconstruction,train_kl,train_laplacian,train_le_encoder,train_le_generator,"
-           "val_total,val_reconstruction,seconds,lr,val_vertex_error,val_relative_error\n";
+           "val_total,val_reconstruction,seconds,lr,val_vertex_error,val_relative_error,train_model_term\n";
     out.precision(9);
     for (const EpochLog& e : rows)
       out << e.epoch << ',' << e.train_total << ',' << e.train_reconstruction << ',' << e.train_kl << ','
           << e.train_laplacian << ',' << e.train_le_encoder << ',' << e.train_le_generator << ',' << e.val_total << ','
           << e.val_reconstruction << ',' << e.seconds << ',' << e.lr << ',' << e.val_vertex_error << ','
-          << e.val_relative_error << '\n';
+          << e.val_relative_error << ',' << e.train_model_term << '\n';
   });
 }
 
@@ -90,7 +90,7 @@ nlohmann::json log_json(const std::vector<EpochLog>& rows) {
   for (const EpochLog& e : rows)
     j.push_back({e.epoch, e.train_total, e.train_reconstruction, e.train_kl, e.train_laplacian, e.train_le_encoder,
                  e.train_le_generator, e.val_total, e.val_reconstruction, e.seconds, e.lr, e.val_vertex_error,
-                 e.val_relative_error});
+                 e.val_relative_error, e.train_model_term});
   return j;
 }
 
@@ -105,6 +105,7 @@ std::vector<EpochLog> log_from_json(const nlohmann::json& j) {
     e.lr = r.size() > 10 ? r[10].get<double>() : 0.0;  // checkpoints before the lr column
     e.val_vertex_error = r.size() > 12 ? r[11].get<double>() : 0.0;  // before the vertex error columns
     e.val_relative_error = r.size() > 12 ? r[12].get<double>() : 0.0;
+    e.train_model_term = r.size() > 13 ? r[13].get<double>() : 0.0;  // before the model term
     rows.push_back(e);
   }
   return rows;
@@ -235,9 +236,9 @@ class TrainingRun {
       report.epochs.push_back(row);
       write_train_log(dir_.train_log_file(), log);
       if (early_.update(epoch, row.val_total) && keeps_best()) best_ = snapshot_weights(*net_);
-      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
+      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f%s), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
                    epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
-                   row.val_total, row.val_relative_error, row.lr, row.seconds);
+                   model_term_text(row).c_str(), row.val_total, row.val_relative_error, row.lr, row.seconds);
       report.stopped_by = stop_reason(epoch, row, start);
       const bool last = report.stopped_by != StopReason::Epochs || epoch == o_.epochs;
       if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
@@ -401,10 +402,12 @@ class TrainingRun {
     for (int it = 0; it < iterations; ++it) {
       torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
       if (o_.region_mixing > 0) x = mix_regions(x, epoch, it);
-      const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, batch, config_.shape.latent).to(device_);
+      std::optional<SwappedRegion> swapped;
+      if (o_.arch == Arch::SdVae) std::tie(x, swapped) = swap_batch(x, epoch, it);
+      const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, x.size(0), config_.shape.latent).to(device_);
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
       for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
-      const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights, config_.code_source);
+      const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights, config_.code_source, swapped ? &*swapped : nullptr);
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
       if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
         throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, l, last_checkpoint_, o_.lr));
@@ -417,12 +420,32 @@ class TrainingRun {
       row.train_laplacian += l.laplacian.item<double>();
       row.train_le_encoder += l.le_encoder.item<double>();
       row.train_le_generator += le_generator;
+      row.train_model_term += l.model_term.item<double>();
       progress.advance();
     }
     progress.finish();
     const double n = iterations;
     row.train_total /= n; row.train_reconstruction /= n; row.train_kl /= n;
-    row.train_laplacian /= n; row.train_le_encoder /= n; row.train_le_generator /= n;
+    row.train_laplacian /= n; row.train_le_encoder /= n; row.train_le_generator /= n; row.train_model_term /= n;
+  }
+
+  std::string model_term_text(const EpochLog& row) const {
+    if (o_.arch != Arch::DipVaeI && o_.arch != Arch::SdVae) return "";
+    char text[64];
+    std::snprintf(text, sizeof text, ", %s %.4g", o_.arch == Arch::DipVaeI ? "dip" : "consistency", row.train_model_term);
+    return text;
+  }
+
+  // SD-VAE: one region per batch (a function of seed, epoch, iteration), swapped between every pair of its meshes.
+  std::pair<torch::Tensor, std::optional<SwappedRegion>> swap_batch(const torch::Tensor& x, int epoch, int iteration) {
+    Rng rng = Rng::stream(splitmix64(o_.seed ^ 0x7377617000000000ULL) ^ static_cast<std::uint64_t>(epoch),
+                          static_cast<std::uint64_t>(iteration));
+    if (swap_regions_.empty())
+      for (const LocalEigenbasis& b : model_.local_bases)
+        swap_regions_.push_back(torch::tensor(std::vector<int64_t>(b.vertices.begin(), b.vertices.end()), torch::kInt64).to(device_));
+    const int64_t region = static_cast<int64_t>(rng.below(swap_regions_.size()));
+    const SwappedRegion swapped{x.size(0), region * terms_.kappa(), terms_.kappa()};
+    return {swap_region_batch(x, swap_regions_[static_cast<size_t>(region)]), swapped};
   }
 
   // With probability region_mixing (a function of seed, epoch, iteration) every region of the batch is
@@ -535,6 +558,7 @@ class TrainingRun {
     torch::Tensor vertices, weights;  // (N_w) int64, (1, N_w, 1) border fade
   };
   std::vector<RegionMixing> mixing_;
+  std::vector<torch::Tensor> swap_regions_;  // SD-VAE: each region's vertices (int64)
 
   int last_checkpoint_ = 0;
 };

@@ -19,8 +19,11 @@ namespace ledvae {
 // construction.
 // pca and pca-bundle: the classical linear baselines (analysis/shape/shape_pca.h), fitted in one pass:
 // one PCA of the training shapes with latent-size components, or one PCA per region with kappa each.
-enum class Arch { LedVae, Vae, LedAe, Pca, PcaBundle };
-Arch parse_arch(const std::string& name);  // "led-vae", "vae", "led-ae", "pca", "pca-bundle"; UsageError naming --arch otherwise
+// dip-vae-i and sd-vae: the paper's disentangling VAE baselines on the same network (Kumar et al. 2018;
+// Foti et al. 2022's swap-disentangled VAE), without local eigenprojection terms.
+enum class Arch { LedVae, Vae, LedAe, Pca, PcaBundle, DipVaeI, SdVae };
+// "led-vae", "vae", "led-ae", "pca", "pca-bundle", "dip-vae-i", "sd-vae"; UsageError naming --arch otherwise.
+Arch parse_arch(const std::string& name);
 const char* arch_name(Arch arch);
 inline bool is_linear_arch(Arch arch) { return arch == Arch::Pca || arch == Arch::PcaBundle; }
 
@@ -51,6 +54,13 @@ struct TrainOptions {
   // neighbours; mixed meshes break the correlation, and their LE targets are exact. 0: none.
   double region_mixing = 0.0;
   std::optional<double> alpha, beta, eta1, eta2;  // default preset: 0, 1e-4, 0.5, 0.05; reference: 50 (vae 1), 1e-4, 1, 0.5
+  // dip-vae-i: weight, lambda_od, lambda_d (the reference's 1, 10, 100) and the covariance's form:
+  // centred over the batch (the standard definition) or the reference code's (losses.h).
+  double dip_weight = 1, dip_lambda_od = 10, dip_lambda_d = 100;
+  bool dip_reference_covariance = false;
+  // sd-vae: weight of the latent consistency and its two margins (the reference's 1, 0.5, 0.5). Each batch
+  // of batch_size meshes becomes batch_size^2 swapped meshes (reference: 4 -> 16).
+  double consistency_weight = 1, consistency_margin = 0.5;
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
   bool local_encoder = false;            // one linear map per region from its own vertices (network.h)
   bool linear_generator = true;          // a linear path from the code beside the spiral generator (network.h); reference: off
@@ -67,6 +77,7 @@ struct EpochLog {
   int epoch = 0;
   double train_total = 0, train_reconstruction = 0, train_kl = 0, train_laplacian = 0, train_le_encoder = 0,
          train_le_generator = 0, val_total = 0, val_reconstruction = 0, seconds = 0, lr = 0;
+  double train_model_term = 0;  // unweighted: the DIP-VAE-I regulariser, the SD-VAE consistency (0 otherwise)
   // Mean per-mesh mean vertex distance between validation meshes and their reconstructions (template
   // units), and that divided by the validation meshes' mean distance to the mean shape.
   double val_vertex_error = 0, val_relative_error = 0;

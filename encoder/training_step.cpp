@@ -3,7 +3,7 @@
 namespace ledvae {
 
 StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x,
-                          const torch::Tensor& noise, const LossWeights& w, CodeSource source) {
+                          const torch::Tensor& noise, const LossWeights& w, CodeSource source, const SwappedRegion* swapped) {
   StepLosses out;
   torch::Tensor mu, logvar;
   if (source == CodeSource::Eigenprojection) {
@@ -16,10 +16,20 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
   if (noise.defined() && logvar.defined()) z = mu + noise * torch::exp(0.5 * logvar);
   const torch::Tensor output = net->generate(z);
   out.output = output;
+  out.z = z;
   out.reconstruction = terms.reconstruction(output, x);
   out.laplacian = terms.laplacian(output);
   out.kl = logvar.defined() ? terms.kl(mu, logvar) : torch::zeros({}, x.options());
   out.total = out.reconstruction + w.beta * out.kl + w.alpha * out.laplacian;
+  out.model_term = torch::zeros({}, x.options());
+  if (w.dip != 0) {
+    out.model_term = dip_vae_i_regulariser(mu, w.dip_lambda_od, w.dip_lambda_d, w.dip_covariance);
+    out.total = out.total + w.dip * out.model_term;
+  }
+  if (swapped && w.consistency != 0) {
+    out.model_term = swap_consistency(z, swapped->originals, swapped->first_latent, swapped->kappa, w.margin_region, w.margin_rest);
+    out.total = out.total + w.consistency * out.model_term;
+  }
   if (w.eta1 != 0 || w.eta2 != 0) {
     torch::Tensor target;
     if (source == CodeSource::Eigenprojection) {

@@ -4,18 +4,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "analysis/core/files.h"
-#include "analysis/core/parallel.h"
 #include "analysis/io/csv.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/model_directory.h"
-#include "analysis/synthetic/phantom.h"
-#include "analysis/synthetic/synthetic_population.h"
+#include "encoder/phantom_model.h"
 #include "encoder/trained_model.h"
 #include "studies/traversal_study.h"
 #include "test_support.h"
-#include "workflows/populations.h"
-#include "workflows/prepare.h"
 
 namespace ledvae {
 namespace {
@@ -28,26 +23,12 @@ using testing::run_ledvae;
 class LinearModels : public ::testing::Test {
  protected:
   void SetUp() override {
-    const fs::path ph = dir_.path() / "ph", pop = dir_.path() / "pop";
-    write_phantom(ph, 1300, false);
-    TemplateOptions palette;
-    palette.palette = ph / "palette.csv";
     SynthOptions population;
-    population.subjects = 40;  // split 80/10/10 by index mod 100: 20 train, 10 val, 10 test
+    population.subjects = 40;  // 20 train, 10 val, 10 test
     population.seed = 4;
     population.factors_per_region = 3;
     population.size_std = 0;
-    write_synthetic_population(load_template(ph / "phantom.ply", palette), population, pop, false, hardware_threads());
-    PrepareOptions p;
-    p.template_file = ph / "phantom.ply";
-    p.template_options = palette;
-    p.subjects_csv = pop / "subjects.csv";
-    p.selection.kappa = 3;
-    p.eigen_k = 3;
-    p.sampling = {4, 4};
-    p.split = parse_split("80/10/10");
-    p.out = dir_.path() / "model";
-    prepare_model(p);
+    testing::prepare_phantom_model(dir_.path(), population);
   }
   fs::path trained(const std::string& arch) {
     const fs::path copy = dir_.path() / arch;

@@ -1,0 +1,150 @@
+// The paper's other models: DIP-VAE-I and SD-VAE terms against hand computations, and their training.
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <nlohmann/json.hpp>
+
+#include "analysis/io/csv.h"
+#include "analysis/shape/model_directory.h"
+#include "encoder/losses.h"
+#include "encoder/phantom_model.h"
+#include "encoder/trained_model.h"
+#include "encoder/trainer.h"
+#include "test_support.h"
+
+namespace ledvae {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_ledvae;
+
+torch::Tensor double_tensor(const std::vector<std::vector<double>>& rows) {
+  torch::Tensor t = torch::empty({static_cast<int64_t>(rows.size()), static_cast<int64_t>(rows[0].size())}, torch::kFloat64);
+  for (size_t i = 0; i < rows.size(); ++i)
+    for (size_t j = 0; j < rows[0].size(); ++j) t[static_cast<int64_t>(i)][static_cast<int64_t>(j)] = rows[i][j];
+  return t;
+}
+
+TEST(DipVaeI, RegulariserEqualsAHandComputationInBothForms) {
+  const std::vector<std::vector<double>> mu = {{0.5, -1.0, 2.0}, {1.5, 0.0, -0.5}, {-0.25, 0.75, 1.0}, {1.0, 1.0, 0.0}};
+  const size_t b = mu.size(), l = mu[0].size();
+  const double lambda_od = 10, lambda_d = 100;
+  auto regulariser = [&](const std::vector<std::vector<double>>& centred, double divide) {
+    double od = 0, d = 0;
+    for (size_t i = 0; i < l; ++i)
+      for (size_t j = 0; j < l; ++j) {
+        double c = 0;
+        for (size_t s = 0; s < b; ++s) c += centred[s][i] * centred[s][j];
+        c /= divide;
+        if (i == j) d += (c - 1) * (c - 1);
+        else od += c * c;
+      }
+    return lambda_od * od + lambda_d * d;
+  };
+  // Standard: centred over the batch, covariance divided by B.
+  std::vector<std::vector<double>> batch_centred = mu;
+  for (size_t j = 0; j < l; ++j) {
+    double mean = 0;
+    for (size_t s = 0; s < b; ++s) mean += mu[s][j] / static_cast<double>(b);
+    for (size_t s = 0; s < b; ++s) batch_centred[s][j] -= mean;
+  }
+  // Reference code: each row centred over its own latents, no division.
+  std::vector<std::vector<double>> row_centred = mu;
+  for (size_t s = 0; s < b; ++s) {
+    double mean = 0;
+    for (size_t j = 0; j < l; ++j) mean += mu[s][j] / static_cast<double>(l);
+    for (size_t j = 0; j < l; ++j) row_centred[s][j] -= mean;
+  }
+  const torch::Tensor t = double_tensor(mu);
+  EXPECT_NEAR(dip_vae_i_regulariser(t, lambda_od, lambda_d, DipCovariance::Batch).item<double>(),
+              regulariser(batch_centred, static_cast<double>(b)), 1e-10);
+  EXPECT_NEAR(dip_vae_i_regulariser(t, lambda_od, lambda_d, DipCovariance::Reference).item<double>(), regulariser(row_centred, 1.0),
+              1e-9);
+}
+
+TEST(SdVae, SwapBuildsEveryPairWithTheRegionOfTheSecond) {
+  // Three meshes of four vertices, mesh m's vertex v at (m, v, 10 m + v); the region is vertices 1 and 3.
+  torch::Tensor x = torch::empty({3, 4, 3}, torch::kFloat64);
+  for (int m = 0; m < 3; ++m)
+    for (int v = 0; v < 4; ++v) {
+      x[m][v][0] = m;
+      x[m][v][1] = v;
+      x[m][v][2] = 10 * m + v;
+    }
+  const torch::Tensor swapped = swap_region_batch(x, torch::tensor(std::vector<int64_t>{1, 3}, torch::kInt64));
+  ASSERT_EQ(swapped.size(0), 9);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int v = 0; v < 4; ++v) {
+        const int from = (v == 1 || v == 3) ? j : i;
+        EXPECT_EQ(swapped[3 * i + j][v][0].item<double>(), from) << i << j << v;
+        EXPECT_EQ(swapped[3 * i + j][v][1].item<double>(), v);
+        EXPECT_EQ(swapped[3 * i + j][v][2].item<double>(), 10 * from + v);
+      }
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(torch::equal(swapped[4 * i], x[i]));  // the originals at (B + 1) i
+}
+
+TEST(SdVae, ConsistencyEqualsTheHandLoopOverPairs) {
+  const int64_t b = 3, latent = 5, first = 1, kappa = 2;
+  torch::manual_seed(3);
+  const torch::Tensor z = torch::randn({b * b, latent}, torch::kFloat64);
+  auto squared = [&](int64_t p, int64_t q, bool own) {  // |z_part[p] - z_part[q]|^2, rows p and q of z
+    double s = 0;
+    for (int64_t k = 0; k < latent; ++k) {
+      const bool in_region = k >= first && k < first + kappa;
+      if (in_region != own) continue;
+      const double d = z[p][k].item<double>() - z[q][k].item<double>();
+      s += d * d;
+    }
+    return s;
+  };
+  const double margin_region = 0.5, margin_rest = 0.3;
+  double expected = 0;
+  for (int64_t a = 0; a < b; ++a)
+    for (int64_t c2 = a + 1; c2 < b; ++c2)  // the pair (a, c2), a < c2
+      for (int64_t c = 0; c < b; ++c) {
+        const double lg = squared(c2 * b + c, a * b + c, true), dg = squared(c * b + c2, c * b + a, true);
+        const double dr = squared(c2 * b + c, a * b + c, false), lr = squared(c * b + c2, c * b + a, false);
+        expected += std::max(0.0, lg - dg + margin_region) + std::max(0.0, lr - dr + margin_rest);
+      }
+  expected /= static_cast<double>(b * b * b - b * b);
+  EXPECT_NEAR(swap_consistency(z, b, first, kappa, margin_region, margin_rest).item<double>(), expected, 1e-10);
+}
+
+// DIP-VAE-I and SD-VAE train through the product, log their own term, resume, and load as models.
+TEST(ModelFamily, DipVaeAndSdVaeTrainLogTheirTermAndLoad) {
+  testing::ScratchDir dir;
+  SynthOptions population;
+  population.subjects = 40;
+  population.factors_per_region = 3;
+  const fs::path prepared = testing::prepare_phantom_model(dir.path(), population);
+  for (const std::string arch : {"dip-vae-i", "sd-vae"}) {
+    const fs::path model = dir.path() / arch;
+    fs::copy(prepared, model, fs::copy_options::recursive);
+    const auto r = run_ledvae("train --model " + model.string() + " --arch " + arch + " --epochs 2 --batch-size 4 --checkpoint-every 1");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const CsvTable log = read_csv(ModelDirectory(model).train_log_file());
+    ASSERT_EQ(log.rows.size(), 2u);
+    for (size_t e = 0; e < 2; ++e) {
+      const double term = log.number(e, log.column("train_model_term"));
+      EXPECT_TRUE(std::isfinite(term) && term > 0) << arch << " epoch " << e + 1 << ": " << term;
+    }
+    const nlohmann::json training = ModelDirectory(model).read_manifest().at("training");
+    EXPECT_EQ(training.at("arch"), arch);
+    EXPECT_EQ(training.at("eta1"), 0.0);
+    EXPECT_EQ(training.at("eta2"), 0.0);
+    EXPECT_EQ(training.contains("dip"), arch == "dip-vae-i");
+    EXPECT_EQ(training.contains("consistency"), arch == "sd-vae");
+    const auto loaded = TrainedModel::load(model);
+    EXPECT_TRUE(loaded->has_sigma());
+    const auto resumed = run_ledvae("train --model " + model.string() + " --epochs 3 --resume");
+    EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+    EXPECT_NE(resumed.output.find("resuming after epoch 2"), std::string::npos) << resumed.output;
+    EXPECT_EQ(read_csv(ModelDirectory(model).train_log_file()).rows.size(), 3u);
+  }
+  EXPECT_EQ(run_ledvae("train --model " + (dir.path() / "sd-vae").string() + " --arch sd-vae --batch-size 1").exit_code, 2);
+  EXPECT_EQ(run_ledvae("train --model " + (dir.path() / "sd-vae").string() + " --arch dip-vae-i --eta1 1").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace ledvae
