@@ -8,6 +8,7 @@
 #include "analysis/shape/model_directory.h"
 #include "cli/commands.h"
 #include "cli/options.h"
+#include "encoder/trained_model.h"
 #include "encoder/trainer.h"
 #include "studies/edit.h"
 #include "workflows/encode.h"
@@ -56,6 +57,11 @@ void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::p
   if (defaulted("dip-covariance")) t.dip_reference_covariance = saved.dip_reference_covariance;
   if (defaulted("consistency-weight")) t.consistency_weight = saved.consistency_weight;
   if (defaulted("consistency-margin")) t.consistency_margin = saved.consistency_margin;
+  if (defaulted("critic-lr")) t.critic_lr = saved.critic_lr;
+  if (defaulted("critic-every")) t.critic_every = saved.critic_every;
+  if (defaulted("clip")) t.clip = saved.clip;
+  if (defaulted("gradient-penalty")) t.gradient_penalty = saved.gradient_penalty;
+  if (defaulted("instance-noise")) t.instance_noise = saved.instance_noise;
   if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
 }
 
@@ -95,6 +101,19 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   t.dip_reference_covariance = covariance == "reference";
   t.consistency_weight = vm["consistency-weight"].as<double>();
   t.consistency_margin = vm["consistency-margin"].as<double>();
+  if (vm.count("critic-lr")) t.critic_lr = vm["critic-lr"].as<double>();
+  t.critic_every = vm["critic-every"].as<int>();
+  t.clip = vm["clip"].as<double>();
+  t.gradient_penalty = vm["gradient-penalty"].as<double>();
+  t.instance_noise = vm["instance-noise"].as<double>();
+  // A GAN trains at the reference's fixed rates unless told otherwise: the default preset's schedule and
+  // early stopping are the VAEs' (a GAN's validation loss is its critic's).
+  if (is_gan_arch(t.arch)) {
+    if (!vm.count("lr")) t.lr = 1e-4;
+    if (!vm.count("lr-decay")) t.lr_decay_every = 0;
+    if (!vm.count("warmup-epochs")) t.warmup_epochs = 0;
+    if (!vm.count("early-stopping")) t.early_stopping_patience = 0;
+  }
   // The reference SD-VAE draws 4 meshes a batch (16 once swapped), not the other models' 16.
   if (t.arch == Arch::SdVae && t.preset == TrainPreset::Reference && !vm.count("batch-size")) t.batch_size = 4;
   t.paper_losses = vm["paper-losses"].as<bool>();
@@ -118,7 +137,9 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
        "(mu = zhat exactly, no KL) and only the generator is trained, so the codes are local by construction and the model "
        "learns in an epoch; led-vae: the paper's LED-VAE (the reference preset's); vae: the same network with eta1 = eta2 = 0; "
        "dip-vae-i: the VAE with the DIP-VAE-I covariance regulariser (--dip-*); sd-vae: the swap-disentangled VAE "
-       "(--consistency-*), about B times the cost per iteration; pca: one PCA of the training shapes with latent-size components (whitened codes, fitted in seconds); pca-bundle: one "
+       "(--consistency-*), about B times the cost per iteration; lsgan, wgan: the spiral generator against a spiral "
+       "discriminator or critic (no encoder: encode fits each code); led-lsgan, led-wgan: with the LE term on the generator "
+       "(eta1: 0.5, 0.25); pca: one PCA of the training shapes with latent-size components (whitened codes, fitted in seconds); pca-bundle: one "
        "PCA per region with kappa components each, other vertices at the mean (the paper's baseline; discontinuous at the "
        "region borders)")
       ("preset", po::value<std::string>()->default_value("default"),
@@ -154,6 +175,15 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("consistency-weight", po::value<double>()->default_value(1), "sd-vae: weight of the latent consistency of swapped meshes "
        "(each batch of B meshes becomes B^2 with one region swapped between every pair; reference batch 4)")
       ("consistency-margin", po::value<double>()->default_value(0.5), "sd-vae: margin of both consistency hinges")
+      ("critic-lr", po::value<double>(), "GANs: learning rate of the discriminator (SGD; default 8e-4) or critic (RMSprop; "
+       "default 5e-5); --lr is the generator's (Adam for LSGANs, RMSprop for WGANs; default 1e-4, fixed)")
+      ("critic-every", po::value<int>()->default_value(1), "GANs: step the discriminator or critic every this many iterations")
+      ("clip", po::value<double>()->default_value(0.01), "WGANs: clamp every critic weight to [-c, c] before its loss (the "
+       "reference's); 0: no clipping")
+      ("gradient-penalty", po::value<double>()->default_value(0), "WGANs: weight of the WGAN-GP gradient penalty (0: none; "
+       "use with --clip 0)")
+      ("instance-noise", po::value<double>()->default_value(0), "GANs: Gaussian noise on real and fake meshes (standardised "
+       "units), annealed from 1 to 0 over this share of the training iterations (0: none)")
       ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the initialisation, the shuffling and the noise")
       ("checkpoint-every", po::value<int>()->default_value(5), "epochs between checkpoints (also written at the end)")
@@ -161,7 +191,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   po::variables_map vm;
-  if (!parse_options("train", "--model MODEL_DIR [--arch led-ae|led-vae|vae|dip-vae-i|sd-vae|pca|pca-bundle] [--epochs 40] [...]",
+  if (!parse_options("train", "--model MODEL_DIR [--arch ARCH] [--epochs 40] [...]",
                      "Trains the generative model of a prepared model directory (led-ae by default, the paper's\n"
                      "LED-VAE with --arch led-vae); writes network.pt, train_log.csv,\n"
                      "checkpoint/ and a training block in model.json.", o, args, vm))
@@ -234,6 +264,9 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   const EncodeReport r = encode_scans(e);
   std::printf("encoded %d scans (%d rejected) into %s (%s codes) in %.2fs", r.encoded, r.rejected, e.out.string().c_str(),
               code_kind_name(e.codes), r.seconds);
+  if (r.fitted_codes)
+    std::printf("; a GAN has no encoder: each code was fitted to its mesh by %d Adam steps on z (lr %g, from z = 0)",
+                TrainedModel::kGanFitSteps, TrainedModel::kGanFitRate);
   if (r.registration_warnings > 0) std::printf("; %d registered with a poor-fit warning", r.registration_warnings);
   if (r.unusual + r.outliers_allowed > 0)
     std::printf("; screening: %d unusual, %d outliers allowed (see the screening column)", r.unusual, r.outliers_allowed);

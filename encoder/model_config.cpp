@@ -12,7 +12,11 @@ Arch parse_arch(const std::string& name) {
   if (name == "pca-bundle") return Arch::PcaBundle;
   if (name == "dip-vae-i") return Arch::DipVaeI;
   if (name == "sd-vae") return Arch::SdVae;
-  throw UsageError("--arch '" + name + "': expected led-ae, led-vae, vae, dip-vae-i, sd-vae, pca or pca-bundle");
+  if (name == "lsgan") return Arch::Lsgan;
+  if (name == "wgan") return Arch::Wgan;
+  if (name == "led-lsgan") return Arch::LedLsgan;
+  if (name == "led-wgan") return Arch::LedWgan;
+  throw UsageError("--arch '" + name + "': expected led-ae, led-vae, vae, dip-vae-i, sd-vae, lsgan, wgan, led-lsgan, led-wgan, pca or pca-bundle");
 }
 
 const char* arch_name(Arch arch) {
@@ -23,6 +27,10 @@ const char* arch_name(Arch arch) {
     case Arch::PcaBundle: return "pca-bundle";
     case Arch::DipVaeI: return "dip-vae-i";
     case Arch::SdVae: return "sd-vae";
+    case Arch::Lsgan: return "lsgan";
+    case Arch::Wgan: return "wgan";
+    case Arch::LedLsgan: return "led-lsgan";
+    case Arch::LedWgan: return "led-wgan";
     case Arch::LedVae: break;
   }
   return "led-vae";
@@ -70,6 +78,29 @@ ModelConfig linear_model_config(const PreparedModel& model, const TrainOptions& 
   return c;
 }
 
+// A GAN: the network without logvar (its encoder is D), a critic head for the WGANs, and the reference's
+// weights: alpha 10 (LED 50), eta 0.5 (LED-LSGAN) or 0.25 (LED-WGAN), given as --eta1.
+void configure_gan(const TrainOptions& o, ModelConfig& c) {
+  const bool led = o.arch == Arch::LedLsgan || o.arch == Arch::LedWgan, wgan = is_wgan_arch(o.arch);
+  if (o.beta || o.eta2 || o.local_encoder || o.region_mixing > 0)
+    throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no encoder: --beta, --eta2, --encoder and --region-mixing do not apply");
+  if (!led && o.eta1.value_or(0) != 0) throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no LE term; drop --eta1 (or use led-" + arch_name(o.arch) + ")");
+  if (o.critic_every < 1) throw UsageError("--critic-every must be at least 1");
+  if (o.clip < 0 || o.gradient_penalty < 0 || !(o.instance_noise >= 0 && o.instance_noise <= 1))
+    throw UsageError("--clip and --gradient-penalty must be non-negative and --instance-noise in [0, 1]");
+  if (!wgan && (o.gradient_penalty > 0)) throw UsageError("--gradient-penalty is for the WGANs");
+  if (o.early_stopping_patience > 0)
+    throw UsageError("a GAN's validation loss is its discriminator's, not a measure of the model: early stopping does not apply (--early-stopping 0)");
+  c.shape.variational = false;
+  c.shape.critic = wgan;
+  c.weights = {o.alpha.value_or(led ? 50.0 : 10.0), 0, led ? o.eta1.value_or(wgan ? 0.25 : 0.5) : 0.0, 0};
+  c.gan.loss = wgan ? GanLoss::Wasserstein : GanLoss::LeastSquares;
+  c.gan.alpha = c.weights.alpha;
+  c.gan.eta = c.weights.eta1;
+  c.gan.gradient_penalty = o.gradient_penalty;
+  c.critic_lr = o.critic_lr.value_or(wgan ? 5e-5 : 8e-4);
+}
+
 }  // namespace
 
 ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions& o) {
@@ -82,7 +113,7 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   c.weights.beta = fixed_encoder ? 0.0 : o.beta.value_or(1e-4);
   c.weights.eta1 = led && !fixed_encoder ? o.eta1.value_or(reference ? 1.0 : 0.5) : 0.0;
   c.weights.eta2 = led ? o.eta2.value_or(reference ? 0.5 : 0.05) : 0.0;
-  if (!led && (o.eta1.value_or(0) != 0 || o.eta2.value_or(0) != 0))
+  if (!led && !is_gan_arch(o.arch) && (o.eta1.value_or(0) != 0 || o.eta2.value_or(0) != 0))
     throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no local eigenprojection terms; drop --eta1/--eta2");
   if (fixed_encoder && (o.eta1.value_or(0) != 0 || o.beta.value_or(0) != 0))
     throw UsageError("--arch led-ae (the default) has no encoder to train (its code is the eigenprojection): drop --eta1/--beta, "
@@ -110,6 +141,7 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
     c.weights.dip_lambda_d = o.dip_lambda_d;
     c.weights.dip_covariance = o.dip_reference_covariance ? DipCovariance::Reference : DipCovariance::Batch;
   }
+  if (is_gan_arch(o.arch)) configure_gan(o, c);
   if (o.arch == Arch::SdVae) {
     c.weights.consistency = o.consistency_weight;
     c.weights.margin_region = c.weights.margin_rest = o.consistency_margin;
@@ -133,6 +165,9 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
     c.hyperparameters["dip"] = {{"weight", o.dip_weight}, {"lambda_od", o.dip_lambda_od}, {"lambda_d", o.dip_lambda_d},
                                 {"covariance", o.dip_reference_covariance ? "reference" : "batch"}};
   if (o.arch == Arch::SdVae) c.hyperparameters["consistency"] = {{"weight", o.consistency_weight}, {"margin", o.consistency_margin}};
+  if (is_gan_arch(o.arch))
+    c.hyperparameters["gan"] = {{"critic_lr", c.critic_lr}, {"critic_every", o.critic_every}, {"clip", is_wgan_arch(o.arch) ? o.clip : 0.0},
+                                {"gradient_penalty", o.gradient_penalty}, {"instance_noise", o.instance_noise}};
   return c;
 }
 
@@ -175,6 +210,14 @@ TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
     o.dip_lambda_d = d.at("lambda_d").get<double>();
     o.dip_reference_covariance = d.at("covariance").get<std::string>() == "reference";
   }
+  if (h.contains("gan")) {
+    const nlohmann::json& g = h["gan"];
+    o.critic_lr = g.at("critic_lr").get<double>();
+    o.critic_every = g.at("critic_every").get<int>();
+    o.clip = g.at("clip").get<double>();
+    o.gradient_penalty = g.at("gradient_penalty").get<double>();
+    o.instance_noise = g.at("instance_noise").get<double>();
+  }
   if (h.contains("consistency")) {
     o.consistency_weight = h["consistency"].at("weight").get<double>();
     o.consistency_margin = h["consistency"].at("margin").get<double>();
@@ -193,6 +236,10 @@ ModelConfig model_config_from_manifest(const PreparedModel& model, const std::fi
     TrainOptions o = train_options_from_hyperparameters(t);
     if (o.arch == Arch::Vae || o.arch == Arch::DipVaeI || o.arch == Arch::SdVae) o.eta1 = o.eta2 = std::nullopt;
     if (o.arch == Arch::LedAe) o.eta1 = o.beta = std::nullopt;
+    if (is_gan_arch(o.arch)) {
+      o.beta = o.eta2 = std::nullopt;
+      if (o.arch == Arch::Lsgan || o.arch == Arch::Wgan) o.eta1 = std::nullopt;
+    }
     ModelConfig c = resolve_model_config(model, o);
     if (t.at("latent").get<int>() != c.shape.latent)
       throw InputError(ModelDirectory(model_dir).manifest_file().string() + ": training latent size differs from the region table");

@@ -14,6 +14,8 @@ struct ModelConfig {
   CodeSource code_source = CodeSource::Encoder;  // led-ae: the eigenprojections
   NetworkShape shape;
   LossWeights weights;
+  GanWeights gan;          // GANs only
+  double critic_lr = 0;    // GANs only
   bool paper_losses = false;
   nlohmann::json hyperparameters;  // everything above plus arch, batch size, lr, seed
 };

@@ -55,7 +55,8 @@ class ScaledGather : public torch::autograd::Function<ScaledGather> {
     const auto& t = *reinterpret_cast<const GatherTable*>(ctx->saved_data["table"].toInt());
     const torch::Tensor g = grads[0].contiguous();
     const int64_t batch = g.size(0), rows = g.size(1), channels = g.size(2), group = t.group;
-    if (!g.device().is_cpu() || g.scalar_type() != torch::kFloat) {
+    // Under create_graph (a gradient penalty differentiates this backward) the generic, differentiable ops.
+    if (!g.device().is_cpu() || g.scalar_type() != torch::kFloat || torch::GradMode::is_enabled()) {
       torch::Tensor per_slot = group == 1 ? g : g.repeat_interleave(group, 1);
       if (t.weights.defined()) per_slot = per_slot * t.weights.to(g.device()).view({1, -1, 1});
       torch::Tensor out = torch::zeros({batch, vertices, channels}, g.options());
@@ -197,6 +198,7 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
     if (p.key().find("bias") != std::string::npos) torch::nn::init::zeros_(p.value());
     else torch::nn::init::xavier_uniform_(p.value());
   }
+  if (shape.critic) critic_head = register_module("critic_head", torch::nn::Linear(shape.latent, 1));  // default init
   // The linear path starts at zero, so that the untrained generator is the paper's.
   if (generator_linear) {
     torch::NoGradGuard no_grad;
@@ -259,6 +261,18 @@ std::vector<torch::Tensor> LedVaeNetworkImpl::generator_parameters() {
   for (auto& p : output_conv->parameters()) out.push_back(p);
   if (generator_linear)
     for (auto& p : generator_linear->parameters()) out.push_back(p);
+  return out;
+}
+
+torch::Tensor LedVaeNetworkImpl::discriminate(const torch::Tensor& x) {
+  const torch::Tensor d = encode(x).first;
+  return critic_head ? critic_head(torch::elu(d)) : d;
+}
+
+std::vector<torch::Tensor> LedVaeNetworkImpl::discriminator_parameters() {
+  std::vector<torch::Tensor> out = encoder_parameters();
+  if (critic_head)
+    for (auto& p : critic_head->parameters()) out.push_back(p);
   return out;
 }
 

@@ -63,6 +63,10 @@ struct NetworkShape {
   bool variational = true;    // logvar head
   EncoderKind encoder = EncoderKind::Spiral;
   GeneratorKind generator = GeneratorKind::Spiral;
+  // A GAN's network: the encoder (not variational) is the discriminator D (B, latent); with critic, the
+  // WGAN critic C = D followed by ELU and Linear(latent -> 1) in PyTorch's default initialisation (the
+  // reference's; the paper calls it D with a one-unit last layer).
+  bool critic = false;
 };
 
 class LedVaeNetworkImpl : public torch::nn::Module {
@@ -73,12 +77,16 @@ class LedVaeNetworkImpl : public torch::nn::Module {
   torch::Tensor generate(const torch::Tensor& z);
   std::vector<torch::Tensor> encoder_parameters();
   std::vector<torch::Tensor> generator_parameters();
+  // A GAN's discriminator output: D(x) (B, latent), or C(x) (B, 1) with a critic head.
+  torch::Tensor discriminate(const torch::Tensor& x);
+  std::vector<torch::Tensor> discriminator_parameters();  // the encoder's and the critic head's
   const NetworkShape& shape() const { return shape_; }
 
   torch::nn::ModuleList encoder_convs, encoder_pools, generator_convs, generator_pools;
   torch::nn::ModuleList local_mu, local_logvar;  // EncoderKind::Local: one Linear per region
   torch::nn::Linear mu_head{nullptr}, logvar_head{nullptr}, generator_input{nullptr};
   torch::nn::Linear generator_linear{nullptr};  // GeneratorKind::LinearSpiral: latent -> 3 V, no bias
+  torch::nn::Linear critic_head{nullptr};       // NetworkShape::critic: latent -> 1
   SpiralConv output_conv{nullptr};
 
  private:

@@ -22,11 +22,13 @@ struct TrainedModel::Impl {
   ModelConfig config;
   LedVaeNetwork net{nullptr};        // undefined for a linear shape model
   std::optional<LinearShapeModel> linear;  // train --arch pca | pca-bundle
+  bool gan = false;                        // codes are fitted (TrainedModel::encode)
   torch::Device device{torch::kCPU};
   torch::Tensor mean, std;
   Mesh template_mesh;
   std::string sha;
   std::vector<std::vector<int>> regions;
+  torch::Tensor fit_gan_codes(const torch::Tensor& x);  // standardised meshes (B, N, 3) -> z (B, latent)
 };
 
 TrainedModel::TrainedModel() : impl_(std::make_unique<Impl>()) {}
@@ -51,6 +53,7 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device dev
   }
   configure_torch({device, threads});
   i.device = torch::Device(device == Device::Cuda ? torch::kCUDA : torch::kCPU);
+  i.gan = is_gan_arch(parse_arch(m->arch()));
   i.net = LedVaeNetwork(i.model, i.config.shape);
   load_weights(*i.net, weights);
   i.net->to(i.device);
@@ -58,6 +61,21 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device dev
   i.mean = vertices_to_tensor(i.model.mean).to(i.device);
   i.std = vertices_to_tensor(i.model.std).to(i.device);
   return m;
+}
+
+torch::Tensor TrainedModel::Impl::fit_gan_codes(const torch::Tensor& x) {
+  torch::AutoGradMode enable_grad(true);  // encode runs under NoGradGuard
+  for (auto& parameter : net->parameters()) parameter.set_requires_grad(false);
+  torch::Tensor z = torch::zeros({x.size(0), config.shape.latent}, x.options()).requires_grad_(true);
+  torch::optim::Adam adam({z}, torch::optim::AdamOptions(kGanFitRate));
+  for (int step = 0; step < kGanFitSteps; ++step) {
+    adam.zero_grad();
+    // Summed over meshes: each mesh's code gets the gradient of its own mean squared error.
+    const torch::Tensor loss = (net->generate(z) - x).pow(2).mean(torch::IntArrayRef{1, 2}).sum();
+    loss.backward();
+    adam.step();
+  }
+  return z.detach();
 }
 
 Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma, int batch) const {
@@ -82,6 +100,11 @@ Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen:
     torch::Tensor x = torch::empty({static_cast<int64_t>(count), n, 3});
     for (size_t b = 0; b < count; ++b) x[static_cast<int64_t>(b)] = vertices_to_tensor(meshes[first + b]);
     x = (x.to(i.device) - i.mean) / i.std;
+    if (i.gan) {
+      if (sigma) throw UsageError("a GAN has no posterior: no sigma");
+      mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(i.fit_gan_codes(x));
+      continue;
+    }
     auto [m, logvar] = i.net->encode(x);
     mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(m);
     if (sigma) sigma->middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(torch::exp(0.5 * logvar));
@@ -149,7 +172,8 @@ Eigen::RowVectorXd TrainedModel::fit_vertices(const Eigen::RowVectorXd& start, c
   return tensor_to_matrix(z.detach().to(torch::kCPU).to(torch::kDouble)).row(0);
 }
 
-bool TrainedModel::has_sigma() const { return impl_->config.code_source == CodeSource::Encoder && !impl_->linear; }
+bool TrainedModel::fits_codes() const { return impl_->gan; }
+bool TrainedModel::has_sigma() const { return impl_->config.code_source == CodeSource::Encoder && !impl_->linear && !impl_->gan; }
 std::string TrainedModel::arch() const { return impl_->config.hyperparameters.value("arch", std::string("led-vae")); }
 int TrainedModel::latent_size() const { return impl_->config.shape.latent; }
 int TrainedModel::kappa() const { return impl_->model.manifest.at("parameters").at("kappa").get<int>(); }

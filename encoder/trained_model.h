@@ -20,7 +20,9 @@ class TrainedModel {
                                             int threads = 0);
   ~TrainedModel();
 
-  // Raw (un-standardised) meshes in template correspondence -> mu (M x latent); sigma if asked.
+  // Raw (un-standardised) meshes in template correspondence -> mu (M x latent); sigma if asked. A GAN has
+  // no encoder: its codes are fitted, z = argmin |G(z) - X|^2 in standardised units by kGanFitSteps Adam
+  // steps (lr kGanFitRate) from z = 0 (fits_codes()).
   Eigen::MatrixXd encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma = nullptr, int batch = 64) const;
   // Codes (M x latent) -> raw meshes.
   std::vector<Vertices> generate(const Eigen::MatrixXd& codes, int batch = 64) const;
@@ -33,6 +35,9 @@ class TrainedModel {
   Eigen::RowVectorXd fit_vertices(const Eigen::RowVectorXd& start, const std::vector<int>& vertices, const Vertices& targets,
                                   const std::vector<int>& latents, int iterations, double learning_rate) const;
 
+  static constexpr int kGanFitSteps = 300;
+  static constexpr double kGanFitRate = 0.05;
+  bool fits_codes() const;   // true for a GAN (see encode)
   bool has_sigma() const;    // false for led-ae (its mu is the eigenprojection) and the linear models
   std::string arch() const;  // model.json's training.arch
   int latent_size() const;

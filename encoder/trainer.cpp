@@ -39,11 +39,13 @@ torch::Tensor batch_tensor(const CoordinateCache& cache, const std::vector<long 
   return ((x - mean) / std).to(device);
 }
 
-torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration, int64_t batch, int64_t latent) {
-  const std::uint64_t stream = splitmix64(splitmix64(seed) ^ (static_cast<std::uint64_t>(epoch) << 32) ^
+// Standard normal noise of `shape` for (seed, epoch, iteration); `salt` separates the streams of one
+// iteration (0: the code noise).
+torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration, torch::IntArrayRef shape, std::uint64_t salt = 0) {
+  const std::uint64_t stream = splitmix64(splitmix64(seed ^ salt) ^ (static_cast<std::uint64_t>(epoch) << 32) ^
                                           static_cast<std::uint64_t>(iteration));
   at::Generator generator = at::detail::createCPUGenerator(stream);
-  return torch::randn({batch, latent}, generator, torch::TensorOptions().dtype(torch::kFloat));
+  return torch::randn(shape, generator, torch::TensorOptions().dtype(torch::kFloat));
 }
 
 }  // namespace
@@ -51,13 +53,13 @@ torch::Tensor iteration_noise(std::uint64_t seed, int epoch, long long iteration
 void write_train_log(const fs::path& file, const std::vector<EpochLog>& rows) {
   write_file_atomically(file, [&](std::ostream& out) {
     out << "epoch,train_total,train_reconstruction,train_kl,train_laplacian,train_le_encoder,train_le_generator,"
-           "val_total,val_reconstruction,seconds,lr,val_vertex_error,val_relative_error,train_model_term\n";
+           "val_total,val_reconstruction,seconds,lr,val_vertex_error,val_relative_error,train_model_term,train_critic\n";
     out.precision(9);
     for (const EpochLog& e : rows)
       out << e.epoch << ',' << e.train_total << ',' << e.train_reconstruction << ',' << e.train_kl << ','
           << e.train_laplacian << ',' << e.train_le_encoder << ',' << e.train_le_generator << ',' << e.val_total << ','
           << e.val_reconstruction << ',' << e.seconds << ',' << e.lr << ',' << e.val_vertex_error << ','
-          << e.val_relative_error << ',' << e.train_model_term << '\n';
+          << e.val_relative_error << ',' << e.train_model_term << ',' << e.train_critic << '\n';
   });
 }
 
@@ -90,7 +92,7 @@ nlohmann::json log_json(const std::vector<EpochLog>& rows) {
   for (const EpochLog& e : rows)
     j.push_back({e.epoch, e.train_total, e.train_reconstruction, e.train_kl, e.train_laplacian, e.train_le_encoder,
                  e.train_le_generator, e.val_total, e.val_reconstruction, e.seconds, e.lr, e.val_vertex_error,
-                 e.val_relative_error, e.train_model_term});
+                 e.val_relative_error, e.train_model_term, e.train_critic});
   return j;
 }
 
@@ -106,6 +108,7 @@ std::vector<EpochLog> log_from_json(const nlohmann::json& j) {
     e.val_vertex_error = r.size() > 12 ? r[11].get<double>() : 0.0;  // before the vertex error columns
     e.val_relative_error = r.size() > 12 ? r[12].get<double>() : 0.0;
     e.train_model_term = r.size() > 13 ? r[13].get<double>() : 0.0;  // before the model term
+    e.train_critic = r.size() > 14 ? r[14].get<double>() : 0.0;
     rows.push_back(e);
   }
   return rows;
@@ -138,11 +141,13 @@ void save_weights(torch::nn::Module& module, const WeightSnapshot& weights, cons
 }
 
 // best: the best validation epoch's weights when early stopping keeps them (else empty).
-void save_checkpoint(const fs::path& model_dir, LedVaeNetwork& net, torch::optim::Adam& adam, const nlohmann::json& hyper,
-                     int epoch, const std::vector<EpochLog>& log, const WeightSnapshot& best) {
+void save_checkpoint(const fs::path& model_dir, LedVaeNetwork& net, const torch::optim::Optimizer& optimiser,
+                     const torch::optim::Optimizer* critic_optimiser, const nlohmann::json& hyper, int epoch,
+                     const std::vector<EpochLog>& log, const WeightSnapshot& best) {
   StagedDirectory staged(ModelDirectory(model_dir).checkpoint_folder(), true);
   save_atomically(*net, ModelDirectory::checkpoint_weights(staged.path()));
-  save_atomically(adam, ModelDirectory::checkpoint_optimiser(staged.path()));
+  save_atomically(optimiser, ModelDirectory::checkpoint_optimiser(staged.path()));
+  if (critic_optimiser) save_atomically(*critic_optimiser, ModelDirectory::checkpoint_critic_optimiser(staged.path()));
   if (!best.empty()) save_weights(*net, best, ModelDirectory::checkpoint_best_weights(staged.path()));
   nlohmann::json state = {{"epoch", epoch}, {"hyperparameters", hyper}, {"log", log_json(log)},
                           {"note", "the random state is a function of (seed, epoch, iteration): nothing else to save"}};
@@ -204,7 +209,7 @@ class TrainingRun {
       : o_(o), lock_(model_dir), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
         device_(o.device == Device::Cuda ? torch::kCUDA : torch::kCPU), train_(dir_.split("train").cache_rows),
         val_(dir_.split("val").cache_rows), cache_(dir_.coordinates_file()), mean_(vertices_to_tensor(model_.mean)),
-        std_(vertices_to_tensor(model_.std)), net_(build_network()), adam_(net_->parameters(), torch::optim::AdamOptions(o.lr)),
+        std_(vertices_to_tensor(model_.std)), net_(build_network()), optimiser_(make_optimiser()), critic_optimiser_(make_critic_optimiser()),
         terms_(model_, device_, config_.paper_losses ? LossForm::Paper : LossForm::Reference) {
     // What a killed run (kill -9) left: temporary files, and a checkpoint caught between its renames.
     remove_stale_temporaries(dir_.root());
@@ -242,7 +247,7 @@ class TrainingRun {
       report.stopped_by = stop_reason(epoch, row, start);
       const bool last = report.stopped_by != StopReason::Epochs || epoch == o_.epochs;
       if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
-        save_checkpoint(dir_.root(), net_, adam_, config_.hyperparameters, epoch, log, best_);
+        save_checkpoint(dir_.root(), net_, *optimiser_, critic_optimiser_.get(), config_.hyperparameters, epoch, log, best_);
         last_checkpoint_ = epoch;
       }
       if (last) break;
@@ -266,7 +271,7 @@ class TrainingRun {
     if (report.stopped_by != StopReason::Epochs)
       std::fprintf(stderr, "stopped after epoch %d (%s); network.pt holds epoch %d\n", epoch, stop_reason_name(report.stopped_by),
                    report.best_epoch);
-    if (!report.below_baseline())
+    if (!is_gan_arch(o_.arch) && !report.below_baseline())
       std::fprintf(stderr,
                    "warning: the validation reconstruction (%.4g) has not fallen below 90%% of the mean-shape baseline (%.4g): "
                    "the model reconstructs little more than the mean shape. Train longer (--epochs, --max-minutes) or with "
@@ -301,6 +306,7 @@ class TrainingRun {
 
   // The validation reconstruction loss of predicting the mean shape (standardised: zero).
   double mean_shape_baseline() const {
+    if (is_gan_arch(o_.arch)) return 0;  // a GAN reconstructs nothing
     torch::NoGradGuard no_grad;
     double baseline = 0;
     const size_t batch = static_cast<size_t>(o_.batch_size);
@@ -362,7 +368,12 @@ class TrainingRun {
     load_weights(*net_, ModelDirectory::checkpoint_weights(dir_.checkpoint_folder()));
     torch::serialize::InputArchive optimiser;
     optimiser.load_from(ModelDirectory::checkpoint_optimiser(dir_.checkpoint_folder()).string());
-    adam_.load(optimiser);
+    optimiser_->load(optimiser);
+    if (critic_optimiser_) {
+      torch::serialize::InputArchive critic;
+      critic.load_from(ModelDirectory::checkpoint_critic_optimiser(dir_.checkpoint_folder()).string());
+      critic_optimiser_->load(critic);
+    }
     log = log_from_json(state.at("log"));
     const fs::path best = ModelDirectory::checkpoint_best_weights(dir_.checkpoint_folder());
     if (keeps_best() && fs::exists(best)) {
@@ -391,12 +402,18 @@ class TrainingRun {
     return row;
   }
 
-  // The epoch's shuffle and each iteration's noise are functions of (seed, epoch, iteration).
-  void train_pass(int epoch, EpochLog& row) {
-    const int iterations = iterations_per_epoch(), batch = o_.batch_size;
+  std::vector<long long> epoch_order(int epoch) const {
     std::vector<long long> order = train_;
     Rng rng = Rng::stream(o_.seed, static_cast<std::uint64_t>(epoch));
     for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(i)]);
+    return order;
+  }
+
+  // The epoch's shuffle and each iteration's noise are functions of (seed, epoch, iteration).
+  void train_pass(int epoch, EpochLog& row) {
+    if (is_gan_arch(o_.arch)) return gan_train_pass(epoch, row);
+    const int iterations = iterations_per_epoch(), batch = o_.batch_size;
+    const std::vector<long long> order = epoch_order(epoch);
     net_->train();
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
     for (int it = 0; it < iterations; ++it) {
@@ -404,16 +421,16 @@ class TrainingRun {
       if (o_.region_mixing > 0) x = mix_regions(x, epoch, it);
       std::optional<SwappedRegion> swapped;
       if (o_.arch == Arch::SdVae) std::tie(x, swapped) = swap_batch(x, epoch, it);
-      const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, x.size(0), config_.shape.latent).to(device_);
+      const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, {x.size(0), config_.shape.latent}).to(device_);
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
-      for (auto& group : adam_.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+      for (auto& group : optimiser_->param_groups()) group.options().set_lr(lr);
       const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights, config_.code_source, swapped ? &*swapped : nullptr);
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
       if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
         throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, l, last_checkpoint_, o_.lr));
-      adam_.zero_grad();
+      optimiser_->zero_grad();
       backward_with_routing(net_, l, config_.weights);
-      adam_.step();
+      optimiser_->step();
       row.train_total += total;
       row.train_reconstruction += l.reconstruction.item<double>();
       row.train_kl += l.kl.item<double>();
@@ -429,9 +446,102 @@ class TrainingRun {
     row.train_laplacian /= n; row.train_le_encoder /= n; row.train_le_generator /= n; row.train_model_term /= n;
   }
 
+  // A GAN epoch (training_step.h): per iteration the generator step, then the critic's loss and, every
+  // critic_every iterations, its step; WGAN weights clipped before the critic's loss as the reference does.
+  void gan_train_pass(int epoch, EpochLog& row) {
+    const int iterations = iterations_per_epoch(), batch = o_.batch_size;
+    const std::vector<long long> order = epoch_order(epoch);
+    const double clip = config_.hyperparameters["gan"]["clip"].get<double>();
+    const long long total_iterations = static_cast<long long>(o_.epochs) * iterations;
+    net_->train();
+    ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
+    for (int it = 0; it < iterations; ++it) {
+      const torch::Tensor real = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
+      const torch::Tensor z = iteration_noise(o_.seed, epoch, it, {batch, config_.shape.latent}).to(device_);
+      const long long global = static_cast<long long>(epoch - 1) * iterations + it;
+      const double sigma = o_.instance_noise > 0 ? std::max(0.0, 1.0 - static_cast<double>(global) / (o_.instance_noise * total_iterations)) : 0.0;
+      torch::Tensor fake_noise, real_noise;
+      if (sigma > 0) {
+        fake_noise = sigma * iteration_noise(o_.seed, epoch, it, real.sizes(), 0x6e6f697365ULL).to(device_);
+        real_noise = sigma * iteration_noise(o_.seed, epoch, it, real.sizes(), 0x7265616cULL).to(device_);
+      }
+      const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
+      for (auto& group : optimiser_->param_groups()) group.options().set_lr(lr);
+      GanLosses l = gan_generator_losses(net_, terms_, z, fake_noise, config_.gan);
+      if (!std::isfinite(l.generator_total.item<double>())) throw DivergedError(gan_divergence(epoch, it, iterations, "generator", l.generator_total));
+      optimiser_->zero_grad();
+      gan_generator_backward(net_, l);
+      optimiser_->step();
+      if (clip > 0) clip_critic(net_, clip);
+      const torch::Tensor fake = l.fake.detach();
+      torch::Tensor mix;  // the penalty's interpolation weights, U(0, 1) per mesh
+      if (config_.gan.gradient_penalty > 0) {
+        at::Generator uniform = at::detail::createCPUGenerator(splitmix64(splitmix64(o_.seed ^ 0x6d6978ULL) ^ static_cast<std::uint64_t>(global)));
+        mix = torch::rand({batch}, uniform).to(device_);
+      }
+      l.critic = gan_critic_loss(net_, real_noise.defined() ? real + real_noise : real, fake_noise.defined() ? fake + fake_noise : fake,
+                                 config_.gan, mix);
+      if (!std::isfinite(l.critic.item<double>())) throw DivergedError(gan_divergence(epoch, it, iterations, "critic", l.critic));
+      if (it % o_.critic_every == 0) {
+        critic_optimiser_->zero_grad();
+        gan_critic_backward(net_, l.critic);
+        critic_optimiser_->step();
+      }
+      row.train_total += l.generator_total.item<double>();
+      row.train_laplacian += l.laplacian.item<double>();
+      row.train_le_generator += l.le.item<double>();
+      row.train_model_term += l.adversarial.item<double>();
+      row.train_critic += l.critic.item<double>();
+      progress.advance();
+    }
+    progress.finish();
+    const double n = iterations;
+    row.train_total /= n; row.train_laplacian /= n; row.train_le_generator /= n; row.train_model_term /= n; row.train_critic /= n;
+  }
+
+  std::string gan_divergence(int epoch, int iteration, int iterations, const char* which, const torch::Tensor& loss) const {
+    char text[256];
+    std::snprintf(text, sizeof text, ": training diverged at epoch %d, iteration %d of %d: the %s loss is %g. Nothing of this epoch was saved; ",
+                  epoch, iteration + 1, iterations, which, loss.item<double>());
+    return dir_.root().string() + text +
+           (last_checkpoint_ > 0 ? "the checkpoint holds epoch " + std::to_string(last_checkpoint_) : std::string("no checkpoint was written yet")) +
+           "; train again with a smaller --lr or --critic-lr";
+  }
+
+  // A GAN's validation loss: its critic's on the validation meshes against as many fakes of fixed codes.
+  void gan_validation_pass(EpochLog& row) {
+    torch::NoGradGuard no_grad;
+    net_->eval();
+    GanWeights plain = config_.gan;
+    plain.gradient_penalty = 0;
+    const size_t batch = static_cast<size_t>(o_.batch_size);
+    for (size_t first = 0; first < val_.size(); first += batch) {
+      const size_t count = std::min(val_.size() - first, batch);
+      const torch::Tensor real = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
+      const torch::Tensor z = iteration_noise(o_.seed, 0, static_cast<long long>(first), {static_cast<int64_t>(count), config_.shape.latent}, 0x76616cULL).to(device_);
+      row.val_total += gan_critic_loss(net_, real, net_->generate(z), plain).item<double>() * count / val_.size();
+    }
+  }
+
+  std::unique_ptr<torch::optim::Optimizer> make_optimiser() {
+    if (!is_gan_arch(o_.arch)) return std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(o_.lr));
+    if (is_wgan_arch(o_.arch)) return std::make_unique<torch::optim::RMSprop>(net_->generator_parameters(), torch::optim::RMSpropOptions(o_.lr));
+    return std::make_unique<torch::optim::Adam>(net_->generator_parameters(), torch::optim::AdamOptions(o_.lr));
+  }
+  std::unique_ptr<torch::optim::Optimizer> make_critic_optimiser() {
+    if (!is_gan_arch(o_.arch)) return nullptr;
+    if (is_wgan_arch(o_.arch))
+      return std::make_unique<torch::optim::RMSprop>(net_->discriminator_parameters(), torch::optim::RMSpropOptions(config_.critic_lr));
+    return std::make_unique<torch::optim::SGD>(net_->discriminator_parameters(), torch::optim::SGDOptions(config_.critic_lr));
+  }
+
   std::string model_term_text(const EpochLog& row) const {
+    char text[96];
+    if (is_gan_arch(o_.arch)) {
+      std::snprintf(text, sizeof text, ", adversarial %.4g, critic %.4g", row.train_model_term, row.train_critic);
+      return text;
+    }
     if (o_.arch != Arch::DipVaeI && o_.arch != Arch::SdVae) return "";
-    char text[64];
     std::snprintf(text, sizeof text, ", %s %.4g", o_.arch == Arch::DipVaeI ? "dip" : "consistency", row.train_model_term);
     return text;
   }
@@ -482,6 +592,7 @@ class TrainingRun {
 
   // Every validation mesh counts (the last batch may be partial), weighted by batch size.
   void validation_pass(EpochLog& row) {
+    if (is_gan_arch(o_.arch)) return gan_validation_pass(row);
     torch::NoGradGuard no_grad;
     double distance = 0;  // mean distance of the validation meshes to the mean shape
     net_->eval();
@@ -550,7 +661,8 @@ class TrainingRun {
   const CoordinateCache cache_;
   const torch::Tensor mean_, std_;
   LedVaeNetwork net_;
-  torch::optim::Adam adam_;
+  std::unique_ptr<torch::optim::Optimizer> optimiser_;         // Adam over every parameter; a GAN's: G's
+  std::unique_ptr<torch::optim::Optimizer> critic_optimiser_;  // a GAN's D or C; null otherwise
   const LossTerms terms_;
   EarlyStopping early_{o_.early_stopping_patience};
   WeightSnapshot best_;  // the best validation epoch's weights, when early stopping keeps them

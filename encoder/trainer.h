@@ -21,9 +21,14 @@ namespace ledvae {
 // one PCA of the training shapes with latent-size components, or one PCA per region with kappa each.
 // dip-vae-i and sd-vae: the paper's disentangling VAE baselines on the same network (Kumar et al. 2018;
 // Foti et al. 2022's swap-disentangled VAE), without local eigenprojection terms.
-enum class Arch { LedVae, Vae, LedAe, Pca, PcaBundle, DipVaeI, SdVae };
-// "led-vae", "vae", "led-ae", "pca", "pca-bundle", "dip-vae-i", "sd-vae"; UsageError naming --arch otherwise.
+// lsgan, wgan, led-lsgan, led-wgan: the spiral generator against a spiral discriminator or critic
+// (training_step.h), with the LE term on the generator for the LED variants; they have no encoder.
+enum class Arch { LedVae, Vae, LedAe, Pca, PcaBundle, DipVaeI, SdVae, Lsgan, Wgan, LedLsgan, LedWgan };
+// "led-vae", "vae", "led-ae", "pca", "pca-bundle", "dip-vae-i", "sd-vae", "lsgan", "wgan", "led-lsgan",
+// "led-wgan"; UsageError naming --arch otherwise.
 Arch parse_arch(const std::string& name);
+inline bool is_gan_arch(Arch arch) { return arch == Arch::Lsgan || arch == Arch::Wgan || arch == Arch::LedLsgan || arch == Arch::LedWgan; }
+inline bool is_wgan_arch(Arch arch) { return arch == Arch::Wgan || arch == Arch::LedWgan; }
 const char* arch_name(Arch arch);
 inline bool is_linear_arch(Arch arch) { return arch == Arch::Pca || arch == Arch::PcaBundle; }
 
@@ -61,6 +66,15 @@ struct TrainOptions {
   // sd-vae: weight of the latent consistency and its two margins (the reference's 1, 0.5, 0.5). Each batch
   // of batch_size meshes becomes batch_size^2 swapped meshes (reference: 4 -> 16).
   double consistency_weight = 1, consistency_margin = 0.5;
+  // GANs. lr is the generator's (Adam for LSGANs, RMSprop for WGANs; 1e-4 fixed unless given); the
+  // discriminator's (SGD) or critic's (RMSprop) learning rate defaults to the reference's 8e-4 / 5e-5.
+  std::optional<double> critic_lr;
+  int critic_every = 1;            // D or C stepped every this many iterations (its loss computed every one)
+  double clip = 0.01;              // WGAN weight clipping of the critic (0: none)
+  double gradient_penalty = 0;     // WGAN-GP weight (0: none; use with --clip 0)
+  // Instance noise on real and fake meshes (standardised units), annealed linearly from 1 to 0 over this
+  // share of the training iterations (0: none; the reference's annealing counted samples, not iterations).
+  double instance_noise = 0;
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
   bool local_encoder = false;            // one linear map per region from its own vertices (network.h)
   bool linear_generator = true;          // a linear path from the code beside the spiral generator (network.h); reference: off
@@ -77,7 +91,8 @@ struct EpochLog {
   int epoch = 0;
   double train_total = 0, train_reconstruction = 0, train_kl = 0, train_laplacian = 0, train_le_encoder = 0,
          train_le_generator = 0, val_total = 0, val_reconstruction = 0, seconds = 0, lr = 0;
-  double train_model_term = 0;  // unweighted: the DIP-VAE-I regulariser, the SD-VAE consistency (0 otherwise)
+  double train_model_term = 0;  // unweighted: the DIP-VAE-I regulariser, the SD-VAE consistency, a GAN's adversarial L_G
+  double train_critic = 0;      // a GAN's discriminator or critic loss (0 otherwise)
   // Mean per-mesh mean vertex distance between validation meshes and their reconstructions (template
   // units), and that divided by the validation meshes' mean distance to the mean shape.
   double val_vertex_error = 0, val_relative_error = 0;

@@ -55,4 +55,46 @@ void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const L
   losses.total.backward();
 }
 
+GanLosses gan_generator_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& z, const torch::Tensor& fake_noise,
+                               const GanWeights& w) {
+  GanLosses l;
+  l.fake = net->generate(z);
+  l.laplacian = terms.laplacian(l.fake);
+  l.le = w.eta != 0 ? terms.local_eigenprojection(z, l.fake) : torch::zeros({}, z.options());
+  const torch::Tensor seen = fake_noise.defined() ? l.fake + fake_noise : l.fake;
+  const torch::Tensor d = net->discriminate(seen);
+  l.adversarial = w.loss == GanLoss::LeastSquares ? 0.5 * (d - 1).pow(2).mean() : -d.mean();
+  l.generator_total = l.adversarial + w.eta * l.le + w.alpha * l.laplacian;
+  return l;
+}
+
+void gan_generator_backward(LedVaeNetwork& net, const GanLosses& losses) {
+  torch::autograd::backward({losses.generator_total}, {}, false, false, net->generator_parameters());
+}
+
+torch::Tensor gan_critic_loss(LedVaeNetwork& net, const torch::Tensor& real, const torch::Tensor& fake, const GanWeights& w,
+                              const torch::Tensor& mix) {
+  const torch::Tensor d_real = net->discriminate(real), d_fake = net->discriminate(fake);
+  if (w.loss == GanLoss::LeastSquares) return 0.5 * ((d_real - 1).pow(2).mean() + d_fake.pow(2).mean());
+  torch::Tensor loss = -d_real.mean() + d_fake.mean();
+  if (w.gradient_penalty > 0) {
+    const torch::Tensor e = mix.view({-1, 1, 1});
+    const torch::Tensor between = (e * real + (1 - e) * fake).detach().requires_grad_(true);
+    const torch::Tensor score = net->discriminate(between).sum();
+    const torch::Tensor gradient = torch::autograd::grad({score}, {between}, {}, true, true)[0];
+    const torch::Tensor norm = gradient.reshape({gradient.size(0), -1}).norm(2, 1);
+    loss = loss + w.gradient_penalty * (norm - 1).pow(2).mean();
+  }
+  return loss;
+}
+
+void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss) {
+  torch::autograd::backward({critic_loss}, {}, false, false, net->discriminator_parameters());
+}
+
+void clip_critic(LedVaeNetwork& net, double c) {
+  torch::NoGradGuard no_grad;
+  for (torch::Tensor& p : net->discriminator_parameters()) p.clamp_(-c, c);
+}
+
 }  // namespace ledvae

@@ -41,4 +41,39 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
                           const SwappedRegion* swapped = nullptr);
 void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w);
 
+// GANs (Foti et al. 2023 Sec. 3.6; the reference AllGansManager): G is the network's generator, D or the
+// critic C its encoder (network.h). One iteration: z ~ N(0, I), X_fake = G(z); the Laplacian and the LE
+// term L_LE(z, X_fake) on the clean X_fake, the adversarial term on X_fake plus instance noise; the
+// generator's total reaches G's parameters only; then the critic's loss on X_real and X_fake.detach()
+// (both with instance noise) reaches D's parameters only.
+//   LSGAN: L_G = 1/2 mean((D(X_fake) - 1)^2), L_D = 1/2 [mean((D(X_real) - 1)^2) + mean(D(X_fake)^2)]
+//   WGAN:  L_G = -mean(C(X_fake)),            L_C = -mean(C(X_real)) + mean(C(X_fake))
+//          [+ gp * mean((|grad C(X_hat)| - 1)^2), X_hat = e X_real + (1 - e) X_fake, e ~ U(0, 1) per mesh]
+enum class GanLoss { LeastSquares, Wasserstein };
+
+struct GanWeights {
+  GanLoss loss = GanLoss::LeastSquares;
+  double alpha = 10;            // Laplacian
+  double eta = 0;               // LE on the generator (LED-GANs: 0.5 LSGAN, 0.25 WGAN)
+  double gradient_penalty = 0;  // WGAN-GP weight (0: none)
+};
+
+struct GanLosses {
+  torch::Tensor generator_total;   // L_G + eta L_LE + alpha L_L
+  torch::Tensor adversarial, laplacian, le;  // unweighted
+  torch::Tensor fake;              // X_fake (B, N, 3), clean
+  torch::Tensor critic;            // L_D or L_C (+ the penalty), once computed
+};
+
+// fake_noise and real_noise: instance noise already scaled (B, N, 3), or undefined for none.
+GanLosses gan_generator_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& z, const torch::Tensor& fake_noise,
+                               const GanWeights& w);
+void gan_generator_backward(LedVaeNetwork& net, const GanLosses& losses);  // into G's parameters only
+// mix: the interpolation weights of the penalty (B), used when w.gradient_penalty > 0.
+torch::Tensor gan_critic_loss(LedVaeNetwork& net, const torch::Tensor& real, const torch::Tensor& fake, const GanWeights& w,
+                              const torch::Tensor& mix = torch::Tensor());
+void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss);  // into D's parameters only
+// WGAN weight clipping: every critic parameter clamped to [-c, c].
+void clip_critic(LedVaeNetwork& net, double c);
+
 }  // namespace ledvae

@@ -135,6 +135,7 @@ EncodeReport encode_scans(const EncodeOptions& o) {
                        model->template_sha256() + "); these scans belong to another template");
   }
   EncodeReport report;
+  report.fitted_codes = model->fits_codes();
   ReadScans scans = read_scans(o, *model, report);
   Eigen::MatrixXd sigma;
   const Eigen::MatrixXd mu = model->encode(scans.meshes, o.with_sigma ? &sigma : nullptr);

@@ -42,6 +42,7 @@ struct EncodeReport {
   int registration_warnings = 0;          // --register: scans registered with a poor-fit warning
   double mean_residual_before = 0, mean_residual_after = 0;  // alignment RMS, raw units
   double seconds = 0;
+  bool fitted_codes = false;              // a GAN's codes, fitted by optimisation (it has no encoder)
 };
 
 EncodeReport encode_scans(const EncodeOptions& options);

@@ -48,6 +48,7 @@ Eigen::MatrixXd ShapeCoder::encode(const std::vector<Vertices>& meshes, Eigen::M
 
 CodeKind ShapeCoder::kind() const { return impl_->kind; }
 bool ShapeCoder::has_sigma() const { return impl_->trained && impl_->trained->has_sigma(); }
+bool ShapeCoder::fits_codes() const { return impl_->trained && impl_->trained->fits_codes(); }
 int ShapeCoder::latent_size() const {
   return impl_->trained ? impl_->trained->latent_size() : impl_->prepared.manifest.at("latent_size").get<int>();
 }

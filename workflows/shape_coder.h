@@ -31,6 +31,7 @@ class ShapeCoder {
   Eigen::MatrixXd encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma = nullptr) const;
   CodeKind kind() const;
   bool has_sigma() const;  // mu of a variational network
+  bool fits_codes() const; // mu of a GAN: fitted by optimisation (TrainedModel::encode)
   int latent_size() const;
   int kappa() const;
   const std::vector<std::string>& region_names() const;

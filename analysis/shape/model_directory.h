@@ -58,6 +58,8 @@ class ModelDirectory {
   // Inside a checkpoint folder (staged or committed): weights, optimiser state, state.json.
   static std::filesystem::path checkpoint_weights(const std::filesystem::path& checkpoint) { return checkpoint / "network.pt"; }
   static std::filesystem::path checkpoint_optimiser(const std::filesystem::path& checkpoint) { return checkpoint / "optimizer.pt"; }
+  // A GAN's: optimizer.pt is the generator's, this the discriminator's or critic's.
+  static std::filesystem::path checkpoint_critic_optimiser(const std::filesystem::path& checkpoint) { return checkpoint / "critic_optimizer.pt"; }
   // The best validation epoch's weights so far (early stopping), for a resumed run.
   static std::filesystem::path checkpoint_best_weights(const std::filesystem::path& checkpoint) { return checkpoint / "best_network.pt"; }
   static std::filesystem::path checkpoint_state(const std::filesystem::path& checkpoint) { return checkpoint / "state.json"; }

@@ -7,6 +7,9 @@
 #include "analysis/io/csv.h"
 #include "analysis/shape/model_directory.h"
 #include "encoder/losses.h"
+#include "encoder/model_config.h"
+#include "encoder/network.h"
+#include "encoder/training_step.h"
 #include "encoder/phantom_model.h"
 #include "encoder/trained_model.h"
 #include "encoder/trainer.h"
@@ -144,6 +147,83 @@ TEST(ModelFamily, DipVaeAndSdVaeTrainLogTheirTermAndLoad) {
   }
   EXPECT_EQ(run_ledvae("train --model " + (dir.path() / "sd-vae").string() + " --arch sd-vae --batch-size 1").exit_code, 2);
   EXPECT_EQ(run_ledvae("train --model " + (dir.path() / "sd-vae").string() + " --arch dip-vae-i --eta1 1").exit_code, 2);
+}
+
+}  // namespace
+}  // namespace ledvae
+
+namespace ledvae {
+namespace {
+
+bool no_gradient(const std::vector<torch::Tensor>& params) {
+  for (const auto& p : params)
+    if (p.grad().defined() && p.grad().abs().max().item<float>() != 0.0f) return false;
+  return true;
+}
+bool some_gradient(const std::vector<torch::Tensor>& params) { return !no_gradient(params); }
+void clear_gradients(LedVaeNetwork& net) {
+  for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
+}
+
+// What reaches which network, for both GAN losses: the generator's total (adversarial, LE, Laplacian)
+// reaches G only, the critic's loss D only, and the LE term has exactly no gradient on D.
+TEST(Gan, GradientRoutingOfTheGeneratorCriticAndLeTerms) {
+  testing::ScratchDir dir;
+  SynthOptions population;
+  population.subjects = 30;
+  population.factors_per_region = 3;
+  const fs::path model = testing::prepare_phantom_model(dir.path(), population);
+  const PreparedModel prepared = read_prepared_model(model);
+  const LossTerms terms(prepared, torch::kCPU);
+  for (const std::string arch : {"led-lsgan", "led-wgan"}) {
+    TrainOptions o;
+    o.arch = parse_arch(arch);
+    o.early_stopping_patience = 0;
+    o.gradient_penalty = arch == "led-wgan" ? 10 : 0;
+    const ModelConfig config = resolve_model_config(prepared, o);
+    EXPECT_GT(config.gan.eta, 0);
+    torch::manual_seed(5);
+    LedVaeNetwork net(prepared, config.shape);
+    EXPECT_EQ(static_cast<bool>(net->critic_head), arch == "led-wgan");
+    const int n = prepared.hierarchy.meshes[0].vertex_count();
+    const torch::Tensor z = torch::randn({4, config.shape.latent}), real = torch::randn({4, n, 3});
+    GanLosses l = gan_generator_losses(net, terms, z, torch::Tensor(), config.gan);
+    // The LE term depends on G only: its gradient on every D parameter is exactly zero (unused).
+    const std::vector<torch::Tensor> d_params = net->discriminator_parameters();
+    const auto le_on_d = torch::autograd::grad({l.le}, d_params, {}, true, false, true);
+    for (const auto& g : le_on_d) EXPECT_TRUE(!g.defined() || g.abs().max().item<float>() == 0.0f) << arch;
+    clear_gradients(net);
+    gan_generator_backward(net, l);
+    EXPECT_TRUE(some_gradient(net->generator_parameters())) << arch;
+    EXPECT_TRUE(no_gradient(net->discriminator_parameters())) << arch;
+    clear_gradients(net);
+    const torch::Tensor critic = gan_critic_loss(net, real, l.fake.detach(), config.gan, torch::rand({4}));
+    EXPECT_TRUE(std::isfinite(critic.item<double>()));
+    gan_critic_backward(net, critic);
+    EXPECT_TRUE(some_gradient(net->discriminator_parameters())) << arch;
+    EXPECT_TRUE(no_gradient(net->generator_parameters())) << arch;
+  }
+}
+
+TEST(Gan, WeightClippingBoundsEveryCriticParameterAndLeavesTheGenerator) {
+  testing::ScratchDir dir;
+  SynthOptions population;
+  population.subjects = 30;
+  population.factors_per_region = 3;
+  const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), population));
+  TrainOptions o;
+  o.arch = Arch::Wgan;
+  o.early_stopping_patience = 0;
+  LedVaeNetwork net(prepared, resolve_model_config(prepared, o).shape);
+  const std::vector<torch::Tensor> before = [&] {
+    std::vector<torch::Tensor> g;
+    for (const auto& p : net->generator_parameters()) g.push_back(p.detach().clone());
+    return g;
+  }();
+  clip_critic(net, 0.01);
+  for (const auto& p : net->discriminator_parameters()) EXPECT_LE(p.abs().max().item<float>(), 0.01f);
+  const std::vector<torch::Tensor> after = net->generator_parameters();
+  for (size_t i = 0; i < after.size(); ++i) EXPECT_TRUE(torch::equal(before[i], after[i]));
 }
 
 }  // namespace
