@@ -24,6 +24,8 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
   o.add_options()
       ("network", po::bool_switch(), "also time one training iteration and encoding on the prepared model")
       ("batch-size", po::value<int>()->default_value(16), "batch of the training-iteration benchmark")
+      ("archs", po::value<std::string>()->default_value("led-vae"), "with --network: the architectures to time, comma-separated, "
+       "or all (led-vae, vae, led-ae, dip-vae-i, sd-vae, lsgan, wgan, led-lsgan, led-wgan); each is reported against the first")
       ("iterations", po::value<int>()->default_value(10), "measured training iterations (after 2 warm-up ones)")
       ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "hierarchy of the prepared model")
       ("associate", po::value<long>()->default_value(0), "time `study associate`'s computation on this many synthetic variants (0: skip)")
@@ -49,6 +51,9 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
   b.network = vm["network"].as<bool>();
   b.batch_size = vm["batch-size"].as<int>();
   b.iterations = vm["iterations"].as<int>();
+  const std::string archs = vm["archs"].as<std::string>();
+  b.archs = archs == "all" ? std::vector<std::string>{"led-vae", "vae", "led-ae", "dip-vae-i", "sd-vae", "lsgan", "wgan", "led-lsgan", "led-wgan"}
+                           : parse_name_list(archs);
   b.sampling = parse_int_list(vm["sampling"].as<std::string>(), "--sampling", 1);
   b.associate_variants = vm["associate"].as<long>();
   b.associate_subjects = vm["associate-subjects"].as<int>();

@@ -103,8 +103,8 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   t.consistency_margin = vm["consistency-margin"].as<double>();
   if (vm.count("critic-lr")) t.critic_lr = vm["critic-lr"].as<double>();
   t.critic_every = vm["critic-every"].as<int>();
-  t.clip = vm["clip"].as<double>();
-  t.gradient_penalty = vm["gradient-penalty"].as<double>();
+  if (vm.count("clip")) t.clip = vm["clip"].as<double>();
+  if (vm.count("gradient-penalty")) t.gradient_penalty = vm["gradient-penalty"].as<double>();
   t.instance_noise = vm["instance-noise"].as<double>();
   // A GAN trains at the reference's fixed rates unless told otherwise: the default preset's schedule and
   // early stopping are the VAEs' (a GAN's validation loss is its critic's).
@@ -176,12 +176,12 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
        "(each batch of B meshes becomes B^2 with one region swapped between every pair; reference batch 4)")
       ("consistency-margin", po::value<double>()->default_value(0.5), "sd-vae: margin of both consistency hinges")
       ("critic-lr", po::value<double>(), "GANs: learning rate of the discriminator (SGD; default 8e-4) or critic (RMSprop; "
-       "default 5e-5); --lr is the generator's (Adam for LSGANs, RMSprop for WGANs; default 1e-4, fixed)")
+       "preset 1e-4, reference 5e-5); --lr is the generator's (Adam for LSGANs, RMSprop for WGANs; default 1e-4, fixed)")
       ("critic-every", po::value<int>()->default_value(1), "GANs: step the discriminator or critic every this many iterations")
-      ("clip", po::value<double>()->default_value(0.01), "WGANs: clamp every critic weight to [-c, c] before its loss (the "
-       "reference's); 0: no clipping")
-      ("gradient-penalty", po::value<double>()->default_value(0), "WGANs: weight of the WGAN-GP gradient penalty (0: none; "
-       "use with --clip 0)")
+      ("clip", po::value<double>(), "WGANs: clamp every critic weight to [-c, c] before its loss, as the reference does "
+       "(preset 0: none, reference 0.01)")
+      ("gradient-penalty", po::value<double>(), "WGANs: weight of the WGAN-GP gradient penalty on interpolated meshes "
+       "(preset 10; reference 0: weight clipping instead, which collapsed on our CPU budgets)")
       ("instance-noise", po::value<double>()->default_value(0), "GANs: Gaussian noise on real and fake meshes (standardised "
        "units), annealed from 1 to 0 over this share of the training iterations (0: none)")
       ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
@@ -200,10 +200,12 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   const TrainReport r = train_model(vm["model"].as<std::string>(), t);
   const EpochLog& last = r.epochs.empty() ? EpochLog{} : r.epochs.back();
   std::printf("trained %s: %d train / %d val meshes, %d iterations per epoch, epochs %d-%d in %.1fs (stopped by %s); "
-              "last epoch train %.5f, val %.5f; network.pt holds epoch %d, validation reconstruction %.3f of the mean shape's\n",
+              "last epoch train %.5f, val %.5f; %s holds epoch %d",
               arch_name(t.arch), r.train_meshes, r.val_meshes, r.iterations_per_epoch, r.first_epoch, r.last_epoch, r.seconds,
-              stop_reason_name(r.stopped_by), last.train_total, last.val_total, r.best_epoch,
-              r.mean_shape_baseline > 0 ? r.best_val_reconstruction / r.mean_shape_baseline : 0.0);
+              stop_reason_name(r.stopped_by), last.train_total, last.val_total,
+              is_linear_arch(t.arch) ? ModelDirectory::linear_model_name() : ModelDirectory::weights_name(), r.best_epoch);
+  if (is_gan_arch(t.arch)) std::printf(" (a GAN: the val loss is its critic's; it reconstructs through fitted codes)\n");
+  else std::printf(", validation reconstruction %.3f of the mean shape's\n", r.mean_shape_baseline > 0 ? r.best_val_reconstruction / r.mean_shape_baseline : 0.0);
   return 0;
 }
 

@@ -1,8 +1,11 @@
-// Timings of the network on a prepared model directory (torch-free header): one training iteration
-// (forward, both LE terms with their routing, backward, Adam step) and encode throughput excluding
-// file parsing. Random initial weights: the cost does not depend on the values.
+// Timings of the network on a prepared model directory (torch-free header): one training iteration of an
+// architecture with the reference preset's settings, exactly as the trainer runs it (training_step.h:
+// forward, every loss with its routing, backward, the optimiser steps; SD-VAE's swap included; a GAN's
+// generator and critic steps), and encode throughput excluding file parsing (not for GANs: they have no
+// encoder). Random initial weights: the cost does not depend on the values.
 #pragma once
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace ledvae {
@@ -10,10 +13,13 @@ namespace ledvae {
 struct NetworkTimings {
   std::vector<double> iteration_seconds;  // one per measured iteration (after warm-up)
   double encode_meshes_per_second = 0;
+  std::string arch;
   int batch = 0, threads = 0, vertices = 0;
+  int training_meshes_per_iteration = 0;  // the batch; SD-VAE: floor(sqrt(batch)) drawn, batch once swapped
 };
 
-NetworkTimings benchmark_network(const std::filesystem::path& model_dir, int batch, int iterations, int threads,
-                                 int encode_meshes);
+// arch: a trainable architecture's name (encoder/trainer.h); UsageError for pca, pca-bundle.
+NetworkTimings benchmark_network(const std::filesystem::path& model_dir, const std::string& arch, int batch, int iterations,
+                                 int threads, int encode_meshes);
 
 }  // namespace ledvae

@@ -79,26 +79,33 @@ ModelConfig linear_model_config(const PreparedModel& model, const TrainOptions& 
 }
 
 // A GAN: the network without logvar (its encoder is D), a critic head for the WGANs, and the reference's
-// weights: alpha 10 (LED 50), eta 0.5 (LED-LSGAN) or 0.25 (LED-WGAN), given as --eta1.
+// weights: alpha 10 (LED 50), eta 0.5 (LED-LSGAN) or 0.25 (LED-WGAN; default preset 3), given as --eta1.
 void configure_gan(const TrainOptions& o, ModelConfig& c) {
   const bool led = o.arch == Arch::LedLsgan || o.arch == Arch::LedWgan, wgan = is_wgan_arch(o.arch);
-  if (o.beta || o.eta2 || o.local_encoder || o.region_mixing > 0)
+  if (o.beta.value_or(0) != 0 || o.eta2.value_or(0) != 0 || o.local_encoder || o.region_mixing > 0)
     throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no encoder: --beta, --eta2, --encoder and --region-mixing do not apply");
   if (!led && o.eta1.value_or(0) != 0) throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no LE term; drop --eta1 (or use led-" + arch_name(o.arch) + ")");
   if (o.critic_every < 1) throw UsageError("--critic-every must be at least 1");
-  if (o.clip < 0 || o.gradient_penalty < 0 || !(o.instance_noise >= 0 && o.instance_noise <= 1))
+  const bool reference = o.preset == TrainPreset::Reference;
+  const double clip = o.clip.value_or(reference ? 0.01 : 0.0), penalty = o.gradient_penalty.value_or(reference ? 0.0 : 10.0);
+  if (clip < 0 || penalty < 0 || !(o.instance_noise >= 0 && o.instance_noise <= 1))
     throw UsageError("--clip and --gradient-penalty must be non-negative and --instance-noise in [0, 1]");
-  if (!wgan && (o.gradient_penalty > 0)) throw UsageError("--gradient-penalty is for the WGANs");
+  if (!wgan && (o.gradient_penalty.value_or(0) > 0 || o.clip.value_or(0) > 0)) throw UsageError("--clip and --gradient-penalty are for the WGANs");
   if (o.early_stopping_patience > 0)
     throw UsageError("a GAN's validation loss is its discriminator's, not a measure of the model: early stopping does not apply (--early-stopping 0)");
   c.shape.variational = false;
   c.shape.critic = wgan;
-  c.weights = {o.alpha.value_or(led ? 50.0 : 10.0), 0, led ? o.eta1.value_or(wgan ? 0.25 : 0.5) : 0.0, 0};
+  // LED-WGAN's eta: the reference's 0.25 was tuned with weight clipping; against the gradient penalty's
+  // critic it left the traversals barely local on the phantom (in-region share 0.17 against the vanilla
+  // WGAN's 0.09; eta 1: 0.30, eta 3: 0.37), so the default preset uses 3.
+  const double led_eta = wgan ? (reference ? 0.25 : 3.0) : 0.5;
+  c.weights = {o.alpha.value_or(led ? 50.0 : 10.0), 0, led ? o.eta1.value_or(led_eta) : 0.0, 0};
   c.gan.loss = wgan ? GanLoss::Wasserstein : GanLoss::LeastSquares;
   c.gan.alpha = c.weights.alpha;
   c.gan.eta = c.weights.eta1;
-  c.gan.gradient_penalty = o.gradient_penalty;
-  c.critic_lr = o.critic_lr.value_or(wgan ? 5e-5 : 8e-4);
+  c.gan.gradient_penalty = wgan ? penalty : 0.0;
+  c.gan_clip = wgan ? clip : 0.0;
+  c.critic_lr = o.critic_lr.value_or(wgan ? (reference ? 5e-5 : 1e-4) : 8e-4);
 }
 
 }  // namespace
@@ -166,8 +173,8 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
                                 {"covariance", o.dip_reference_covariance ? "reference" : "batch"}};
   if (o.arch == Arch::SdVae) c.hyperparameters["consistency"] = {{"weight", o.consistency_weight}, {"margin", o.consistency_margin}};
   if (is_gan_arch(o.arch))
-    c.hyperparameters["gan"] = {{"critic_lr", c.critic_lr}, {"critic_every", o.critic_every}, {"clip", is_wgan_arch(o.arch) ? o.clip : 0.0},
-                                {"gradient_penalty", o.gradient_penalty}, {"instance_noise", o.instance_noise}};
+    c.hyperparameters["gan"] = {{"critic_lr", c.critic_lr}, {"critic_every", o.critic_every}, {"clip", c.gan_clip},
+                                {"gradient_penalty", c.gan.gradient_penalty}, {"instance_noise", o.instance_noise}};
   return c;
 }
 

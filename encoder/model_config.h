@@ -16,6 +16,7 @@ struct ModelConfig {
   LossWeights weights;
   GanWeights gan;          // GANs only
   double critic_lr = 0;    // GANs only
+  double gan_clip = 0;     // WGANs: weight clipping (0: none)
   bool paper_losses = false;
   nlohmann::json hyperparameters;  // everything above plus arch, batch size, lr, seed
 };

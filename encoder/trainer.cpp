@@ -209,7 +209,8 @@ class TrainingRun {
       : o_(o), lock_(model_dir), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
         device_(o.device == Device::Cuda ? torch::kCUDA : torch::kCPU), train_(dir_.split("train").cache_rows),
         val_(dir_.split("val").cache_rows), cache_(dir_.coordinates_file()), mean_(vertices_to_tensor(model_.mean)),
-        std_(vertices_to_tensor(model_.std)), net_(build_network()), optimiser_(make_optimiser()), critic_optimiser_(make_critic_optimiser()),
+        std_(vertices_to_tensor(model_.std)), net_(build_network()),
+        optimisers_(make_training_optimisers(net_, is_gan_arch(o.arch), is_wgan_arch(o.arch), o.lr, config_.critic_lr)),
         terms_(model_, device_, config_.paper_losses ? LossForm::Paper : LossForm::Reference) {
     // What a killed run (kill -9) left: temporary files, and a checkpoint caught between its renames.
     remove_stale_temporaries(dir_.root());
@@ -241,13 +242,18 @@ class TrainingRun {
       report.epochs.push_back(row);
       write_train_log(dir_.train_log_file(), log);
       if (early_.update(epoch, row.val_total) && keeps_best()) best_ = snapshot_weights(*net_);
-      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f%s), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
-                   epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
-                   model_term_text(row).c_str(), row.val_total, row.val_relative_error, row.lr, row.seconds);
+      if (is_gan_arch(o_.arch))
+        std::fprintf(stderr, "epoch %d/%d: generator %.5f (adversarial %.4g, LE %.4f, Laplacian %.4g), critic %.4g, val critic %.5f, lr %.3g, %.1fs\n",
+                     epoch, o_.epochs, row.train_total, row.train_model_term, row.train_le_generator, row.train_laplacian, row.train_critic,
+                     row.val_total, row.lr, row.seconds);
+      else
+        std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f%s), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
+                     epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
+                     model_term_text(row).c_str(), row.val_total, row.val_relative_error, row.lr, row.seconds);
       report.stopped_by = stop_reason(epoch, row, start);
       const bool last = report.stopped_by != StopReason::Epochs || epoch == o_.epochs;
       if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
-        save_checkpoint(dir_.root(), net_, *optimiser_, critic_optimiser_.get(), config_.hyperparameters, epoch, log, best_);
+        save_checkpoint(dir_.root(), net_, *optimisers_.main, optimisers_.critic.get(), config_.hyperparameters, epoch, log, best_);
         last_checkpoint_ = epoch;
       }
       if (last) break;
@@ -368,11 +374,11 @@ class TrainingRun {
     load_weights(*net_, ModelDirectory::checkpoint_weights(dir_.checkpoint_folder()));
     torch::serialize::InputArchive optimiser;
     optimiser.load_from(ModelDirectory::checkpoint_optimiser(dir_.checkpoint_folder()).string());
-    optimiser_->load(optimiser);
-    if (critic_optimiser_) {
+    optimisers_.main->load(optimiser);
+    if (optimisers_.critic) {
       torch::serialize::InputArchive critic;
       critic.load_from(ModelDirectory::checkpoint_critic_optimiser(dir_.checkpoint_folder()).string());
-      critic_optimiser_->load(critic);
+      optimisers_.critic->load(critic);
     }
     log = log_from_json(state.at("log"));
     const fs::path best = ModelDirectory::checkpoint_best_weights(dir_.checkpoint_folder());
@@ -423,14 +429,14 @@ class TrainingRun {
       if (o_.arch == Arch::SdVae) std::tie(x, swapped) = swap_batch(x, epoch, it);
       const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, {x.size(0), config_.shape.latent}).to(device_);
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
-      for (auto& group : optimiser_->param_groups()) group.options().set_lr(lr);
-      const StepLosses l = compute_losses(net_, terms_, x, noise, config_.weights, config_.code_source, swapped ? &*swapped : nullptr);
+      for (auto& group : optimisers_.main->param_groups()) group.options().set_lr(lr);
+      const StepLosses l = vae_iteration(net_, terms_, x, noise, config_.weights, config_.code_source, swapped ? &*swapped : nullptr,
+                                         *optimisers_.main, [&](const StepLosses& losses) {
+                                           // stop before a non-finite step reaches the weights
+                                           if (!std::isfinite(losses.total.item<double>()) || !std::isfinite(losses.le_generator.item<double>()))
+                                             throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, losses, last_checkpoint_, o_.lr));
+                                         });
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
-      if (!std::isfinite(total) || !std::isfinite(le_generator))  // stop before a non-finite step reaches the weights
-        throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, l, last_checkpoint_, o_.lr));
-      optimiser_->zero_grad();
-      backward_with_routing(net_, l, config_.weights);
-      optimiser_->step();
       row.train_total += total;
       row.train_reconstruction += l.reconstruction.item<double>();
       row.train_kl += l.kl.item<double>();
@@ -451,7 +457,7 @@ class TrainingRun {
   void gan_train_pass(int epoch, EpochLog& row) {
     const int iterations = iterations_per_epoch(), batch = o_.batch_size;
     const std::vector<long long> order = epoch_order(epoch);
-    const double clip = config_.hyperparameters["gan"]["clip"].get<double>();
+    const double clip = config_.gan_clip;
     const long long total_iterations = static_cast<long long>(o_.epochs) * iterations;
     net_->train();
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
@@ -466,27 +472,16 @@ class TrainingRun {
         real_noise = sigma * iteration_noise(o_.seed, epoch, it, real.sizes(), 0x7265616cULL).to(device_);
       }
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
-      for (auto& group : optimiser_->param_groups()) group.options().set_lr(lr);
-      GanLosses l = gan_generator_losses(net_, terms_, z, fake_noise, config_.gan);
-      if (!std::isfinite(l.generator_total.item<double>())) throw DivergedError(gan_divergence(epoch, it, iterations, "generator", l.generator_total));
-      optimiser_->zero_grad();
-      gan_generator_backward(net_, l);
-      optimiser_->step();
-      if (clip > 0) clip_critic(net_, clip);
-      const torch::Tensor fake = l.fake.detach();
-      torch::Tensor mix;  // the penalty's interpolation weights, U(0, 1) per mesh
-      if (config_.gan.gradient_penalty > 0) {
+      for (auto& group : optimisers_.main->param_groups()) group.options().set_lr(lr);
+      GanInputs in{real, z, fake_noise, real_noise, torch::Tensor()};
+      if (config_.gan.gradient_penalty > 0) {  // the penalty's interpolation weights, U(0, 1) per mesh
         at::Generator uniform = at::detail::createCPUGenerator(splitmix64(splitmix64(o_.seed ^ 0x6d6978ULL) ^ static_cast<std::uint64_t>(global)));
-        mix = torch::rand({batch}, uniform).to(device_);
+        in.mix = torch::rand({batch}, uniform).to(device_);
       }
-      l.critic = gan_critic_loss(net_, real_noise.defined() ? real + real_noise : real, fake_noise.defined() ? fake + fake_noise : fake,
-                                 config_.gan, mix);
-      if (!std::isfinite(l.critic.item<double>())) throw DivergedError(gan_divergence(epoch, it, iterations, "critic", l.critic));
-      if (it % o_.critic_every == 0) {
-        critic_optimiser_->zero_grad();
-        gan_critic_backward(net_, l.critic);
-        critic_optimiser_->step();
-      }
+      const GanLosses l = gan_iteration(net_, terms_, config_.gan, clip, in, it % o_.critic_every == 0, *optimisers_.main,
+                                        *optimisers_.critic, [&](const char* which, const torch::Tensor& loss) {
+                                          if (!std::isfinite(loss.item<double>())) throw DivergedError(gan_divergence(epoch, it, iterations, which, loss));
+                                        });
       row.train_total += l.generator_total.item<double>();
       row.train_laplacian += l.laplacian.item<double>();
       row.train_le_generator += l.le.item<double>();
@@ -523,24 +518,8 @@ class TrainingRun {
     }
   }
 
-  std::unique_ptr<torch::optim::Optimizer> make_optimiser() {
-    if (!is_gan_arch(o_.arch)) return std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(o_.lr));
-    if (is_wgan_arch(o_.arch)) return std::make_unique<torch::optim::RMSprop>(net_->generator_parameters(), torch::optim::RMSpropOptions(o_.lr));
-    return std::make_unique<torch::optim::Adam>(net_->generator_parameters(), torch::optim::AdamOptions(o_.lr));
-  }
-  std::unique_ptr<torch::optim::Optimizer> make_critic_optimiser() {
-    if (!is_gan_arch(o_.arch)) return nullptr;
-    if (is_wgan_arch(o_.arch))
-      return std::make_unique<torch::optim::RMSprop>(net_->discriminator_parameters(), torch::optim::RMSpropOptions(config_.critic_lr));
-    return std::make_unique<torch::optim::SGD>(net_->discriminator_parameters(), torch::optim::SGDOptions(config_.critic_lr));
-  }
-
   std::string model_term_text(const EpochLog& row) const {
     char text[96];
-    if (is_gan_arch(o_.arch)) {
-      std::snprintf(text, sizeof text, ", adversarial %.4g, critic %.4g", row.train_model_term, row.train_critic);
-      return text;
-    }
     if (o_.arch != Arch::DipVaeI && o_.arch != Arch::SdVae) return "";
     std::snprintf(text, sizeof text, ", %s %.4g", o_.arch == Arch::DipVaeI ? "dip" : "consistency", row.train_model_term);
     return text;
@@ -661,8 +640,7 @@ class TrainingRun {
   const CoordinateCache cache_;
   const torch::Tensor mean_, std_;
   LedVaeNetwork net_;
-  std::unique_ptr<torch::optim::Optimizer> optimiser_;         // Adam over every parameter; a GAN's: G's
-  std::unique_ptr<torch::optim::Optimizer> critic_optimiser_;  // a GAN's D or C; null otherwise
+  TrainingOptimisers optimisers_;  // Adam over every parameter; a GAN's G's and its D's or C's
   const LossTerms terms_;
   EarlyStopping early_{o_.early_stopping_patience};
   WeightSnapshot best_;  // the best validation epoch's weights, when early stopping keeps them

@@ -66,12 +66,14 @@ struct TrainOptions {
   // sd-vae: weight of the latent consistency and its two margins (the reference's 1, 0.5, 0.5). Each batch
   // of batch_size meshes becomes batch_size^2 swapped meshes (reference: 4 -> 16).
   double consistency_weight = 1, consistency_margin = 0.5;
-  // GANs. lr is the generator's (Adam for LSGANs, RMSprop for WGANs; 1e-4 fixed unless given); the
-  // discriminator's (SGD) or critic's (RMSprop) learning rate defaults to the reference's 8e-4 / 5e-5.
+  // GANs. lr is the generator's (Adam for LSGANs, RMSprop for WGANs; 1e-4 fixed unless given). The
+  // discriminator's (SGD) learning rate defaults to the reference's 8e-4. The WGAN critic (RMSprop): the
+  // reference preset's weight clipping at 0.01 with lr 5e-5; the default preset's gradient penalty 10, no
+  // clipping, lr 1e-4 (with clipping the WGAN collapsed on the phantom: README, "The model family").
   std::optional<double> critic_lr;
-  int critic_every = 1;            // D or C stepped every this many iterations (its loss computed every one)
-  double clip = 0.01;              // WGAN weight clipping of the critic (0: none)
-  double gradient_penalty = 0;     // WGAN-GP weight (0: none; use with --clip 0)
+  int critic_every = 1;                   // D or C stepped every this many iterations (its loss computed every one)
+  std::optional<double> clip;             // WGAN weight clipping of the critic (0: none)
+  std::optional<double> gradient_penalty; // WGAN-GP weight (0: none)
   // Instance noise on real and fake meshes (standardised units), annealed linearly from 1 to 0 over this
   // share of the training iterations (0: none; the reference's annealing counted samples, not iterations).
   double instance_noise = 0;

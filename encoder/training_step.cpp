@@ -97,4 +97,51 @@ void clip_critic(LedVaeNetwork& net, double c) {
   for (torch::Tensor& p : net->discriminator_parameters()) p.clamp_(-c, c);
 }
 
+StepLosses vae_iteration(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x, const torch::Tensor& noise,
+                         const LossWeights& w, CodeSource source, const SwappedRegion* swapped, torch::optim::Optimizer& optimiser,
+                         const std::function<void(const StepLosses&)>& check) {
+  StepLosses l = compute_losses(net, terms, x, noise, w, source, swapped);
+  check(l);
+  optimiser.zero_grad();
+  backward_with_routing(net, l, w);
+  optimiser.step();
+  return l;
+}
+
+GanLosses gan_iteration(LedVaeNetwork& net, const LossTerms& terms, const GanWeights& w, double clip, const GanInputs& in,
+                        bool step_critic, torch::optim::Optimizer& generator, torch::optim::Optimizer& critic, const LossCheck& check) {
+  GanLosses l = gan_generator_losses(net, terms, in.z, in.fake_noise, w);
+  check("generator", l.generator_total);
+  generator.zero_grad();
+  gan_generator_backward(net, l);
+  generator.step();
+  if (clip > 0) clip_critic(net, clip);  // before the critic's loss, as the reference does
+  const torch::Tensor fake = l.fake.detach();
+  l.critic = gan_critic_loss(net, in.real_noise.defined() ? in.real + in.real_noise : in.real,
+                             in.fake_noise.defined() ? fake + in.fake_noise : fake, w, in.mix);
+  check("critic", l.critic);
+  if (step_critic) {
+    critic.zero_grad();
+    gan_critic_backward(net, l.critic);
+    critic.step();
+  }
+  return l;
+}
+
+TrainingOptimisers make_training_optimisers(LedVaeNetwork& net, bool gan, bool wgan, double lr, double critic_lr) {
+  TrainingOptimisers o;
+  if (!gan) {
+    o.main = std::make_unique<torch::optim::Adam>(net->parameters(), torch::optim::AdamOptions(lr));
+    return o;
+  }
+  if (wgan) {
+    o.main = std::make_unique<torch::optim::RMSprop>(net->generator_parameters(), torch::optim::RMSpropOptions(lr));
+    o.critic = std::make_unique<torch::optim::RMSprop>(net->discriminator_parameters(), torch::optim::RMSpropOptions(critic_lr));
+  } else {
+    o.main = std::make_unique<torch::optim::Adam>(net->generator_parameters(), torch::optim::AdamOptions(lr));
+    o.critic = std::make_unique<torch::optim::SGD>(net->discriminator_parameters(), torch::optim::SGDOptions(critic_lr));
+  }
+  return o;
+}
+
 }  // namespace ledvae

@@ -4,6 +4,8 @@
 #pragma once
 #include <torch/torch.h>
 
+#include <functional>
+
 #include "encoder/losses.h"
 #include "encoder/network.h"
 
@@ -75,5 +77,28 @@ torch::Tensor gan_critic_loss(LedVaeNetwork& net, const torch::Tensor& real, con
 void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss);  // into D's parameters only
 // WGAN weight clipping: every critic parameter clamped to [-c, c].
 void clip_critic(LedVaeNetwork& net, double c);
+
+// One training iteration as the trainer runs it (and `ledvae bench` times it). The checks see the losses
+// before they reach the weights (the trainer stops there on a non-finite one).
+// VAE family: losses, the routed backward, one step of `optimiser` (over every parameter).
+StepLosses vae_iteration(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x, const torch::Tensor& noise,
+                         const LossWeights& w, CodeSource source, const SwappedRegion* swapped, torch::optim::Optimizer& optimiser,
+                         const std::function<void(const StepLosses&)>& check);
+using LossCheck = std::function<void(const char* which, const torch::Tensor& loss)>;
+
+struct GanInputs {
+  torch::Tensor real, z;                 // (B, N, 3) standardised; (B, latent)
+  torch::Tensor fake_noise, real_noise;  // instance noise, or undefined
+  torch::Tensor mix;                     // gradient-penalty weights (B), or undefined
+};
+// GAN: the generator step, WGAN clipping (clip > 0), the critic's loss and, when step_critic, its step.
+GanLosses gan_iteration(LedVaeNetwork& net, const LossTerms& terms, const GanWeights& w, double clip, const GanInputs& in,
+                        bool step_critic, torch::optim::Optimizer& generator, torch::optim::Optimizer& critic, const LossCheck& check);
+// The optimisers of an architecture: the generator's (every parameter's for a VAE; Adam, RMSprop for a
+// WGAN) and the critic's (SGD for an LSGAN's D, RMSprop for a WGAN's C; null for a VAE).
+struct TrainingOptimisers {
+  std::unique_ptr<torch::optim::Optimizer> main, critic;
+};
+TrainingOptimisers make_training_optimisers(LedVaeNetwork& net, bool gan, bool wgan, double lr, double critic_lr);
 
 }  // namespace ledvae

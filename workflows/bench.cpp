@@ -208,13 +208,30 @@ void bench_prepare_and_network(const BenchOptions& o, const Template& t, int thr
                                  "(coordinate cache %.1f MiB); synth took %.1f s",
                                  o.subjects, median(times), o.repeats, peak / 1024.0, cache_bytes / 1048576.0, synth_seconds));
   if (o.network) {
-    const NetworkTimings n = benchmark_network(model.root(), o.batch_size, o.iterations, threads, 2048);
-    result.figures["training_iteration_seconds"] = {{"median", median(n.iteration_seconds)}, {"runs", n.iteration_seconds},
-                                                    {"batch", n.batch}, {"threads", n.threads}};
-    result.figures["encode_meshes_per_second"] = n.encode_meshes_per_second;
-    result.lines.push_back(printed("training iteration (LED-VAE, batch %d, %d threads): median %.3f s over %zu; encode %.0f meshes/s",
-                                   n.batch, n.threads, median(n.iteration_seconds), n.iteration_seconds.size(),
-                                   n.encode_meshes_per_second));
+    double first = 0, first_per_mesh = 0;
+    result.figures["training_iterations"] = nlohmann::json::object();
+    for (const std::string& arch : o.archs) {
+      const NetworkTimings n = benchmark_network(model.root(), arch, o.batch_size, o.iterations, threads, 2048);
+      const double seconds = median(n.iteration_seconds);
+      const double per_mesh = seconds / n.training_meshes_per_iteration;  // an epoch's cost per training mesh
+      if (first == 0) {
+        first = seconds;
+        first_per_mesh = per_mesh;
+      }
+      result.figures["training_iterations"][n.arch] = {{"median_seconds", seconds}, {"runs", n.iteration_seconds}, {"batch", n.batch},
+                                                       {"threads", n.threads}, {"training_meshes_per_iteration", n.training_meshes_per_iteration},
+                                                       {"relative_to_" + o.archs.front(), seconds / first},
+                                                       {"epoch_relative_to_" + o.archs.front(), per_mesh / first_per_mesh}};
+      std::string line = printed("training iteration (%s, batch %d, %d training meshes, %d threads): median %.3f s over %zu "
+                                 "(%.2f x %s per iteration, %.2f x per epoch)", n.arch.c_str(), n.batch, n.training_meshes_per_iteration,
+                                 n.threads, seconds, n.iteration_seconds.size(), seconds / first, o.archs.front().c_str(),
+                                 per_mesh / first_per_mesh);
+      if (n.encode_meshes_per_second > 0) {
+        result.figures["training_iterations"][n.arch]["encode_meshes_per_second"] = n.encode_meshes_per_second;
+        line += printed("; encode %.0f meshes/s", n.encode_meshes_per_second);
+      }
+      result.lines.push_back(line);
+    }
   }
   if (temporary) fs::remove_all(work);
 }

@@ -20,6 +20,9 @@ struct BenchOptions {
   int threads = 0;
   bool network = false;                  // also a training iteration and encoding
   int batch_size = 16, iterations = 10;
+  // The architectures whose training iteration is timed (network); each is reported with its ratio to
+  // the first's.
+  std::vector<std::string> archs = {"led-vae"};
   std::vector<int> sampling = {4, 4, 4, 4};
   long associate_variants = 0;           // 0: skip the association benchmark
   int associate_subjects = 2000, associate_regions = 12;

@@ -18,6 +18,7 @@
 #include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
+#include "encoder/phantom_model.h"
 #include "encoder/trained_model.h"
 #include "encoder/training_step.h"
 #include "analysis/core/parallel.h"
@@ -50,25 +51,7 @@ class TinyModel : public ::testing::Test {
   }
   static void build() {
     dir_ = new testing::ScratchDir();
-    const auto ph = dir_->path() / "ph", pop = dir_->path() / "pop";
-    write_phantom(ph, 1300, false);
-    TemplateOptions palette;
-    palette.palette = ph / "palette.csv";
-    SynthOptions population;
-    population.subjects = 40;
-    population.seed = 2;
-    population.factors_per_region = 3;
-    write_synthetic_population(load_template(ph / "phantom.ply", palette), population, pop, false, hardware_threads());
-    PrepareOptions p;
-    p.template_file = ph / "phantom.ply";
-    p.template_options = palette;
-    p.subjects_csv = pop / "subjects.csv";
-    p.selection.kappa = 3;
-    p.eigen_k = 3;
-    p.sampling = {4, 4};
-    p.split = parse_split("80/10/10");
-    p.out = model();
-    prepare_model(p);
+    testing::prepare_phantom_model(dir_->path(), testing::phantom_population(40, 2));
     TrainOptions t;
     t.arch = Arch::LedVae;  // the tests of the encoder, sigma and the code agreement need one
     t.epochs = 2;

@@ -2,9 +2,12 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <map>
 #include <nlohmann/json.hpp>
 
+#include "analysis/core/random.h"
 #include "analysis/io/csv.h"
+#include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/model_directory.h"
 #include "encoder/losses.h"
 #include "encoder/model_config.h"
@@ -13,6 +16,7 @@
 #include "encoder/phantom_model.h"
 #include "encoder/trained_model.h"
 #include "encoder/trainer.h"
+#include "studies/traversal_study.h"
 #include "test_support.h"
 
 namespace ledvae {
@@ -20,6 +24,10 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::run_ledvae;
+
+// The GANs' training in the suite: 60 epochs of 10 batches of 8 on the phantom, the default settings (WGANs:
+// the gradient penalty; with the reference's weight clipping the WGAN collapsed at this budget, README).
+constexpr const char* kGanTestSettings = "--epochs 60 --batch-size 8 --threads 1";
 
 torch::Tensor double_tensor(const std::vector<std::vector<double>>& rows) {
   torch::Tensor t = torch::empty({static_cast<int64_t>(rows.size()), static_cast<int64_t>(rows[0].size())}, torch::kFloat64);
@@ -117,10 +125,7 @@ TEST(SdVae, ConsistencyEqualsTheHandLoopOverPairs) {
 // DIP-VAE-I and SD-VAE train through the product, log their own term, resume, and load as models.
 TEST(ModelFamily, DipVaeAndSdVaeTrainLogTheirTermAndLoad) {
   testing::ScratchDir dir;
-  SynthOptions population;
-  population.subjects = 40;
-  population.factors_per_region = 3;
-  const fs::path prepared = testing::prepare_phantom_model(dir.path(), population);
+  const fs::path prepared = testing::prepare_phantom_model(dir.path(), testing::phantom_population(40));
   for (const std::string arch : {"dip-vae-i", "sd-vae"}) {
     const fs::path model = dir.path() / arch;
     fs::copy(prepared, model, fs::copy_options::recursive);
@@ -169,10 +174,7 @@ void clear_gradients(LedVaeNetwork& net) {
 // reaches G only, the critic's loss D only, and the LE term has exactly no gradient on D.
 TEST(Gan, GradientRoutingOfTheGeneratorCriticAndLeTerms) {
   testing::ScratchDir dir;
-  SynthOptions population;
-  population.subjects = 30;
-  population.factors_per_region = 3;
-  const fs::path model = testing::prepare_phantom_model(dir.path(), population);
+  const fs::path model = testing::prepare_phantom_model(dir.path(), testing::phantom_population(30));
   const PreparedModel prepared = read_prepared_model(model);
   const LossTerms terms(prepared, torch::kCPU);
   for (const std::string arch : {"led-lsgan", "led-wgan"}) {
@@ -207,10 +209,7 @@ TEST(Gan, GradientRoutingOfTheGeneratorCriticAndLeTerms) {
 
 TEST(Gan, WeightClippingBoundsEveryCriticParameterAndLeavesTheGenerator) {
   testing::ScratchDir dir;
-  SynthOptions population;
-  population.subjects = 30;
-  population.factors_per_region = 3;
-  const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), population));
+  const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), testing::phantom_population(30)));
   TrainOptions o;
   o.arch = Arch::Wgan;
   o.early_stopping_patience = 0;
@@ -224,6 +223,98 @@ TEST(Gan, WeightClippingBoundsEveryCriticParameterAndLeavesTheGenerator) {
   for (const auto& p : net->discriminator_parameters()) EXPECT_LE(p.abs().max().item<float>(), 0.01f);
   const std::vector<torch::Tensor> after = net->generator_parameters();
   for (size_t i = 0; i < after.size(); ++i) EXPECT_TRUE(torch::equal(before[i], after[i]));
+}
+
+}  // namespace
+}  // namespace ledvae
+
+namespace ledvae {
+namespace {
+
+// Mean vertex distance between the meshes of consecutive pairs (0, 1), (2, 3), ...: the paper's diversity.
+double pair_diversity(const std::vector<Vertices>& meshes) {
+  double sum = 0;
+  size_t pairs = 0;
+  for (size_t i = 0; i + 1 < meshes.size(); i += 2, ++pairs) sum += (meshes[i] - meshes[i + 1]).rowwise().norm().mean();
+  return sum / static_cast<double>(pairs);
+}
+
+// A GAN and its LED variant train on the phantom without collapsing (samples at least half as diverse as
+// the data, every logged loss finite), and the LE term makes the traversals local: the LED variant's
+// in-region share is well above chance and above the vanilla GAN's.
+void expect_gan_pair_trains(const std::string& vanilla) {
+  testing::ScratchDir dir;
+  // 120 subjects: 80 train, 20 val, 20 test.
+  const fs::path prepared = testing::prepare_phantom_model(dir.path(), testing::phantom_population(120, 3));
+  std::vector<Vertices> data;
+  {
+    const ModelDirectory m(prepared);
+    const CoordinateCache cache(m.coordinates_file());
+    for (long long row : m.split("train").cache_rows) data.push_back(cache.subject(row));
+  }
+  const double data_diversity = pair_diversity(data);
+  std::map<std::string, double> share;
+  for (const std::string arch : {vanilla, "led-" + vanilla}) {
+    const fs::path model = dir.path() / arch;
+    fs::copy(prepared, model, fs::copy_options::recursive);
+    const auto r = run_ledvae("train --model " + model.string() + " --arch " + arch + " " + kGanTestSettings);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const CsvTable log = read_csv(ModelDirectory(model).train_log_file());
+    for (size_t e = 0; e < log.rows.size(); ++e)
+      for (const char* column : {"train_total", "train_model_term", "train_critic", "val_total"})
+        EXPECT_TRUE(std::isfinite(log.number(e, log.column(column)))) << arch << " epoch " << e + 1 << " " << column;
+    const auto loaded = TrainedModel::load(model, Device::Cpu, 1);
+    EXPECT_TRUE(loaded->fits_codes());
+    Rng rng(7);
+    Eigen::MatrixXd z(60, loaded->latent_size());
+    for (Eigen::Index i = 0; i < z.size(); ++i) z.data()[i] = rng.normal();
+    const double diversity = pair_diversity(loaded->generate(z));
+    EXPECT_GE(diversity, 0.5 * data_diversity) << arch << ": samples " << diversity << ", data " << data_diversity;
+    TraversalOptions t;
+    t.model_dir = model;
+    t.out = dir.path() / ("trav_" + arch);
+    t.figure_size = 64;
+    t.threads = 1;
+    const TraversalResult traversal = run_traversals(t, Progress(false));
+    share[arch] = traversal.summary.mean_in_region_share;
+    std::printf("%s: diversity %.4f of the data's %.4f, in-region share %.3f (chance %.3f)\n", arch.c_str(), diversity, data_diversity,
+                share[arch], traversal.summary.chance_share);
+    if (arch != vanilla) {
+      EXPECT_GT(share[arch], 3 * traversal.summary.chance_share) << arch;
+      EXPECT_GT(share[arch], share[vanilla] + 0.1) << arch;
+    }
+  }
+}
+
+TEST(Gan, LsganAndLedLsganTrainWithoutCollapseAndTheLedOneIsLocal) { expect_gan_pair_trains("lsgan"); }
+TEST(Gan, WganAndLedWganTrainWithoutCollapseAndTheLedOneIsLocal) { expect_gan_pair_trains("wgan"); }
+
+}  // namespace
+}  // namespace ledvae
+
+namespace ledvae {
+namespace {
+
+// A GAN's checkpoint holds both optimisers: a resumed run ends where an uninterrupted one does.
+TEST(Gan, ResumeReachesTheUninterruptedStateWithBothOptimisers) {
+  testing::ScratchDir dir;
+  const fs::path prepared = testing::prepare_phantom_model(dir.path(), testing::phantom_population(40));
+  const fs::path straight = dir.path() / "straight", resumed = dir.path() / "resumed";
+  fs::copy(prepared, straight, fs::copy_options::recursive);
+  fs::copy(prepared, resumed, fs::copy_options::recursive);
+  const std::string common = " --arch led-wgan --batch-size 4 --threads 1 --checkpoint-every 1";
+  ASSERT_EQ(run_ledvae("train --model " + straight.string() + common + " --epochs 3").exit_code, 0);
+  ASSERT_EQ(run_ledvae("train --model " + resumed.string() + common + " --epochs 2").exit_code, 0);
+  EXPECT_TRUE(fs::exists(ModelDirectory::checkpoint_critic_optimiser(ModelDirectory(resumed).checkpoint_folder())));
+  const auto r = run_ledvae("train --model " + resumed.string() + " --epochs 3 --resume --threads 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  Eigen::MatrixXd z = Eigen::MatrixXd::Zero(3, 33);
+  z(1, 4) = 1.5;
+  z(2, 20) = -2;
+  const auto a = TrainedModel::load(straight, Device::Cpu, 1), b = TrainedModel::load(resumed, Device::Cpu, 1);
+  ASSERT_EQ(a->latent_size(), 33);
+  const std::vector<Vertices> ga = a->generate(z), gb = b->generate(z);
+  for (size_t i = 0; i < ga.size(); ++i) EXPECT_LT((ga[i] - gb[i]).cwiseAbs().maxCoeff(), 1e-6);
 }
 
 }  // namespace

@@ -12,6 +12,15 @@
 
 namespace ledvae::testing {
 
+// The population most suites use: `subjects` subjects, kappa = 3 factors per region, the given seed.
+inline SynthOptions phantom_population(int subjects, std::uint64_t seed = 1) {
+  SynthOptions o;
+  o.subjects = subjects;
+  o.seed = seed;
+  o.factors_per_region = 3;
+  return o;
+}
+
 inline std::filesystem::path prepare_phantom_model(const std::filesystem::path& dir, const SynthOptions& population) {
   const std::filesystem::path ph = dir / "ph", pop = dir / "pop";
   write_phantom(ph, 1300, false);

@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# The paper's Table 1 (Foti et al. 2023) on data we can share: every model of the family trained on one
+# population with one budget, then the evaluation issue's metrics (reconstruction, diversity, JSD, MMD,
+# COV, 1-NNA, VP, MIG / DCI against the known factors) and the training time and time per iteration,
+# printed as Markdown and written as table1.csv and table1.md in OUT_DIR. Not part of the test suite.
+#   scripts/table1.sh OUT_DIR [EPOCHS] [SUBJECTS]
+# Defaults: 20 epochs, 1,000 subjects of the FLAME synthetic population with known factors (3 per region,
+# seed 11, 4000 mm per unit as evaluation_suite.sh), batch 4 (SD-VAE: 4 drawn, 16 swapped), every model
+# at its own defaults of `ledvae train` otherwise (GANs: the reference's learning rates, D every
+# iteration, WGAN weight clipping 0.01, no instance noise). MODELS="vae led-vae ..." picks a subset.
+set -euo pipefail
+out="${1:?usage: scripts/table1.sh OUT_DIR [EPOCHS] [SUBJECTS]}"
+epochs="${2:-20}"
+subjects="${3:-1000}"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+ledvae="${LEDVAE:-$here/build/cli/ledvae}"
+templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+threads="${THREADS:-2}"
+models=(${MODELS:-vae lsgan wgan dip-vae-i sd-vae led-vae led-lsgan led-wgan pca pca-bundle})
+mkdir -p "$out"
+cd "$out"
+flame=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
+[[ -d pop ]] || "$ledvae" --quiet synth "${flame[@]}" --subjects "$subjects" --seed 11 --factors-per-region 3 --region-correlation 0.3 --out pop
+for arch in "${models[@]}"; do
+  if [[ ! -f "$arch/model.json" ]] || ! grep -q '"training"' "$arch/model.json"; then
+    "$ledvae" --quiet prepare "${flame[@]}" --eigen-k 45 --subjects pop/subjects.csv --mm-per-unit 4000 --out "$arch" --force
+    extra=()
+    [[ $arch == led-vae ]] && extra=(--arch led-vae --eta1 0.5 --eta2 0.05)
+    [[ $arch != led-vae ]] && extra=(--arch "$arch")
+    echo "training $arch" >&2
+    "$ledvae" --quiet train --model "$arch" --epochs "$epochs" --batch-size 4 --threads "$threads" "${extra[@]}"
+  fi
+  [[ -f "$arch-evaluate.json" ]] || "$ledvae" --quiet evaluate --model "$arch" --generation --vp --factors pop/factors.csv \
+    --threads "$threads" --json "$arch-evaluate.json" > "$arch-evaluate.txt"
+done
+# The PCA bundle's discontinuities at the region borders (the paper's Supp. A figure): four samples.
+if [[ -d pca-bundle ]]; then
+  "$ledvae" --quiet generate --model pca-bundle --random 4 --truncation 1 --colour --out pca-bundle-samples
+  for mesh in pca-bundle-samples/*.ply; do "$ledvae" --quiet render --mesh "$mesh" --out "${mesh%.ply}.png"; done
+fi
+python3 - "${models[@]}" <<'EOF'
+import csv, json, sys
+models = sys.argv[1:]
+columns = ["model", "rec_mm", "diversity_mm", "jsd", "mmd_cd", "cov", "one_nna_delta_percent", "vp_percent",
+           "mig", "dci_disentanglement", "region_dci_disentanglement", "training_minutes", "seconds_per_iteration"]
+rows = []
+for m in models:
+    e = json.load(open(f"{m}-evaluate.json"))
+    g, d = e.get("generation", {}), e.get("disentanglement", {})
+    log = list(csv.DictReader(open(f"{m}/train_log.csv")))
+    seconds = sum(float(r["seconds"]) for r in log)
+    train = sum(1 for r in csv.DictReader(open(f"{m}/split.csv")) if r["split"] == "train")
+    per_iteration = seconds / (len(log) * max(1, train // 4)) if not m.startswith("pca") else float("nan")
+    # A GAN has no encoder: its reconstruction is of codes fitted by optimisation (the paper leaves it out).
+    fitted = " (fitted)" if m.endswith("gan") else ""
+    rows.append([m, "%.3f%s" % (e["reconstruction_error"], fitted), "%.3f" % e["diversity"], "%.4g" % g.get("jsd", float("nan")),
+                 "%.4g" % g.get("mmd_cd", float("nan")), "%.3g" % g.get("coverage", float("nan")),
+                 "%.1f" % g.get("one_nna_delta_percent", float("nan")), "%.1f" % (100 * e["vp"]["accuracy"]),
+                 "%.3f" % d.get("mig", float("nan")), "%.3f" % d.get("dci_disentanglement", float("nan")),
+                 "%.3f" % d.get("region_dci_disentanglement", float("nan")), "%.1f" % (seconds / 60), "%.3f" % per_iteration])
+with open("table1.csv", "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(columns)
+    w.writerows(rows)
+lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)] + ["| " + " | ".join(r) + " |" for r in rows]
+open("table1.md", "w").write("\n".join(lines) + "\n")
+print("\n".join(lines))
+EOF
