@@ -55,8 +55,9 @@ class ScaledGather : public torch::autograd::Function<ScaledGather> {
     const auto& t = *reinterpret_cast<const GatherTable*>(ctx->saved_data["table"].toInt());
     const torch::Tensor g = grads[0].contiguous();
     const int64_t batch = g.size(0), rows = g.size(1), channels = g.size(2), group = t.group;
-    // Under create_graph (a gradient penalty differentiates this backward) the generic, differentiable ops.
-    if (!g.device().is_cpu() || g.scalar_type() != torch::kFloat || torch::GradMode::is_enabled()) {
+    // A gradient that itself requires grad (create_graph: a gradient penalty differentiates this backward)
+    // takes the generic, differentiable ops; the backward is linear in g, so nothing else needs them.
+    if (!g.device().is_cpu() || g.scalar_type() != torch::kFloat || g.requires_grad()) {
       torch::Tensor per_slot = group == 1 ? g : g.repeat_interleave(group, 1);
       if (t.weights.defined()) per_slot = per_slot * t.weights.to(g.device()).view({1, -1, 1});
       torch::Tensor out = torch::zeros({batch, vertices, channels}, g.options());
