@@ -61,7 +61,7 @@ class VpModel : public ::testing::Test {
     for (Eigen::Index i = 0; i < shared.size(); ++i) shared.data()[i] = rng.normal();
     for (int k = 0; k < latents; ++k) {
       Vertices b = Vertices::Zero(m.mean.rows(), 3);
-      for (int v : m.local_bases[static_cast<size_t>(k / kappa)].vertices)
+      for (int v : m.local_bases.at(static_cast<size_t>(k / kappa)).vertices)
         for (int a = 0; a < 3; ++a) b(v, a) = rng.normal();
       fields.push_back(each_its_region ? b : shared);
     }
@@ -116,7 +116,10 @@ TEST_F(VpModel, TheCodeProtocolAndBadOptions) {
   EXPECT_TRUE(code.best_of_evaluated_epochs);
   VpOptions o = short_protocol();
   o.train_share = 0.001;  // 2 training pairs: no batch of 32
-  EXPECT_THROW(variation_predictability(prepared(), channels(), 24, linear_generator(true, 24, 2), o), UsageError);
+  // The latents of the model's own regions (11 at 1,352 vertices: the phantom's chin is left out). A fixed
+  // 24 (12 regions x 2) read past the last region's vertices: the test's occasional segfault.
+  const int latents = 2 * static_cast<int>(prepared().region_names.size());
+  EXPECT_THROW(variation_predictability(prepared(), channels(), latents, linear_generator(true, latents, 2), o), UsageError);
 }
 
 }  // namespace
