@@ -11,6 +11,7 @@ LEDVAE_COMMAND(demo_command);
 LEDVAE_COMMAND(phantom_command);
 LEDVAE_COMMAND(synth_command);
 LEDVAE_COMMAND(sample_command);
+LEDVAE_COMMAND(transfer_pca_command);
 LEDVAE_COMMAND(prepare_command);
 LEDVAE_COMMAND(train_command);
 LEDVAE_COMMAND(encode_command);

@@ -10,6 +10,7 @@
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "cli/registry.h"
+#include "workflows/pca_transfer.h"
 #include "workflows/populations.h"
 #include "workflows/prepare.h"
 #include "analysis/core/version.h"
@@ -136,6 +137,59 @@ int sample_command(const std::vector<std::string>& args, const std::string&) {
                     vm["seed"].as<std::uint64_t>(), vm["std-scale"].as<double>(), vm["force"].as<bool>(),
                     threads_option(vm));
   std::cout << vm["subjects"].as<int>() << " samples written to " << vm["out"].as<std::string>() << "\n";
+  return kExitOk;
+}
+
+int transfer_pca_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o("options");
+  o.add_options()
+      ("pca-model", po::value<std::string>()->required(), "the source model's folder: mean.ply (any topology; triangles), "
+       "components.npy (C x 3N, interleaved xyz) and variances.npy (C)")
+      ("template", po::value<std::string>()->required(), "the template whose topology the model is carried into (e.g. the "
+       "segmented head of `prepare --template`)")
+      ("out", po::value<std::string>()->required(), "output PCA model folder (mean.ply, components.npy, variances.npy) for `ledvae sample`, and support.csv "
+       "(per template vertex: distance to the source's surface in mm, supported 0/1; unsupported vertices take the "
+       "displacements of the nearest source point)")
+      ("mm-per-unit", po::value<double>()->required(), "millimetres per template unit (4000 for the released FLAME-topology head)")
+      ("source-mm-per-unit", po::value<double>()->required(), "millimetres per unit of the source model (10 for a model in centimetres)")
+      ("scale", po::value<std::string>()->default_value("keep"), "keep: the source's size is anatomy (rigid pose); fit: a "
+       "similarity pose that also removes a scale")
+      ("noise-mm", po::value<double>()->default_value(0.5), "the floor of the registration's match cut-offs (mm)")
+      ("max-distance-mm", po::value<double>()->default_value(30.0), "matches within this distance are trusted whatever the median distance")
+      ("stiffness", po::value<std::string>()->default_value("50,20,10,5,2"), "non-rigid ICP stiffness schedule (decreasing; normalised frame)");
+  add_threads_option(o, "threads for closest points (0: all cores)");
+  add_force_option(o);
+  po::variables_map vm;
+  if (!parse_options("transfer-pca", "--pca-model DIR --template MESH --out DIR --mm-per-unit X --source-mm-per-unit Y",
+                     "Carries a PCA shape model of another topology (a public morphable model) into the template's topology:\n"
+                     "its mean is registered like a raw scan (pose, then non-rigid ICP of the template onto it) and each\n"
+                     "component is read off the posed source at the closest surface point of every registered template\n"
+                     "vertex. The output is in the template's frame and units; `ledvae sample` draws populations from it.",
+                     o, args, vm))
+    return kExitOk;
+  const double mm = vm["mm-per-unit"].as<double>(), source_mm = vm["source-mm-per-unit"].as<double>();
+  if (!(mm > 0) || !(source_mm > 0)) throw UsageError("--mm-per-unit and --source-mm-per-unit must be positive");
+  PcaTransferOptions t;
+  t.source_scale = source_mm / mm;
+  const std::string scale = vm["scale"].as<std::string>();
+  if (scale != "keep" && scale != "fit") throw UsageError("--scale '" + scale + "': expected keep or fit");
+  t.registration.fit_scale = scale == "fit";
+  if (!(vm["noise-mm"].as<double>() > 0) || !(vm["max-distance-mm"].as<double>() > 0))
+    throw UsageError("--noise-mm and --max-distance-mm must be positive");
+  t.registration.noise = vm["noise-mm"].as<double>() / mm;
+  t.registration.max_distance = vm["max-distance-mm"].as<double>() / mm;
+  t.registration.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
+  if (t.registration.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
+  t.registration.threads = threads_option(vm);
+  const PcaModel source = load_pca_model(vm["pca-model"].as<std::string>());
+  const Mesh template_mesh = read_mesh(vm["template"].as<std::string>());
+  const PcaTransfer result = transfer_pca_model(source, template_mesh, t);
+  write_pca_transfer(vm["out"].as<std::string>(), result, mm, vm["force"].as<bool>());
+  const Registration& r = result.registration;
+  std::printf("%lld components carried from %d to %d vertices into %s: template supported %.1f %%, distance to the source "
+              "mean median %.3f mm, p95 %.3f mm, pose scale %.4f\n",
+              static_cast<long long>(result.model.components.rows()), source.mean.vertex_count(), template_mesh.vertex_count(),
+              vm["out"].as<std::string>().c_str(), 100 * r.support_share, r.distance_median * mm, r.distance_p95 * mm, r.pose.scale);
   return kExitOk;
 }
 

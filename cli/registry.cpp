@@ -17,6 +17,7 @@ const std::vector<CommandEntry>& command_registry() {
       {"", "phantom", "write the built-in procedural head template", phantom_command},
       {"", "synth", "synthetic population with known per-region factors on a template", synth_command},
       {"", "sample", "sample a PCA shape model", sample_command},
+      {"", "transfer-pca", "carry a PCA shape model of another topology into a template's", transfer_pca_command},
       {"", "prepare", "template + meshes -> model directory (local eigenbases, split, normalisation)", prepare_command},
       {"", "train", "train the generative model of a prepared model directory (led-ae by default; the LED-VAE or a plain VAE)", train_command},
       {"", "register", "raw scans (any topology, holes, any pose) -> meshes in the model's template correspondence", register_command},

@@ -4,10 +4,13 @@
 # COV, 1-NNA, VP, MIG / DCI against the known factors) and the training time and time per iteration,
 # printed as Markdown and written as table1.csv and table1.md in OUT_DIR. Not part of the test suite.
 #   scripts/table1.sh OUT_DIR [EPOCHS] [SUBJECTS]
+#   POPULATION=DIR scripts/table1.sh OUT_DIR [EPOCHS]   (a folder of meshes in the FLAME template's
+#   correspondence, e.g. `ledvae sample` of scripts/ict_population.sh; no known factors, so no MIG / DCI)
 # Defaults: 20 epochs, 1,000 subjects of the FLAME synthetic population with known factors (3 per region,
 # seed 11, 4000 mm per unit as evaluation_suite.sh), batch 4 (SD-VAE: 4 drawn, 16 swapped), every model
-# at its own defaults of `ledvae train` otherwise (GANs: the reference's learning rates, D every
-# iteration, WGAN weight clipping 0.01, no instance noise). MODELS="vae led-vae ..." picks a subset.
+# at its own defaults of `ledvae train` otherwise (GANs: the default preset: G Adam / RMSprop 1e-4, D every
+# iteration, WGANs with the gradient penalty 10 and no clipping, LED-WGAN eta 3, no instance noise).
+# MODELS="vae led-vae ..." picks a subset; THREADS (2) the threads of each command.
 set -euo pipefail
 out="${1:?usage: scripts/table1.sh OUT_DIR [EPOCHS] [SUBJECTS]}"
 epochs="${2:-20}"
@@ -20,17 +23,24 @@ models=(${MODELS:-vae lsgan wgan dip-vae-i sd-vae led-vae led-lsgan led-wgan pca
 mkdir -p "$out"
 cd "$out"
 flame=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
-[[ -d pop ]] || "$ledvae" --quiet synth "${flame[@]}" --subjects "$subjects" --seed 11 --factors-per-region 3 --region-correlation 0.3 --out pop
+if [[ -n "${POPULATION:-}" ]]; then
+  data=(--data "$POPULATION")
+  factors=()
+else
+  [[ -d pop ]] || "$ledvae" --quiet synth "${flame[@]}" --subjects "$subjects" --seed 11 --factors-per-region 3 --region-correlation 0.3 --out pop
+  data=(--subjects pop/subjects.csv)
+  factors=(--factors pop/factors.csv)
+fi
 for arch in "${models[@]}"; do
   if [[ ! -f "$arch/model.json" ]] || ! grep -q '"training"' "$arch/model.json"; then
-    "$ledvae" --quiet prepare "${flame[@]}" --eigen-k 45 --subjects pop/subjects.csv --mm-per-unit 4000 --out "$arch" --force
+    "$ledvae" --quiet prepare "${flame[@]}" --eigen-k 45 "${data[@]}" --mm-per-unit 4000 --out "$arch" --force
     extra=()
     [[ $arch == led-vae ]] && extra=(--arch led-vae --eta1 0.5 --eta2 0.05)
     [[ $arch != led-vae ]] && extra=(--arch "$arch")
     echo "training $arch" >&2
     "$ledvae" --quiet train --model "$arch" --epochs "$epochs" --batch-size 4 --threads "$threads" "${extra[@]}"
   fi
-  [[ -f "$arch-evaluate.json" ]] || "$ledvae" --quiet evaluate --model "$arch" --generation --vp --factors pop/factors.csv \
+  [[ -f "$arch-evaluate.json" ]] || "$ledvae" --quiet evaluate --model "$arch" --generation --vp "${factors[@]}" \
     --threads "$threads" --json "$arch-evaluate.json" > "$arch-evaluate.txt"
 done
 # The PCA bundle's discontinuities at the region borders (the paper's Supp. A figure): four samples.

@@ -59,6 +59,17 @@ void evaluate_disentanglement(const TrainedModel& model, const Eigen::MatrixXd& 
   result.disentanglement = scores;
 }
 
+// The columns that vary. A constant code column spans nothing once centred, so the canonical correlations of
+// the others are those of all; a PCA with more components than its training set's rank has such columns.
+Eigen::MatrixXd varying_columns(const Eigen::MatrixXd& z) {
+  std::vector<Eigen::Index> kept;
+  for (Eigen::Index c = 0; c < z.cols(); ++c)
+    if ((z.col(c).array() - z.col(c).mean()).matrix().norm() > 0) kept.push_back(c);
+  Eigen::MatrixXd out(z.rows(), static_cast<Eigen::Index>(kept.size()));
+  for (size_t k = 0; k < kept.size(); ++k) out.col(static_cast<Eigen::Index>(k)) = z.col(kept[k]);
+  return out;
+}
+
 void evaluate_factors(const TrainedModel& model, const Eigen::MatrixXd& mu, const TrueFactors& truth_table, EvaluateResult& result) {
   const Eigen::MatrixXd& truth = truth_table.values;
   const auto& regions = model.region_names();
@@ -69,7 +80,8 @@ void evaluate_factors(const TrainedModel& model, const Eigen::MatrixXd& mu, cons
     const Eigen::MatrixXd z = mu.middleCols(static_cast<Eigen::Index>(r) * kappa, kappa);
     Eigen::MatrixXd own(truth.rows(), static_cast<Eigen::Index>(factor_cols[r].size()));
     for (size_t k = 0; k < factor_cols[r].size(); ++k) own.col(static_cast<Eigen::Index>(k)) = truth.col(factor_cols[r][k]);
-    RegionFactorCarry carry{regions[r], canonical_correlations(z, own)[0], 0, 0};
+    const Eigen::MatrixXd varying = varying_columns(z);
+    RegionFactorCarry carry{regions[r], varying.cols() > 0 ? canonical_correlations(varying, own)[0] : 0.0, 0, 0};
     int own_n = 0, other_n = 0;
     for (size_t q = 0; q < regions.size(); ++q)
       for (int c : factor_cols[q])

@@ -1,5 +1,7 @@
 // The linear baselines through the product: `train --arch pca | pca-bundle`, then TrainedModel, the CLI
 // and a study use them like any trained model.
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -83,6 +85,20 @@ TEST_F(LinearModels, PcaReconstructsTheTrainingMeshesExactlyAndWorksAsAModel) {
   const auto g = run_ledvae("generate --model " + model.string() + " --codes " + codes.string() + " --out " + (dir_.path() / "gen").string());
   EXPECT_EQ(g.exit_code, 0) << g.output;
   EXPECT_EQ(run_ledvae("train --model " + model.string() + " --arch pca --eta1 1").exit_code, 2);
+
+  // More components than the training set's rank: the codes past it are constant, and the evaluation against the
+  // true factors takes the canonical correlations of the varying ones (it refused a constant column before).
+  const fs::path scores = dir_.path() / "pca_evaluate.json";
+  const auto v = run_ledvae("evaluate --model " + model.string() + " --factors " + (dir_.path() / "pop" / "factors.csv").string() +
+                            " --json " + scores.string());
+  ASSERT_EQ(v.exit_code, 0) << v.output;
+  std::ifstream in(scores);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_FALSE(j.at("factors").empty());
+  for (const auto& region : j.at("factors")) {
+    const double cca = region.at("cca_own").get<double>();
+    EXPECT_TRUE(cca >= 0 && cca <= 1 + 1e-12) << region.dump();
+  }
 }
 
 TEST_F(LinearModels, TheBundleReconstructsEveryRegionAndItsLatentsMoveTheirRegionOnly) {
