@@ -207,6 +207,71 @@ TEST(Gan, GradientRoutingOfTheGeneratorCriticAndLeTerms) {
   }
 }
 
+// WGAN-GP against finite differences, in double precision: the critic's input gradient (which the penalty
+// takes the norm of) along random directions, and the penalty's gradient on the critic's weights (its double
+// backward through the spiral layers' gathers) along a random direction of all of them.
+TEST(Gan, GradientPenaltyMatchesFiniteDifferences) {
+  testing::ScratchDir dir;
+  const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), testing::phantom_population(30)));
+  TrainOptions o;
+  o.arch = Arch::Wgan;
+  o.early_stopping_patience = 0;
+  o.gradient_penalty = 10;
+  const ModelConfig config = resolve_model_config(prepared, o);
+  ASSERT_EQ(config.gan.gradient_penalty, 10);
+  torch::manual_seed(3);
+  LedVaeNetwork net(prepared, config.shape);
+  // Module::to(dtype) would convert the spiral index buffers too: only the floating-point state goes to double.
+  for (torch::Tensor p : net->parameters()) p.set_data(p.data().to(torch::kFloat64));
+  for (torch::Tensor b : net->buffers())
+    if (b.is_floating_point()) b.set_data(b.to(torch::kFloat64));
+  const int n = prepared.hierarchy.meshes[0].vertex_count();
+  const auto f64 = torch::TensorOptions().dtype(torch::kFloat64);
+  const torch::Tensor real = torch::randn({2, n, 3}, f64), fake = torch::randn({2, n, 3}, f64);
+  const torch::Tensor mix = torch::tensor({0.3, 0.8}, f64);
+  GanWeights plain = config.gan;
+  plain.gradient_penalty = 0;
+  auto penalty = [&] { return (gan_critic_loss(net, real, fake, config.gan, mix) - gan_critic_loss(net, real, fake, plain, mix)); };
+
+  // The input gradient at the interpolated meshes, by central differences along three directions.
+  const torch::Tensor between = (mix.view({-1, 1, 1}) * real + (1 - mix.view({-1, 1, 1})) * fake).detach().requires_grad_(true);
+  const torch::Tensor g = torch::autograd::grad({net->discriminate(between).sum()}, {between})[0];
+  const double h = 1e-5;
+  for (int k = 0; k < 3; ++k) {
+    const torch::Tensor u = torch::randn({2, n, 3}, f64);
+    torch::NoGradGuard no_grad;
+    const double fd = ((net->discriminate(between + h * u).sum() - net->discriminate(between - h * u).sum()) / (2 * h)).item<double>();
+    EXPECT_NEAR((g * u).sum().item<double>(), fd, 1e-6 * std::max(1.0, std::abs(fd))) << "direction " << k;
+  }
+  // The penalty's value is lambda mean_b (|grad_b| - 1)^2 of that gradient.
+  const torch::Tensor norms = g.reshape({2, -1}).norm(2, 1);
+  EXPECT_NEAR(penalty().item<double>(), 10 * (norms - 1).pow(2).mean().item<double>(), 1e-9);
+
+  // Its gradient on the critic's weights (double backward) against the change of its value.
+  std::vector<torch::Tensor> weights = net->discriminator_parameters();
+  const std::vector<torch::Tensor> analytic = torch::autograd::grad({penalty()}, weights, {}, false, false, true);
+  std::vector<torch::Tensor> direction;
+  double predicted = 0;
+  for (size_t i = 0; i < weights.size(); ++i) {
+    direction.push_back(torch::randn_like(weights[i]));
+    if (analytic[i].defined()) predicted += (analytic[i] * direction[i]).sum().item<double>();
+  }
+  auto shifted = [&](double step) {
+    {
+      torch::NoGradGuard no_grad;
+      for (size_t i = 0; i < weights.size(); ++i) weights[i].add_(step * direction[i]);
+    }
+    const double value = penalty().item<double>();
+    torch::NoGradGuard no_grad;
+    for (size_t i = 0; i < weights.size(); ++i) weights[i].sub_(step * direction[i]);
+    return value;
+  };
+  const double step = 1e-6;
+  const double fd = (shifted(step) - shifted(-step)) / (2 * step);
+  EXPECT_GT(std::abs(predicted), 1e-6);
+  EXPECT_NEAR(predicted, fd, 1e-4 * std::abs(fd));
+}
+
 TEST(Gan, WeightClippingBoundsEveryCriticParameterAndLeavesTheGenerator) {
   testing::ScratchDir dir;
   const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), testing::phantom_population(30)));
