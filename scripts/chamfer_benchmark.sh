@@ -9,9 +9,7 @@ set -euo pipefail
 out="${1:?usage: scripts/chamfer_benchmark.sh OUT_DIR [N] [THREADS]}"
 n="${2:-600}"
 threads="${3:-2}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 mkdir -p "$out"
 cd "$out"
 for seed in 1 2; do

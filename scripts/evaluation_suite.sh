@@ -10,9 +10,7 @@
 set -euo pipefail
 out="${1:?usage: scripts/evaluation_suite.sh OUT_DIR [EPOCHS]}"
 epochs="${2:-60}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 threads="${THREADS:-2}"
 mkdir -p "$out"
 cd "$out"

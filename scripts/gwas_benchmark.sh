@@ -8,8 +8,7 @@
 # Prints a table for the README. Not part of the test suite.   scripts/gwas_benchmark.sh OUT_DIR
 set -euo pipefail
 out="${1:?usage: scripts/gwas_benchmark.sh OUT_DIR}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 mkdir -p "$out"
 cd "$out"
 [[ -f g100k.bed ]] || plink2 --dummy 2000 100000 0.02 0.0 acgt --seed 1 --make-bed --out g100k > /dev/null

@@ -9,9 +9,7 @@ set -euo pipefail
 facekit="${1:?usage: scripts/ict_population.sh FACEKIT_DIR OUT_DIR [SUBJECTS]}"
 out="${2:?usage: scripts/ict_population.sh FACEKIT_DIR OUT_DIR [SUBJECTS]}"
 subjects="${3:-600}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 mkdir -p "$out"
 [[ -f "$out/ict_pca/components.npy" ]] || python3 "$here/scripts/ict_pca_model.py" "$facekit" "$out/ict_pca"
 "$ledvae" transfer-pca --pca-model "$out/ict_pca" --template "$templates/head_flame5023.ply" --mm-per-unit 4000 \

@@ -7,9 +7,7 @@
 set -euo pipefail
 out="${1:?usage: scripts/learning_experiment.sh OUT_DIR [EPOCHS]}"
 epochs="${2:-60}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 mkdir -p "$out"
 cd "$out"
 [[ -d pop ]] || "$ledvae" --quiet synth --template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" \

@@ -11,9 +11,7 @@
 set -euo pipefail
 out="${1:?usage: scripts/locality_benchmark.sh OUT_DIR [MINUTES]}"
 minutes="${2:-20}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 template=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
 population=(--region-correlation 0.6 --tangential 1.9)
 mkdir -p "$out"

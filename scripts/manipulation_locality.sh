@@ -10,8 +10,7 @@
 set -euo pipefail
 out="${1:?usage: scripts/manipulation_locality.sh OUT_DIR [EPOCHS]}"
 epochs="${2:-60}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 mkdir -p "$out"
 cd "$out"
 [[ -d ph ]] || "$ledvae" --quiet phantom --out ph --vertices 5000

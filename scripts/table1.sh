@@ -15,9 +15,7 @@ set -euo pipefail
 out="${1:?usage: scripts/table1.sh OUT_DIR [EPOCHS] [SUBJECTS]}"
 epochs="${2:-20}"
 subjects="${3:-1000}"
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 threads="${THREADS:-2}"
 models=(${MODELS:-vae lsgan wgan dip-vae-i sd-vae led-vae led-lsgan led-wgan pca pca-bundle})
 mkdir -p "$out"

@@ -14,9 +14,7 @@ out="${1:?usage: scripts/training_budget.sh OUT_DIR [MINUTES] [SIGNED_DISTANCE] 
 minutes="${2:-20}"
 variant="${3:-xyz}"
 shift $(( $# < 3 ? $# : 3 ))
-here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-ledvae="${LEDVAE:-$here/build/cli/ledvae}"
-templates="${LEDVAE_TEMPLATES:-$here/../shared/data/templates}"
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 template=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
 mkdir -p "$out"
 cd "$out"

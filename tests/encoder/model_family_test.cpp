@@ -207,17 +207,21 @@ TEST(Gan, GradientRoutingOfTheGeneratorCriticAndLeTerms) {
   }
 }
 
+TrainOptions wgan_options(std::optional<double> gradient_penalty) {
+  TrainOptions o;
+  o.arch = Arch::Wgan;
+  o.early_stopping_patience = 0;
+  o.gradient_penalty = gradient_penalty;
+  return o;
+}
+
 // WGAN-GP against finite differences, in double precision: the critic's input gradient (which the penalty
 // takes the norm of) along random directions, and the penalty's gradient on the critic's weights (its double
 // backward through the spiral layers' gathers) along a random direction of all of them.
 TEST(Gan, GradientPenaltyMatchesFiniteDifferences) {
   testing::ScratchDir dir;
   const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), testing::phantom_population(30)));
-  TrainOptions o;
-  o.arch = Arch::Wgan;
-  o.early_stopping_patience = 0;
-  o.gradient_penalty = 10;
-  const ModelConfig config = resolve_model_config(prepared, o);
+  const ModelConfig config = resolve_model_config(prepared, wgan_options(10));
   ASSERT_EQ(config.gan.gradient_penalty, 10);
   torch::manual_seed(3);
   LedVaeNetwork net(prepared, config.shape);
@@ -275,10 +279,7 @@ TEST(Gan, GradientPenaltyMatchesFiniteDifferences) {
 TEST(Gan, WeightClippingBoundsEveryCriticParameterAndLeavesTheGenerator) {
   testing::ScratchDir dir;
   const PreparedModel prepared = read_prepared_model(testing::prepare_phantom_model(dir.path(), testing::phantom_population(30)));
-  TrainOptions o;
-  o.arch = Arch::Wgan;
-  o.early_stopping_patience = 0;
-  LedVaeNetwork net(prepared, resolve_model_config(prepared, o).shape);
+  LedVaeNetwork net(prepared, resolve_model_config(prepared, wgan_options(std::nullopt)).shape);
   const std::vector<torch::Tensor> before = [&] {
     std::vector<torch::Tensor> g;
     for (const auto& p : net->generator_parameters()) g.push_back(p.detach().clone());
