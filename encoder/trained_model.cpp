@@ -1,5 +1,7 @@
 #include "encoder/trained_model.h"
 
+#include <functional>
+
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
@@ -63,19 +65,30 @@ std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device dev
   return m;
 }
 
-torch::Tensor TrainedModel::Impl::fit_gan_codes(const torch::Tensor& x) {
+namespace {
+// Adam on the codes z (rows) with the network frozen, minimising objective(G(z)) (standardised meshes);
+// the gradient is multiplied by `mask` (1 x latent) when it is defined. Returns the fitted codes.
+torch::Tensor fit_codes_by_adam(LedVaeNetwork& net, torch::Tensor z, const std::function<torch::Tensor(const torch::Tensor&)>& objective,
+                                int steps, double rate, const torch::Tensor& mask = torch::Tensor()) {
   torch::AutoGradMode enable_grad(true);  // encode runs under NoGradGuard
   for (auto& parameter : net->parameters()) parameter.set_requires_grad(false);
-  torch::Tensor z = torch::zeros({x.size(0), config.shape.latent}, x.options()).requires_grad_(true);
-  torch::optim::Adam adam({z}, torch::optim::AdamOptions(kGanFitRate));
-  for (int step = 0; step < kGanFitSteps; ++step) {
+  z = z.detach().clone().requires_grad_(true);
+  torch::optim::Adam adam({z}, torch::optim::AdamOptions(rate));
+  for (int step = 0; step < steps; ++step) {
     adam.zero_grad();
-    // Summed over meshes: each mesh's code gets the gradient of its own mean squared error.
-    const torch::Tensor loss = (net->generate(z) - x).pow(2).mean(torch::IntArrayRef{1, 2}).sum();
-    loss.backward();
+    objective(net->generate(z)).backward();
+    if (mask.defined()) z.mutable_grad().mul_(mask);
     adam.step();
   }
   return z.detach();
+}
+}  // namespace
+
+torch::Tensor TrainedModel::Impl::fit_gan_codes(const torch::Tensor& x) {
+  // Summed over meshes: each mesh's code gets the gradient of its own mean squared error.
+  return fit_codes_by_adam(net, torch::zeros({x.size(0), config.shape.latent}, x.options()),
+                           [&](const torch::Tensor& g) { return (g - x).pow(2).mean(torch::IntArrayRef{1, 2}).sum(); },
+                           kGanFitSteps, kGanFitRate);
 }
 
 Eigen::MatrixXd TrainedModel::encode(const std::vector<Vertices>& meshes, Eigen::MatrixXd* sigma, int batch) const {
@@ -154,22 +167,14 @@ Eigen::RowVectorXd TrainedModel::fit_vertices(const Eigen::RowVectorXd& start, c
     if (l < 0 || l >= latent) throw UsageError("latent " + std::to_string(l) + " is out of range");
     mask[0][l] = 1.0;
   }
-  for (auto& parameter : i.net->parameters()) parameter.set_requires_grad(false);
   const Eigen::Matrix<float, 1, Eigen::Dynamic> z0 = start.cast<float>();
-  torch::Tensor z = torch::from_blob(const_cast<float*>(z0.data()), {1, latent}, torch::kFloat).clone().to(i.device).requires_grad_(true);
+  const torch::Tensor z = torch::from_blob(const_cast<float*>(z0.data()), {1, latent}, torch::kFloat).clone().to(i.device);
   const torch::Tensor selected = torch::tensor(index, torch::kLong).to(i.device);
   const torch::Tensor goal = vertices_to_tensor(targets).to(i.device);
-  mask = mask.to(i.device);
-  torch::optim::Adam adam({z}, torch::optim::AdamOptions(learning_rate));
-  for (int step = 0; step < iterations; ++step) {
-    adam.zero_grad();
-    const torch::Tensor x = i.net->generate(z)[0] * i.std + i.mean;
-    const torch::Tensor loss = torch::mse_loss(x.index_select(0, selected), goal);
-    loss.backward();
-    z.mutable_grad().mul_(mask);
-    adam.step();
-  }
-  return tensor_to_matrix(z.detach().to(torch::kCPU).to(torch::kDouble)).row(0);
+  const torch::Tensor fitted = fit_codes_by_adam(
+      i.net, z, [&](const torch::Tensor& g) { return torch::mse_loss((g[0] * i.std + i.mean).index_select(0, selected), goal); },
+      iterations, learning_rate, mask.to(i.device));
+  return tensor_to_matrix(fitted.to(torch::kCPU).to(torch::kDouble)).row(0);
 }
 
 bool TrainedModel::fits_codes() const { return impl_->gan; }
