@@ -42,9 +42,15 @@ for arch in "${models[@]}"; do
     --threads "$threads" --json "$arch-evaluate.json" > "$arch-evaluate.txt"
 done
 # The PCA bundle's discontinuities at the region borders (the paper's Supp. A figure): four samples.
+# With and without the region colours (README: docs/figures/pca_bundle_sample_*.png, the ICT population).
+render=("$ledvae" --quiet render)
+[[ -n "${DISPLAY:-}" ]] || render=(xvfb-run -a -s "-screen 0 1280x1024x24" "${render[@]}")
 if [[ -d pca-bundle ]]; then
-  "$ledvae" --quiet generate --model pca-bundle --random 4 --truncation 1 --colour --out pca-bundle-samples
-  for mesh in pca-bundle-samples/*.ply; do "$ledvae" --quiet render --mesh "$mesh" --out "${mesh%.ply}.png"; done
+  "$ledvae" --quiet generate --model pca-bundle --random 4 --truncation 1 --colour --out pca-bundle-samples --force
+  "$ledvae" --quiet generate --model pca-bundle --random 4 --truncation 1 --out pca-bundle-plain --force
+  for mesh in pca-bundle-samples/*.ply pca-bundle-plain/*.ply; do
+    "${render[@]}" --mesh "$mesh" --camera left --out "${mesh%.ply}.png"
+  done
 fi
 python3 - "${models[@]}" <<'EOF'
 import csv, json, sys
