@@ -154,6 +154,25 @@ TEST(ModelFamily, DipVaeAndSdVaeTrainLogTheirTermAndLoad) {
   EXPECT_EQ(run_ledvae("train --model " + (dir.path() / "sd-vae").string() + " --arch dip-vae-i --eta1 1").exit_code, 2);
 }
 
+// Every iterative model stops on a non-finite loss with exit 4 and writes no weights: an absurd learning
+// rate (both of a GAN's) overflows within the first iterations.
+TEST(ModelFamily, DivergenceStopsEveryModelWithExitFourAndWritesNoWeights) {
+  testing::ScratchDir dir;
+  const fs::path prepared = testing::prepare_phantom_model(dir.path(), testing::phantom_population(30));
+  for (const std::string arch : {"dip-vae-i", "sd-vae", "lsgan", "led-wgan"}) {
+    const fs::path model = dir.path() / arch;
+    fs::copy(prepared, model, fs::copy_options::recursive);
+    ASSERT_FALSE(fs::exists(model / "network.pt"));  // prepared, never trained
+    const auto r = run_ledvae("train --model " + model.string() + " --arch " + arch +
+                              " --epochs 3 --batch-size 4 --lr 1e30 --critic-lr 1e30 --checkpoint-every 1");
+    EXPECT_EQ(r.exit_code, 4) << arch << ": " << r.output;
+    EXPECT_NE(r.output.find("training diverged at epoch 1, iteration"), std::string::npos) << arch << ": " << r.output;
+    EXPECT_FALSE(fs::exists(model / "network.pt")) << arch;
+    EXPECT_FALSE(ModelDirectory(model).read_manifest().contains("training")) << arch;
+    EXPECT_FALSE(fs::exists(model / "checkpoint")) << arch;
+  }
+}
+
 }  // namespace
 }  // namespace ledvae
 
