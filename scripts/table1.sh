@@ -38,7 +38,11 @@ for arch in "${models[@]}"; do
     echo "training $arch" >&2
     "$ledvae" --quiet train --model "$arch" --epochs "$epochs" --batch-size 4 --threads "$threads" "${extra[@]}"
   fi
-  [[ -f "$arch-evaluate.json" ]] || "$ledvae" --quiet evaluate --model "$arch" --generation --vp "${factors[@]}" \
+  # A GAN has no encoder: its codes would be fitted (300 Adam steps a mesh, every mesh of the population for
+  # MIG / DCI: longer than its training), and the paper scores no disentanglement of GANs; VP is theirs.
+  scored=("${factors[@]}")
+  [[ $arch == *gan ]] && scored=()
+  [[ -f "$arch-evaluate.json" ]] || "$ledvae" --quiet evaluate --model "$arch" --generation --vp "${scored[@]}" \
     --threads "$threads" --json "$arch-evaluate.json" > "$arch-evaluate.txt"
 done
 # The PCA bundle's discontinuities at the region borders (the paper's Supp. A figure): four samples.
