@@ -80,7 +80,9 @@ with open("table1.csv", "w", newline="") as f:
     w = csv.writer(f)
     w.writerow(columns)
     w.writerows(rows)
-lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)] + ["| " + " | ".join(r) + " |" for r in rows]
+# In the Markdown, a score that was not computed (no known factors, or a GAN's) is a dash.
+shown = [[("–" if cell == "nan" else cell) for cell in r] for r in rows]
+lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)] + ["| " + " | ".join(r) + " |" for r in shown]
 open("table1.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 EOF
