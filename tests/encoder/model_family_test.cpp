@@ -353,8 +353,16 @@ void expect_gan_pair_trains(const std::string& vanilla) {
     Rng rng(7);
     Eigen::MatrixXd z(60, loaded->latent_size());
     for (Eigen::Index i = 0; i < z.size(); ++i) z.data()[i] = rng.normal();
-    const double diversity = pair_diversity(loaded->generate(z));
+    const std::vector<Vertices> samples = loaded->generate(z);
+    const double diversity = pair_diversity(samples);
     EXPECT_GE(diversity, 0.5 * data_diversity) << arch << ": samples " << diversity << ", data " << data_diversity;
+    // A GAN's encode fits the code: meshes it made itself come back far closer than samples are to each other.
+    const std::vector<Vertices> made(samples.begin(), samples.begin() + 4);
+    const std::vector<Vertices> refitted = loaded->generate(loaded->encode(made));
+    double refit_error = 0;
+    for (size_t m = 0; m < made.size(); ++m) refit_error += (refitted[m] - made[m]).rowwise().norm().mean() / static_cast<double>(made.size());
+    std::printf("%s: refitted error %.5f, diversity %.5f\n", arch.c_str(), refit_error, diversity);
+    EXPECT_LT(refit_error, 0.25 * diversity) << arch << ": refitted " << refit_error << ", diversity " << diversity;
     TraversalOptions t;
     t.model_dir = model;
     t.out = dir.path() / ("trav_" + arch);
