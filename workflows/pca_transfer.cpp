@@ -6,12 +6,9 @@
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/io/npy.h"
+#include "workflows/scan_screening.h"
 
 namespace ledvae {
-
-namespace {
-double rms_spread(const Vertices& V) { return std::sqrt((V.rowwise() - V.colwise().mean()).rowwise().squaredNorm().mean()); }
-}  // namespace
 
 Eigen::MatrixXd interpolate_components(const Eigen::MatrixXd& components, const Faces& source_faces,
                                        const Alignment& pose, const std::vector<SurfacePoint>& at) {
@@ -37,7 +34,7 @@ PcaTransfer transfer_pca_model(const PcaModel& source, const Mesh& template_mesh
   Mesh scaled = source.mean;
   scaled.V *= o.source_scale;
   PcaTransfer t;
-  t.source_spread_ratio = rms_spread(scaled.V) / rms_spread(template_mesh.V);
+  t.source_spread_ratio = vertex_spread(scaled.V) / vertex_spread(template_mesh.V);
   if (t.source_spread_ratio > 4 || t.source_spread_ratio < 0.25)
     throw InputError("the PCA model's mean is " + std::to_string(t.source_spread_ratio) +
                      " times the size of the template; wrong units? (give the millimetres per unit of both)");
