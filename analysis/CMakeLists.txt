@@ -21,13 +21,13 @@ if(LEDVAE_MPI AND MPI_C_FOUND)
 endif()
 
 add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry/graph.cpp geometry/hierarchy.cpp
-  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp geometry/point_grid.cpp)
+  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp geometry/feature_refinement.cpp geometry/point_grid.cpp)
 target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
 
 add_library(led_io io/codes.cpp io/csv.cpp io/dosage_table.cpp io/genotype_files.cpp io/plink_bed.cpp io/sumstats.cpp io/vcf_source.cpp io/landmarks.cpp io/mesh_io.cpp io/npy.cpp io/obj.cpp io/ply.cpp io/stl.cpp io/vtk_legacy_check.cpp)
 pkg_check_modules(HTSlib REQUIRED IMPORTED_TARGET htslib)
-target_link_libraries(led_io PUBLIC led_geometry PRIVATE PkgConfig::HTSlib VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
+target_link_libraries(led_io PUBLIC led_geometry PRIVATE nlohmann_json::nlohmann_json PkgConfig::HTSlib VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
 
 add_library(led_stats stats/region_gwas.cpp stats/gwas_summary.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp
   stats/disentanglement.cpp stats/generation_metrics.cpp stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)

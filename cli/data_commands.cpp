@@ -338,7 +338,9 @@ int render_command(const std::vector<std::string>& args, const std::string&) {
       ("field", po::value<std::string>(), "FILE.csv:COLUMN — colour by a per-vertex field (one row per vertex, e.g. a study's effect_*.csv)")
       ("colour-map", po::value<std::string>()->default_value("diverging"), "sequential (0..max, distances) or diverging (-max..max, signed)")
       ("max", po::value<double>()->default_value(0), "end of the colour scale (0: the field's largest magnitude)")
-      ("title", po::value<std::string>()->default_value(""), "scalar bar title with units (default: the column name)");
+      ("title", po::value<std::string>()->default_value(""), "scalar bar title with units (default: the column name)")
+      ("overlay", po::value<std::string>(), "a second mesh in the same frame drawn over the first as red edges (e.g. register's "
+       "<subject>.ply over its <subject>_scan.ply)");
   po::variables_map vm;
   if (!parse_options("render", "--mesh FILE --out FILE.png [--camera three-quarter] [--field effect.csv:displacement]",
                      "Renders a mesh offscreen with its region colours, or a per-vertex field through a colour map with a\n"
@@ -357,6 +359,7 @@ int render_command(const std::vector<std::string>& args, const std::string&) {
     r.field->max = vm["max"].as<double>();
     if (!vm["title"].as<std::string>().empty()) r.field->title = vm["title"].as<std::string>();
   }
+  if (vm.count("overlay")) r.wireframe = read_mesh(vm["overlay"].as<std::string>());
   render_mesh_png(mesh, vm["out"].as<std::string>(), r);
   std::cout << "rendered " << vm["out"].as<std::string>() << "\n";
   return kExitOk;

@@ -258,7 +258,7 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
     if (!vm["align"].defaulted()) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
     e.align = AlignMode::None;
     RegisterOptions r;
-    if (!fs::exists(ModelDirectory(e.model_dir).weights_file())) r.fit.stages = FitStages::NicpOnly;
+    if (!ModelDirectory(e.model_dir).is_trained()) r.fit.stages = FitStages::NicpOnly;
     e.registration = r;
   }
   e.threads = threads_option(vm);

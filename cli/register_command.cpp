@@ -2,6 +2,7 @@
 // look like a camera's raw scan, with the truth kept, for tests and benchmarks).
 #include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
@@ -31,22 +32,45 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("scale", po::value<std::string>()->default_value("keep"),
        "keep: the scan's size is anatomy (a rigid pose); fit: a similarity pose that also removes a scale (unknown or "
        "uncalibrated camera scale); registration.csv records it")
+      ("scan-mm-per-unit", po::value<double>(), "the scans' unit in mm (1: a camera's scans in mm; 10: cm; 1000: m), for a "
+       "model that records its unit; the scans and their landmarks are converted to the model's unit (default: they are "
+       "in the model's unit already)")
       ("noise-mm", po::value<double>()->default_value(0.5), "the scan's expected noise (mm): the floor of every match cut-off and the prior fit's residual scale")
       ("max-distance-mm", po::value<double>()->default_value(30.0), "scan matches within this distance are trusted whatever the median distance; "
        "farther ones only within 3 x the median (holes and crops are rejected by the boundary test, not by distance)")
       ("prior-weight", po::value<double>()->default_value(1e-3), "lambda of the prior fit's  mean r^2 / (2 noise^2) + lambda |z|^2 (z in code sd)")
       ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
+      ("fit-regions", po::value<std::string>(), "comma-separated regions of the model whose vertices the pose and the prior fit "
+       "match (default: all): the anatomy the scans show as it is, e.g. a face model's face regions when the scans have hair "
+       "over the scalp, a collar at the neck or ears cut off; every vertex is still refined onto the scan")
+      ("features", po::value<std::string>()->default_value("off"),
+       "on: after the prior fit, move the correspondence along the surface towards scan points of matching local shape "
+       "(the heights above the local surface at --feature-radii-mm), as a smooth field; for scans whose shape the model's "
+       "population does not span; off: the prior alone places the vertices along the surface")
+      ("feature-radii-mm", po::value<std::string>()->default_value("4,8,16"), "radii of the local shape descriptors (mm)")
+      ("feature-search-mm", po::value<std::string>()->default_value("8,5,3"), "search radius around each vertex's closest scan point, per pass (mm)")
+      ("feature-smoothness", po::value<std::string>()->default_value("100,50,25"), "smoothness of the field per pass (one per search radius)")
+      ("feature-temperature", po::value<double>()->default_value(0.5), "temperature of the descriptor term in the soft match (smaller: sharper)")
       ("stiffness", po::value<std::string>()->default_value("50,20,10,5,2"), "non-rigid ICP stiffness schedule (decreasing; normalised frame)")
       ("scan-points", po::value<int>()->default_value(6000), "scan vertices used for the pose and the scan-to-template term (evenly subsampled)")
       ("flag-distance-mm", po::value<double>()->default_value(1.0), "flag a fit whose median surface distance is above this")
       ("flag-support", po::value<double>()->default_value(0.6), "flag a fit where less than this share of the template is supported by the scan")
       ("truth", po::value<std::string>(), "folder of the true <subject>.ply in correspondence (synthetic tests): adds the correspondence error (after a rigid Procrustes fit) and the mean eigenprojection code error in sd")
+      ("truth-vertices", po::value<std::string>(), "with --truth: CSV vertex[,supported] of the template vertices where the "
+       "truth is known (e.g. a transferred population's support.csv restricted to the face); the rigid fit and the errors use "
+       "only those")
       ("landmarks", po::value<std::string>(), "CSV subject,name,x,y,z (name,x,y,z for one scan) of landmarks on the scans, in "
        "their own frame and units: a scan's pose starts from the fit of its landmarks to the template's of the same names "
        "(any pose, even upside down) instead of the pose search; registration.csv adds landmark_distance (registered mesh "
        "to the scan's landmarks). Scans without landmarks are searched and say so")
+      ("evaluate-landmarks", po::value<std::string>(), "annotated landmarks to measure the registration with, never used by "
+       "the fit (CSV subject,name,x,y,z or name,x,y,z, or a menpo .ljson whose 68 points are named ibug1..ibug68): "
+       "landmark_errors.csv gives per landmark (and its iBUG group) the distance from the registered mesh's landmark vertex "
+       "and from the mean shape's to the annotation after a rigid fit of the point sets; registration.csv their means")
       ("template-landmarks", po::value<std::string>(), "CSV name,vertex (0-based) of the template's landmarks (default: the "
        "model's, from prepare --template-landmarks)")
+      ("posed-scans", po::bool_switch(), "also write <subject>_scan.ply: the scan moved into the model's frame (to view the "
+       "registered mesh over it: render --mesh S_scan.ply --overlay S.ply)")
       ("skip-bad", po::bool_switch(), "skip scans that cannot be registered, listing them in rejected.csv");
   add_mm_per_unit_option(o);
   add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
@@ -85,16 +109,43 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   for (const double value : r.fit.nicp.stiffness)
     if (!(value > 0)) throw UsageError("--stiffness: every value must be positive");
   if (r.fit.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
+  if (vm.count("fit-regions")) {
+    std::stringstream list(vm["fit-regions"].as<std::string>());
+    for (std::string name; std::getline(list, name, ',');)
+      if (!name.empty()) r.fit_regions.push_back(name);
+    if (r.fit_regions.empty()) throw UsageError("--fit-regions needs at least one region name");
+  }
+  const std::string features = vm["features"].as<std::string>();
+  if (features != "on" && features != "off") throw UsageError("--features '" + features + "': expected on or off");
+  r.fit.features = features == "on";
+  r.feature_radii_mm = parse_double_list(vm["feature-radii-mm"].as<std::string>(), "--feature-radii-mm");
+  r.feature_search_mm = parse_double_list(vm["feature-search-mm"].as<std::string>(), "--feature-search-mm");
+  r.fit.feature.smoothness = parse_double_list(vm["feature-smoothness"].as<std::string>(), "--feature-smoothness");
+  r.fit.feature.temperature = vm["feature-temperature"].as<double>();
+  for (const auto* list : {&r.feature_radii_mm, &r.feature_search_mm, &r.fit.feature.smoothness}) {
+    if (list->empty()) throw UsageError("--feature-radii-mm, --feature-search-mm and --feature-smoothness need at least one value");
+    for (const double value : *list)
+      if (!(value > 0)) throw UsageError("--feature-radii-mm, --feature-search-mm and --feature-smoothness: every value must be positive");
+  }
+  if (r.feature_search_mm.size() != r.fit.feature.smoothness.size())
+    throw UsageError("--feature-smoothness needs one value per --feature-search-mm radius");
+  if (!(r.fit.feature.temperature > 0)) throw UsageError("--feature-temperature must be positive");
   r.fit.scan_points = vm["scan-points"].as<int>();
   if (r.fit.scan_points < 100) throw UsageError("--scan-points must be at least 100");
   r.mm_per_unit = mm_per_unit_option(vm);
+  if (vm.count("scan-mm-per-unit")) r.scan_mm_per_unit = vm["scan-mm-per-unit"].as<double>();
   r.flag_distance_mm = vm["flag-distance-mm"].as<double>();
   r.flag_support = vm["flag-support"].as<double>();
   if (vm.count("truth")) r.truth = vm["truth"].as<std::string>();
+  if (vm.count("truth-vertices")) r.truth_vertices = vm["truth-vertices"].as<std::string>();
+  if (!r.truth_vertices.empty() && r.truth.empty()) throw UsageError("--truth-vertices is used with --truth");
   if (vm.count("landmarks")) r.landmarks = vm["landmarks"].as<std::string>();
   if (vm.count("template-landmarks")) r.template_landmarks = vm["template-landmarks"].as<std::string>();
-  if (!r.template_landmarks.empty() && r.landmarks.empty()) throw UsageError("--template-landmarks is used with --landmarks");
+  if (vm.count("evaluate-landmarks")) r.evaluate_landmarks = vm["evaluate-landmarks"].as<std::string>();
+  if (!r.template_landmarks.empty() && r.landmarks.empty() && r.evaluate_landmarks.empty())
+    throw UsageError("--template-landmarks is used with --landmarks or --evaluate-landmarks");
   r.skip_bad = vm["skip-bad"].as<bool>();
+  r.write_posed_scans = vm["posed-scans"].as<bool>();
   r.force = vm["force"].as<bool>();
   r.threads = threads_option(vm);
   r.device = device_option(vm);

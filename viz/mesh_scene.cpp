@@ -35,18 +35,26 @@ vtkSmartPointer<Array> rows_as_tuples(const Matrix& M) {
 }
 }  // namespace
 
-MeshScene::MeshScene(const Mesh& mesh, bool lighting) : mesh_(mesh) {
+namespace {
+vtkSmartPointer<vtkPolyData> triangles_of(const Mesh& mesh) {
   auto points = vtkSmartPointer<vtkPoints>::New();
   points->SetDataTypeToDouble();
   points->SetNumberOfPoints(mesh.V.rows());
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) points->SetPoint(i, mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
   auto polys = vtkSmartPointer<vtkCellArray>::New();
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     const vtkIdType ids[3] = {mesh.F(f, 0), mesh.F(f, 1), mesh.F(f, 2)};
     polys->InsertNextCell(3, ids);
   }
-  poly_ = vtkSmartPointer<vtkPolyData>::New();
-  poly_->SetPoints(points);
-  poly_->SetPolys(polys);
+  auto poly = vtkSmartPointer<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  return poly;
+}
+}  // namespace
+
+MeshScene::MeshScene(const Mesh& mesh, bool lighting) : mesh_(mesh) {
+  poly_ = triangles_of(mesh);
   auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
   mapper->SetInputData(poly_);
   actor_ = vtkSmartPointer<vtkActor>::New();
@@ -162,6 +170,23 @@ void MeshScene::place_camera(CameraPreset preset, const Vertices* framing) {
   camera->SetViewUp(0, 1, 0);
   camera->SetViewAngle(30);
   renderer_->ResetCameraClippingRange();
+}
+
+void MeshScene::add_wireframe(const Mesh& overlay, double red, double green, double blue) {
+  // Lifted off the surface along its normals by 0.2 % of its size, so that the edges of a mesh lying on
+  // the one below stay in front of it.
+  const Eigen::RowVector3d extent = overlay.V.colwise().maxCoeff() - overlay.V.colwise().minCoeff();
+  Mesh lifted = overlay;
+  lifted.V += 0.002 * extent.norm() * vertex_normals(overlay.V, overlay.F);
+  auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New();
+  mapper->SetInputData(triangles_of(lifted));
+  auto actor = vtkSmartPointer<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetRepresentationToWireframe();
+  actor->GetProperty()->SetColor(red, green, blue);
+  actor->GetProperty()->SetLineWidth(1.0);
+  actor->GetProperty()->LightingOff();
+  renderer_->AddActor(actor);
 }
 
 }  // namespace ledvae

@@ -28,6 +28,8 @@ class MeshScene {
   void clear_field();                         // hides the scalar bar (colours stay until set_colours)
   void set_text_size(int pixels);             // scalar bar title and labels
   void compact_scalar_bar();                  // two significant digits, further left: for small grid cells
+  // Another mesh's edges drawn over this one (e.g. a registered template over its scan), RGB 0..1.
+  void add_wireframe(const Mesh& overlay, double red, double green, double blue);
   // From the bounds of `framing` (default: the current positions), so that several scenes can share a view.
   void place_camera(CameraPreset preset, const Vertices* framing = nullptr);
 

@@ -76,6 +76,7 @@ void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const R
   const DisplayConnection display;  // outlives the window below
   MeshScene scene(mesh, options.lighting);
   if (options.field) scene.set_field(*options.field);
+  if (options.wireframe) scene.add_wireframe(*options.wireframe, 0.85, 0.1, 0.1);
   scene.set_text_size(std::max(12, options.height / 40));
   scene.place_camera(options.camera);
   auto window = offscreen_window(display, options.width, options.height);

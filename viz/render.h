@@ -30,6 +30,7 @@ struct RenderOptions {
   CameraPreset camera = CameraPreset::ThreeQuarter;
   bool lighting = true;  // false: flat, unlit colours (exact palette colours in the image)
   std::optional<ScalarField> field;
+  std::optional<Mesh> wireframe;  // another mesh's edges drawn over the mesh (red), e.g. a registered template
 };
 
 // The per-vertex colours of a field and the value range [lo, hi] the map spans.

@@ -1,6 +1,9 @@
 #include "workflows/register.h"
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -22,10 +25,46 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
-double correspondence_error(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& only) {
+Eigen::VectorXd correspondence_errors(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& fit_on) {
   if (fitted.rows() != truth.rows()) throw InputError("correspondence error: the meshes have different vertex counts");
-  const Vertices aligned = apply_alignment(procrustes(fitted, truth, false), fitted);
-  return masked_mean((aligned - truth).rowwise().norm(), only);
+  Alignment fit;
+  if (fit_on.empty()) {
+    fit = procrustes(fitted, truth, false);
+  } else {
+    std::vector<Eigen::Index> rows;
+    for (Eigen::Index i = 0; i < fitted.rows(); ++i)
+      if (fit_on[static_cast<size_t>(i)]) rows.push_back(i);
+    if (rows.size() < 3) throw InputError("correspondence error: fewer than 3 vertices to fit on");
+    fit = procrustes(fitted(rows, Eigen::all), truth(rows, Eigen::all), false);
+  }
+  return (apply_alignment(fit, fitted) - truth).rowwise().norm();
+}
+
+std::vector<bool> read_vertex_mask(const std::filesystem::path& file, int vertex_count) {
+  const CsvTable t = read_csv(file);
+  const int vertex = t.column("vertex"), supported = t.find_column("supported");
+  std::vector<bool> mask(static_cast<size_t>(vertex_count), false);
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const double v = t.number(r, vertex);
+    if (v != std::floor(v) || v < 0 || v >= vertex_count)
+      throw InputError(file.string() + ": line " + std::to_string(t.line_numbers[r]) + ": vertex " + t.rows[r][static_cast<size_t>(vertex)] +
+                       " is not a vertex of the template (0-based, below " + std::to_string(vertex_count) + ")");
+    if (supported < 0 || t.number(r, supported) != 0) mask[static_cast<size_t>(v)] = true;
+  }
+  if (std::count(mask.begin(), mask.end(), true) < 3) throw InputError(file.string() + ": fewer than 3 vertices selected");
+  return mask;
+}
+
+double correspondence_error(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& only) {
+  return masked_mean(correspondence_errors(fitted, truth), only);
+}
+
+Eigen::VectorXd landmark_errors(const Vertices& mesh, const LandmarkPairs& pairs, bool with_scale) {
+  check_landmark_pairs(pairs);
+  Vertices on_mesh(pairs.scan_points.rows(), 3);
+  for (Eigen::Index k = 0; k < on_mesh.rows(); ++k) on_mesh.row(k) = mesh.row(pairs.template_vertices[static_cast<size_t>(k)]);
+  const Vertices aligned = apply_alignment(procrustes(on_mesh, pairs.scan_points, with_scale), on_mesh);
+  return (aligned - pairs.scan_points).rowwise().norm();
 }
 
 namespace {
@@ -41,6 +80,9 @@ struct Row {
   long long scan_vertices = 0;
   double scale = 1, rigid_residual = 0, pose_inliers = 0, mean = 0, median = 0, p95 = 0, support = 0, seconds = 0;
   double truth_error = -1, supported_truth_error = -1, code_error = -1, landmark_distance = -1;
+  double landmark_error = -1, mean_shape_landmark_error = -1;
+  std::vector<std::string> landmark_names;
+  Eigen::VectorXd registered_landmark_errors, mean_shape_landmark_errors;  // scan units (mm when known)
   std::string warnings;
 };
 
@@ -56,6 +98,7 @@ struct ScanRegistrar::Impl {
   std::string unit = "units";
   bool procrustes_frame = false;                  // prepare --align-training procrustes
   std::optional<TemplateLandmarks> template_landmarks;
+  double scan_to_model = 1;                       // --scan-mm-per-unit / the model's mm per unit
 };
 
 ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
@@ -66,7 +109,7 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
   m.eigenprojections = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
   m.registration.template_mesh = Mesh{m.eigenprojections->mean_shape(), m.eigenprojections->template_mesh().F, {}};
   const ModelDirectory dir(o.model_dir);
-  if (fs::exists(dir.weights_file())) {
+  if (dir.is_trained()) {
     m.trained = TrainedModel::load(o.model_dir, o.device, o.threads);
     const TrainedModel* trained = m.trained.get();
     m.registration.latent_size = trained->latent_size();
@@ -86,21 +129,41 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
   const int vertices = static_cast<int>(m.registration.template_mesh.V.rows());
   if (!o.template_landmarks.empty()) m.template_landmarks = read_template_landmarks(o.template_landmarks, vertices);
   else if (fs::exists(dir.landmarks_file())) m.template_landmarks = read_template_landmarks(dir.landmarks_file(), vertices);
+  if (o.scan_mm_per_unit) {
+    if (!(*o.scan_mm_per_unit > 0)) throw UsageError("--scan-mm-per-unit must be positive");
+    if (!unit.known())
+      throw UsageError("--scan-mm-per-unit needs a model that records its unit (prepare --mm-per-unit, or register --mm-per-unit)");
+    m.scan_to_model = *o.scan_mm_per_unit / m.mm_per_unit;
+  }
   m.fit = o.fit;
   m.fit.noise = o.noise_mm / mm_per_unit();
   m.fit.max_distance = o.max_distance_mm / mm_per_unit();
+  if (!o.fit_regions.empty()) m.fit.trusted_vertices = m.eigenprojections->vertices_of_regions(o.fit_regions);
+  m.fit.feature.radii.clear();
+  m.fit.feature.search_radii.clear();
+  for (const double r : o.feature_radii_mm) m.fit.feature.radii.push_back(r / mm_per_unit());
+  for (const double r : o.feature_search_mm) m.fit.feature.search_radii.push_back(r / mm_per_unit());
   m.fit.threads = resolve_threads(o.threads);
 }
 
 ScanRegistrar::~ScanRegistrar() = default;
 
+double ScanRegistrar::scan_to_model_units() const { return impl_->scan_to_model; }
+bool ScanRegistrar::fits_scale() const { return impl_->fit.fit_scale; }
+
 double ScanRegistrar::mm_per_unit() const { return impl_->mm_per_unit > 0 ? impl_->mm_per_unit : 1.0; }
 const std::string& ScanRegistrar::unit() const { return impl_->unit; }
 const ShapeCoder& ScanRegistrar::eigenprojections() const { return *impl_->eigenprojections; }
+const Vertices& ScanRegistrar::mean_shape() const { return impl_->registration.template_mesh.V; }
+
+LandmarkPairs ScanRegistrar::pair_with_template(const ScanLandmarks& landmarks) const {
+  require_template_landmarks();
+  return pair_landmarks(*impl_->template_landmarks, landmarks);
+}
 
 void ScanRegistrar::require_template_landmarks() const {
   if (!impl_->template_landmarks)
-    throw UsageError("--landmarks needs template landmarks: prepare --template-landmarks or register --template-landmarks");
+    throw UsageError("--landmarks and --evaluate-landmarks need template landmarks: prepare --template-landmarks or register --template-landmarks");
 }
 
 Alignment ScanRegistrar::model_frame_of(const Vertices& mesh) const {
@@ -120,20 +183,23 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
   if (landmarks) {
     require_template_landmarks();
     pairs = pair_landmarks(*m.template_landmarks, *landmarks);
+    pairs->scan_points *= m.scan_to_model;
     try {
       check_landmark_pairs(*pairs);
     } catch (const InputError& error) {
       throw InputError(file.string() + ": " + error.what());
     }
   }
-  const Mesh scan = read_scan(file);
+  Mesh scan = read_scan(file);
+  scan.V *= m.scan_to_model;
   result.scan_vertices = scan.V.rows();
   const double ratio = vertex_spread(scan.V) / vertex_spread(m.registration.template_mesh.V);
   if (ratio > o.size_limit || ratio < 1.0 / o.size_limit) {
     char text[256];
     std::snprintf(text, sizeof text,
                   ": the scan is %.4g times the size of the model's mean shape; wrong units? (a factor near 1000, "
-                  "25.4 or 10 is metres/inches/centimetres against millimetres; rescale the scan to the model's unit)",
+                  "25.4 or 10 is metres/inches/centimetres against millimetres; give the scan's unit with --scan-mm-per-unit, "
+                  "1 for a scan in mm, or rescale it to the model's unit)",
                   ratio);
     throw InputError(file.string() + text);
   }
@@ -174,15 +240,27 @@ RegisterReport register_scans(const RegisterOptions& o) {
                        " scans it needs the columns subject,name,x,y,z");
     registrar.require_template_landmarks();
   }
-  auto landmarks_of = [&](const DatasetEntry& e) -> const ScanLandmarks* {
-    if (landmarks.empty()) return nullptr;
-    if (landmarks.count("")) return &landmarks.at("");
-    const auto it = landmarks.find(e.subject);
-    return it == landmarks.end() ? nullptr : &it->second;
+  std::map<std::string, ScanLandmarks> evaluation;
+  if (!o.evaluate_landmarks.empty()) {
+    evaluation = read_scan_landmarks(o.evaluate_landmarks);
+    if (evaluation.count("") && o.scans.entries.size() > 1)
+      throw UsageError("--evaluate-landmarks " + o.evaluate_landmarks.string() + " has no subject column; for " +
+                       std::to_string(o.scans.entries.size()) + " scans it needs the columns subject,name,x,y,z");
+    registrar.require_template_landmarks();
+  }
+  auto find_landmarks = [](const std::map<std::string, ScanLandmarks>& all, const DatasetEntry& e) -> const ScanLandmarks* {
+    if (all.empty()) return nullptr;
+    if (all.count("")) return &all.at("");
+    const auto it = all.find(e.subject);
+    return it == all.end() ? nullptr : &it->second;
   };
+  auto landmarks_of = [&](const DatasetEntry& e) { return find_landmarks(landmarks, e); };
 
   StagedDirectory staged(o.out, o.force);
   std::vector<Row> rows;
+  Eigen::VectorXd truth_error_sum, truth_error_max;  // per template vertex, over the scans (--truth)
+  const std::vector<bool> truth_mask =
+      o.truth_vertices.empty() ? std::vector<bool>() : read_vertex_mask(o.truth_vertices, static_cast<int>(registrar.mean_shape().rows()));
   std::vector<std::pair<const DatasetEntry*, std::string>> rejected;
   ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
   for (const DatasetEntry& e : o.scans.entries) {
@@ -204,11 +282,38 @@ RegisterReport register_scans(const RegisterOptions& o) {
       row.median = r.distance_median * unit;
       row.p95 = r.distance_p95 * unit;
       row.support = r.support_share;
+      if (const ScanLandmarks* annotated = find_landmarks(evaluation, e)) {
+        LandmarkPairs pairs = registrar.pair_with_template(*annotated);
+        pairs.scan_points = apply_alignment(r.pose, pairs.scan_points * registrar.scan_to_model_units());  // the model's frame and unit
+        try {
+          // In the scan's own size: a similarity pose (--scale fit) scaled the scan by pose.scale.
+          row.registered_landmark_errors = landmark_errors(r.registered.V, pairs) * unit / r.pose.scale;
+          // The baseline at its best: the untouched mean shape fitted to the landmarks with a size of its own
+          // when the pose fitted one, so that it does not depend on the registration.
+          row.mean_shape_landmark_errors = landmark_errors(registrar.mean_shape(), pairs, registrar.fits_scale()) * unit / r.pose.scale;
+        } catch (const InputError& error) {
+          throw InputError(o.evaluate_landmarks.string() + ", " + e.subject + ": " + error.what());
+        }
+        row.landmark_names = pairs.names;
+        row.landmark_error = row.registered_landmark_errors.mean();
+        row.mean_shape_landmark_error = row.mean_shape_landmark_errors.mean();
+      } else if (!evaluation.empty()) {
+        row.warnings += (row.warnings.empty() ? "" : "; ") + std::string("no landmarks to evaluate for this subject");
+      }
       if (!o.truth.empty()) {
         const Vertices truth = read_mesh(o.truth / (e.subject + ".ply")).V;
-        row.truth_error = correspondence_error(r.registered.V, truth) * unit;
-        row.supported_truth_error = correspondence_error(r.registered.V, truth, r.supported) * unit;
-        const Eigen::MatrixXd codes = registrar.eigenprojections().encode({r.registered.V, registrar.in_model_frame(truth)});
+        // The truth keeps the scan's size; a similarity pose (--scale fit) scaled the registered mesh to the model's.
+        const Vertices registered_at_scan_size = r.registered.V / r.pose.scale;
+        const Eigen::VectorXd errors = correspondence_errors(registered_at_scan_size, truth, truth_mask) * unit;
+        if (truth_error_sum.size() == 0) truth_error_sum = truth_error_max = Eigen::VectorXd::Zero(errors.size());
+        truth_error_sum += errors;
+        truth_error_max = truth_error_max.cwiseMax(errors);
+        row.truth_error = masked_mean(errors, truth_mask);
+        std::vector<bool> supported_known = r.supported;
+        for (size_t i = 0; i < truth_mask.size(); ++i) supported_known[i] = supported_known[i] && truth_mask[i];
+        row.supported_truth_error = masked_mean(errors, supported_known);
+        const Eigen::MatrixXd codes =
+            registrar.eigenprojections().encode({r.registered.V, registrar.in_model_frame(truth * r.pose.scale)});
         row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
       }
       const fs::path mesh_file = staged.path() / (e.subject + ".ply");
@@ -219,6 +324,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
       for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.supported[static_cast<size_t>(i)] ? 1 : 0;
       fit_options.scalars = {{"fit_distance", r.distance * unit}, {"supported", supported}};
       write_ply(staged.path() / (e.subject + "_fit.ply"), fit_mesh, fit_options);
+      if (o.write_posed_scans) write_ply(staged.path() / (e.subject + "_scan.ply"), registered.scan);
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
       for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
       report.flagged += !registered.warnings.empty();
@@ -236,16 +342,37 @@ RegisterReport register_scans(const RegisterOptions& o) {
     const std::string u = report.unit;
     f << "subject,file,scan_vertices,scale,rigid_residual_" << u << ",pose_inlier_share,distance_mean_" << u << ",distance_median_"
       << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u + ",correspondence_error_supported_" + u + ",code_error_sd")
-      << (landmarks.empty() ? "" : ",landmark_distance_" + u) << ",warnings\n";
+      << (landmarks.empty() ? "" : ",landmark_distance_" + u)
+      << (evaluation.empty() ? "" : ",landmark_error_" + u + ",mean_shape_landmark_error_" + u) << ",warnings\n";
     for (const Row& r : rows) {
       f << csv_escape(r.subject) << ',' << csv_escape(r.file) << ',' << r.scan_vertices << ',' << fixed(r.scale, 6) << ','
         << fixed(r.rigid_residual) << ',' << fixed(r.pose_inliers) << ',' << fixed(r.mean) << ',' << fixed(r.median) << ','
         << fixed(r.p95) << ',' << fixed(r.support) << ',' << fixed(r.seconds, 2);
       if (!o.truth.empty()) f << ',' << fixed(r.truth_error) << ',' << fixed(r.supported_truth_error) << ',' << fixed(r.code_error);
       if (!landmarks.empty()) f << ',' << (r.landmark_distance < 0 ? std::string() : fixed(r.landmark_distance));
+      if (!evaluation.empty())
+        f << ',' << (r.landmark_error < 0 ? std::string() : fixed(r.landmark_error)) << ','
+          << (r.mean_shape_landmark_error < 0 ? std::string() : fixed(r.mean_shape_landmark_error));
       f << ',' << csv_escape(r.warnings) << '\n';
     }
   });
+  if (truth_error_sum.size() > 0)
+    write_file_atomically(staged.path() / "correspondence_error.csv", [&](std::ostream& f) {
+      const std::string u = report.unit;
+      f << "vertex,mean_error_" << u << ",max_error_" << u << '\n';
+      for (Eigen::Index i = 0; i < truth_error_sum.size(); ++i)
+        f << i << ',' << fixed(truth_error_sum[i] / static_cast<double>(rows.size())) << ',' << fixed(truth_error_max[i]) << '\n';
+    });
+  if (!evaluation.empty())
+    write_file_atomically(staged.path() / "landmark_errors.csv", [&](std::ostream& f) {
+      const std::string u = report.unit;
+      f << "subject,landmark,group,registered_" << u << ",mean_shape_" << u << '\n';
+      for (const Row& r : rows)
+        for (size_t k = 0; k < r.landmark_names.size(); ++k)
+          f << csv_escape(r.subject) << ',' << csv_escape(r.landmark_names[k]) << ',' << ibug_landmark_group(r.landmark_names[k]) << ','
+            << fixed(r.registered_landmark_errors[static_cast<Eigen::Index>(k)]) << ','
+            << fixed(r.mean_shape_landmark_errors[static_cast<Eigen::Index>(k)]) << '\n';
+    });
   // The registered meshes as a subjects CSV (`encode --subjects`, `prepare --subjects`), since the folder
   // also holds the <subject>_fit.ply copies.
   write_file_atomically(staged.path() / "subjects.csv", [&](std::ostream& f) {

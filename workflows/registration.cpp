@@ -95,7 +95,8 @@ struct FitState {
 // trusted only off the other surface's boundary, within a robust cut-off and with agreeing normals;
 // between steps the pose is refitted onto G(z).
 FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& normals, const RegistrationModel& model,
-                   FitState state, const RegistrationOptions& o) {
+                   FitState state, const RegistrationOptions& o, const std::vector<bool>& used_faces) {
+  const std::vector<bool>& trusted = o.trusted_vertices;
   const Faces& F = model.template_mesh.F;
   const double cos_limit = std::cos(o.nicp.max_normal_angle_degrees * M_PI / 180.0);
   const double scale2 = 1.0 / (2.0 * o.noise * o.noise);
@@ -104,6 +105,7 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
   refit.iterations = 5;
   refit.min_cutoff = o.max_distance;
   refit.threads = o.threads;
+  refit.used_faces = used_faces;
   Eigen::MatrixXd J;
   for (int iteration = 0; iteration < o.prior_iterations; ++iteration) {
     const Vertices Y = model.generator(state.z).front();
@@ -126,7 +128,9 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
       const Vertices template_normals = vertex_normals(Y, F);
       std::vector<Eigen::Index> used;
       for (Eigen::Index i = 0; i < Y.rows(); ++i)
-        if (match_is_trusted(hits[static_cast<size_t>(i)], template_normals.row(i), cutoff, cos_limit)) used.push_back(i);
+        if ((trusted.empty() || trusted[static_cast<size_t>(i)]) &&
+            match_is_trusted(hits[static_cast<size_t>(i)], template_normals.row(i), cutoff, cos_limit))
+          used.push_back(i);
       Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
       Eigen::VectorXd r(A.rows());
       for (Eigen::Index k = 0; k < A.rows(); ++k) {
@@ -143,7 +147,9 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
       const double cutoff = std::max(3 * median_distance(hits), o.max_distance);
       std::vector<Eigen::Index> used;
       for (Eigen::Index p = 0; p < posed.points.rows(); ++p)
-        if (match_is_trusted(hits[static_cast<size_t>(p)], posed.normals.row(p), cutoff, cos_limit)) used.push_back(p);
+        if ((used_faces.empty() || used_faces[static_cast<size_t>(hits[static_cast<size_t>(p)].face)]) &&
+            match_is_trusted(hits[static_cast<size_t>(p)], posed.normals.row(p), cutoff, cos_limit))
+          used.push_back(p);
       Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
       Eigen::VectorXd r(A.rows());
       for (Eigen::Index k = 0; k < A.rows(); ++k) {
@@ -201,6 +207,16 @@ Mesh oriented_like_template(const Mesh& scan, const Vertices& points, const Vert
   return flipped;
 }
 
+std::vector<bool> faces_within(const Faces& F, const std::vector<bool>& vertices) {
+  if (vertices.empty()) return {};
+  if (vertices.size() != static_cast<size_t>(F.maxCoeff() + 1) && vertices.size() < static_cast<size_t>(F.maxCoeff() + 1))
+    throw UsageError("the trusted vertices do not cover the template");
+  std::vector<bool> inside(static_cast<size_t>(F.rows()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    inside[static_cast<size_t>(f)] = vertices[static_cast<size_t>(F(f, 0))] && vertices[static_cast<size_t>(F(f, 1))] && vertices[static_cast<size_t>(F(f, 2))];
+  return inside;
+}
+
 void check_landmark_pairs(const LandmarkPairs& pairs) {
   const Eigen::Index n = pairs.scan_points.rows();
   if (n < 3)
@@ -232,6 +248,7 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
 
   Registration r;
   const SurfaceIndex mean_surface(model.template_mesh.V, model.template_mesh.F);
+  const std::vector<bool> used_faces = faces_within(model.template_mesh.F, o.trusted_vertices);
   PoseSearchOptions search;
   search.icp.min_cutoff = o.max_distance;
   search.icp.threads = o.threads;
@@ -253,21 +270,39 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
     rigid.with_scale = false;
     pose = icp(points, raw_normals, mean_surface, start, rigid);
   }
+  // The search matched the whole mean shape (from afar, the hair and the shoulders help to find the head);
+  // the pose is then refined on the trusted regions alone, which the hair and the collar do not pull.
+  const double inlier_share = pose.inlier_share;
+  if (!used_faces.empty()) {
+    IcpOptions trusted = search.icp;
+    trusted.with_scale = o.fit_scale;
+    trusted.used_faces = used_faces;
+    pose = icp(points, raw_normals, mean_surface, pose.transform, trusted);
+  }
   const Mesh scan = oriented_like_template(raw_scan, points, raw_normals, mean_surface, pose.transform, o);
   const Vertices normals = select_rows(vertex_normals(scan.V, scan.F), subset);
   r.pose = pose.transform;
   r.rigid_residual = pose.median_distance;
-  r.inlier_share = pose.inlier_share;
+  r.inlier_share = inlier_share;
 
   FitState state{Eigen::RowVectorXd::Zero(model.latent_size), r.pose};
   Mesh fitted{model.template_mesh.V, model.template_mesh.F, {}};
   if (prior) {
-    state = fit_prior(scan, points, normals, model, state, o);
+    state = fit_prior(scan, points, normals, model, state, o, used_faces);
     r.code = state.z;
     r.pose = state.pose;
     fitted.V = model.generator(state.z).front();
   }
-  const SurfaceIndex posed_scan(apply_alignment(r.pose, scan.V), scan.F);
+  const Mesh posed_scan_mesh{apply_alignment(r.pose, scan.V), scan.F, {}};
+  const SurfaceIndex posed_scan(posed_scan_mesh.V, posed_scan_mesh.F);
+  if (o.features) {
+    if (o.feature.radii.empty() || o.feature.search_radii.empty())
+      throw UsageError("the feature refinement needs its descriptor and search radii (model units)");
+    FeatureRefinementOptions feature = o.feature;
+    feature.min_cutoff = std::max(feature.min_cutoff, 4 * o.noise);
+    feature.threads = o.threads;
+    fitted.V = refine_by_features(fitted, posed_scan_mesh, posed_scan, feature).V;
+  }
   if (o.stages == FitStages::PriorThenNicp || o.stages == FitStages::NicpOnly) {
     NicpOptions nicp = o.nicp;
     nicp.min_cutoff = std::max(nicp.min_cutoff, o.max_distance);

@@ -3,6 +3,8 @@
 //   1. pose: a multi-start similarity ICP of the scan's vertices onto the model's mean shape;
 //   2. prior: the trained generator's code z (and the pose) fitted by Gauss-Newton to a robust,
 //      symmetric, point-to-plane closest-point distance, with ||z||^2 as the prior;
+//   2b. optionally, the correspondence along the surface moved towards the scan points of matching local
+//      shape (analysis/geometry/feature_refinement.h), where the prior's shape space lacks the scan's;
 //   3. free form from G(z), topology kept: by default each vertex moved along its normal onto the scan
 //      (analysis/geometry/normal_refinement.h), or optimal-step non-rigid ICP (analysis/geometry/nicp.h).
 // Vertices that no scan point supports stay where the prior puts them and are flagged. Torch-free:
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "analysis/geometry/alignment.h"
+#include "analysis/geometry/feature_refinement.h"
 #include "analysis/geometry/mesh.h"
 #include "analysis/geometry/nicp.h"
 #include "analysis/geometry/normal_refinement.h"
@@ -49,6 +52,14 @@ struct RegistrationOptions {
   int scan_points = 6000;        // scan vertices used for the pose and the scan -> template term
   NicpOptions nicp;
   NormalRefinementOptions normal;
+  // After the prior, before the free form: the correspondence along the surface corrected by local shape
+  // (analysis/geometry/feature_refinement.h); its radii in model units (register sets them from mm).
+  // Template vertices whose matches the pose and the prior fit use (empty: all): the regions a scan shows
+  // as anatomy (a face without the hair over the scalp, the shirt at the neck). Faces with a vertex outside
+  // are not matched by scan points either. The free form still moves every vertex.
+  std::vector<bool> trusted_vertices;
+  bool features = false;
+  FeatureRefinementOptions feature;
   int threads = 1;
 };
 
@@ -70,6 +81,9 @@ struct Registration {
 // mean shape's landmark vertices instead of the multi-start search (any pose, even upside down).
 Registration register_scan(const Mesh& scan, const RegistrationModel& model, const RegistrationOptions& options,
                            const LandmarkPairs* landmarks = nullptr);
+
+// Per face: whether all three of its vertices are in `vertices` (empty in, empty out: every face).
+std::vector<bool> faces_within(const Faces& F, const std::vector<bool>& vertices);
 
 // InputError unless the pairs can fix a pose: at least three, not all on one line.
 void check_landmark_pairs(const LandmarkPairs& pairs);

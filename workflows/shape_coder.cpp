@@ -1,5 +1,7 @@
 #include "workflows/shape_coder.h"
 
+#include <algorithm>
+
 #include "analysis/core/errors.h"
 #include "analysis/shape/eigenprojection_codes.h"
 #include "analysis/shape/model_directory.h"
@@ -58,6 +60,22 @@ int ShapeCoder::kappa() const {
 const std::vector<std::string>& ShapeCoder::region_names() const {
   return impl_->trained ? impl_->trained->region_names() : impl_->prepared.region_names;
 }
+std::vector<bool> ShapeCoder::vertices_of_regions(const std::vector<std::string>& names) const {
+  const PreparedModel& p = impl_->prepared;
+  if (p.local_bases.empty()) throw UsageError("region vertices need the model's local eigenbases (eigenprojection codes)");
+  std::vector<bool> inside(static_cast<size_t>(mean_shape().rows()), false);
+  for (const std::string& name : names) {
+    const auto it = std::find(p.region_names.begin(), p.region_names.end(), name);
+    if (it == p.region_names.end()) {
+      std::string known;
+      for (const std::string& n : p.region_names) known += (known.empty() ? "" : ", ") + n;
+      throw UsageError("region '" + name + "' is not one of the model's: " + known);
+    }
+    for (const int v : p.local_bases[static_cast<size_t>(it - p.region_names.begin())].vertices) inside[static_cast<size_t>(v)] = true;
+  }
+  return inside;
+}
+
 const Mesh& ShapeCoder::template_mesh() const {
   return impl_->trained ? impl_->trained->template_mesh() : impl_->prepared.hierarchy.meshes.at(0);
 }

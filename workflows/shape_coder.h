@@ -35,6 +35,9 @@ class ShapeCoder {
   int latent_size() const;
   int kappa() const;
   const std::vector<std::string>& region_names() const;
+  // Per template vertex: whether it belongs to one of the named regions (their feature vertices). Needs
+  // the eigenprojection kind; UsageError naming an unknown region and listing the model's.
+  std::vector<bool> vertices_of_regions(const std::vector<std::string>& names) const;
   const Mesh& template_mesh() const;
   const Vertices& mean_shape() const;
   const std::string& template_sha256() const;

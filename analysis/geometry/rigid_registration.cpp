@@ -91,6 +91,7 @@ IcpResult icp(const Vertices& points, const Vertices& normals, const SurfaceInde
       targets.row(i) = h.point;
       target_normals.row(i) = h.normal;
       if (h.on_boundary || h.distance > cutoff || h.normal.squaredNorm() == 0) continue;
+      if (!o.used_faces.empty() && !o.used_faces[static_cast<size_t>(h.face)]) continue;
       // A raw scan's winding is unknown, so a normal and its opposite agree.
       if (normals.rows() > 0 && std::abs((normals.row(i) * r.transform.rotation.transpose()).dot(h.normal)) < cos_limit) continue;
       weights[i] = 1;

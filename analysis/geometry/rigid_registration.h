@@ -5,6 +5,7 @@
 // not used, so holes, crops and extra anatomy do not pull the pose.
 #pragma once
 #include <Eigen/Core>
+#include <vector>
 
 #include "analysis/geometry/alignment.h"
 #include "analysis/geometry/surface_index.h"
@@ -19,6 +20,7 @@ struct IcpOptions {
   double min_cutoff = 0;        // a floor for the cut-off, in surface units (the scan's noise)
   double max_normal_angle_degrees = 75;  // with normals given
   int threads = 1;
+  std::vector<bool> used_faces;  // the surface's faces whose matches are used (empty: all)
 };
 
 struct IcpResult {

@@ -28,8 +28,19 @@ TemplateLandmarks read_template_landmarks(const std::filesystem::path& file, int
 void write_template_landmarks(const std::filesystem::path& file, const TemplateLandmarks& landmarks);
 
 // Keyed by subject; "" when the file has no subject column. InputError naming file and line for
-// non-finite coordinates, a name repeated within a subject, or no rows.
+// non-finite coordinates, a name repeated within a subject, or no rows. A file ending in .ljson is read
+// as menpo's LJSON (read_ljson_landmarks) for one scan.
 std::map<std::string, ScanLandmarks> read_scan_landmarks(const std::filesystem::path& file);
+
+// menpo's LJSON landmarks (groups.<first group>.landmarks.points, N x [x, y, z]). 68 points labelled
+// as menpo labels faces (chin, leye, reye, leyebrow, nose, reyebrow, mouth, listed by label) are named by
+// their iBUG-68 numbers, ibug1 ... ibug68; 68 points without those labels by their position (iBUG order);
+// any other count point1 ... pointN. InputError naming the file for bad JSON or 2D points.
+ScanLandmarks read_ljson_landmarks(const std::filesystem::path& file);
+
+// The part of the face an iBUG-68 landmark name (ibug1 ... ibug68) marks: jaw (1-17), brows (18-27),
+// nose (28-36), eyes (37-48), mouth (49-68); "other" for any other name.
+std::string ibug_landmark_group(const std::string& name);
 void write_scan_landmarks(const std::filesystem::path& file, const std::string& subject, const ScanLandmarks& landmarks);
 
 // The landmarks both sets name, in the template's order: scan points (rows) and template vertices.

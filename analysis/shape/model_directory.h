@@ -66,6 +66,8 @@ class ModelDirectory {
   // A linear shape model (train --arch pca | pca-bundle) in place of network.pt: linear_model/ with
   // basis.npy (3N x L), variances.npy (L), mean.npy (N x 3), column_regions.npy (L int64, -1 global).
   std::filesystem::path linear_model_folder() const { return root_ / linear_model_name(); }
+  // A network (network.pt) or a linear shape model (linear_model/, train --arch pca | pca-bundle) is there.
+  bool is_trained() const { return std::filesystem::exists(weights_file()) || std::filesystem::exists(linear_model_folder()); }
   static const char* linear_model_name() { return "linear_model"; }
   static std::filesystem::path linear_basis(const std::filesystem::path& folder) { return folder / "basis.npy"; }
   static std::filesystem::path linear_variances(const std::filesystem::path& folder) { return folder / "variances.npy"; }

@@ -1,10 +1,16 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <set>
 
 #include "analysis/core/files.h"
 #include "analysis/io/csv.h"
+#include "analysis/geometry/alignment.h"
+#include "analysis/io/landmarks.h"
 #include "analysis/io/mesh_io.h"
+#include "analysis/io/npy.h"
 #include "test_support.h"
 
 namespace ledvae {
@@ -169,6 +175,135 @@ TEST_F(RegisterCli, BadOptionValuesExitWithTwo) {
                        (dir / "reg").string()).exit_code, 2);  // a prior fit needs a trained model
   EXPECT_EQ(simulate("bad.ply", "--rotate 1,2").exit_code, 2);
   EXPECT_EQ(simulate("bad.xyz", "").exit_code, 2);
+  EXPECT_EQ(register_scans("--features maybe").exit_code, 2);
+  EXPECT_EQ(register_scans("--feature-search-mm 8,5 --feature-smoothness 1").exit_code, 2);
+  EXPECT_EQ(register_scans("--scan-mm-per-unit 0").exit_code, 2);
+  EXPECT_EQ(register_scans("--truth-vertices " + (dir / "mask.csv").string()).exit_code, 2);  // without --truth
+  const CommandResult unknown = register_scans("--fit-regions nose,elbow");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.output.find("region 'elbow' is not one of the model's"), std::string::npos) << unknown.output;
+}
+
+// Landmarks to measure with (never used by the fit), scans in mm, a truth known on part of the template.
+TEST_F(RegisterCli, EvaluationLandmarksAScanInMillimetresAndATruthOnPartOfTheTemplate) {
+  const int vertices = static_cast<int>(read_mesh(dir / "model" / "template.ply").V.rows());
+  TemplateLandmarks on_template;
+  for (int k = 0; k < 6; ++k) {
+    on_template.names.push_back("p" + std::to_string(k));
+    on_template.vertices.push_back(k * (vertices / 6));
+  }
+  write_template_landmarks(dir / "template_landmarks.csv", on_template);
+  const CommandResult made = simulate("good.ply", "--template-landmarks " + (dir / "template_landmarks.csv").string() +
+                                                      " --landmarks-out " + (dir / "landmarks.csv").string());
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  std::string mask = "vertex,supported\n";
+  for (int v = 0; v < vertices; ++v) mask += std::to_string(v) + "," + (v < vertices / 2 ? "1" : "0") + "\n";
+  testing::write_text(dir / "mask.csv", mask);
+  fs::create_directories(dir / "truth");
+  fs::copy_file(dir / "pop" / "meshes" / "subject_00000.ply", dir / "truth" / "good.ply");
+  const std::string measured = "--truth " + (dir / "truth").string() + " --truth-vertices " + (dir / "mask.csv").string() +
+                               " --template-landmarks " + (dir / "template_landmarks.csv").string() + " --evaluate-landmarks ";
+  const CommandResult r = register_scans(measured + (dir / "landmarks.csv").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const CsvTable errors = read_csv(dir / "reg" / "landmark_errors.csv");
+  ASSERT_EQ(errors.rows.size(), 6u);
+  EXPECT_EQ(errors.rows[0][errors.column("group")], "other");
+  // The mean shape's column is the model's mean shape's landmark vertices rigidly fitted to the scan's
+  // landmarks, in mm (100 per unit): the same fit done here.
+  const Vertices mean = read_npy_matrix(dir / "model" / "mean.npy");
+  ASSERT_EQ(mean.rows(), vertices);
+  const ScanLandmarks on_scan = read_scan_landmarks(dir / "landmarks.csv").at("good");
+  const LandmarkPairs pairs = pair_landmarks(on_template, on_scan);
+  Vertices on_mean(6, 3);
+  for (int k = 0; k < 6; ++k) on_mean.row(k) = mean.row(pairs.template_vertices[static_cast<size_t>(k)]);
+  const Vertices fitted = apply_alignment(procrustes(on_mean, pairs.scan_points, false), on_mean);
+  for (size_t k = 0; k < 6; ++k) {
+    const auto row = std::find_if(errors.rows.begin(), errors.rows.end(), [&](const auto& e) { return e[1] == pairs.names[k]; });
+    ASSERT_NE(row, errors.rows.end());
+    EXPECT_NEAR(std::stod((*row)[static_cast<size_t>(errors.column("mean_shape_mm"))]),
+                100 * (fitted.row(static_cast<Eigen::Index>(k)) - pairs.scan_points.row(static_cast<Eigen::Index>(k))).norm(), 1e-3);
+  }
+  const CsvTable table = read_csv(dir / "reg" / "registration.csv");
+  const double in_units = std::stod(table.rows[0][table.column("landmark_error_mm")]);
+  EXPECT_GT(in_units, 0);
+  const CsvTable map = read_csv(dir / "reg" / "correspondence_error.csv");  // one row per template vertex
+  ASSERT_EQ(static_cast<int>(map.rows.size()), vertices);
+  double known = 0;  // the scan's mean correspondence error is over the vertices the mask keeps
+  for (int v = 0; v < vertices / 2; ++v) known += std::stod(map.rows[static_cast<size_t>(v)][map.column("mean_error_mm")]);
+  EXPECT_NEAR(std::stod(table.rows[0][table.column("correspondence_error_mm")]), known / (vertices / 2), 2e-3);
+
+  // The same scan and landmarks in mm, registered with --scan-mm-per-unit 1: the same result.
+  Mesh in_mm = read_mesh(dir / "scans" / "good.ply");
+  in_mm.V *= 100;
+  fs::remove(dir / "scans" / "good.ply");
+  write_ply(dir / "scans" / "good.ply", in_mm);
+  ScanLandmarks landmarks_mm = on_scan;
+  landmarks_mm.points *= 100;
+  write_scan_landmarks(dir / "landmarks_mm.csv", "good", landmarks_mm);
+  EXPECT_EQ(register_scans("--force " + measured + (dir / "landmarks_mm.csv").string()).exit_code, 3);  // 100 times too large
+  const CommandResult mm = register_scans("--force --scan-mm-per-unit 1 " + measured + (dir / "landmarks_mm.csv").string());
+  ASSERT_EQ(mm.exit_code, 0) << mm.output;
+  const CsvTable table_mm = read_csv(dir / "reg" / "registration.csv");
+  EXPECT_NEAR(std::stod(table_mm.rows[0][table_mm.column("landmark_error_mm")]), in_units, 0.02 * in_units);  // rounding only
+}
+
+// The real captures of ../shared/data/scans (a face with hair and neck, 68 iBUG landmarks in menpo's LJSON;
+// a head-and-shoulders photo with 5) registered in mm into a PCA model of a synthetic FLAME population at
+// 4000 mm per unit, the pose with a scale of its own (the population is a fixed size, smaller than these
+// faces). Fitting the face regions only keeps the hair, the collar and the shoulders from pulling the pose:
+// measured 7.95 -> 4.91 mm (james) and 3.20 -> 2.53 mm (the MeshMonk face) mean landmark error.
+TEST(RegisterRealScans, FittingTheFaceRegionsBringsTheLandmarksCloserThanFittingTheWholeHead) {
+  LEDVAE_REQUIRE_SHARED_TEMPLATE(flame, "head_flame5023.ply");
+  const fs::path data = flame.parent_path().parent_path() / "scans";
+  if (!fs::exists(data / "james.obj")) GTEST_SKIP() << "shared scans absent (" << data.string() << ")";
+  const fs::path templates = flame.parent_path();
+  const testing::ScratchDir dir;
+  const std::string palette = (templates / "head_flame5023.regions.csv").string();
+  ASSERT_EQ(run_ledvae("synth --template " + flame.string() + " --palette " + palette + " --include-contours --subjects 60 --seed 7 "
+                       "--amplitude 0.032 --region-correlation 0.5 --smooth 20 --region-amplitude eyes=0.05 --out " + (dir / "pop").string())
+                .exit_code, 0);
+  const CommandResult prepared = run_ledvae("prepare --template " + flame.string() + " --palette " + palette + " --include-contours --data " +
+                                            (dir / "pop" / "meshes").string() + " --mm-per-unit 4000 --template-landmarks " +
+                                            (templates / "head_flame5023.landmarks.csv").string() + " --out " + (dir / "model").string());
+  ASSERT_EQ(prepared.exit_code, 0) << prepared.output;
+  ASSERT_EQ(run_ledvae("train --model " + (dir / "model").string() + " --arch pca --threads 2").exit_code, 0);
+  fs::create_directories(dir / "james");
+  fs::create_directories(dir / "meshmonk");
+  fs::copy_file(data / "james.obj", dir / "james" / "james.obj");
+  fs::copy_file(data / "meshmonk_demoface_10k.obj", dir / "meshmonk" / "meshmonk.obj");
+  // MeshMonk's five points: the inner eye corners, the nose tip and the mouth corners, subject's right first.
+  std::string meshmonk = "name,x,y,z\n";
+  const std::vector<std::string> names = {"ibug40", "ibug43", "ibug31", "ibug49", "ibug55"};
+  std::ifstream points(data / "meshmonk_demoface_landmarks.csv");
+  std::string line;
+  for (size_t k = 0; k < names.size() && std::getline(points, line); ++k) meshmonk += names[k] + "," + line + "\n";
+  testing::write_text(dir / "meshmonk.csv", meshmonk);
+  auto landmark_error = [&](const std::string& scan, const std::string& landmarks, const std::string& extra, double* surface = nullptr) {
+    const CommandResult r = run_ledvae("register --model " + (dir / "model").string() + " --scans " + (dir / scan).string() + " --out " +
+                                       (dir / ("reg_" + scan)).string() + " --scan-mm-per-unit 1 --scale fit --evaluate-landmarks " +
+                                       landmarks + " --threads 2 --force " + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const CsvTable t = read_csv(dir / ("reg_" + scan) / "registration.csv");
+    if (surface) *surface = std::stod(t.rows.at(0)[t.column("distance_median_mm")]);
+    return std::stod(t.rows.at(0)[t.column("landmark_error_mm")]);
+  };
+  const std::string face = "--fit-regions forehead,eyes,nose,cheekbones,mouth,cheeks,chin";
+  const std::string james_landmarks = (data / "james.ljson").string(), meshmonk_landmarks = (dir / "meshmonk.csv").string();
+  double surface = 0;
+  const double james_head = landmark_error("james", james_landmarks, ""), james_face = landmark_error("james", james_landmarks, face, &surface);
+  EXPECT_LT(james_face, 0.75 * james_head);
+  EXPECT_LT(james_face, 6.0);
+  EXPECT_LT(surface, 0.6);
+  // The LJSON's labels put its points in iBUG order: every group of the 68 is there.
+  const CsvTable groups = read_csv(dir / "reg_james" / "landmark_errors.csv");
+  std::set<std::string> seen;
+  for (const auto& row : groups.rows) seen.insert(row[static_cast<size_t>(groups.column("group"))]);
+  EXPECT_EQ(seen, (std::set<std::string>{"brows", "eyes", "nose", "mouth"}));  // the template names iBUG 18-68
+  const double meshmonk_head = landmark_error("meshmonk", meshmonk_landmarks, "");
+  const double meshmonk_face = landmark_error("meshmonk", meshmonk_landmarks, face, &surface);
+  EXPECT_LT(meshmonk_face, 0.85 * meshmonk_head);
+  EXPECT_LT(meshmonk_face, 3.0);
+  EXPECT_LT(surface, 0.6);
 }
 
 }  // namespace

@@ -73,5 +73,42 @@ TEST(Landmarks, PairsFollowTheTemplatesOrderAndSkipNamesOnlyOneSideHas) {
   EXPECT_EQ(p.scan_points.row(1), Eigen::RowVector3d(3, 3, 3));
 }
 
+TEST(Landmarks, LjsonPointsAreNamedByTheirIbugPositionAndBadFilesNameTheFile) {
+  const testing::ScratchDir dir;
+  std::string points;
+  for (int k = 0; k < 68; ++k) points += std::string(k ? "," : "") + "[" + std::to_string(k) + ", -1.5, 2e-3]";
+  const auto face = write_text(dir.path() / "face.ljson", R"({"groups": {"LJSON": {"landmarks": {"points": [)" + points +
+                                                              R"(]}, "labels": []}}, "version": 2})");
+  const ScanLandmarks l = read_ljson_landmarks(face);
+  ASSERT_EQ(l.names.size(), 68u);
+  EXPECT_EQ(l.names.front(), "ibug1");
+  EXPECT_EQ(l.names.back(), "ibug68");
+  EXPECT_EQ(l.points.row(30), Eigen::RowVector3d(30, -1.5, 2e-3));
+  // read_scan_landmarks reads an .ljson as one scan's landmarks.
+  EXPECT_EQ(read_scan_landmarks(face).at("").points, l.points);
+  const auto three = write_text(dir.path() / "three.ljson", R"({"groups": {"g": {"landmarks": {"points": [[0,0,0],[1,0,0],[0,1,0]]}}}})");
+  EXPECT_EQ(read_ljson_landmarks(three).names, (std::vector<std::string>{"point1", "point2", "point3"}));
+  const auto flat = write_text(dir.path() / "flat.ljson", R"({"groups": {"g": {"landmarks": {"points": [[0,0],[1,0]]}}}})");
+  EXPECT_NE(input_error_of([&] { read_ljson_landmarks(flat); }).find("flat.ljson: landmark 1 is not a 3D point"), std::string::npos);
+  const auto broken = write_text(dir.path() / "broken.ljson", "{\"groups\": ");
+  EXPECT_NE(input_error_of([&] { read_ljson_landmarks(broken); }).find("broken.ljson: not JSON"), std::string::npos);
+  const auto none = write_text(dir.path() / "none.ljson", R"({"groups": {}})");
+  EXPECT_NE(input_error_of([&] { read_ljson_landmarks(none); }).find("none.ljson: no landmarks"), std::string::npos);
+}
+
+TEST(Landmarks, IbugGroupsFollowTheSixtyEightPointScheme) {
+  EXPECT_EQ(ibug_landmark_group("ibug1"), "jaw");
+  EXPECT_EQ(ibug_landmark_group("ibug17"), "jaw");
+  EXPECT_EQ(ibug_landmark_group("ibug18"), "brows");
+  EXPECT_EQ(ibug_landmark_group("ibug27"), "brows");
+  EXPECT_EQ(ibug_landmark_group("ibug28"), "nose");
+  EXPECT_EQ(ibug_landmark_group("ibug36"), "nose");
+  EXPECT_EQ(ibug_landmark_group("ibug37"), "eyes");
+  EXPECT_EQ(ibug_landmark_group("ibug48"), "eyes");
+  EXPECT_EQ(ibug_landmark_group("ibug49"), "mouth");
+  EXPECT_EQ(ibug_landmark_group("ibug68"), "mouth");
+  for (const char* other : {"ibug0", "ibug69", "ibug07", "ibug", "ibug3x", "pronasale", "IBUG30"}) EXPECT_EQ(ibug_landmark_group(other), "other") << other;
+}
+
 }  // namespace
 }  // namespace ledvae
