@@ -21,7 +21,7 @@ if(LEDVAE_MPI AND MPI_C_FOUND)
 endif()
 
 add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry/graph.cpp geometry/hierarchy.cpp
-  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp geometry/feature_refinement.cpp geometry/point_grid.cpp)
+  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp geometry/feature_refinement.cpp geometry/smooth_field.cpp geometry/point_grid.cpp)
 target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
 

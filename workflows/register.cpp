@@ -40,6 +40,26 @@ Eigen::VectorXd correspondence_errors(const Vertices& fitted, const Vertices& tr
   return (apply_alignment(fit, fitted) - truth).rowwise().norm();
 }
 
+std::vector<RegionReliability> region_reliability(const Registration& fit,
+                                                  const std::vector<std::pair<std::string, std::vector<int>>>& regions,
+                                                  double mm_per_unit, double flag_distance_mm, double flag_support) {
+  std::vector<RegionReliability> out;
+  for (const auto& [name, vertices] : regions) {
+    RegionReliability g;
+    g.region = name;
+    g.vertices = static_cast<int>(vertices.size());
+    std::vector<bool> supported(fit.supported.size(), false);
+    int count = 0;
+    for (const int v : vertices)
+      if (fit.supported[static_cast<size_t>(v)]) supported[static_cast<size_t>(v)] = true, ++count;
+    g.support_share = vertices.empty() ? 0.0 : static_cast<double>(count) / static_cast<double>(vertices.size());
+    g.distance_median = count ? masked_quantile(fit.distance, supported, 0.5) * mm_per_unit : 0.0;
+    g.reliable = count > 0 && g.support_share >= flag_support && g.distance_median <= flag_distance_mm;
+    out.push_back(g);
+  }
+  return out;
+}
+
 std::vector<bool> read_vertex_mask(const std::filesystem::path& file, int vertex_count) {
   const CsvTable t = read_csv(file);
   const int vertex = t.column("vertex"), supported = t.find_column("supported");
@@ -83,6 +103,7 @@ struct Row {
   double landmark_error = -1, mean_shape_landmark_error = -1;
   std::vector<std::string> landmark_names;
   Eigen::VectorXd registered_landmark_errors, mean_shape_landmark_errors;  // scan units (mm when known)
+  std::vector<RegionReliability> regions;
   std::string warnings;
 };
 
@@ -256,6 +277,14 @@ RegisterReport register_scans(const RegisterOptions& o) {
   };
   auto landmarks_of = [&](const DatasetEntry& e) { return find_landmarks(landmarks, e); };
 
+  std::vector<std::pair<std::string, std::vector<int>>> region_vertices;
+  for (const std::string& name : registrar.eigenprojections().region_names()) {
+    const std::vector<bool> inside = registrar.eigenprojections().vertices_of_regions({name});
+    std::vector<int> list;
+    for (size_t v = 0; v < inside.size(); ++v)
+      if (inside[v]) list.push_back(static_cast<int>(v));
+    region_vertices.emplace_back(name, std::move(list));
+  }
   StagedDirectory staged(o.out, o.force);
   std::vector<Row> rows;
   Eigen::VectorXd truth_error_sum, truth_error_max;  // per template vertex, over the scans (--truth)
@@ -328,6 +357,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
       for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
       report.flagged += !registered.warnings.empty();
+      row.regions = region_reliability(r, region_vertices, unit, o.flag_distance_mm, o.flag_support);
       rows.push_back(std::move(row));
     } catch (const InputError& error) {
       if (!o.skip_bad) throw;
@@ -355,6 +385,14 @@ RegisterReport register_scans(const RegisterOptions& o) {
           << (r.mean_shape_landmark_error < 0 ? std::string() : fixed(r.mean_shape_landmark_error));
       f << ',' << csv_escape(r.warnings) << '\n';
     }
+  });
+  write_file_atomically(staged.path() / "regions.csv", [&](std::ostream& f) {
+    const std::string u = report.unit;
+    f << "subject,region,vertices,support_share,distance_median_" << u << ",reliable\n";
+    for (const Row& r : rows)
+      for (const RegionReliability& g : r.regions)
+        f << csv_escape(r.subject) << ',' << csv_escape(g.region) << ',' << g.vertices << ',' << fixed(g.support_share) << ','
+          << fixed(g.distance_median) << ',' << (g.reliable ? 1 : 0) << '\n';
   });
   if (truth_error_sum.size() > 0)
     write_file_atomically(staged.path() / "correspondence_error.csv", [&](std::ostream& f) {

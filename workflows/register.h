@@ -1,6 +1,7 @@
 // `ledvae register`: raw scans -> meshes in the model's template correspondence and frame
 // (workflows/registration.h), written to a staged output folder: <subject>.ply, <subject>_fit.ply
 // (per-vertex fit_distance in mm or model units, supported 0/1), registration.csv (one row per scan),
+// regions.csv (per scan and region: support, median distance, reliable 0/1),
 // subjects.csv (subject,file of the registered meshes, for `encode --subjects`) and, with --skip-bad,
 // rejected.csv. Bad scans are InputErrors naming the file; poor fits are written
 // and flagged.
@@ -117,6 +118,20 @@ double correspondence_error(const Vertices& fitted, const Vertices& truth, const
 // Per vertex: the distances after a rigid Procrustes fit of `fitted` onto `truth` over the vertices where
 // `fit_on` holds (all when empty).
 Eigen::VectorXd correspondence_errors(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& fit_on = {});
+
+// How far a registration can be trusted in one region: the share of its vertices that a scan point
+// supports and their median distance to the scan (mm, or model units); reliable when the share is at least
+// flag_support and the median at most flag_distance_mm (register's --flag-support and --flag-distance-mm).
+// register writes one row per scan and region to regions.csv.
+struct RegionReliability {
+  std::string region;
+  int vertices = 0;
+  double support_share = 0, distance_median = 0;
+  bool reliable = false;
+};
+std::vector<RegionReliability> region_reliability(const Registration& fit,
+                                                  const std::vector<std::pair<std::string, std::vector<int>>>& regions,
+                                                  double mm_per_unit, double flag_distance_mm, double flag_support);
 
 // A CSV vertex[,supported] as a mask over vertex_count vertices (the listed vertices whose supported is
 // not 0). InputError naming the file and line for a vertex out of range.

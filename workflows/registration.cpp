@@ -101,7 +101,7 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
   const double cos_limit = std::cos(o.nicp.max_normal_angle_degrees * M_PI / 180.0);
   const double scale2 = 1.0 / (2.0 * o.noise * o.noise);
   IcpOptions refit;
-  refit.with_scale = o.fit_scale;
+  refit.with_scale = o.fit_scale && used_faces.empty();  // on part of the template the size is the search's (above)
   refit.iterations = 5;
   refit.min_cutoff = o.max_distance;
   refit.threads = o.threads;
@@ -274,10 +274,18 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
   // the pose is then refined on the trusted regions alone, which the hair and the collar do not pull.
   const double inlier_share = pose.inlier_share;
   if (!used_faces.empty()) {
+    // Matched onto part of the mean shape only, a similarity can shrink the scan into it (measured: one ICT
+    // face of six went to a third of its size). A size that moves by more than 20 % from the whole-head
+    // search's (hair makes a head look up to about 15 % larger) is not taken: the refinement is then rigid.
     IcpOptions trusted = search.icp;
     trusted.with_scale = o.fit_scale;
     trusted.used_faces = used_faces;
-    pose = icp(points, raw_normals, mean_surface, pose.transform, trusted);
+    IcpResult refined = icp(points, raw_normals, mean_surface, pose.transform, trusted);
+    if (o.fit_scale && std::abs(std::log(refined.transform.scale / pose.transform.scale)) > std::log(1.2)) {
+      trusted.with_scale = false;
+      refined = icp(points, raw_normals, mean_surface, pose.transform, trusted);
+    }
+    pose = refined;
   }
   const Mesh scan = oriented_like_template(raw_scan, points, raw_normals, mean_surface, pose.transform, o);
   const Vertices normals = select_rows(vertex_normals(scan.V, scan.F), subset);

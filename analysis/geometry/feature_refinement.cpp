@@ -11,6 +11,7 @@
 #include "analysis/core/errors.h"
 #include "analysis/core/parallel.h"
 #include "analysis/geometry/normals.h"
+#include "analysis/geometry/smooth_field.h"
 
 namespace ledvae {
 
@@ -134,8 +135,7 @@ NicpResult refine_by_features(const Mesh& start, const Mesh& scan_mesh, const Su
   Vertices u = Vertices::Zero(n, 3);
   NicpResult r;
   std::vector<char> supported(static_cast<size_t>(n), 0);  // written by the threads (a vector<bool> would race)
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  bool analysed = false;
+  SmoothFieldSolver field(n, edges, "feature refinement");
   for (size_t pass = 0; pass < o.search_radii.size(); ++pass, ++r.iterations) {
     const double R = o.search_radii[pass], alpha = o.smoothness[pass];
     const Vertices x = start.V + u;
@@ -182,25 +182,7 @@ NicpResult refine_by_features(const Mesh& start, const Mesh& scan_mesh, const Su
       target.row(i) = sum / total;
       weight[i] = contrast / (1.0 + contrast) + o.floor_weight;
     });
-    std::vector<Eigen::Triplet<double>> t;
-    t.reserve(edges.size() * 4 + static_cast<size_t>(n));
-    for (Eigen::Index i = 0; i < n; ++i) t.emplace_back(static_cast<int>(i), static_cast<int>(i), weight[i]);
-    for (const auto& [a, b] : edges) {
-      t.emplace_back(a, a, alpha);
-      t.emplace_back(b, b, alpha);
-      t.emplace_back(a, b, -alpha);
-      t.emplace_back(b, a, -alpha);
-    }
-    Eigen::SparseMatrix<double> system(n, n);
-    system.setFromTriplets(t.begin(), t.end());
-    if (!analysed) {
-      solver.analyzePattern(system);
-      analysed = true;
-    }
-    solver.factorize(system);
-    if (solver.info() != Eigen::Success) throw InputError("feature refinement: the smoothness system could not be factorised");
-    const Eigen::MatrixXd rhs = weight.asDiagonal() * (target - start.V);
-    u = solver.solve(rhs);
+    u = field.solve(weight, alpha, target - start.V);
   }
   r.V = start.V + u;
   r.supported.assign(supported.begin(), supported.end());

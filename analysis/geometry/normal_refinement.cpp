@@ -7,6 +7,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/geometry/normals.h"
+#include "analysis/geometry/smooth_field.h"
 
 namespace ledvae {
 
@@ -24,8 +25,7 @@ NicpResult refine_along_normals(const Mesh& start, const SurfaceIndex& scan, con
   Eigen::VectorXd d = Eigen::VectorXd::Zero(n);
   NicpResult r;
   r.supported.assign(static_cast<size_t>(n), false);
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
-  bool analysed = false;
+  SmoothFieldSolver field(n, edges, "normal refinement");
   auto current = [&] { return Vertices(start.V + normals.cwiseProduct(d.replicate(1, 3))); };
   for (const double alpha : o.smoothness) {
     for (int pass = 0; pass < o.iterations_per_stage; ++pass, ++r.iterations) {
@@ -43,24 +43,7 @@ NicpResult refine_along_normals(const Mesh& start, const SurfaceIndex& scan, con
         weight[i] = trusted ? 1.0 : o.unsupported_weight * o.unsupported_weight;
         target[i] = trusted && std::abs(along) > 0.2 ? d[i] + h.normal.dot(h.point - x.row(i)) / along : (trusted ? d[i] : 0.0);
       }
-      std::vector<Eigen::Triplet<double>> t;
-      t.reserve(edges.size() * 4 + static_cast<size_t>(n));
-      for (Eigen::Index i = 0; i < n; ++i) t.emplace_back(static_cast<int>(i), static_cast<int>(i), weight[i]);
-      for (const auto& [a, b] : edges) {
-        t.emplace_back(a, a, alpha);
-        t.emplace_back(b, b, alpha);
-        t.emplace_back(a, b, -alpha);
-        t.emplace_back(b, a, -alpha);
-      }
-      Eigen::SparseMatrix<double> system(n, n);
-      system.setFromTriplets(t.begin(), t.end());
-      if (!analysed) {
-        solver.analyzePattern(system);
-        analysed = true;
-      }
-      solver.factorize(system);
-      if (solver.info() != Eigen::Success) throw InputError("normal refinement: the smoothness system could not be factorised");
-      d = solver.solve(weight.cwiseProduct(target));
+      d = field.solve(weight, alpha, target);
     }
   }
   r.V = current();
