@@ -42,7 +42,9 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
       ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
       ("fit-regions", po::value<std::string>(), "comma-separated regions of the model whose vertices the pose and the prior fit "
        "match (default: all): the anatomy the scans show as it is, e.g. a face model's face regions when the scans have hair "
-       "over the scalp, a collar at the neck or ears cut off; every vertex is still refined onto the scan")
+       "over the scalp, a collar at the neck or ears cut off; every vertex is still refined onto the scan. Only for such "
+       "scans: on a clean scan it costs accuracy (measured on a 57,000-vertex scan of the training population: 0.26 -> "
+       "1.95 mm on the face), since the other regions' codes are then held by the prior alone")
       ("features", po::value<std::string>()->default_value("off"),
        "on: after the prior fit, move the correspondence along the surface towards scan points of matching local shape "
        "(the heights above the local surface at --feature-radii-mm), as a smooth field; for scans whose shape the model's "

@@ -107,7 +107,7 @@ echo "|---|---|---|---|---|---|---|---|---|---|"
 $ledvae register --model model --scans scans_synth --truth truth_synth --out reg_synth --threads 2 --force >/dev/null 2>&1
 printf "| synth (same population) | default | – | – | – | – | – |"; columns reg_synth/registration.csv
 "${display[@]}" $ledvae render --mesh "$T" --field reg_synth/correspondence_error.csv:mean_error_mm --colour-map sequential --max 6 \
-  --title "mean correspondence error (mm)" --camera front --out error_synth.png >/dev/null 2>&1 || true
+  --title "error (mm)" --camera front --out error_synth.png >/dev/null 2>&1 || true
 fits=("all regions|" "face regions|--fit-regions $face" "face regions + features|--fit-regions $face --features on")
 for k in 0 1 2; do
   label=${fits[$k]%%|*}; read -r -a options <<< "${fits[$k]#*|}"
@@ -116,7 +116,7 @@ for k in 0 1 2; do
     --evaluate-landmarks ict_landmarks.csv --out "$out" --threads 2 "${options[@]}" --force >/dev/null 2>&1
   printf "| ICT (another population) | %s |" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
   "${display[@]}" $ledvae render --mesh "$T" --field "$out/correspondence_error.csv:mean_error_mm" --colour-map sequential --max 6 \
-    --title "mean correspondence error (mm)" --camera front --out "error_ict_$k.png" >/dev/null 2>&1 || true
+    --title "error (mm)" --camera front --out "error_ict_$k.png" >/dev/null 2>&1 || true
   for scan in james meshmonk; do
     lm=meshmonk_landmarks.csv; [[ $scan == james ]] && lm=$scans_dir/james.ljson
     out=reg_${scan}_$k
