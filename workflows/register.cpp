@@ -216,7 +216,7 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
   result.scan_vertices = scan.V.rows();
   const double ratio = vertex_spread(scan.V) / vertex_spread(m.registration.template_mesh.V);
   if (ratio > o.size_limit || ratio < 1.0 / o.size_limit) {
-    char text[256];
+    char text[512];
     std::snprintf(text, sizeof text,
                   ": the scan is %.4g times the size of the model's mean shape; wrong units? (a factor near 1000, "
                   "25.4 or 10 is metres/inches/centimetres against millimetres; give the scan's unit with --scan-mm-per-unit, "
