@@ -209,7 +209,7 @@ Mesh oriented_like_template(const Mesh& scan, const Vertices& points, const Vert
 
 std::vector<bool> faces_within(const Faces& F, const std::vector<bool>& vertices) {
   if (vertices.empty()) return {};
-  if (vertices.size() != static_cast<size_t>(F.maxCoeff() + 1) && vertices.size() < static_cast<size_t>(F.maxCoeff() + 1))
+  if (vertices.size() < static_cast<size_t>(F.maxCoeff() + 1))
     throw UsageError("the trusted vertices do not cover the template");
   std::vector<bool> inside(static_cast<size_t>(F.rows()));
   for (Eigen::Index f = 0; f < F.rows(); ++f)
