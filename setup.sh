@@ -2,7 +2,7 @@
 # One command from a fresh Debian 12 machine to a result:
 #   ./setup.sh demo   installs what is missing, builds (Release) and runs `ledvae demo`
 #   ./setup.sh test   installs what is missing, builds (Release) and runs the test suite
-#   ./setup.sh build  only installs and builds
+#   ./setup.sh build  only installs and builds (also the Python module: PYTHONPATH=build/python python3 -c "import ledvae")
 #   ./setup.sh fuzz [MINUTES] [TARGET...]   also installs clang-14 and libFuzzer, then runs scripts/fuzz.sh
 #   ./setup.sh sanitize [CTEST ARGS]        builds with AddressSanitizer + UBSan (build-asan) and runs the tests
 # Environment: BUILD_DIR (default build), JOBS (default: all cores).
@@ -17,7 +17,7 @@ jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make pkg-config libtorch-dev libvtk9-dev libcgal-dev libspectra-dev libeigen3-dev
           libboost-program-options-dev libgtest-dev nettle-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium
-          libhts-dev libopenmpi-dev openmpi-bin plink2)
+          libhts-dev libopenmpi-dev openmpi-bin plink2 pybind11-dev python3-dev python3-numpy python3-pytest)
 [[ "$action" == fuzz ]] && packages+=(clang-14 libfuzzer-14-dev)
 
 missing=()

@@ -4,15 +4,15 @@
 
 #include "analysis/stats/multiplicity.h"
 #include "analysis/core/errors.h"
+#include "cli/command_options.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "studies/compare_study.h"
 
 namespace ledvae {
 
-namespace {
-
-void add_compare_options(po::options_description& o) {
+po::options_description compare_option_table() {
+  po::options_description o("options");
   o.add_options()
       ("codes", po::value<std::string>()->required(), "codes CSV (subject column + <region>_<k> columns), e.g. from ledvae encode")
       ("subjects", po::value<std::string>()->required(), "subjects CSV with a `subject` column, the group column and any covariates")
@@ -30,6 +30,7 @@ void add_compare_options(po::options_description& o) {
       ("adjust", po::value<std::string>()->default_value("bh"), "multiplicity adjustment across regions (and across latents): bh, by, holm, bonferroni");
   add_threads_option(o);
   o.add_options()("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda (for --model)");
+  return o;
 }
 
 CompareOptions compare_options(const po::variables_map& vm, const std::string& command_line) {
@@ -54,6 +55,8 @@ CompareOptions compare_options(const po::variables_map& vm, const std::string& c
   return c;
 }
 
+namespace {
+
 void print_compare(const CompareResult& r, const std::string& covariate_text) {
   const CompareSummary& s = r.summary;
   std::printf("%s by %s (reference %s), %s%s, %ld permutations\n", s.codes.c_str(), s.group.c_str(), s.reference.c_str(), s.test.c_str(),
@@ -70,8 +73,7 @@ void print_compare(const CompareResult& r, const std::string& covariate_text) {
 }  // namespace
 
 int compare_study_command(const std::vector<std::string>& args, const std::string& command_line) {
-  po::options_description o("options");
-  add_compare_options(o);
+  po::options_description o = compare_option_table();
   po::variables_map vm;
   if (!parse_options("study compare", "--codes codes.csv --subjects subjects.csv --group COLUMN [--reference LEVEL] [--covariates a,b] [--model MODEL_DIR]",
                      "Per region: Hotelling's T^2 for two groups, one-way MANOVA (Pillai, Wilks) for more, the linear\n"

@@ -6,6 +6,7 @@
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/shape/model_directory.h"
+#include "cli/command_options.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "encoder/trained_model.h"
@@ -209,7 +210,7 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
   return 0;
 }
 
-int encode_command(const std::vector<std::string>& args, const std::string&) {
+po::options_description encode_option_table() {
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "model directory (prepared; trained for --codes mu)")
@@ -231,22 +232,13 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
        "for a prepared one), then encode it; --align is not used");
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
-  po::positional_options_description positional;
-  positional.add("files", -1);  // plain arguments are scan files
-  po::variables_map vm;
-  if (!parse_options("encode", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out codes.csv [...]",
-                     "Encodes scans in template correspondence into per-region codes; the CSV's code_kind column\n"
-                     "says which codes it holds, and the studies record it.", o, args, vm, &positional))
-    return 0;
-  const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
-  const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
-  if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
+  return o;
+}
+
+EncodeOptions encode_options(const po::variables_map& vm) {
   EncodeOptions e;
   e.model_dir = vm["model"].as<std::string>();
   const bool raw = vm["register"].as<bool>();
-  if (vm.count("scans")) e.scans = list_mesh_folder(vm["scans"].as<std::string>(), raw);
-  else if (vm.count("subjects")) e.scans = read_subjects_csv(vm["subjects"].as<std::string>());
-  else e.scans = dataset_from_files(files);
   e.out = vm["out"].as<std::string>();
   e.codes = parse_code_kind(vm["codes"].as<std::string>());
   e.align = resolve_align_option(vm["align"].as<std::string>(), vm["model"].as<std::string>());
@@ -263,6 +255,26 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   }
   e.threads = threads_option(vm);
   e.device = device_option(vm);
+  return e;
+}
+
+int encode_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o = encode_option_table();
+  po::positional_options_description positional;
+  positional.add("files", -1);  // plain arguments are scan files
+  po::variables_map vm;
+  if (!parse_options("encode", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out codes.csv [...]",
+                     "Encodes scans in template correspondence into per-region codes; the CSV's code_kind column\n"
+                     "says which codes it holds, and the studies record it.", o, args, vm, &positional))
+    return 0;
+  const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
+  const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
+  if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
+  EncodeOptions e = encode_options(vm);
+  const bool raw = vm["register"].as<bool>();
+  if (vm.count("scans")) e.scans = list_mesh_folder(vm["scans"].as<std::string>(), raw);
+  else if (vm.count("subjects")) e.scans = read_subjects_csv(vm["subjects"].as<std::string>());
+  else e.scans = dataset_from_files(files);
   const EncodeReport r = encode_scans(e);
   std::printf("encoded %d scans (%d rejected) into %s (%s codes) in %.2fs", r.encoded, r.rejected, e.out.string().c_str(),
               code_kind_name(e.codes), r.seconds);

@@ -4,6 +4,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/shape/model_directory.h"
+#include "cli/command_options.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "studies/profile_study.h"
@@ -44,7 +45,7 @@ void print_profile(const ProfileResult& result) {
 
 }  // namespace
 
-int profile_study_command(const std::vector<std::string>& args, const std::string& command_line) {
+po::options_description profile_option_table() {
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "trained model directory")
@@ -63,14 +64,10 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
   add_force_option(o);
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
-  po::variables_map vm;
-  if (!parse_options("study profile", "--model MODEL_DIR --reference codes.csv --scan FILE [--reference-subjects CSV --match sex=F] [--align rigid]",
-                     "Per region: the Mahalanobis distance of the subject's code from the reference cohort, its chi^2(kappa)\n"
-                     "percentile (and the exact F-based one for a new draw), per-latent z-scores, flags above the 95th and\n"
-                     "99th percentile; the per-vertex displacement of the scan from the decoded reference mean (in mm when\n"
-                     "the model knows its unit, else in model units; summary.json says which).",
-                     o, args, vm))
-    return 0;
+  return o;
+}
+
+ProfileOptions profile_options(const po::variables_map& vm, const std::string& command_line) {
   ProfileOptions p;
   p.model_dir = vm["model"].as<std::string>();
   p.reference = vm["reference"].as<std::string>();
@@ -91,6 +88,20 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
   p.threads = threads_option(vm);
   p.device = device_option(vm);
   p.command_line = command_line;
+  return p;
+}
+
+int profile_study_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o = profile_option_table();
+  po::variables_map vm;
+  if (!parse_options("study profile", "--model MODEL_DIR --reference codes.csv --scan FILE [--reference-subjects CSV --match sex=F] [--align rigid]",
+                     "Per region: the Mahalanobis distance of the subject's code from the reference cohort, its chi^2(kappa)\n"
+                     "percentile (and the exact F-based one for a new draw), per-latent z-scores, flags above the 95th and\n"
+                     "99th percentile; the per-vertex displacement of the scan from the decoded reference mean (in mm when\n"
+                     "the model knows its unit, else in model units; summary.json says which).",
+                     o, args, vm))
+    return 0;
+  const ProfileOptions p = profile_options(vm, command_line);
   print_profile(run_profile(p, Progress()));
   return 0;
 }

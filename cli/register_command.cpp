@@ -9,6 +9,7 @@
 #include "analysis/io/landmarks.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/synthetic/raw_scan.h"
+#include "cli/command_options.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "workflows/encode.h"
@@ -16,7 +17,7 @@
 
 namespace ledvae {
 
-int register_command(const std::vector<std::string>& args, const std::string&) {
+po::options_description register_option_table() {
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "model directory; trained for the prior fit (prepared suffices for --fit nicp)")
@@ -78,24 +79,12 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
   add_device_option(o);
   add_force_option(o);
-  po::positional_options_description positional;
-  positional.add("files", -1);
-  po::variables_map vm;
-  if (!parse_options("register", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out DIR [...]",
-                     "Brings raw scans (any topology and vertex order, holes, crops, any pose) into the model's template\n"
-                     "correspondence and frame: a multi-start pose search against the mean shape, the trained generator's\n"
-                     "code fitted to the scan (the learned prior), then non-rigid ICP. Vertices the scan does not cover\n"
-                     "stay where the prior puts them and are marked supported=0 in <subject>_fit.ply.",
-                     o, args, vm, &positional))
-    return 0;
-  const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
-  const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
-  if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
+  return o;
+}
+
+RegisterOptions register_options(const po::variables_map& vm) {
   RegisterOptions r;
   r.model_dir = vm["model"].as<std::string>();
-  if (vm.count("scans")) r.scans = list_mesh_folder(vm["scans"].as<std::string>(), true);
-  else if (vm.count("subjects")) r.scans = read_subjects_csv(vm["subjects"].as<std::string>());
-  else r.scans = dataset_from_files(files);
   r.out = vm["out"].as<std::string>();
   r.fit.stages = parse_fit_stages(vm["fit"].as<std::string>());
   const std::string scale = vm["scale"].as<std::string>();
@@ -151,6 +140,28 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   r.force = vm["force"].as<bool>();
   r.threads = threads_option(vm);
   r.device = device_option(vm);
+  return r;
+}
+
+int register_command(const std::vector<std::string>& args, const std::string&) {
+  po::options_description o = register_option_table();
+  po::positional_options_description positional;
+  positional.add("files", -1);
+  po::variables_map vm;
+  if (!parse_options("register", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out DIR [...]",
+                     "Brings raw scans (any topology and vertex order, holes, crops, any pose) into the model's template\n"
+                     "correspondence and frame: a multi-start pose search against the mean shape, the trained generator's\n"
+                     "code fitted to the scan (the learned prior), then non-rigid ICP. Vertices the scan does not cover\n"
+                     "stay where the prior puts them and are marked supported=0 in <subject>_fit.ply.",
+                     o, args, vm, &positional))
+    return 0;
+  const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
+  const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
+  if (sources != 1) throw UsageError("give exactly one of --scans, --subjects or scan files");
+  RegisterOptions r = register_options(vm);
+  if (vm.count("scans")) r.scans = list_mesh_folder(vm["scans"].as<std::string>(), true);
+  else if (vm.count("subjects")) r.scans = read_subjects_csv(vm["subjects"].as<std::string>());
+  else r.scans = dataset_from_files(files);
   const RegisterReport report = register_scans(r);
   std::printf("registered %d scans (%d rejected, %d flagged as poor fits) into %s in %.1fs (%s fit, distances in %s)\n",
               report.registered, report.rejected, report.flagged, r.out.string().c_str(), report.seconds,

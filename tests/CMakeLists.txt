@@ -23,3 +23,9 @@ foreach(suite IN LISTS LEDVAE_SHARED_FIXTURE_SUITES)
   add_test(NAME ${suite} COMMAND ledvae_tests --gtest_filter=${suite}.* --gtest_brief=0)
   set_tests_properties(${suite} PROPERTIES TIMEOUT ${suite_timeout})
 endforeach()
+# The Python module's tests (tests/python, pytest), beside the command line they are compared with.
+if(LEDVAE_PYTHON_MODULE_DIR)
+  add_test(NAME Python COMMAND ${LEDVAE_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python PROPERTIES TIMEOUT ${test_timeout} ENVIRONMENT
+    "PYTHONPATH=${LEDVAE_PYTHON_MODULE_DIR};LEDVAE_BINARY=$<TARGET_FILE:ledvae>;LEDVAE_SHARED_DIR=${LEDVAE_SHARED_DIR};PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -72,7 +72,11 @@ vtkSmartPointer<vtkTextActor> label(const std::string& text, int font_size, doub
 
 }  // namespace
 
-void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
+namespace {
+
+// Renders the mesh as render_mesh_png does and hands the rendered window to `use`.
+template <class Use>
+void render_mesh_window(const Mesh& mesh, const RenderOptions& options, Use&& use) {
   const DisplayConnection display;  // outlives the window below
   MeshScene scene(mesh, options.lighting);
   if (options.field) scene.set_field(*options.field);
@@ -82,7 +86,19 @@ void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const R
   auto window = offscreen_window(display, options.width, options.height);
   window->AddRenderer(scene.renderer());
   window->Render();
-  write_window_png(window, png);
+  use(window.GetPointer());
+}
+
+}  // namespace
+
+void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
+  render_mesh_window(mesh, options, [&](vtkRenderWindow* window) { write_window_png(window, png); });
+}
+
+RgbImage render_mesh_image(const Mesh& mesh, const RenderOptions& options) {
+  RgbImage image;
+  render_mesh_window(mesh, options, [&](vtkRenderWindow* window) { image = grab_window(window); });
+  return image;
 }
 
 GridLayout grid_layout(const GridOptions& options, int rows, int columns) {

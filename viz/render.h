@@ -3,6 +3,7 @@
 // bounds (y up, z towards the face), three-point lighting.
 #pragma once
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -38,6 +39,14 @@ Colours field_colours(const ScalarField& field, double* lo = nullptr, double* hi
 
 // Writes the PNG atomically; requires a display (require_display()).
 void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options = {});
+
+// An 8-bit RGB image, rows top to bottom, pixels left to right (height x width x 3 bytes).
+struct RgbImage {
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgb;
+};
+// The same render as render_mesh_png, in memory.
+RgbImage render_mesh_image(const Mesh& mesh, const RenderOptions& options = {});
 
 // A grid of renders of one topology: cells[row][column] give positions and either colours or a field
 // (each field cell has its own scalar bar). Row labels on the left, column labels on top, a title above.

@@ -25,14 +25,53 @@ Dataset dataset_from_files(const std::vector<std::string>& files) {
 }
 
 AlignedScan read_aligned_scan(const ShapeCoder& model, const fs::path& file, AlignMode align) {
-  AlignedScan s{read_mesh(file), Alignment(), 0};
-  check_mesh_against_template(s.mesh, model.template_mesh().vertex_count(), file.string());
+  return align_scan(model, read_mesh(file), file.string(), align);
+}
+
+AlignedScan align_scan(const ShapeCoder& model, Mesh mesh, const std::string& name, AlignMode align) {
+  AlignedScan s{std::move(mesh), Alignment(), 0};
+  check_mesh_against_template(s.mesh, model.template_mesh().vertex_count(), name);
   s.raw_size = vertex_spread(s.mesh.V);
   if (align != AlignMode::None) {
     s.alignment = procrustes(s.mesh.V, model.mean_shape(), align == AlignMode::Similarity);
     s.mesh.V = apply_alignment(s.alignment, s.mesh.V);
   }
   return s;
+}
+
+namespace {
+
+std::string outlier_refusal(const Screening& s, const std::string& name) {
+  return name + ": refused as out of distribution: " + s.reason + " (--allow-outliers encodes it anyway)";
+}
+
+void check_encode_options(const EncodeOptions& o, const ShapeCoder& model) {
+  if (o.with_sigma && o.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
+  if (o.with_sigma && !model.has_sigma()) throw UsageError("--with-sigma: this model's codes have no sigma (led-ae)");
+}
+
+}  // namespace
+
+EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, const std::vector<Mesh>& meshes,
+                            const std::vector<std::string>& names, const EncodeOptions& o) {
+  check_encode_options(o, model);
+  if (names.size() != meshes.size()) throw UsageError("encode_meshes: one name per mesh");
+  std::vector<Vertices> aligned;
+  std::vector<double> raw_sizes;
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    AlignedScan scan = align_scan(model, meshes[i], names[i], o.align);
+    aligned.push_back(std::move(scan.mesh.V));
+    raw_sizes.push_back(scan.raw_size);
+  }
+  EncodedMeshes result;
+  result.codes = model.encode(aligned, o.with_sigma ? &result.sigma : nullptr);
+  for (size_t i = 0; i < aligned.size(); ++i) {
+    const Screening s = screen_scan(reference, raw_sizes[i], aligned[i], o.align == AlignMode::Similarity,
+                                    result.codes.row(static_cast<Eigen::Index>(i)));
+    if (s.verdict == "outlier" && !o.allow_outliers) throw InputError(outlier_refusal(s, names[i]));
+    result.screening.push_back(screening_note(s, o.allow_outliers));
+  }
+  return result;
 }
 
 namespace {
@@ -105,7 +144,7 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder&
     const Screening s = screen_scan(reference, scans.raw_sizes[k], scans.meshes[k], o.align == AlignMode::Similarity, mu.row(row));
     const DatasetEntry& e = o.scans.entries[scans.kept[k]];
     if (s.verdict == "outlier" && !o.allow_outliers) {
-      const std::string why = e.file.string() + ": refused as out of distribution: " + s.reason + " (--allow-outliers encodes it anyway)";
+      const std::string why = outlier_refusal(s, e.file.string());
       if (!o.skip_bad) throw InputError(why);
       scans.rejected.emplace_back(scans.kept[k], why);
       continue;
@@ -127,7 +166,7 @@ EncodeReport encode_scans(const EncodeOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   if (o.with_sigma && o.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
   const auto model = ShapeCoder::load(o.model_dir, o.codes, o.device, o.threads);
-  if (o.with_sigma && !model->has_sigma()) throw UsageError("--with-sigma: this model's codes have no sigma (led-ae)");
+  check_encode_options(o, *model);
   if (!o.template_file.empty()) {
     const std::string sha = sha256_hex(read_file_bytes(o.template_file));
     if (sha != model->template_sha256())

@@ -55,6 +55,19 @@ struct AlignedScan {
   double raw_size = 0;  // RMS distance of the vertices as read to their centroid (workflows/scan_screening.h)
 };
 AlignedScan read_aligned_scan(const ShapeCoder& model, const std::filesystem::path& file, AlignMode align);
+// The same for a mesh in memory (`name` stands for the file in the errors).
+AlignedScan align_scan(const ShapeCoder& model, Mesh mesh, const std::string& name, AlignMode align);
+
+struct ScreeningReference;
+// Meshes in memory encoded as encode_scans encodes its files (without --skip-bad): each checked against the
+// template and aligned (options.align), encoded (options.with_sigma), screened; an outlier is an InputError
+// naming it, with encode's message, unless options.allow_outliers. `names` stand for the files.
+struct EncodedMeshes {
+  Eigen::MatrixXd codes, sigma;        // M x latent; sigma empty unless asked
+  std::vector<std::string> screening;  // the codes CSV's screening column per mesh
+};
+EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, const std::vector<Mesh>& meshes,
+                            const std::vector<std::string>& names, const EncodeOptions& options);
 // A Dataset from files given on the command line (subject = file stem).
 Dataset dataset_from_files(const std::vector<std::string>& files);
 

@@ -19,13 +19,10 @@ struct NamedCodes {
   std::vector<std::string> names;
 };
 
-NamedCodes random_codes(const GenerateOptions& o, int latent) {
-  if (o.random < 1 || !(o.truncation > 0)) throw UsageError("--random must be at least 1 and --truncation positive");
+NamedCodes named_random_codes(const GenerateOptions& o, int latent) {
   NamedCodes c;
-  c.z.resize(o.random, latent);
+  c.z = random_codes(o.random, latent, o.truncation, o.seed);
   for (int s = 0; s < o.random; ++s) {
-    Rng rng = Rng::stream(o.seed, static_cast<std::uint64_t>(s));
-    for (int j = 0; j < latent; ++j) c.z(s, j) = o.truncation * rng.normal();
     char name[32];
     std::snprintf(name, sizeof name, "random_%05d", s);
     c.names.push_back(name);
@@ -56,11 +53,21 @@ NamedCodes traversal_codes(const GenerateOptions& o, const TrainedModel& model) 
 
 }  // namespace
 
+Eigen::MatrixXd random_codes(int count, int latent, double truncation, std::uint64_t seed) {
+  if (count < 1 || !(truncation > 0)) throw UsageError("--random must be at least 1 and --truncation positive");
+  Eigen::MatrixXd z(count, latent);
+  for (int s = 0; s < count; ++s) {
+    Rng rng = Rng::stream(seed, static_cast<std::uint64_t>(s));
+    for (int j = 0; j < latent; ++j) z(s, j) = truncation * rng.normal();
+  }
+  return z;
+}
+
 GenerateResult run_generate(const GenerateOptions& o) {
   const auto model = TrainedModel::load(o.model_dir, o.device);
   NamedCodes codes;
   if (o.mode == GenerateMode::Random) {
-    codes = random_codes(o, model->latent_size());
+    codes = named_random_codes(o, model->latent_size());
   } else if (o.mode == GenerateMode::Codes) {
     const Codes c = read_codes_csv(o.codes, model->region_names(), model->kappa());
     codes = {c.mu, c.subjects};

@@ -1,6 +1,7 @@
 // `ledvae generate`: meshes decoded from codes: random codes z ~ N(0, t^2 I), the codes of a codes
 // CSV, or a traversal of one latent (or all of a region's) from the zero code.
 #pragma once
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -34,5 +35,9 @@ struct GenerateResult {
 
 // UsageError for impossible options (an unknown region, k out of range, fewer than 2 steps).
 GenerateResult run_generate(const GenerateOptions& options);
+
+// The codes of --random: row s is truncation * N(0, I), drawn from the seed's stream s (Rng::stream(seed, s)),
+// so that any one row is the same whatever the count. UsageError unless count >= 1 and truncation > 0.
+Eigen::MatrixXd random_codes(int count, int latent, double truncation, std::uint64_t seed);
 
 }  // namespace ledvae

@@ -97,13 +97,12 @@ std::string fixed(double value, int digits = 4) {
 
 struct Row {
   std::string subject, file;
-  long long scan_vertices = 0;
-  double scale = 1, rigid_residual = 0, pose_inliers = 0, mean = 0, median = 0, p95 = 0, support = 0, seconds = 0;
+  RegistrationQuality quality;
+  double seconds = 0;
   double truth_error = -1, supported_truth_error = -1, code_error = -1, landmark_distance = -1;
   double landmark_error = -1, mean_shape_landmark_error = -1;
   std::vector<std::string> landmark_names;
   Eigen::VectorXd registered_landmark_errors, mean_shape_landmark_errors;  // scan units (mm when known)
-  std::vector<RegionReliability> regions;
   std::string warnings;
 };
 
@@ -120,6 +119,7 @@ struct ScanRegistrar::Impl {
   bool procrustes_frame = false;                  // prepare --align-training procrustes
   std::optional<TemplateLandmarks> template_landmarks;
   double scan_to_model = 1;                       // --scan-mm-per-unit / the model's mm per unit
+  std::vector<std::pair<std::string, std::vector<int>>> region_vertices;  // per region, its template vertices
 };
 
 ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
@@ -165,6 +165,13 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
   for (const double r : o.feature_radii_mm) m.fit.feature.radii.push_back(r / mm_per_unit());
   for (const double r : o.feature_search_mm) m.fit.feature.search_radii.push_back(r / mm_per_unit());
   m.fit.threads = resolve_threads(o.threads);
+  for (const std::string& name : m.eigenprojections->region_names()) {
+    const std::vector<bool> inside = m.eigenprojections->vertices_of_regions({name});
+    std::vector<int> list;
+    for (size_t v = 0; v < inside.size(); ++v)
+      if (inside[v]) list.push_back(static_cast<int>(v));
+    m.region_vertices.emplace_back(name, std::move(list));
+  }
 }
 
 ScanRegistrar::~ScanRegistrar() = default;
@@ -197,6 +204,31 @@ Vertices ScanRegistrar::in_model_frame(const Vertices& mesh) const {
 }
 
 ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const ScanLandmarks* landmarks) const {
+  return register_surface(read_scan(file), file.string(), landmarks);
+}
+
+ScanRegistrar::Result ScanRegistrar::register_mesh(const Mesh& scan, const std::string& name, const ScanLandmarks* landmarks) const {
+  return register_surface(scan_surface(scan, name), name, landmarks);
+}
+
+RegistrationQuality ScanRegistrar::quality(const Result& result) const {
+  const Registration& r = result.fit;
+  const double unit = mm_per_unit();
+  RegistrationQuality q;
+  q.scan_vertices = result.scan_vertices;
+  q.scale = r.pose.scale;
+  q.rigid_residual = r.rigid_residual * unit;
+  q.pose_inlier_share = r.inlier_share;
+  q.distance_mean = r.distance_mean * unit;
+  q.distance_median = r.distance_median * unit;
+  q.distance_p95 = r.distance_p95 * unit;
+  q.support_share = r.support_share;
+  q.warnings = result.warnings;
+  q.regions = region_reliability(r, impl_->region_vertices, unit, impl_->options.flag_distance_mm, impl_->options.flag_support);
+  return q;
+}
+
+ScanRegistrar::Result ScanRegistrar::register_surface(Mesh scan, const std::string& file, const ScanLandmarks* landmarks) const {
   const Impl& m = *impl_;
   const RegisterOptions& o = m.options;
   Result result;
@@ -208,10 +240,9 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
     try {
       check_landmark_pairs(*pairs);
     } catch (const InputError& error) {
-      throw InputError(file.string() + ": " + error.what());
+      throw InputError(file + ": " + error.what());
     }
   }
-  Mesh scan = read_scan(file);
   scan.V *= m.scan_to_model;
   result.scan_vertices = scan.V.rows();
   const double ratio = vertex_spread(scan.V) / vertex_spread(m.registration.template_mesh.V);
@@ -222,7 +253,7 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
                   "25.4 or 10 is metres/inches/centimetres against millimetres; give the scan's unit with --scan-mm-per-unit, "
                   "1 for a scan in mm, or rescale it to the model's unit)",
                   ratio);
-    throw InputError(file.string() + text);
+    throw InputError(file + text);
   }
   result.fit = register_scan(scan, m.registration, m.fit, pairs ? &*pairs : nullptr);
   if (m.procrustes_frame) {
@@ -235,14 +266,14 @@ ScanRegistrar::Result ScanRegistrar::register_file(const fs::path& file, const S
   const Registration& r = result.fit;
   result.scan = Mesh{apply_alignment(r.pose, scan.V), scan.F, {}};
   if (r.inlier_share < o.min_pose_inliers)
-    throw InputError(file.string() + ": only " + fixed(100 * r.inlier_share, 1) +
+    throw InputError(file + ": only " + fixed(100 * r.inlier_share, 1) +
                      " % of the scan matches the model's mean shape in the best pose; not a scan of this anatomy?");
   const double median = r.distance_median * mm_per_unit();
   if (median > o.flag_distance_mm)
     result.warnings.push_back("median surface distance " + fixed(median, 3) + " " + m.unit + " above " + fixed(o.flag_distance_mm, 3));
   if (r.support_share < o.flag_support)
     result.warnings.push_back("only " + fixed(100 * r.support_share, 1) + " % of the template supported by the scan");
-  for (const auto& w : result.warnings) std::fprintf(stderr, "register: %s: poor fit: %s\n", file.string().c_str(), w.c_str());
+  for (const auto& w : result.warnings) std::fprintf(stderr, "register: %s: poor fit: %s\n", file.c_str(), w.c_str());
   return result;
 }
 
@@ -277,14 +308,6 @@ RegisterReport register_scans(const RegisterOptions& o) {
   };
   auto landmarks_of = [&](const DatasetEntry& e) { return find_landmarks(landmarks, e); };
 
-  std::vector<std::pair<std::string, std::vector<int>>> region_vertices;
-  for (const std::string& name : registrar.eigenprojections().region_names()) {
-    const std::vector<bool> inside = registrar.eigenprojections().vertices_of_regions({name});
-    std::vector<int> list;
-    for (size_t v = 0; v < inside.size(); ++v)
-      if (inside[v]) list.push_back(static_cast<int>(v));
-    region_vertices.emplace_back(name, std::move(list));
-  }
   StagedDirectory staged(o.out, o.force);
   std::vector<Row> rows;
   Eigen::VectorXd truth_error_sum, truth_error_max;  // per template vertex, over the scans (--truth)
@@ -303,14 +326,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
       row.landmark_distance = r.landmark_distance < 0 ? -1 : r.landmark_distance * unit;
       row.subject = e.subject;
       row.file = e.relative;
-      row.scan_vertices = registered.scan_vertices;
-      row.scale = r.pose.scale;
-      row.rigid_residual = r.rigid_residual * unit;
-      row.pose_inliers = r.inlier_share;
-      row.mean = r.distance_mean * unit;
-      row.median = r.distance_median * unit;
-      row.p95 = r.distance_p95 * unit;
-      row.support = r.support_share;
+      row.quality = registrar.quality(registered);
       if (const ScanLandmarks* annotated = find_landmarks(evaluation, e)) {
         LandmarkPairs pairs = registrar.pair_with_template(*annotated);
         pairs.scan_points = apply_alignment(r.pose, pairs.scan_points * registrar.scan_to_model_units());  // the model's frame and unit
@@ -357,7 +373,6 @@ RegisterReport register_scans(const RegisterOptions& o) {
       row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
       for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
       report.flagged += !registered.warnings.empty();
-      row.regions = region_reliability(r, region_vertices, unit, o.flag_distance_mm, o.flag_support);
       rows.push_back(std::move(row));
     } catch (const InputError& error) {
       if (!o.skip_bad) throw;
@@ -375,9 +390,10 @@ RegisterReport register_scans(const RegisterOptions& o) {
       << (landmarks.empty() ? "" : ",landmark_distance_" + u)
       << (evaluation.empty() ? "" : ",landmark_error_" + u + ",mean_shape_landmark_error_" + u) << ",warnings\n";
     for (const Row& r : rows) {
-      f << csv_escape(r.subject) << ',' << csv_escape(r.file) << ',' << r.scan_vertices << ',' << fixed(r.scale, 6) << ','
-        << fixed(r.rigid_residual) << ',' << fixed(r.pose_inliers) << ',' << fixed(r.mean) << ',' << fixed(r.median) << ','
-        << fixed(r.p95) << ',' << fixed(r.support) << ',' << fixed(r.seconds, 2);
+      const RegistrationQuality& q = r.quality;
+      f << csv_escape(r.subject) << ',' << csv_escape(r.file) << ',' << q.scan_vertices << ',' << fixed(q.scale, 6) << ','
+        << fixed(q.rigid_residual) << ',' << fixed(q.pose_inlier_share) << ',' << fixed(q.distance_mean) << ','
+        << fixed(q.distance_median) << ',' << fixed(q.distance_p95) << ',' << fixed(q.support_share) << ',' << fixed(r.seconds, 2);
       if (!o.truth.empty()) f << ',' << fixed(r.truth_error) << ',' << fixed(r.supported_truth_error) << ',' << fixed(r.code_error);
       if (!landmarks.empty()) f << ',' << (r.landmark_distance < 0 ? std::string() : fixed(r.landmark_distance));
       if (!evaluation.empty())
@@ -390,7 +406,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
     const std::string u = report.unit;
     f << "subject,region,vertices,support_share,distance_median_" << u << ",reliable\n";
     for (const Row& r : rows)
-      for (const RegionReliability& g : r.regions)
+      for (const RegionReliability& g : r.quality.regions)
         f << csv_escape(r.subject) << ',' << csv_escape(g.region) << ',' << g.vertices << ',' << fixed(g.support_share) << ','
           << fixed(g.distance_median) << ',' << (g.reliable ? 1 : 0) << '\n';
   });

@@ -70,6 +70,7 @@ struct RegisterReport {
 RegisterReport register_scans(const RegisterOptions& options);
 
 class ShapeCoder;
+struct RegistrationQuality;
 
 // A model directory loaded for registration (mean shape, faces, the generator when trained), and what
 // `register` does per scan; `encode --register` and `study profile --register` use it too.
@@ -91,6 +92,11 @@ class ScanRegistrar {
   // vertices, not a surface, wrong units, not this anatomy).
   // With `landmarks` (the scan's own, by name), the pose starts from them (needs template landmarks).
   Result register_file(const std::filesystem::path& file, const ScanLandmarks* landmarks = nullptr) const;
+  // The same for a scan already in memory, in the scans' unit (`name` stands for the file in the errors);
+  // InputError for a mesh that is not a surface scan (read_scan's checks, scan_surface).
+  Result register_mesh(const Mesh& scan, const std::string& name, const ScanLandmarks* landmarks = nullptr) const;
+  // registration.csv's and regions.csv's measures of one result, in mm (or model units).
+  RegistrationQuality quality(const Result& result) const;
   // UsageError unless the model or the command gives template landmarks (scan landmarks need them).
   void require_template_landmarks() const;
   // A mesh in template correspondence put in the model's frame as encode --align model does (its rigid
@@ -108,6 +114,7 @@ class ScanRegistrar {
 
  private:
   Alignment model_frame_of(const Vertices& mesh) const;  // the rigid fit of a mesh to the mean shape
+  Result register_surface(Mesh scan, const std::string& name, const ScanLandmarks* landmarks) const;  // a checked scan
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
@@ -129,6 +136,16 @@ struct RegionReliability {
   double support_share = 0, distance_median = 0;
   bool reliable = false;
 };
+// One scan's row of registration.csv (the measured columns, lengths in mm or model units) and its rows of
+// regions.csv.
+struct RegistrationQuality {
+  long long scan_vertices = 0;
+  double scale = 1, rigid_residual = 0, pose_inlier_share = 0, distance_mean = 0, distance_median = 0, distance_p95 = 0;
+  double support_share = 0;
+  std::vector<std::string> warnings;  // poor fit
+  std::vector<RegionReliability> regions;
+};
+
 std::vector<RegionReliability> region_reliability(const Registration& fit,
                                                   const std::vector<std::pair<std::string, std::vector<int>>>& regions,
                                                   double mm_per_unit, double flag_distance_mm, double flag_support);

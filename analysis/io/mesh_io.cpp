@@ -133,8 +133,15 @@ Mesh read_mesh(const std::filesystem::path& path) {
 bool is_scan_file(const std::filesystem::path& path) { return is_mesh_file(path) || lower_extension(path) == "stl"; }
 
 Mesh read_scan(const std::filesystem::path& path, int min_vertices) {
-  const std::string file = path.string();
-  Mesh raw = lower_extension(path) == "stl" ? read_stl(path) : read_mesh(path);
+  return scan_surface(lower_extension(path) == "stl" ? read_stl(path) : read_mesh(path), path.string(), min_vertices);
+}
+
+Mesh scan_surface(const Mesh& raw, const std::string& file, int min_vertices) {
+  for (Eigen::Index f = 0; f < raw.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (raw.F(f, k) < 0 || raw.F(f, k) >= raw.V.rows())
+        throw InputError(file + ": face " + std::to_string(f) + " refers to vertex " + std::to_string(raw.F(f, k)) + ", not one of the " +
+                         std::to_string(raw.V.rows()) + " points");
   if (raw.F.rows() == 0)
     throw InputError(file + ": no faces (" + std::to_string(raw.V.rows()) + " points); registration needs a surface mesh");
   std::vector<int> new_index(static_cast<size_t>(raw.V.rows()), -1);

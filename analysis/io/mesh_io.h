@@ -29,6 +29,9 @@ Mesh read_mesh(const std::filesystem::path& path);
 // are dropped. InputError naming the file when it has no faces, fewer than `min_vertices`, or
 // non-manifold edges (an edge of more than two faces) on more than 1 % of its edges.
 Mesh read_scan(const std::filesystem::path& path, int min_vertices = 100);
+// The same checks and clean-up on a scan already in memory (`file` names it in the errors); also refuses a
+// face whose vertex index is out of range.
+Mesh scan_surface(const Mesh& raw, const std::string& file, int min_vertices = 100);
 bool is_scan_file(const std::filesystem::path& path);
 bool is_mesh_file(const std::filesystem::path& path);
 

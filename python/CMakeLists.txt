@@ -1,0 +1,16 @@
+# The Python module `ledvae` (pybind11) for the system's python3: Debian's pybind11-dev, python3-dev and
+# python3-numpy. Built into <build>/python (PYTHONPATH=<build>/python); skipped with a note where they are missing.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)  # Debian's, whose packages the set-up installs (not a pyenv's on the PATH)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+  message(STATUS "ledvae: the Python module is not built (needs python3-dev and pybind11-dev)")
+  return()
+endif()
+pybind11_add_module(ledvae_python NO_EXTRAS module.cpp)
+set_target_properties(ledvae_python PROPERTIES OUTPUT_NAME ledvae LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+target_link_libraries(ledvae_python PRIVATE led_cli)
+set(LEDVAE_PYTHON_MODULE_DIR ${CMAKE_BINARY_DIR}/python PARENT_SCOPE)
+set(LEDVAE_PYTHON ${Python3_EXECUTABLE} PARENT_SCOPE)

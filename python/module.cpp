@@ -1,0 +1,529 @@
+// The Python module `ledvae`: the engine in-process, numpy in and out. A thin layer over the functions
+// the commands call: keyword options are parsed by the commands' own option tables (cli/command_options.h),
+// so a keyword means, defaults and checks what the option of the same name does on the command line.
+// Arrays: vertices N x 3 and codes M x latent as float64, faces M x 3 as int32; results own their buffers
+// (no copy on the way out); inputs of another dtype or layout are converted once on the way in.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/progress.h"
+#include "analysis/io/codes.h"
+#include "analysis/io/mesh_io.h"
+#include "analysis/shape/model_directory.h"
+#include "cli/command_options.h"
+#include "encoder/trained_model.h"
+#include "viz/render.h"
+#include "workflows/encode.h"
+#include "workflows/generate.h"
+#include "workflows/register.h"
+#include "workflows/scan_screening.h"
+#include "workflows/shape_coder.h"
+
+namespace py = pybind11;
+namespace fs = std::filesystem;
+
+namespace ledvae {
+namespace {
+
+// ---- arrays ---------------------------------------------------------------------------------------
+
+template <class Matrix>
+py::array_t<typename Matrix::Scalar> owned_array(Matrix&& matrix, std::vector<py::ssize_t> shape) {
+  using Scalar = typename Matrix::Scalar;
+  auto* owner = new Matrix(std::move(matrix));
+  py::capsule free_when_done(owner, [](void* p) { delete static_cast<Matrix*>(p); });
+  std::vector<py::ssize_t> strides(shape.size());
+  py::ssize_t stride = sizeof(Scalar);
+  for (size_t i = shape.size(); i-- > 0;) {
+    strides[i] = stride;
+    stride *= shape[i];
+  }
+  return py::array_t<Scalar>(shape, strides, owner->data(), free_when_done);
+}
+
+py::array_t<double> vertices_array(Vertices v) {
+  const py::ssize_t rows = v.rows();
+  return owned_array(std::move(v), {rows, 3});
+}
+
+py::array_t<double> matrix_array(const Eigen::MatrixXd& m) {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajor r = m;
+  const py::ssize_t rows = r.rows(), cols = r.cols();
+  return owned_array(std::move(r), {rows, cols});
+}
+
+py::array_t<double> vector_array(Eigen::VectorXd v) {
+  const py::ssize_t n = v.size();
+  return owned_array(std::move(v), {n});
+}
+
+// A numeric array of the given dimensions (-1: any) as C-contiguous float64 / int32; UsageError naming
+// the argument otherwise (strings, objects, wrong shapes), never a crash.
+template <class Scalar>
+py::array_t<Scalar, py::array::c_style> numeric_array(const py::object& object, const std::string& what, std::vector<py::ssize_t> dims,
+                                                      const std::string& expected) {
+  py::array_t<Scalar, py::array::c_style | py::array::forcecast> a;
+  try {
+    const py::array as_array = py::array::ensure(object);
+    if (!as_array || !(py::isinstance<py::array_t<double>>(as_array) || as_array.dtype().kind() == 'f' || as_array.dtype().kind() == 'i' ||
+                       as_array.dtype().kind() == 'u'))
+      throw UsageError(what + ": expected a numeric array " + expected + ", got " +
+                       std::string(py::str(py::type::of(object).attr("__name__"))) +
+                       (as_array ? " of dtype " + std::string(py::str(as_array.dtype())) : std::string()));
+    a = py::array_t<Scalar, py::array::c_style | py::array::forcecast>::ensure(as_array);
+  } catch (const py::error_already_set&) {
+    throw UsageError(what + ": expected a numeric array " + expected);
+  }
+  if (!a) throw UsageError(what + ": expected a numeric array " + expected);
+  bool ok = a.ndim() == static_cast<py::ssize_t>(dims.size());
+  for (size_t i = 0; ok && i < dims.size(); ++i) ok = dims[i] < 0 || a.shape(static_cast<py::ssize_t>(i)) == dims[i];
+  if (!ok) {
+    std::string shape = "(";
+    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
+    throw UsageError(what + ": expected an array " + expected + ", got shape " + shape + (a.ndim() == 1 ? ",)" : ")"));
+  }
+  return a;
+}
+
+Vertices to_vertices(const py::array_t<double, py::array::c_style>& a, py::ssize_t first = -1) {
+  const py::ssize_t n = a.ndim() == 3 ? a.shape(1) : a.shape(0);
+  const double* data = a.data() + (first >= 0 ? first * n * 3 : 0);
+  return Eigen::Map<const Vertices>(data, n, 3);
+}
+
+Vertices vertices_from(const py::object& object, const std::string& what) {
+  return to_vertices(numeric_array<double>(object, what, {-1, 3}, "of shape (N, 3)"));
+}
+
+Faces faces_from(const py::object& object, const std::string& what) {
+  const auto a = numeric_array<int>(object, what, {-1, 3}, "of shape (M, 3)");
+  return Eigen::Map<const Faces>(a.data(), a.shape(0), 3);
+}
+
+// One mesh (N, 3) or a stack (M, N, 3); `single` says which was given.
+std::vector<Vertices> meshes_from(const py::object& object, const std::string& what, bool* single) {
+  const py::array any = py::array::ensure(object);
+  const bool stacked = any && any.ndim() == 3;
+  const auto a = stacked ? numeric_array<double>(object, what, {-1, -1, 3}, "of shape (M, N, 3)")
+                         : numeric_array<double>(object, what, {-1, 3}, "of shape (N, 3) or (M, N, 3)");
+  std::vector<Vertices> meshes;
+  if (stacked)
+    for (py::ssize_t m = 0; m < a.shape(0); ++m) meshes.push_back(to_vertices(a, m));
+  else
+    meshes.push_back(to_vertices(a));
+  *single = !stacked;
+  return meshes;
+}
+
+py::array_t<double> meshes_array(std::vector<Vertices> meshes, bool single) {
+  if (single && meshes.size() == 1) return vertices_array(std::move(meshes[0]));
+  const py::ssize_t m = static_cast<py::ssize_t>(meshes.size()), n = meshes.empty() ? 0 : meshes[0].rows();
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> all(m, n * 3);
+  for (py::ssize_t i = 0; i < m; ++i)
+    all.row(i) = Eigen::Map<const Eigen::RowVectorXd>(meshes[static_cast<size_t>(i)].data(), n * 3);
+  return owned_array(std::move(all), {m, n, 3});
+}
+
+py::object json_to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+
+// ---- options: Python keywords as the command's options ------------------------------------------
+
+// {fit_regions: ["nose", "eyes"], features: "on", skip_bad: True} -> --fit-regions=nose,eyes --features=on --skip-bad.
+std::vector<std::string> option_arguments(const py::kwargs& kwargs, const std::vector<std::string>& not_for_arrays,
+                                          const std::string& function) {
+  std::vector<std::string> args;
+  for (const auto& [key, value] : kwargs) {
+    std::string name = py::str(key);
+    for (const std::string& refused : not_for_arrays)
+      if (name == refused)
+        throw UsageError(function + ": '" + name + "' is for files on the command line; it has no meaning here");
+    std::string option = "--" + name;
+    for (char& c : option)
+      if (c == '_') c = '-';
+    if (value.is_none()) continue;
+    if (py::isinstance<py::bool_>(value)) {
+      if (value.cast<bool>()) args.push_back(option);
+      continue;
+    }
+    std::string text;
+    if (py::isinstance<py::str>(value) || py::isinstance<py::int_>(value)) text = py::str(value);
+    else if (py::isinstance<py::float_>(value)) text = py::repr(value);
+    else if (py::isinstance<py::list>(value) || py::isinstance<py::tuple>(value)) {
+      for (const auto& item : value) text += (text.empty() ? "" : ",") + std::string(py::isinstance<py::float_>(item) ? py::repr(item) : py::str(item));
+    } else if (py::hasattr(value, "__fspath__")) text = py::str(value.attr("__fspath__")());
+    else throw UsageError(function + ": '" + name + "' must be a string, number, bool, path or list");
+    args.push_back(option + "=" + text);
+  }
+  return args;
+}
+
+po::variables_map parse_as(const std::string& command, po::options_description table, const std::vector<std::string>& args) {
+  po::variables_map vm;
+  parse_options(command, "", "", table, args, vm);
+  return vm;
+}
+
+std::string joined(const std::vector<std::string>& words) {
+  std::string line;
+  for (const auto& w : words) line += (line.empty() ? "" : " ") + w;
+  return line;
+}
+
+// ---- the model ------------------------------------------------------------------------------------
+
+class Model {
+ public:
+  Model(const std::string& path, const std::string& device, int threads)
+      : dir_(path), device_(parse_device(device)), threads_(threads) {
+    eigenprojections_ = ShapeCoder::load(dir_, CodeKind::Eigenprojection, device_, threads_);
+    unit_ = distance_unit(std::nullopt, ModelDirectory(dir_).read_manifest(), dir_.string());
+  }
+
+  std::string path() const { return dir_.string(); }
+  std::vector<std::string> regions() const { return eigenprojections_->region_names(); }
+  int kappa() const { return eigenprojections_->kappa(); }
+  int latent_size() const { return eigenprojections_->latent_size(); }
+  std::vector<std::string> latent_names() const { return code_columns(regions(), kappa()); }
+  std::string unit() const { return unit_.name; }
+  py::object mm_per_unit() const { return unit_.known() ? py::object(py::float_(unit_.mm_per_unit)) : py::object(py::none()); }
+  bool trained() const { return ModelDirectory(dir_).is_trained(); }
+  py::array_t<double> mean_shape() const { return vertices_array(eigenprojections_->mean_shape()); }
+  py::array_t<int> faces() const {
+    Faces f = eigenprojections_->template_mesh().F;
+    const py::ssize_t rows = f.rows();
+    return owned_array(std::move(f), {rows, 3});
+  }
+
+  py::object encode(const py::object& vertices, const py::kwargs& kwargs) {
+    std::vector<std::string> args = {"--model=" + dir_.string(), "--out=-"};
+    for (auto& a : option_arguments(kwargs, {"register", "skip_bad", "template", "scans", "subjects", "files", "out", "model"}, "encode"))
+      args.push_back(a);
+    const EncodeOptions options = encode_options(parse_as("encode", encode_option_table(), args));
+    bool single = false;
+    const std::vector<Vertices> meshes = meshes_from(vertices, "encode: vertices", &single);
+    const ShapeCoder& coder = this->coder(options.codes);
+    const ScreeningReference& reference = screening(options.codes);
+    EncodedMeshes encoded;
+    {
+      py::gil_scoped_release release;
+      std::vector<Mesh> as_meshes;
+      std::vector<std::string> names;
+      for (size_t i = 0; i < meshes.size(); ++i) {
+        as_meshes.push_back(Mesh{meshes[i], {}, {}});
+        names.push_back(single ? "vertices" : "vertices[" + std::to_string(i) + "]");
+      }
+      encoded = encode_meshes(coder, reference, as_meshes, names, options);
+    }
+    py::object codes = matrix_array(encoded.codes);
+    if (single) codes = codes.attr("reshape")(encoded.codes.cols());
+    if (!options.with_sigma) return codes;
+    py::object sigma = matrix_array(encoded.sigma);
+    if (single) sigma = sigma.attr("reshape")(encoded.sigma.cols());
+    return py::make_tuple(codes, sigma);
+  }
+
+  py::array_t<double> decode(const py::object& codes_object) {
+    const py::array any = py::array::ensure(codes_object);
+    const bool single = any && any.ndim() == 1;
+    const auto a = single ? numeric_array<double>(codes_object, "decode: codes", {latent_size()}, "of shape (latent,)")
+                          : numeric_array<double>(codes_object, "decode: codes", {-1, latent_size()}, "of shape (M, latent)");
+    const py::ssize_t rows = single ? 1 : a.shape(0);
+    const Eigen::MatrixXd z = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(a.data(), rows, latent_size());
+    if (!z.allFinite()) throw UsageError("decode: codes: a non-finite value");
+    const TrainedModel& net = network();
+    std::vector<Vertices> meshes;
+    {
+      py::gil_scoped_release release;
+      meshes = net.generate(z);
+    }
+    return meshes_array(std::move(meshes), single);
+  }
+
+  py::array_t<double> random_codes_of(int count, std::uint64_t seed, double truncation) const {
+    return matrix_array(random_codes(count, latent_size(), truncation, seed));
+  }
+
+  py::array_t<double> generate(int count, std::uint64_t seed, double truncation) {
+    const Eigen::MatrixXd z = random_codes(count, latent_size(), truncation, seed);
+    const TrainedModel& net = network();
+    std::vector<Vertices> meshes;
+    {
+      py::gil_scoped_release release;
+      meshes = net.generate(z);
+    }
+    return meshes_array(std::move(meshes), false);
+  }
+
+  py::dict register_scan(const py::object& vertices, const py::object& faces, const std::string& name, const py::kwargs& kwargs) {
+    std::vector<std::string> args = {"--model=" + dir_.string(), "--out=-"};
+    for (auto& a : option_arguments(kwargs, {"scans", "subjects", "files", "out", "model", "skip_bad", "truth", "truth_vertices", "landmarks",
+                                             "evaluate_landmarks", "posed_scans", "force"},
+                                    "register"))
+      args.push_back(a);
+    const ScanRegistrar& registrar = this->registrar(args);
+    const Mesh scan{vertices_from(vertices, "register: vertices"), faces_from(faces, "register: faces"), {}};
+    ScanRegistrar::Result result;
+    RegistrationQuality quality;
+    {
+      py::gil_scoped_release release;
+      result = registrar.register_mesh(scan, name);
+      quality = registrar.quality(result);
+    }
+    py::dict out;
+    const double unit = registrar.mm_per_unit();
+    py::array_t<bool> supported(static_cast<py::ssize_t>(result.fit.supported.size()));
+    for (size_t i = 0; i < result.fit.supported.size(); ++i) supported.mutable_at(static_cast<py::ssize_t>(i)) = result.fit.supported[i];
+    out["vertices"] = vertices_array(result.fit.registered.V);
+    out["faces"] = this->faces();
+    out["supported"] = supported;
+    out["fit_distance"] = vector_array(result.fit.distance * unit);
+    out["unit"] = registrar.unit();
+    py::dict row;
+    row["subject"] = name;
+    row["scan_vertices"] = quality.scan_vertices;
+    row["scale"] = quality.scale;
+    row["rigid_residual"] = quality.rigid_residual;
+    row["pose_inlier_share"] = quality.pose_inlier_share;
+    row["distance_mean"] = quality.distance_mean;
+    row["distance_median"] = quality.distance_median;
+    row["distance_p95"] = quality.distance_p95;
+    row["support_share"] = quality.support_share;
+    row["warnings"] = joined_warnings(quality.warnings);
+    out["row"] = row;
+    py::list regions;
+    for (const RegionReliability& g : quality.regions) {
+      py::dict d;
+      d["region"] = g.region;
+      d["vertices"] = g.vertices;
+      d["support_share"] = g.support_share;
+      d["distance_median"] = g.distance_median;
+      d["reliable"] = g.reliable;
+      regions.append(d);
+    }
+    out["regions"] = regions;
+    out["scan"] = vertices_array(result.scan.V);  // the scan as given, moved into the model's frame
+    return out;
+  }
+
+ private:
+  static std::string joined_warnings(const std::vector<std::string>& warnings) {
+    std::string text;
+    for (const auto& w : warnings) text += (text.empty() ? "" : "; ") + w;
+    return text;
+  }
+
+  const ShapeCoder& coder(CodeKind kind) {
+    if (kind == CodeKind::Eigenprojection) return *eigenprojections_;
+    if (!mu_) mu_ = ShapeCoder::load(dir_, CodeKind::Mu, device_, threads_);
+    return *mu_;
+  }
+  const ScreeningReference& screening(CodeKind kind) {
+    auto it = screening_.find(kind);
+    if (it == screening_.end()) it = screening_.emplace(kind, screening_reference(coder(kind), dir_)).first;
+    return it->second;
+  }
+  const TrainedModel& network() {
+    if (!network_) {
+      py::gil_scoped_release release;
+      network_ = TrainedModel::load(dir_, device_, threads_);
+    }
+    return *network_;
+  }
+  // One registrar per distinct set of options, the last one kept (a loop registers with the same options).
+  const ScanRegistrar& registrar(const std::vector<std::string>& args) {
+    if (!registrar_ || registrar_args_ != args) {
+      RegisterOptions options = register_options(parse_as("register", register_option_table(), args));
+      registrar_.reset();
+      py::gil_scoped_release release;
+      registrar_ = std::make_unique<ScanRegistrar>(options);
+      registrar_args_ = args;
+    }
+    return *registrar_;
+  }
+
+  fs::path dir_;
+  Device device_;
+  int threads_;
+  DistanceUnit unit_;
+  std::unique_ptr<ShapeCoder> eigenprojections_, mu_;
+  std::map<CodeKind, ScreeningReference> screening_;
+  std::unique_ptr<TrainedModel> network_;
+  std::unique_ptr<ScanRegistrar> registrar_;
+  std::vector<std::string> registrar_args_;
+};
+
+// ---- module functions -----------------------------------------------------------------------------
+
+py::tuple read_mesh_arrays(const std::string& path) {
+  Mesh mesh = read_mesh(path);
+  const py::ssize_t faces = mesh.F.rows();
+  return py::make_tuple(vertices_array(std::move(mesh.V)), owned_array(std::move(mesh.F), {faces, 3}));
+}
+
+py::dict compare(const py::kwargs& kwargs) {
+  const std::vector<std::string> args = option_arguments(kwargs, {}, "compare");
+  const CompareOptions options = compare_options(parse_as("study compare", compare_option_table(), args), "python: compare " + joined(args));
+  CompareResult result;
+  {
+    py::gil_scoped_release release;
+    result = run_compare(options, Progress(false));
+  }
+  nlohmann::json summary = result.summary;
+  py::dict out = json_to_python(summary);
+  py::list regions;
+  for (const CompareRegion& r : result.regions) {
+    py::dict d;
+    d["region"] = r.region;
+    d["latents"] = r.latents;
+    d["test"] = r.test;
+    d["statistic"] = r.statistic;
+    d["f"] = r.f;
+    d["df1"] = r.df1;
+    d["df2"] = r.df2;
+    d["p"] = r.p;
+    d["permutation_p"] = r.permutation_p;
+    d["q"] = r.q;
+    d["permutation_q"] = r.permutation_q;
+    regions.append(d);
+  }
+  out["results"] = regions;
+  out["folder"] = result.folder.string();
+  return out;
+}
+
+py::dict profile(const py::kwargs& kwargs) {
+  const std::vector<std::string> args = option_arguments(kwargs, {}, "profile");
+  const ProfileOptions options = profile_options(parse_as("study profile", profile_option_table(), args), "python: profile " + joined(args));
+  ProfileResult result;
+  {
+    py::gil_scoped_release release;
+    result = run_profile(options, Progress(false));
+  }
+  nlohmann::json summary = result.summary;
+  py::dict out = json_to_python(summary);
+  py::dict z;
+  for (const ProfileRegionResult& r : result.regions) z[py::str(r.region)] = vector_array(r.z);
+  out["z"] = z;
+  out["folder"] = result.folder.string();
+  return out;
+}
+
+py::array_t<std::uint8_t> render(const py::object& vertices, const py::object& faces, const py::object& field, int width, int height,
+                                 const std::string& camera, const std::string& colour_map, double max, const std::string& title,
+                                 bool lighting) {
+  Mesh mesh{vertices_from(vertices, "render: vertices"), faces_from(faces, "render: faces"), {}};
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (mesh.F(f, k) < 0 || mesh.F(f, k) >= mesh.V.rows())
+        throw InputError("render: faces: face " + std::to_string(f) + " refers to vertex " + std::to_string(mesh.F(f, k)) + ", not one of the " +
+                         std::to_string(mesh.V.rows()) + " points");
+  if (width < 16 || height < 16 || width > 8192 || height > 8192) throw UsageError("render: width and height must be between 16 and 8192");
+  RenderOptions options;
+  options.width = width;
+  options.height = height;
+  options.camera = parse_camera_preset(camera);
+  options.lighting = lighting;
+  if (!field.is_none()) {
+    const auto values = numeric_array<double>(field, "render: field", {mesh.V.rows()}, "of shape (N,), one value per vertex");
+    ScalarField f;
+    f.values = Eigen::Map<const Eigen::VectorXd>(values.data(), mesh.V.rows());
+    f.map = parse_colour_map(colour_map);
+    f.max = max;
+    f.title = title;
+    options.field = f;
+  }
+  RgbImage image;
+  {
+    py::gil_scoped_release release;
+    image = render_mesh_image(mesh, options);
+  }
+  using Bytes = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>;
+  Bytes bytes = Eigen::Map<const Bytes>(image.rgb.data(), static_cast<Eigen::Index>(image.rgb.size()));
+  return owned_array(std::move(bytes), {image.height, image.width, 3});
+}
+
+}  // namespace
+}  // namespace ledvae
+
+PYBIND11_MODULE(ledvae, m) {
+  using namespace ledvae;
+  m.doc() = "ledvae: local eigenprojection shape models of 3D meshes (register, encode, decode, generate, studies, render)";
+  set_progress_enabled(false);  // silent by default; ledvae.set_progress(True) prints the command line's progress on stderr
+
+  // The command line's error categories, with its exit codes: ledvae.Error (1) and its subclasses BadInput (3),
+  // UsageError (2), Diverged (4). Kept for the life of the process (no destructor runs after the interpreter).
+  static PyObject* error = PyErr_NewExceptionWithDoc("ledvae.Error", "an error of the ledvae engine; exit_code as the command line's",
+                                                     PyExc_RuntimeError, nullptr);
+  py::setattr(error, "exit_code", py::int_(1));
+  m.attr("Error") = py::reinterpret_borrow<py::object>(error);
+  const auto make = [&](const char* name, int code, const char* doc) {
+    PyObject* cls = PyErr_NewExceptionWithDoc((std::string("ledvae.") + name).c_str(), doc, error, nullptr);
+    py::setattr(cls, "exit_code", py::int_(code));
+    m.attr(name) = py::reinterpret_borrow<py::object>(cls);
+    return cls;
+  };
+  static PyObject* bad_input = make("BadInput", 3, "bad input data: the message names the file or array and what was expected");
+  static PyObject* usage = make("UsageError", 2, "an option or argument that cannot be used");
+  static PyObject* diverged = make("Diverged", 4, "a computation became non-finite");
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      PyErr_SetString(bad_input, e.what());
+    } catch (const UsageError& e) {
+      PyErr_SetString(usage, e.what());
+    } catch (const DivergedError& e) {
+      PyErr_SetString(diverged, e.what());
+    }
+  });
+
+  m.def("set_progress", [](bool enabled) { set_progress_enabled(enabled); }, py::arg("enabled"),
+        "print progress bars on stderr during long calls, as the command line does (off by default)");
+  m.def("read_mesh", &read_mesh_arrays, py::arg("path"),
+        "a mesh file (ply, obj, vtk, vtp) -> (V float64 (N, 3), F int32 (M, 3)), vertex order as stored");
+  m.def("compare", &compare,
+        "study compare with the command's options as keywords (codes=, subjects=, group=, out=, permutations=, ...); returns "
+        "summary.json as a dict, with 'results' (the rows of results.csv) and 'folder'");
+  m.def("profile", &profile,
+        "study profile with the command's options as keywords (model=, reference=, scan=, out=, ...); returns summary.json as "
+        "a dict, with 'z' (per region its latents' z-scores) and 'folder'");
+  m.def("render", &render, py::arg("vertices"), py::arg("faces"), py::arg("field") = py::none(), py::arg("width") = 800,
+        py::arg("height") = 800, py::arg("camera") = "three-quarter", py::arg("colour_map") = "sequential", py::arg("max") = 0.0,
+        py::arg("title") = "", py::arg("lighting") = true,
+        "an offscreen render (needs an X display, e.g. xvfb-run) -> uint8 (height, width, 3); a field colours the vertices");
+
+  py::class_<Model>(m, "Model", "a model directory (prepared, or trained), loaded once")
+      .def(py::init<const std::string&, const std::string&, int>(), py::arg("path"), py::arg("device") = "cpu", py::arg("threads") = 0)
+      .def_property_readonly("path", &Model::path)
+      .def_property_readonly("regions", &Model::regions)
+      .def_property_readonly("kappa", &Model::kappa)
+      .def_property_readonly("latent_size", &Model::latent_size)
+      .def_property_readonly("latent_names", &Model::latent_names, "the codes CSV's columns: <region>_<k>")
+      .def_property_readonly("unit", &Model::unit, "'mm' when the model records its unit, else 'units'")
+      .def_property_readonly("mm_per_unit", &Model::mm_per_unit)
+      .def_property_readonly("trained", &Model::trained)
+      .def_property_readonly("mean_shape", &Model::mean_shape)
+      .def_property_readonly("faces", &Model::faces)
+      .def("encode", &Model::encode, py::arg("vertices"),
+           "meshes in template correspondence (N, 3) or (M, N, 3) -> codes (latent,) or (M, latent), with `ledvae encode`'s "
+           "options as keywords (codes='eigenprojection'|'mu', align='model', with_sigma=, allow_outliers=)")
+      .def("decode", &Model::decode, py::arg("codes"), "codes (latent,) or (M, latent) -> meshes (N, 3) or (M, N, 3); needs a trained model")
+      .def("random_codes", &Model::random_codes_of, py::arg("n") = 16, py::arg("seed") = 1, py::arg("truncation") = 0.8,
+           "the codes `ledvae generate --random n --seed --truncation` draws")
+      .def("generate", &Model::generate, py::arg("n") = 16, py::arg("seed") = 1, py::arg("truncation") = 0.8,
+           "the meshes `ledvae generate --random n` writes, (n, N, 3)")
+      .def("register", &Model::register_scan, py::arg("vertices"), py::arg("faces"), py::arg("name") = "scan",
+           "a raw scan (any topology) -> dict: vertices (template correspondence, model frame), faces, supported, fit_distance "
+           "(mm or units), row (its registration.csv columns), regions (regions.csv), scan (posed); `ledvae register`'s "
+           "options as keywords (fit=, scale=, scan_mm_per_unit=, fit_regions=[...], features=, ...)");
+}
