@@ -370,14 +370,19 @@ py::tuple read_mesh_arrays(const std::string& path) {
   return py::make_tuple(vertices_array(std::move(mesh.V)), owned_array(std::move(mesh.F), {faces, 3}));
 }
 
+// A study with the command's options as keywords, run without the GIL and silently.
+template <class Options, class Result>
+Result run_study(const py::kwargs& kwargs, const std::string& study, po::options_description table,
+                 Options (*to_options)(const po::variables_map&, const std::string&),
+                 Result (*run)(const Options&, const Progress&)) {
+  const std::vector<std::string> args = option_arguments(kwargs, {}, study);
+  const Options options = to_options(parse_as("study " + study, std::move(table), args), "python: " + study + " " + joined(args));
+  py::gil_scoped_release release;
+  return run(options, Progress(false));
+}
+
 py::dict compare(const py::kwargs& kwargs) {
-  const std::vector<std::string> args = option_arguments(kwargs, {}, "compare");
-  const CompareOptions options = compare_options(parse_as("study compare", compare_option_table(), args), "python: compare " + joined(args));
-  CompareResult result;
-  {
-    py::gil_scoped_release release;
-    result = run_compare(options, Progress(false));
-  }
+  const CompareResult result = run_study(kwargs, "compare", compare_option_table(), &compare_options, &run_compare);
   nlohmann::json summary = result.summary;
   py::dict out = json_to_python(summary);
   py::list regions;
@@ -402,13 +407,7 @@ py::dict compare(const py::kwargs& kwargs) {
 }
 
 py::dict profile(const py::kwargs& kwargs) {
-  const std::vector<std::string> args = option_arguments(kwargs, {}, "profile");
-  const ProfileOptions options = profile_options(parse_as("study profile", profile_option_table(), args), "python: profile " + joined(args));
-  ProfileResult result;
-  {
-    py::gil_scoped_release release;
-    result = run_profile(options, Progress(false));
-  }
+  const ProfileResult result = run_study(kwargs, "profile", profile_option_table(), &profile_options, &run_profile);
   nlohmann::json summary = result.summary;
   py::dict out = json_to_python(summary);
   py::dict z;

@@ -88,6 +88,24 @@ TEST(ReadScan, UnusedVerticesAreDroppedAndAPointCloudOrATinyMeshRefused) {
   }
 }
 
+TEST(ScanSurface, AMeshInMemoryGetsTheFileChecksAndAFaceOutOfRangeIsNamed) {
+  testing::ScratchDir dir;
+  Mesh m = tetrahedron();
+  m.V.conservativeResize(5, 3);
+  m.V.row(4) << 9, 9, 9;  // in no face
+  write_ply(dir / "t.ply", m);
+  const Mesh from_file = read_scan(dir / "t.ply", 4), in_memory = scan_surface(m, "array", 4);
+  EXPECT_EQ(in_memory.V, from_file.V);
+  EXPECT_EQ(in_memory.F, from_file.F);
+  m.F(2, 1) = 7;  // a file reader refuses this while parsing; an array reaches scan_surface as it is
+  try {
+    scan_surface(m, "array", 4);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "array: face 2 refers to vertex 7, not one of the 5 points");
+  }
+}
+
 TEST(ReadScan, ManyEdgesOfMoreThanTwoFacesAreNotASurface) {
   testing::ScratchDir dir;
   Mesh fan;
