@@ -22,7 +22,12 @@ po::options_description compare_option_table() {
       ("permutations", po::value<long>()->default_value(9999), "label permutations per region (0: none); p = (b + 1) / (m + 1)")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the permutations")
       ("shrinkage", po::bool_switch(), "Ledoit-Wolf shrinkage of the pooled covariance (two groups, no covariates; read the permutation p)")
-      ("model", po::value<std::string>(), "trained model directory: also write decoded effect maps (effect_<level>.ply/.csv)");
+      ("model", po::value<std::string>(), "trained model directory: also write decoded effect maps (effect_<level>.ply/.csv)")
+      ("registration-regions", po::value<std::string>(), "register's regions.csv of the subjects' scans: per region, how many "
+       "subjects' registrations are unreliable there (results.csv, summary.json); a region where more than "
+       "--max-unreliable-share of them are is marked and not called significant")
+      ("max-unreliable-share", po::value<double>()->default_value(CompareOptions().max_unreliable_share),
+       "with --registration-regions: the share of subjects with an unreliable registration above which a region is marked");
   add_mm_per_unit_option(o);
   add_out_option(o, "results/compare");
   add_force_option(o);
@@ -47,6 +52,8 @@ CompareOptions compare_options(const po::variables_map& vm, const std::string& c
   c.group = vm["group"].as<std::string>();
   if (vm.count("reference")) c.reference = vm["reference"].as<std::string>();
   c.seed = vm["seed"].as<std::uint64_t>();
+  if (vm.count("registration-regions")) c.registration_regions = vm["registration-regions"].as<std::string>();
+  c.max_unreliable_share = vm["max-unreliable-share"].as<double>();
   if (vm.count("model")) c.model = vm["model"].as<std::string>();
   c.mm_per_unit = mm_per_unit_option(vm);
   if (c.mm_per_unit && !c.model) throw UsageError("--mm-per-unit scales the effect maps: it needs --model");
@@ -64,7 +71,9 @@ void print_compare(const CompareResult& r, const std::string& covariate_text) {
   std::printf("%-14s %12s %10s %10s %10s\n", "region", "statistic", "p", "perm p", "q");
   for (const CompareRegion& region : r.regions)
     std::printf("%-14s %12.4g %10.3g %10.3g %10.3g%s\n", region.region.c_str(), region.statistic, region.p, region.permutation_p, region.q,
-                region.q < 0.05 ? "  *" : "");
+                region.registration_unreliable ? ("  registration unreliable for " + std::to_string(region.unreliable_registrations) +
+                                                  " subjects (not called significant)").c_str()
+                : region.q < 0.05 ? "  *" : "");
   if (s.p_values == "permutation")
     std::printf("p and q are permutation p-values: with a shrunk covariance T^2 does not follow the F distribution\n");
   std::cout << "results: " << r.folder.string() << "\n";

@@ -30,8 +30,8 @@ void print_profile(const ProfileResult& result) {
               s.match.empty() ? "" : (" (" + s.match + ")").c_str());
   std::printf("%-14s %12s %12s %10s  %s\n", "region", "Mahalanobis", "percentile", "Holm p", "flag");
   for (const ProfileRegionResult& r : result.regions)
-    std::printf("%-14s %12.2f %12.1f %10.3g  %s%s\n", r.region.c_str(), r.mahalanobis, r.percentile, r.holm_p, r.flag.c_str(),
-                r.deviates ? " deviates" : "");
+    std::printf("%-14s %12.2f %12.1f %10.3g  %s%s%s\n", r.region.c_str(), r.mahalanobis, r.percentile, r.holm_p, r.flag.c_str(),
+                r.deviates ? " deviates" : "", r.registration == "unreliable" ? " unreliable registration (not called deviating)" : "");
   const ProfileOmnibus& all = s.omnibus;
   if (all.computed)
     std::printf("all %d latents: Mahalanobis %.2f, percentile %.1f\n", all.latents, all.mahalanobis, all.percentile);
@@ -58,6 +58,9 @@ po::options_description profile_option_table() {
       ("register", po::bool_switch(), "--scan is a raw scan (any topology, holes, any pose; also STL): register it into the "
        "template's correspondence first, as `ledvae register` does with its defaults; the results also get registered.ply, "
        "fit.ply and the figures scan.png and fit_distance.png; --align is not used")
+      ("registration-regions", po::value<std::string>(), "register's regions.csv for a --scan registered earlier: a region "
+       "whose registration it marks unreliable (too little of it supported by the scan, or too far from it) is marked so and "
+       "never called deviating (with --register the study measures this itself)")
       ("allow-outliers", po::bool_switch(), "profile a scan that looks out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing it");
   add_mm_per_unit_option(o);
   add_out_option(o, "results/profile");
@@ -83,6 +86,7 @@ ProfileOptions profile_options(const po::variables_map& vm, const std::string& c
   }
   p.mm_per_unit = mm_per_unit_option(vm);
   p.allow_outliers = vm["allow-outliers"].as<bool>();
+  if (vm.count("registration-regions")) p.registration_regions = vm["registration-regions"].as<std::string>();
   p.out = vm["out"].as<std::string>();
   p.force = vm["force"].as<bool>();
   p.threads = threads_option(vm);

@@ -18,6 +18,7 @@
 #include "studies/study_data.h"
 #include "viz/charts.h"
 #include "viz/render.h"
+#include "workflows/register.h"
 
 namespace ledvae {
 
@@ -32,6 +33,10 @@ double number_or_nan(const json& j) { return j.is_number() ? j.get<double>() : s
 
 void to_json(json& j, const CompareRegionSummary& r) {
   j = {{"region", r.region}, {"p", r.p}, {"q", r.q}, {"permutation_p", r.permutation_p ? json(*r.permutation_p) : json()}};
+  if (r.unreliable_registrations) {
+    j["unreliable_registrations"] = *r.unreliable_registrations;
+    j["registration_unreliable"] = r.registration_unreliable;
+  }
 }
 
 void from_json(const json& j, CompareRegionSummary& r) {
@@ -40,6 +45,10 @@ void from_json(const json& j, CompareRegionSummary& r) {
   r.q = number_or_nan(j.at("q"));
   const json& perm = j.at("permutation_p");
   r.permutation_p = perm.is_null() ? std::nullopt : std::optional<double>(perm.get<double>());
+  if (j.contains("unreliable_registrations")) {
+    r.unreliable_registrations = j.at("unreliable_registrations").get<int>();
+    r.registration_unreliable = j.at("registration_unreliable").get<bool>();
+  }
 }
 
 void to_json(json& j, const EffectMapSummary& m) {
@@ -69,6 +78,7 @@ void to_json(json& j, const CompareSummary& s) {
   j["p_values"] = s.p_values;
   j["regions"] = s.regions;
   j["significant_at_q_0.05"] = s.significant_at_q_0_05;
+  j["unreliable_registration"] = s.unreliable_registration;
   if (!s.model.empty()) {
     j["effect_maps"] = s.effect_maps;
     j["model"] = s.model;
@@ -92,6 +102,7 @@ void from_json(const json& j, CompareSummary& s) {
   s.p_values = j.value("p_values", "parametric");
   s.regions = j.at("regions").get<std::vector<CompareRegionSummary>>();
   s.significant_at_q_0_05 = j.at("significant_at_q_0.05").get<std::vector<std::string>>();
+  s.unreliable_registration = j.value("unreliable_registration", std::vector<std::string>());
   s.model = j.value("model", "");
   s.unit = j.value("unit", "units");
   s.mm_per_unit = j.value("mm_per_unit", 1.0);
@@ -283,6 +294,30 @@ std::vector<CompareRegion> test_regions(const CompareData& d, const CompareOptio
   return results;
 }
 
+// Per region, the study's subjects whose registration regions.csv marks unreliable there.
+void count_unreliable_registrations(std::vector<CompareRegion>& results, const CompareData& d, const CompareOptions& o) {
+  if (o.registration_regions.empty()) return;
+  const RegionReliabilityTable table = read_region_reliability(o.registration_regions);
+  std::vector<std::string> missing;
+  for (const std::string& id : d.codes.ids)
+    if (!table.count(id)) missing.push_back(id);
+  if (!missing.empty())
+    throw InputError(o.registration_regions.string() + ": " + std::to_string(missing.size()) + " of the " +
+                     std::to_string(d.codes.ids.size()) + " subjects have no rows (first: '" + missing.front() +
+                     "'); give the regions.csv of the registration that made these codes");
+  for (CompareRegion& r : results) {
+    r.unreliable_registrations = 0;
+    for (const std::string& id : d.codes.ids) {
+      const auto& regions = table.at(id);
+      const auto it = regions.find(r.region);
+      if (it == regions.end())
+        throw InputError(o.registration_regions.string() + ": subject '" + id + "' has no row for region '" + r.region + "'");
+      r.unreliable_registrations += !it->second;
+    }
+    r.registration_unreliable = r.unreliable_registrations > o.max_unreliable_share * static_cast<double>(d.codes.ids.size());
+  }
+}
+
 void write_results_table(const StudyOutput& out, const CompareData& d, const std::vector<CompareRegion>& results) {
   std::vector<std::string> header = {"region", "latents", "test"};
   for (const auto& l : d.groups.levels) header.push_back("n_" + l);
@@ -294,7 +329,15 @@ void write_results_table(const StudyOutput& out, const CompareData& d, const std
     for (const auto& l : d.groups.levels) row.push_back(std::to_string(d.groups.count.at(l)));
     for (double v : {r.statistic, r.f, r.df1, r.df2, r.p, r.q, r.permutation_p, r.permutation_q, r.wilks, r.wilks_f, r.wilks_p, r.shrinkage, r.condition_number})
       row.push_back(format_number(v));
+    if (r.unreliable_registrations >= 0) {
+      row.push_back(std::to_string(r.unreliable_registrations));
+      row.push_back(r.registration_unreliable ? "1" : "0");
+    }
     table.push_back(row);
+  }
+  if (!results.empty() && results.front().unreliable_registrations >= 0) {
+    header.push_back("unreliable_registrations");
+    header.push_back("registration_unreliable");
   }
   out.write_csv("results.csv", header, table);
 }
@@ -355,8 +398,11 @@ CompareSummary compare_summary(const CompareData& d, const CompareOptions& o, co
   s.seed = o.seed;
   s.adjustment = adjustment_name(o.adjustment);
   for (const CompareRegion& r : results) {
-    s.regions.push_back({r.region, r.p, r.q, o.permutations > 0 ? std::optional<double>(r.permutation_p) : std::nullopt});
-    if (r.q < 0.05) s.significant_at_q_0_05.push_back(r.region);
+    const bool known = r.unreliable_registrations >= 0;
+    s.regions.push_back({r.region, r.p, r.q, o.permutations > 0 ? std::optional<double>(r.permutation_p) : std::nullopt,
+                         known ? std::optional<int>(r.unreliable_registrations) : std::nullopt, r.registration_unreliable});
+    if (r.registration_unreliable) s.unreliable_registration.push_back(r.region);
+    else if (r.q < 0.05) s.significant_at_q_0_05.push_back(r.region);
   }
   return s;
 }
@@ -470,6 +516,7 @@ void write_effect_maps(StudyOutput& out, const CompareOptions& o, int threads, c
 
 int resolved_threads(const CompareOptions& o) {
   if (o.permutations < 0) throw UsageError("--permutations must be 0 or more");
+  if (!(o.max_unreliable_share >= 0 && o.max_unreliable_share <= 1)) throw UsageError("--max-unreliable-share must be between 0 and 1");
   if (o.shrinkage && o.permutations < 1)
     throw UsageError("--shrinkage needs --permutations: with a shrunk covariance the F distribution does not hold, so its p-values are "
                      "permutation p-values");
@@ -485,6 +532,7 @@ CompareResult run_compare(const CompareOptions& options, const Progress&) {
   out.set_code_kind(d.codes.code_kind);
   CompareResult result;
   result.regions = test_regions(d, options, threads);
+  count_unreliable_registrations(result.regions, d, options);
   write_results_table(out, d, result.regions);
   write_latent_table(out, d, options.adjustment);
   result.summary = compare_summary(d, options, result.regions);

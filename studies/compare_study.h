@@ -36,6 +36,11 @@ struct CompareOptions {
   std::filesystem::path out = "results/compare";
   bool force = false;  // replace `out` if it exists
   Adjustment adjustment = Adjustment::BenjaminiHochberg;  // across regions (and across latents)
+  // register's regions.csv of the subjects' scans: per region, how many of the study's subjects have an
+  // unreliable registration there; a region where more than max_unreliable_share of them do is marked
+  // and not called significant (its difference may be the registration's, not the anatomy's).
+  std::filesystem::path registration_regions;
+  double max_unreliable_share = 0.1;
   int threads = 0;             // 0: all cores
   Device device = Device::Cpu;  // cpu or cuda (for the model)
   std::string command_line;    // provenance, into summary.json
@@ -50,6 +55,8 @@ struct CompareRegion {
   double wilks = std::nan(""), wilks_f = std::nan(""), wilks_p = std::nan(""), shrinkage = 0;
   double q = 1, permutation_q = std::nan("");
   double condition_number = 0;  // of the block's covariance: large values mean near-collinear latents
+  int unreliable_registrations = -1;  // subjects whose registration is unreliable in the region (-1: not known)
+  bool registration_unreliable = false;  // more than max_unreliable_share of the subjects
 };
 
 // summary.json "regions" entries.
@@ -57,6 +64,8 @@ struct CompareRegionSummary {
   std::string region;
   double p = 1, q = 1;
   std::optional<double> permutation_p;  // none (null) without permutations
+  std::optional<int> unreliable_registrations;  // with registration_regions (key absent without)
+  bool registration_unreliable = false;
 };
 void to_json(nlohmann::json& j, const CompareRegionSummary& r);
 void from_json(const nlohmann::json& j, CompareRegionSummary& r);
@@ -84,7 +93,8 @@ struct CompareSummary {
   // p (and q) columns are the permutation p-values.
   std::string p_values = "parametric";
   std::vector<CompareRegionSummary> regions;
-  std::vector<std::string> significant_at_q_0_05;  // key "significant_at_q_0.05"
+  std::vector<std::string> significant_at_q_0_05;  // key "significant_at_q_0.05"; never a region with unreliable registration
+  std::vector<std::string> unreliable_registration;  // regions marked unreliable (with registration_regions)
   std::string model;  // absolute model directory; empty: no model, and no "model"/"effect_maps"/"unit" keys
   std::string unit = "units";  // of the effect maps: "mm" when the model knows its unit
   double mm_per_unit = 1;

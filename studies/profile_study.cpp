@@ -1,6 +1,7 @@
 #include "studies/profile_study.h"
 
 #include <cmath>
+#include <map>
 #include <memory>
 
 #include "analysis/core/errors.h"
@@ -15,6 +16,7 @@
 #include "studies/effect_maps.h"
 #include "studies/study_data.h"
 #include "workflows/encode.h"
+#include "workflows/register.h"
 #include "workflows/scan_screening.h"
 #include "viz/render.h"
 
@@ -24,7 +26,7 @@ namespace fs = std::filesystem;
 
 void to_json(nlohmann::json& j, const ProfileRegion& r) {
   j = {{"region", r.region}, {"mahalanobis", r.mahalanobis}, {"percentile", r.percentile}, {"p", r.p}, {"holm_p", r.holm_p},
-       {"deviates", r.deviates}, {"flag", r.flag}, {"chi2_percentile", r.chi2_percentile}};
+       {"deviates", r.deviates}, {"flag", r.flag}, {"chi2_percentile", r.chi2_percentile}, {"registration", r.registration}};
 }
 
 void from_json(const nlohmann::json& j, ProfileRegion& r) {
@@ -36,6 +38,7 @@ void from_json(const nlohmann::json& j, ProfileRegion& r) {
   r.deviates = j.at("deviates").get<bool>();
   r.flag = j.at("flag").get<std::string>();
   r.chi2_percentile = j.at("chi2_percentile").get<double>();
+  r.registration = j.value("registration", "");
 }
 
 void to_json(nlohmann::json& j, const ProfileOmnibus& o) {
@@ -82,6 +85,7 @@ void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j["above_95th"] = s.above_95th;
   j["above_99th"] = s.above_99th;
   j["deviating_holm_0.05"] = s.deviating;
+  j["unreliable_registration"] = s.unreliable_registration;
   j["multiplicity"] = "holm across regions, familywise 5 %";
   j["omnibus"] = s.omnibus;
   j["screening"] = s.screening;
@@ -103,6 +107,7 @@ void from_json(const nlohmann::json& j, ProfileSummary& s) {
   s.above_95th = j.at("above_95th").get<std::vector<std::string>>();
   s.above_99th = j.at("above_99th").get<std::vector<std::string>>();
   s.deviating = j.at("deviating_holm_0.05").get<std::vector<std::string>>();
+  s.unreliable_registration = j.value("unreliable_registration", std::vector<std::string>());
   s.omnibus = j.at("omnibus").get<ProfileOmnibus>();
   s.screening = j.at("screening").get<std::string>();
 }
@@ -114,6 +119,31 @@ void check_options(const ProfileOptions& o) {
   for (const MatchRule& r : o.match)
     if (r.column.empty()) throw UsageError("--match '=" + r.value + "': expected column or column=value");
   if (!o.match.empty() && o.reference_subjects.empty()) throw UsageError("--match needs --reference-subjects");
+  if (o.registration && !o.registration_regions.empty())
+    throw UsageError("--registration-regions is for a scan registered earlier; with --register the study measures the registration itself");
+}
+
+// Per region: whether the scan's registration can be trusted there (empty: not known).
+using ScanReliability = std::map<std::string, bool>;
+
+ScanReliability recorded_reliability(const ProfileOptions& o, const std::string& subject_id) {
+  if (o.registration_regions.empty()) return {};
+  const RegionReliabilityTable table = read_region_reliability(o.registration_regions);
+  const auto it = table.find(subject_id);
+  if (it == table.end())
+    throw InputError(o.registration_regions.string() + ": no rows for subject '" + subject_id +
+                     "' (the scan's file stem, or --subject)");
+  return it->second;
+}
+
+// An unreliable region is marked and never called deviating.
+void mark_registration(std::vector<ProfileRegionResult>& regions, const ScanReliability& reliability) {
+  for (ProfileRegionResult& r : regions) {
+    const auto it = reliability.find(r.region);
+    if (it == reliability.end()) continue;
+    r.registration = it->second ? "reliable" : "unreliable";
+    if (!it->second) r.deviates = false;
+  }
 }
 
 // Gives every bare rule the subject's own value in `subjects`; returns each rule's column there.
@@ -250,13 +280,13 @@ void write_tables(const StudyOutput& out, const std::vector<ProfileRegionResult>
   for (const ProfileRegionResult& x : regions) {
     region_rows.push_back({x.region, std::to_string(x.code.size()), std::to_string(reference_n), format_number(x.mahalanobis),
                            format_number(x.d2), format_number(x.percentile), format_number(x.p), format_number(x.holm_p),
-                           x.deviates ? "yes" : "no", x.flag, format_number(x.chi2_percentile)});
+                           x.deviates ? "yes" : "no", x.flag, format_number(x.chi2_percentile), x.registration});
     for (Eigen::Index k = 0; k < x.code.size(); ++k)
       latent_rows.push_back({x.region, x.region + "_" + std::to_string(k + 1), format_number(x.code[k]),
                              format_number(x.reference_mean[k]), format_number(x.reference_sd[k]), format_number(x.z[k])});
   }
   out.write_csv("results.csv", {"region", "latents", "reference_n", "mahalanobis", "d2", "percentile", "p", "holm_p",
-                                "deviates_holm_0.05", "flag", "chi2_percentile"},
+                                "deviates_holm_0.05", "flag", "chi2_percentile", "registration"},
                 region_rows);
   out.write_csv("latents.csv", {"region", "latent", "value", "reference_mean", "reference_sd", "z"}, latent_rows);
 }
@@ -302,7 +332,7 @@ void render_figures(StudyOutput& out, const ProfileFields& f, const DistanceUnit
 }
 
 // A raw scan registered into the model's correspondence; its fit is written beside the study's files.
-AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const ShapeCoder& coder) {
+AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const ShapeCoder& coder, ScanReliability& reliability) {
   RegisterOptions ro = *o.registration;
   ro.model_dir = o.model_dir;
   if (!ro.mm_per_unit) ro.mm_per_unit = o.mm_per_unit;
@@ -310,6 +340,7 @@ AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const Sha
   ro.device = o.device;
   const ScanRegistrar registrar(ro);
   const ScanRegistrar::Result r = registrar.register_file(o.scan);
+  for (const RegionReliability& g : registrar.quality(r).regions) reliability[g.region] = g.reliable;
   const Mesh registered{r.fit.registered.V, coder.template_mesh().F, {}};
   write_ply(out.folder() / "registered.ply", registered);
   Eigen::VectorXd supported(r.fit.distance.size()), distance = r.fit.distance * registrar.mm_per_unit();
@@ -351,7 +382,8 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
   s.mm_per_unit = unit.mm_per_unit;
   s.alignment = {align_mode_name(o.align), alignment.rms_before * unit.mm_per_unit, alignment.rms_after * unit.mm_per_unit};
   for (const ProfileRegionResult& x : regions) {
-    s.regions.push_back({x.region, x.mahalanobis, x.percentile, x.p, x.holm_p, x.chi2_percentile, x.flag, x.deviates});
+    s.regions.push_back({x.region, x.mahalanobis, x.percentile, x.p, x.holm_p, x.chi2_percentile, x.flag, x.deviates, x.registration});
+    if (x.registration == "unreliable") s.unreliable_registration.push_back(x.region);
     if (x.percentile > 95) s.above_95th.push_back(x.region);
     if (x.percentile > 99) s.above_99th.push_back(x.region);
     if (x.deviates) s.deviating.push_back(x.region);
@@ -376,7 +408,8 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   const CodeKind kind = reference_code_kind(reference);
   out.set_code_kind(code_kind_name(kind));
   const auto coder = ShapeCoder::load(o.model_dir, kind, o.device, o.threads);
-  const AlignedScan scan = o.registration ? registered_scan(out, o, *coder) : read_aligned_scan(*coder, o.scan, o.align);
+  ScanReliability reliability = recorded_reliability(o, subject_id);
+  const AlignedScan scan = o.registration ? registered_scan(out, o, *coder, reliability) : read_aligned_scan(*coder, o.scan, o.align);
   const Eigen::RowVectorXd code = coder->encode({scan.mesh.V}).row(0);
   const Screening screening = screen_scan(screening_reference(*coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);
@@ -385,6 +418,7 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   const Eigen::MatrixXd ref_codes = reference_codes(reference, selection.members, latent_cols);
   ProfileResult result;
   result.regions = region_deviations(*model, ref_codes, code, reference.file);
+  mark_registration(result.regions, reliability);
   write_tables(out, result.regions, selection.members.size());
   const DistanceUnit unit = distance_unit(o.mm_per_unit, ModelDirectory(o.model_dir).read_manifest(), o.model_dir.string());
   const ProfileFields fields = write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions, unit.mm_per_unit);

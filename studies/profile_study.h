@@ -44,6 +44,10 @@ struct ProfileOptions {
   // (workflows/register.h; model_dir, threads and device are taken from here). The output then also has
   // registered.ply, fit.ply (fit_distance, supported) and the figures scan.png and fit_distance.png.
   std::optional<RegisterOptions> registration;
+  // register's regions.csv for a scan registered earlier (its rows for the subject): a region whose
+  // registration is unreliable is marked so and never called deviating. With `registration` the study
+  // measures the registration's reliability itself.
+  std::filesystem::path registration_regions;
   bool allow_outliers = false;               // profile a scan the screening calls an outlier (workflows/scan_screening.h)
   std::filesystem::path out = "results/profile";
   bool force = false;                        // replace `out` if it exists
@@ -60,6 +64,10 @@ struct ProfileRegion {
   double mahalanobis = 0, percentile = 0, p = 1, holm_p = 1, chi2_percentile = 0;
   std::string flag;  // by the exact percentile, per region: "", "above_95th" or "above_99th"
   bool deviates = false;
+  // "reliable" or "unreliable" when the scan's registration was measured (register's regions.csv
+  // reliable column); "" when not known. An unreliable region never deviates: its code may be the
+  // registration's error, not the anatomy.
+  std::string registration;
 };
 
 // All latents at once against the reference (needs more reference subjects than latents).
@@ -88,7 +96,8 @@ struct ProfileSummary {
   ProfileAlignment alignment;
   std::vector<ProfileRegion> regions;
   std::vector<std::string> above_95th, above_99th;  // region names, by the exact percentile
-  std::vector<std::string> deviating;               // region names, Holm across regions at 5 %
+  std::vector<std::string> deviating;               // region names, Holm across regions at 5 %, reliable registration
+  std::vector<std::string> unreliable_registration; // region names whose registration cannot be vouched for
   ProfileOmnibus omnibus;
   std::string screening;  // "ok", or the verdict and what was measured
 };
@@ -107,6 +116,7 @@ struct ProfileRegionResult {
   double mahalanobis = 0, d2 = 0, percentile = 0, p = 1, holm_p = 1, chi2_percentile = 0;
   std::string flag;
   bool deviates = false;
+  std::string registration;  // as ProfileRegion's
   Eigen::VectorXd code, reference_mean, reference_sd, z;  // kappa each
 };
 

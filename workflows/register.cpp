@@ -60,6 +60,21 @@ std::vector<RegionReliability> region_reliability(const Registration& fit,
   return out;
 }
 
+RegionReliabilityTable read_region_reliability(const std::filesystem::path& file) {
+  const CsvTable t = read_csv(file);
+  const int subject = t.column("subject"), region = t.column("region"), reliable = t.column("reliable");
+  RegionReliabilityTable table;
+  for (size_t r = 0; r < t.rows.size(); ++r) {
+    const double value = t.number(r, reliable);
+    if (value != 0 && value != 1)
+      throw InputError(file.string() + ": line " + std::to_string(t.line_numbers[r]) + ": reliable is " +
+                       t.rows[r][static_cast<size_t>(reliable)] + ", expected 0 or 1");
+    table[t.rows[r][static_cast<size_t>(subject)]][t.rows[r][static_cast<size_t>(region)]] = value == 1;
+  }
+  if (table.empty()) throw InputError(file.string() + ": no rows (expected register's regions.csv)");
+  return table;
+}
+
 std::vector<bool> read_vertex_mask(const std::filesystem::path& file, int vertex_count) {
   const CsvTable t = read_csv(file);
   const int vertex = t.column("vertex"), supported = t.find_column("supported");

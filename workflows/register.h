@@ -7,6 +7,7 @@
 // and flagged.
 #pragma once
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -149,6 +150,11 @@ struct RegistrationQuality {
 std::vector<RegionReliability> region_reliability(const Registration& fit,
                                                   const std::vector<std::pair<std::string, std::vector<int>>>& regions,
                                                   double mm_per_unit, double flag_distance_mm, double flag_support);
+
+// register's regions.csv read back: per subject, per region, whether its registration is reliable.
+// InputError naming the file and line for a missing column or a reliable value other than 0 or 1.
+using RegionReliabilityTable = std::map<std::string, std::map<std::string, bool>>;  // subject -> region -> reliable
+RegionReliabilityTable read_region_reliability(const std::filesystem::path& file);
 
 // A CSV vertex[,supported] as a mask over vertex_count vertices (the listed vertices whose supported is
 // not 0). InputError naming the file and line for a vertex out of range.

@@ -101,7 +101,8 @@ VertexStatistics align_coordinate_cache(const std::filesystem::path& cache_file,
   for (const long long s : training) raw_mean += cache.subject(s);
   raw_mean /= static_cast<double>(training.size());
   Vertices mean = raw_mean;
-  const double size = std::sqrt((raw_mean.rowwise() - raw_mean.colwise().mean()).rowwise().squaredNorm().sum());
+  const Eigen::RowVector3d centroid = raw_mean.colwise().mean();  // once, not per row inside the reduction
+  const double size = std::sqrt((raw_mean.rowwise() - centroid).rowwise().squaredNorm().sum());
   int used = 0;
   for (; used < 20; ++used) {
     Vertices next = aligned_mean(mean);

@@ -109,6 +109,46 @@ TEST(CompareStudy, FindsTheShiftedRegionAndIsReproducible) {
   EXPECT_NE(headless.output.find("results: " + (dir / "out").string() + "\n"), std::string::npos) << headless.output;
 }
 
+// register's regions.csv for the cohort: the jaw unreliable for the first `unreliable_jaws` subjects.
+void write_region_reliability(const fs::path& file, int subjects, int unreliable_jaws) {
+  std::ofstream f(file);
+  f << "subject,region,vertices,support_share,distance_median_mm,reliable\n";
+  for (int s = 0; s < subjects; ++s)
+    for (const char* r : {"nose", "jaw", "ears"})
+      f << "s" << s << ',' << r << ",100,0.9,0.2," << (std::string(r) == "jaw" && s < unreliable_jaws ? 0 : 1) << '\n';
+}
+
+TEST(CompareStudy, ARegionWhoseRegistrationIsUnreliableIsMarkedNotCalledSignificant) {
+  ScratchDir dir;
+  write_cohort(dir.path(), 40, 50, 1.0, 3);
+  CompareOptions o = options(dir);
+  o.registration_regions = dir / "regions.csv";
+  write_region_reliability(o.registration_regions, 90, 9);  // 10 %: not more than the default share
+  CompareResult r = run_compare(o, Progress(false));
+  EXPECT_EQ(r.regions[1].unreliable_registrations, 9);
+  EXPECT_FALSE(r.regions[1].registration_unreliable);
+  EXPECT_EQ(r.summary.significant_at_q_0_05, std::vector<std::string>{"jaw"});
+  EXPECT_EQ(read_csv(dir / "out" / "results.csv").rows[1][read_csv(dir / "out" / "results.csv").column("unreliable_registrations")], "9");
+  write_region_reliability(o.registration_regions, 90, 10);  // 11 %
+  o.force = true;
+  r = run_compare(o, Progress(false));
+  EXPECT_TRUE(r.regions[1].registration_unreliable);
+  EXPECT_LT(r.regions[1].q, 0.01);  // the test itself is unchanged
+  EXPECT_TRUE(r.summary.significant_at_q_0_05.empty());
+  EXPECT_EQ(r.summary.unreliable_registration, std::vector<std::string>{"jaw"});
+  const auto summary = nlohmann::json::parse(read_file_bytes(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["regions"][1]["unreliable_registrations"], 10);
+  EXPECT_EQ(nlohmann::json(summary.get<CompareSummary>()), summary);
+  const auto cli = run_ledvae(args(dir, "--force --registration-regions " + o.registration_regions.string()));
+  ASSERT_EQ(cli.exit_code, 0) << cli.output;
+  EXPECT_NE(cli.output.find("registration unreliable for 10 subjects (not called significant)"), std::string::npos) << cli.output;
+  // A subject the registration does not know, and a bad share, are refused.
+  write_region_reliability(o.registration_regions, 80, 0);
+  EXPECT_THROW(run_compare(o, Progress(false)), InputError);
+  o.max_unreliable_share = 1.5;
+  EXPECT_THROW(run_compare(o, Progress(false)), UsageError);
+}
+
 TEST(CompareStudy, ManovaAndMancovaRoutes) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 5);

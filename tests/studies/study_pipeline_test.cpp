@@ -10,6 +10,7 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <fstream>
 #include <cmath>
 #include <boost/math/distributions/fisher_f.hpp>
 #include <nlohmann/json.hpp>
@@ -434,6 +435,50 @@ TEST_F(StudyPipeline, ProfileOfARawScanRegistersItFirst) {
   // nose of this patient, which the profile of the mesh in correspondence does not; README, issue 16).
   const double spread = (truth.V.rowwise() - truth.V.colwise().mean()).rowwise().norm().mean();
   EXPECT_LT(correspondence_error(read_mesh(raw.folder / "registered.ply").V, truth.V), 0.03 * spread);
+  // The study measured the registration: every region says whether it can be vouched for.
+  for (const ProfileRegion& region : raw.summary.regions) {
+    EXPECT_TRUE(region.registration == "reliable" || region.registration == "unreliable") << region.region;
+    if (region.registration == "unreliable") {
+      EXPECT_FALSE(region.deviates) << region.region;
+    }
+  }
+}
+
+TEST_F(StudyPipeline, ProfileMarksARegionWhoseRegistrationIsUnreliableInsteadOfCallingItDeviating) {
+  const ProfileResult plain = run_profile(profile("profile_unmarked"), Progress(false));
+  size_t top = 0;
+  for (size_t r = 0; r < plain.regions.size(); ++r)
+    if (plain.regions[r].percentile > plain.regions[top].percentile) top = r;
+  const std::string marked = plain.regions[top].region;
+  {
+    std::ofstream f(dir() / "patient_regions.csv");
+    f << "subject,region,vertices,support_share,distance_median_units,reliable\n";
+    for (const ProfileRegionResult& r : plain.regions)
+      f << patient_scan().stem().string() << ',' << r.region << ",10,0.5,0.1," << (r.region == marked ? 0 : 1) << '\n';
+  }
+  ProfileOptions o = profile("profile_marked");
+  o.registration_regions = dir() / "patient_regions.csv";
+  const ProfileResult r = run_profile(o, Progress(false));
+  for (size_t k = 0; k < r.regions.size(); ++k) {
+    EXPECT_EQ(r.regions[k].percentile, plain.regions[k].percentile);  // the test itself is unchanged
+    if (r.regions[k].region == marked) {
+      EXPECT_EQ(r.regions[k].registration, "unreliable");
+      EXPECT_FALSE(r.regions[k].deviates);
+    } else {
+      EXPECT_EQ(r.regions[k].registration, "reliable");
+      EXPECT_EQ(r.regions[k].deviates, plain.regions[k].deviates);
+    }
+  }
+  EXPECT_EQ(r.summary.unreliable_registration, std::vector<std::string>{marked});
+  EXPECT_EQ(std::count(r.summary.deviating.begin(), r.summary.deviating.end(), marked), 0);
+  const CsvTable t = read_csv(r.folder / "results.csv");
+  EXPECT_EQ(t.rows[top][static_cast<size_t>(t.column("registration"))], "unreliable");
+  o.subject = "someone_else";
+  o.out = dir() / "profile_marked_other";
+  EXPECT_THROW(run_profile(o, Progress(false)), InputError);
+  o.registration = RegisterOptions();
+  EXPECT_THROW(run_profile(o, Progress(false)), UsageError);
+  EXPECT_FALSE(fs::exists(dir() / "profile_marked_other"));
 }
 
 TEST_F(StudyPipeline, ProfileBareMatchTakesTheSubjectsOwnValueAndLeavesItOut) {
