@@ -9,6 +9,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -208,9 +209,9 @@ class Model {
     std::vector<std::string> args = {"--model=" + dir_.string(), "--out=-"};
     for (auto& a : option_arguments(kwargs, {"register", "skip_bad", "template", "scans", "subjects", "files", "out", "model"}, "encode"))
       args.push_back(a);
-    const EncodeOptions options = encode_options(parse_as("encode", encode_option_table(), args));
+    const EncodeOptions& options = encode_options_for(args);
     bool single = false;
-    const std::vector<Vertices> meshes = meshes_from(vertices, "encode: vertices", &single);
+    std::vector<Vertices> meshes = meshes_from(vertices, "encode: vertices", &single);
     const ShapeCoder& coder = this->coder(options.codes);
     const ScreeningReference& reference = screening(options.codes);
     EncodedMeshes encoded;
@@ -219,10 +220,10 @@ class Model {
       std::vector<Mesh> as_meshes;
       std::vector<std::string> names;
       for (size_t i = 0; i < meshes.size(); ++i) {
-        as_meshes.push_back(Mesh{meshes[i], {}, {}});
+        as_meshes.push_back(Mesh{std::move(meshes[i]), {}, {}});
         names.push_back(single ? "vertices" : "vertices[" + std::to_string(i) + "]");
       }
-      encoded = encode_meshes(coder, reference, as_meshes, names, options);
+      encoded = encode_meshes(coder, reference, std::move(as_meshes), names, options);
     }
     py::object codes = matrix_array(encoded.codes);
     if (single) codes = codes.attr("reshape")(encoded.codes.cols());
@@ -339,6 +340,14 @@ class Model {
     }
     return *network_;
   }
+  // The options parsed once per distinct set of keywords (the last kept): a loop of calls parses them once.
+  const EncodeOptions& encode_options_for(const std::vector<std::string>& args) {
+    if (!encode_options_ || encode_args_ != args) {
+      encode_options_ = encode_options(parse_as("encode", encode_option_table(), args));
+      encode_args_ = args;
+    }
+    return *encode_options_;
+  }
   // One registrar per distinct set of options, the last one kept (a loop registers with the same options).
   const ScanRegistrar& registrar(const std::vector<std::string>& args) {
     if (!registrar_ || registrar_args_ != args) {
@@ -358,6 +367,8 @@ class Model {
   std::unique_ptr<ShapeCoder> eigenprojections_, mu_;
   std::map<CodeKind, ScreeningReference> screening_;
   std::unique_ptr<TrainedModel> network_;
+  std::optional<EncodeOptions> encode_options_;
+  std::vector<std::string> encode_args_;
   std::unique_ptr<ScanRegistrar> registrar_;
   std::vector<std::string> registrar_args_;
 };

@@ -60,7 +60,7 @@ for _ in range(runs):
 model = ledvae.Model(str(work / "model"), threads=2)
 python_seconds, memory = [], []
 for run in range(runs):
-    codes = np.empty((len(files), model.latent_size))
+    codes = np.ones((len(files), model.latent_size))  # touched now, so that filling it does not count as growth
     start = time.perf_counter()
     for i, f in enumerate(files):
         V, _ = ledvae.read_mesh(str(f))

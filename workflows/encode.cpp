@@ -52,14 +52,14 @@ void check_encode_options(const EncodeOptions& o, const ShapeCoder& model) {
 
 }  // namespace
 
-EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, const std::vector<Mesh>& meshes,
+EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, std::vector<Mesh> meshes,
                             const std::vector<std::string>& names, const EncodeOptions& o) {
   check_encode_options(o, model);
   if (names.size() != meshes.size()) throw UsageError("encode_meshes: one name per mesh");
   std::vector<Vertices> aligned;
   std::vector<double> raw_sizes;
   for (size_t i = 0; i < meshes.size(); ++i) {
-    AlignedScan scan = align_scan(model, meshes[i], names[i], o.align);
+    AlignedScan scan = align_scan(model, std::move(meshes[i]), names[i], o.align);
     aligned.push_back(std::move(scan.mesh.V));
     raw_sizes.push_back(scan.raw_size);
   }

@@ -66,7 +66,7 @@ struct EncodedMeshes {
   Eigen::MatrixXd codes, sigma;        // M x latent; sigma empty unless asked
   std::vector<std::string> screening;  // the codes CSV's screening column per mesh
 };
-EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, const std::vector<Mesh>& meshes,
+EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, std::vector<Mesh> meshes,
                             const std::vector<std::string>& names, const EncodeOptions& options);
 // A Dataset from files given on the command line (subject = file stem).
 Dataset dataset_from_files(const std::vector<std::string>& files);
