@@ -29,6 +29,8 @@ script_argument = sys.argv[1] if "__file__" in globals() and len(sys.argv) > 1 e
 work = Path(script_argument or "/tmp/ledvae_python_example")
 binary = os.environ.get("LEDVAE_BINARY", str(repository / "build" / "cli" / "ledvae"))
 templates, scans = shared / "data" / "templates", shared / "data" / "scans"
+if not (scans / "james.obj").exists():
+    sys.exit(f"the real scans are not here: {scans} (set LEDVAE_SHARED_DIR)")
 work.mkdir(parents=True, exist_ok=True)
 
 # %% [markdown]
@@ -111,6 +113,6 @@ if os.environ.get("DISPLAY"):
     for name, fit in fits.items():
         distance = np.where(fit["supported"], fit["fit_distance"], np.nan)
         image = ledvae.render(fit["vertices"], fit["faces"], field=distance, max=2.0, camera="front",
-                              title=f"distance to the scan ({fit['unit']})", width=600, height=600)
+                              title=f"distance ({fit['unit']})", width=600, height=600)
         write_png(image, work / f"{name}.png")
 print(f"wrote {work / 'codes.svg'}" + (" and the renders" if os.environ.get("DISPLAY") else ""))
