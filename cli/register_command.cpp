@@ -151,7 +151,8 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   if (!parse_options("register", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out DIR [...]",
                      "Brings raw scans (any topology and vertex order, holes, crops, any pose) into the model's template\n"
                      "correspondence and frame: a multi-start pose search against the mean shape, the trained generator's\n"
-                     "code fitted to the scan (the learned prior), then non-rigid ICP. Vertices the scan does not cover\n"
+                     "code fitted to the scan (the learned prior), then each vertex moved along its normal onto the scan\n"
+                     "(--fit prior+normal, the default; prior+nicp and nicp are free-form). Vertices the scan does not cover\n"
                      "stay where the prior puts them and are marked supported=0 in <subject>_fit.ply.",
                      o, args, vm, &positional))
     return 0;

@@ -22,7 +22,7 @@ const std::vector<CommandEntry>& command_registry() {
       {"", "train", "train the generative model of a prepared model directory (led-ae by default; the LED-VAE or a plain VAE)", train_command},
       {"", "register", "raw scans (any topology, holes, any pose) -> meshes in the model's template correspondence", register_command},
       {"", "simulate-scan", "a mesh in correspondence made to look like a raw camera scan (tests and benchmarks)", simulate_scan_command},
-      {"", "encode", "scans -> per-region codes CSV through a trained model", encode_command},
+      {"", "encode", "scans -> per-region codes CSV (exact local eigenprojections, or a trained encoder's mu)", encode_command},
       {"", "generate", "meshes from random codes, a codes CSV or a latent traversal", generate_command},
       {"", "evaluate", "the paper's metrics: reconstruction (mm), diversity, specificity, generation (MMD, COV, 1-NNA, JSD); MIG and DCI with factors", evaluate_command},
       {"", "render", "render a mesh with its region colours to PNG", render_command},
