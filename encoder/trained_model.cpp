@@ -1,5 +1,6 @@
 #include "encoder/trained_model.h"
 
+#include <atomic>
 #include <functional>
 
 #include "analysis/core/errors.h"
@@ -36,7 +37,14 @@ struct TrainedModel::Impl {
 TrainedModel::TrainedModel() : impl_(std::make_unique<Impl>()) {}
 TrainedModel::~TrainedModel() = default;
 
+namespace {
+std::atomic<long> loads{0};
+}  // namespace
+
+long TrainedModel::load_count() { return loads.load(); }
+
 std::unique_ptr<TrainedModel> TrainedModel::load(const fs::path& dir, Device device, int threads) {
+  ++loads;
   std::unique_ptr<TrainedModel> m(new TrainedModel());
   Impl& i = *m->impl_;
   i.model = read_prepared_model(dir);

@@ -18,6 +18,8 @@ class TrainedModel {
   // SHA-256 differs from model.json's. Configures LibTorch for `device` with `threads` (0: all cores).
   static std::unique_ptr<TrainedModel> load(const std::filesystem::path& model_dir, Device device = Device::Cpu,
                                             int threads = 0);
+  // How many networks load() has read in this process: a command loads its model once (LoadedModel).
+  static long load_count();
   ~TrainedModel();
 
   // Raw (un-standardised) meshes in template correspondence -> mu (M x latent); sigma if asked. A GAN has

@@ -25,6 +25,7 @@
 #include "viz/render.h"
 #include "workflows/encode.h"
 #include "workflows/generate.h"
+#include "workflows/loaded_model.h"
 #include "workflows/register.h"
 #include "workflows/scan_screening.h"
 #include "workflows/shape_coder.h"
@@ -185,9 +186,9 @@ std::string joined(const std::vector<std::string>& words) {
 class Model {
  public:
   Model(const std::string& path, const std::string& device, int threads)
-      : dir_(path), device_(parse_device(device)), threads_(threads) {
-    eigenprojections_ = ShapeCoder::load(dir_, CodeKind::Eigenprojection, device_, threads_);
-    unit_ = distance_unit(std::nullopt, ModelDirectory(dir_).read_manifest(), dir_.string());
+      : dir_(path), loaded_(std::make_unique<LoadedModel>(dir_, parse_device(device), threads)) {
+    eigenprojections_ = &loaded_->coder(CodeKind::Eigenprojection);
+    unit_ = distance_unit(std::nullopt, loaded_->manifest(), dir_.string());
   }
 
   std::string path() const { return dir_.string(); }
@@ -197,7 +198,7 @@ class Model {
   std::vector<std::string> latent_names() const { return code_columns(regions(), kappa()); }
   std::string unit() const { return unit_.name; }
   py::object mm_per_unit() const { return unit_.known() ? py::object(py::float_(unit_.mm_per_unit)) : py::object(py::none()); }
-  bool trained() const { return ModelDirectory(dir_).is_trained(); }
+  bool trained() const { return loaded_->trained(); }
   py::array_t<double> mean_shape() const { return vertices_array(eigenprojections_->mean_shape()); }
   py::array_t<int> faces() const {
     Faces f = eigenprojections_->template_mesh().F;
@@ -324,9 +325,8 @@ class Model {
   }
 
   const ShapeCoder& coder(CodeKind kind) {
-    if (kind == CodeKind::Eigenprojection) return *eigenprojections_;
-    if (!mu_) mu_ = ShapeCoder::load(dir_, CodeKind::Mu, device_, threads_);
-    return *mu_;
+    py::gil_scoped_release release;  // a first use loads the network
+    return loaded_->coder(kind);
   }
   const ScreeningReference& screening(CodeKind kind) {
     auto it = screening_.find(kind);
@@ -334,11 +334,8 @@ class Model {
     return it->second;
   }
   const TrainedModel& network() {
-    if (!network_) {
-      py::gil_scoped_release release;
-      network_ = TrainedModel::load(dir_, device_, threads_);
-    }
-    return *network_;
+    py::gil_scoped_release release;  // a first use loads it
+    return *loaded_->network();
   }
   // The options parsed once per distinct set of keywords (the last kept): a loop of calls parses them once.
   const EncodeOptions& encode_options_for(const std::vector<std::string>& args) {
@@ -354,19 +351,17 @@ class Model {
       RegisterOptions options = register_options(parse_as("register", register_option_table(), args));
       registrar_.reset();
       py::gil_scoped_release release;
-      registrar_ = std::make_unique<ScanRegistrar>(options);
+      registrar_ = std::make_unique<ScanRegistrar>(options, *loaded_);
       registrar_args_ = args;
     }
     return *registrar_;
   }
 
   fs::path dir_;
-  Device device_;
-  int threads_;
+  std::unique_ptr<LoadedModel> loaded_;  // loaded once; the network and the mu coder on first use
+  const ShapeCoder* eigenprojections_ = nullptr;
   DistanceUnit unit_;
-  std::unique_ptr<ShapeCoder> eigenprojections_, mu_;
   std::map<CodeKind, ScreeningReference> screening_;
-  std::unique_ptr<TrainedModel> network_;
   std::optional<EncodeOptions> encode_options_;
   std::vector<std::string> encode_args_;
   std::unique_ptr<ScanRegistrar> registrar_;

@@ -16,6 +16,7 @@
 #include "studies/effect_maps.h"
 #include "studies/study_data.h"
 #include "workflows/encode.h"
+#include "workflows/loaded_model.h"
 #include "workflows/register.h"
 #include "workflows/scan_screening.h"
 #include "viz/render.h"
@@ -332,13 +333,11 @@ void render_figures(StudyOutput& out, const ProfileFields& f, const DistanceUnit
 }
 
 // A raw scan registered into the model's correspondence; its fit is written beside the study's files.
-AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const ShapeCoder& coder, ScanReliability& reliability) {
+AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const LoadedModel& model, ScanReliability& reliability) {
   RegisterOptions ro = *o.registration;
-  ro.model_dir = o.model_dir;
   if (!ro.mm_per_unit) ro.mm_per_unit = o.mm_per_unit;
-  ro.threads = o.threads;
-  ro.device = o.device;
-  const ScanRegistrar registrar(ro);
+  const ScanRegistrar registrar(ro, model);
+  const ShapeCoder& coder = model.coder(CodeKind::Eigenprojection);
   const ScanRegistrar::Result r = registrar.register_file(o.scan);
   for (const RegionReliability& g : registrar.quality(r).regions) reliability[g.region] = g.reliable;
   const Mesh registered{r.fit.registered.V, coder.template_mesh().F, {}};
@@ -397,7 +396,8 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
 ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   check_options(o);
   StudyOutput out(o.out, o.force, "profile", o.command_line);
-  const auto model = TrainedModel::load(o.model_dir, o.device, o.threads);
+  const LoadedModel loaded(o.model_dir, o.device, o.threads);
+  const std::shared_ptr<const TrainedModel> model = loaded.network();
   const NumericTable reference = read_numeric_table(o.reference, {}, true);
   const std::vector<int> latent_cols = model_latent_columns(*model, reference);
   const std::string subject_id = o.subject.empty() ? o.scan.stem().string() : o.subject;
@@ -407,11 +407,11 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   // The scan is encoded into the kind of codes the reference holds (code_kind; older files: mu).
   const CodeKind kind = reference_code_kind(reference);
   out.set_code_kind(code_kind_name(kind));
-  const auto coder = ShapeCoder::load(o.model_dir, kind, o.device, o.threads);
+  const ShapeCoder& coder = loaded.coder(kind);
   ScanReliability reliability = recorded_reliability(o, subject_id);
-  const AlignedScan scan = o.registration ? registered_scan(out, o, *coder, reliability) : read_aligned_scan(*coder, o.scan, o.align);
-  const Eigen::RowVectorXd code = coder->encode({scan.mesh.V}).row(0);
-  const Screening screening = screen_scan(screening_reference(*coder, o.model_dir), scan.raw_size, scan.mesh.V,
+  const AlignedScan scan = o.registration ? registered_scan(out, o, loaded, reliability) : read_aligned_scan(coder, o.scan, o.align);
+  const Eigen::RowVectorXd code = coder.encode({scan.mesh.V}).row(0);
+  const Screening screening = screen_scan(screening_reference(coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);
   if (screening.verdict == "outlier" && !o.allow_outliers)
     throw InputError(o.scan.string() + ": refused as out of distribution: " + screening.reason + " (--allow-outliers profiles it anyway)");
@@ -420,7 +420,7 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   result.regions = region_deviations(*model, ref_codes, code, reference.file);
   mark_registration(result.regions, reliability);
   write_tables(out, result.regions, selection.members.size());
-  const DistanceUnit unit = distance_unit(o.mm_per_unit, ModelDirectory(o.model_dir).read_manifest(), o.model_dir.string());
+  const DistanceUnit unit = distance_unit(o.mm_per_unit, loaded.manifest(), o.model_dir.string());
   const ProfileFields fields = write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions, unit.mm_per_unit);
   render_figures(out, fields, unit);
   result.summary = make_summary(out, o, subject_id, reference.file, selection, scan.alignment, unit, result.regions);

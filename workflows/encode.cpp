@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "analysis/geometry/alignment.h"
+#include "workflows/loaded_model.h"
 #include "workflows/scan_screening.h"
 #include "analysis/io/codes.h"
 #include "analysis/shape/coordinate_cache.h"
@@ -84,12 +85,12 @@ struct ReadScans {
 };
 
 // Raw scans registered into the model's correspondence and frame (no further alignment).
-ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model, EncodeReport& report) {
+ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model, const LoadedModel& loaded, EncodeReport& report) {
   RegisterOptions ro = *o.registration;
   ro.model_dir = o.model_dir;
   ro.threads = o.threads;
   ro.device = o.device;
-  const ScanRegistrar registrar(ro);
+  const ScanRegistrar registrar(ro, loaded);
   ReadScans r;
   ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
   for (size_t i = 0; i < o.scans.entries.size(); ++i) {
@@ -112,8 +113,8 @@ ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model,
   return r;
 }
 
-ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, EncodeReport& report) {
-  if (o.registration) return read_registered_scans(o, model, report);
+ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, const LoadedModel& loaded, EncodeReport& report) {
+  if (o.registration) return read_registered_scans(o, model, loaded, report);
   ReadScans r;
   for (size_t i = 0; i < o.scans.entries.size(); ++i) {
     const DatasetEntry& e = o.scans.entries[i];
@@ -165,24 +166,25 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder&
 EncodeReport encode_scans(const EncodeOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   if (o.with_sigma && o.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
-  const auto model = ShapeCoder::load(o.model_dir, o.codes, o.device, o.threads);
-  check_encode_options(o, *model);
+  const LoadedModel loaded(o.model_dir, o.device, o.threads);
+  const ShapeCoder& model = loaded.coder(o.codes);
+  check_encode_options(o, model);
   if (!o.template_file.empty()) {
     const std::string sha = sha256_hex(read_file_bytes(o.template_file));
-    if (sha != model->template_sha256())
+    if (sha != model.template_sha256())
       throw InputError(o.template_file.string() + ": SHA-256 " + sha + " differs from the model's template (" +
-                       model->template_sha256() + "); these scans belong to another template");
+                       model.template_sha256() + "); these scans belong to another template");
   }
   EncodeReport report;
-  report.fitted_codes = model->fits_codes();
-  ReadScans scans = read_scans(o, *model, report);
+  report.fitted_codes = model.fits_codes();
+  ReadScans scans = read_scans(o, model, loaded, report);
   Eigen::MatrixXd sigma;
-  const Eigen::MatrixXd mu = model->encode(scans.meshes, o.with_sigma ? &sigma : nullptr);
+  const Eigen::MatrixXd mu = model.encode(scans.meshes, o.with_sigma ? &sigma : nullptr);
   Codes codes;
-  codes.regions = model->region_names();
-  codes.kappa = model->kappa();
+  codes.regions = model.region_names();
+  codes.kappa = model.kappa();
   codes.kind = code_kind_name(o.codes);
-  const std::vector<Eigen::Index> rows = screen_codes(o, *model, scans, mu, codes, report);
+  const std::vector<Eigen::Index> rows = screen_codes(o, model, scans, mu, codes, report);
   codes.mu = mu(rows, Eigen::all);
   if (o.with_sigma) codes.sigma = sigma(rows, Eigen::all);
   write_codes_csv(o.out, codes);

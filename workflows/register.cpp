@@ -18,6 +18,7 @@
 #include "analysis/io/mesh_io.h"
 #include "analysis/shape/model_directory.h"
 #include "encoder/trained_model.h"
+#include "workflows/loaded_model.h"
 #include "workflows/scan_screening.h"
 #include "workflows/shape_coder.h"
 
@@ -127,8 +128,9 @@ struct ScanRegistrar::Impl {
   RegisterOptions options;
   RegistrationModel registration;
   RegistrationOptions fit;
-  std::unique_ptr<TrainedModel> trained;          // keeps the generator alive
-  std::unique_ptr<ShapeCoder> eigenprojections;   // codes of the registered and true meshes (--truth)
+  std::unique_ptr<LoadedModel> owned;             // the model, when the registrar loaded it itself
+  std::shared_ptr<const TrainedModel> trained;    // keeps the generator alive
+  const ShapeCoder* eigenprojections = nullptr;   // codes of the registered and true meshes (--truth)
   double mm_per_unit = 0;                         // 0: unknown
   std::string unit = "units";
   bool procrustes_frame = false;                  // prepare --align-training procrustes
@@ -137,16 +139,36 @@ struct ScanRegistrar::Impl {
   std::vector<std::pair<std::string, std::vector<int>>> region_vertices;  // per region, its template vertices
 };
 
-ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
+namespace {
+void check_register_options(const RegisterOptions& o) {
   if (o.noise_mm <= 0) throw UsageError("--noise-mm must be positive");
   if (o.max_distance_mm <= 0) throw UsageError("--max-distance-mm must be positive");
+}
+}  // namespace
+
+ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<Impl>()) {
+  check_register_options(o);
+  impl_->owned = std::make_unique<LoadedModel>(o.model_dir, o.device, o.threads);
+  set_up(o, *impl_->owned);
+}
+
+ScanRegistrar::ScanRegistrar(const RegisterOptions& o, const LoadedModel& model) : impl_(std::make_unique<Impl>()) {
+  check_register_options(o);
+  set_up(o, model);
+}
+
+void ScanRegistrar::set_up(const RegisterOptions& given, const LoadedModel& model) {
+  RegisterOptions o = given;
+  o.model_dir = model.dir();
+  o.device = model.device();
+  o.threads = model.threads();
   Impl& m = *impl_;
   m.options = o;
-  m.eigenprojections = ShapeCoder::load(o.model_dir, CodeKind::Eigenprojection, o.device, o.threads);
+  m.eigenprojections = &model.coder(CodeKind::Eigenprojection);
   m.registration.template_mesh = Mesh{m.eigenprojections->mean_shape(), m.eigenprojections->template_mesh().F, {}};
   const ModelDirectory dir(o.model_dir);
-  if (dir.is_trained()) {
-    m.trained = TrainedModel::load(o.model_dir, o.device, o.threads);
+  if (model.trained()) {
+    m.trained = model.network();
     const TrainedModel* trained = m.trained.get();
     m.registration.latent_size = trained->latent_size();
     m.registration.generator = [trained](const Eigen::MatrixXd& codes) { return trained->generate(codes); };
@@ -154,7 +176,7 @@ ScanRegistrar::ScanRegistrar(const RegisterOptions& o) : impl_(std::make_unique<
   if (o.fit.stages != FitStages::NicpOnly && !m.registration.generator)
     throw UsageError(o.model_dir.string() + " is prepared but not trained: --fit " + fit_stages_name(o.fit.stages) +
                      " fits the trained generator (ledvae train), or use --fit nicp");
-  const nlohmann::json manifest = dir.read_manifest();
+  const nlohmann::json& manifest = model.manifest();
   m.procrustes_frame = model_alignment(manifest) == AlignMode::Rigid;
   const DistanceUnit unit = distance_unit(o.mm_per_unit, manifest, o.model_dir.string());
   m.unit = unit.name;

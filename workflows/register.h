@@ -70,6 +70,7 @@ struct RegisterReport {
 
 RegisterReport register_scans(const RegisterOptions& options);
 
+class LoadedModel;
 class ShapeCoder;
 struct RegistrationQuality;
 
@@ -79,6 +80,9 @@ class ScanRegistrar {
  public:
   // UsageError for impossible options (a prior fit of an untrained model); InputError for the model.
   explicit ScanRegistrar(const RegisterOptions& options);
+  // The same on a model already loaded (its directory, device and threads replace the options'); `model`
+  // must outlive the registrar.
+  ScanRegistrar(const RegisterOptions& options, const LoadedModel& model);
   ~ScanRegistrar();
   ScanRegistrar(const ScanRegistrar&) = delete;
   ScanRegistrar& operator=(const ScanRegistrar&) = delete;
@@ -116,6 +120,7 @@ class ScanRegistrar {
  private:
   Alignment model_frame_of(const Vertices& mesh) const;  // the rigid fit of a mesh to the mean shape
   Result register_surface(Mesh scan, const std::string& name, const ScanLandmarks* landmarks) const;  // a checked scan
+  void set_up(const RegisterOptions& options, const LoadedModel& model);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

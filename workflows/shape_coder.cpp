@@ -19,7 +19,7 @@ const char* code_kind_name(CodeKind kind) { return kind == CodeKind::Mu ? "mu" :
 
 struct ShapeCoder::Impl {
   CodeKind kind = CodeKind::Mu;
-  std::unique_ptr<TrainedModel> trained;  // mu
+  std::shared_ptr<const TrainedModel> trained;  // mu
   PreparedModel prepared;                 // eigenprojection
   std::string sha;
   int threads = 0;
@@ -39,6 +39,14 @@ std::unique_ptr<ShapeCoder> ShapeCoder::load(const std::filesystem::path& model_
     i.prepared = read_prepared_model(model_dir);
     i.sha = verified_template_sha256(model_dir, i.prepared.manifest);
   }
+  return c;
+}
+
+std::unique_ptr<ShapeCoder> ShapeCoder::of_network(std::shared_ptr<const TrainedModel> network, int threads) {
+  std::unique_ptr<ShapeCoder> c(new ShapeCoder());
+  c->impl_->kind = CodeKind::Mu;
+  c->impl_->threads = threads;
+  c->impl_->trained = std::move(network);
   return c;
 }
 

@@ -15,6 +15,8 @@
 
 namespace ledvae {
 
+class TrainedModel;
+
 enum class CodeKind { Mu, Eigenprojection };
 CodeKind parse_code_kind(const std::string& name);  // "mu" or "eigenprojection"; UsageError naming --codes
 const char* code_kind_name(CodeKind kind);
@@ -25,6 +27,8 @@ class ShapeCoder {
   // template.ply differs from model.json's checksum.
   static std::unique_ptr<ShapeCoder> load(const std::filesystem::path& model_dir, CodeKind kind, Device device = Device::Cpu,
                                           int threads = 0);
+  // The mu coder of a network already loaded (LoadedModel shares it).
+  static std::unique_ptr<ShapeCoder> of_network(std::shared_ptr<const TrainedModel> network, int threads = 0);
   ~ShapeCoder();
 
   // Raw meshes in template correspondence -> codes (M x latent); sigma (mu only) if asked.

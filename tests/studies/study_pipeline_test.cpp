@@ -426,7 +426,9 @@ TEST_F(StudyPipeline, ProfileOfARawScanRegistersItFirst) {
   o.subject = "patient";
   o.registration = RegisterOptions();
   o.registration->mm_per_unit = 100;  // the phantom's decimetres
+  const long loads_before = TrainedModel::load_count();
   const ProfileResult raw = run_profile(o, Progress(false));
+  EXPECT_EQ(TrainedModel::load_count() - loads_before, 1);  // one network for the profile, the registration and the codes
   EXPECT_TRUE(fs::exists(raw.folder / "registered.ply"));
   EXPECT_TRUE(fs::exists(raw.folder / "fit.ply"));
   EXPECT_EQ(raw.summary.regions.size(), 12u);
@@ -435,6 +437,25 @@ TEST_F(StudyPipeline, ProfileOfARawScanRegistersItFirst) {
   // nose of this patient, which the profile of the mesh in correspondence does not; README, issue 16).
   const double spread = (truth.V.rowwise() - truth.V.colwise().mean()).rowwise().norm().mean();
   EXPECT_LT(correspondence_error(read_mesh(raw.folder / "registered.ply").V, truth.V), 0.03 * spread);
+  // encode --register --codes mu and register load the network once too.
+  EncodeOptions e;
+  e.model_dir = model();
+  e.scans = dataset_from_files({(dir() / "patient_raw.stl").string()});
+  e.out = dir() / "patient_raw_mu.csv";
+  e.codes = CodeKind::Mu;
+  e.registration = RegisterOptions();
+  e.registration->mm_per_unit = 100;
+  long loads = TrainedModel::load_count();
+  encode_scans(e);
+  EXPECT_EQ(TrainedModel::load_count() - loads, 1);
+  RegisterOptions r;
+  r.model_dir = model();
+  r.scans = e.scans;
+  r.out = dir() / "patient_registered";
+  r.mm_per_unit = 100;
+  loads = TrainedModel::load_count();
+  register_scans(r);
+  EXPECT_EQ(TrainedModel::load_count() - loads, 1);
   // The study measured the registration: every region says whether it can be vouched for.
   for (const ProfileRegion& region : raw.summary.regions) {
     EXPECT_TRUE(region.registration == "reliable" || region.registration == "unreliable") << region.region;
