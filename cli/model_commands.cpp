@@ -241,17 +241,14 @@ EncodeOptions encode_options(const po::variables_map& vm) {
   const bool raw = vm["register"].as<bool>();
   e.out = vm["out"].as<std::string>();
   e.codes = parse_code_kind(vm["codes"].as<std::string>());
-  e.align = resolve_align_option(vm["align"].as<std::string>(), vm["model"].as<std::string>());
+  e.align = parse_align_option(vm["align"].as<std::string>());
   e.with_sigma = vm["with-sigma"].as<bool>();
   e.skip_bad = vm["skip-bad"].as<bool>();
   e.allow_outliers = vm["allow-outliers"].as<bool>();
   e.template_file = vm["template"].as<std::string>();
   if (raw) {
     if (!vm["align"].defaulted()) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
-    e.align = AlignMode::None;
-    RegisterOptions r;
-    if (!ModelDirectory(e.model_dir).is_trained()) r.fit.stages = FitStages::NicpOnly;
-    e.registration = r;
+    e.registration = RegisterOptions();
   }
   e.threads = threads_option(vm);
   e.device = device_option(vm);
@@ -284,7 +281,7 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   if (r.registration_warnings > 0) std::printf("; %d registered with a poor-fit warning", r.registration_warnings);
   if (r.unusual + r.outliers_allowed > 0)
     std::printf("; screening: %d unusual, %d outliers allowed (see the screening column)", r.unusual, r.outliers_allowed);
-  if (e.align != AlignMode::None)
+  if (r.align != AlignMode::None)
     std::printf("; alignment RMS residual %.4g -> %.4g (raw units)", r.mean_residual_before, r.mean_residual_after);
   std::printf("\n");
   return 0;

@@ -78,10 +78,9 @@ ProfileOptions profile_options(const po::variables_map& vm, const std::string& c
   p.match = parse_match(vm["match"].as<std::string>());
   p.scan = vm["scan"].as<std::string>();
   if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
-  p.align = resolve_align_option(vm["align"].as<std::string>(), vm["model"].as<std::string>());
+  p.align = parse_align_option(vm["align"].as<std::string>());
   if (vm["register"].as<bool>()) {
     if (!vm["align"].defaulted()) throw UsageError("--register brings the scan into the model's frame itself; drop --align");
-    p.align = AlignMode::None;
     p.registration = RegisterOptions();
   }
   p.mm_per_unit = mm_per_unit_option(vm);

@@ -93,13 +93,8 @@ RegisterOptions register_options(const po::variables_map& vm) {
   r.noise_mm = vm["noise-mm"].as<double>();
   r.max_distance_mm = vm["max-distance-mm"].as<double>();
   r.fit.prior_weight = vm["prior-weight"].as<double>();
-  if (r.fit.prior_weight < 0) throw UsageError("--prior-weight must not be negative");
   r.fit.prior_iterations = vm["prior-iterations"].as<int>();
-  if (r.fit.prior_iterations < 1) throw UsageError("--prior-iterations must be at least 1");
   r.fit.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
-  for (const double value : r.fit.nicp.stiffness)
-    if (!(value > 0)) throw UsageError("--stiffness: every value must be positive");
-  if (r.fit.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
   if (vm.count("fit-regions")) {
     std::stringstream list(vm["fit-regions"].as<std::string>());
     for (std::string name; std::getline(list, name, ',');)
@@ -113,28 +108,16 @@ RegisterOptions register_options(const po::variables_map& vm) {
   r.feature_search_mm = parse_double_list(vm["feature-search-mm"].as<std::string>(), "--feature-search-mm");
   r.fit.feature.smoothness = parse_double_list(vm["feature-smoothness"].as<std::string>(), "--feature-smoothness");
   r.fit.feature.temperature = vm["feature-temperature"].as<double>();
-  for (const auto* list : {&r.feature_radii_mm, &r.feature_search_mm, &r.fit.feature.smoothness}) {
-    if (list->empty()) throw UsageError("--feature-radii-mm, --feature-search-mm and --feature-smoothness need at least one value");
-    for (const double value : *list)
-      if (!(value > 0)) throw UsageError("--feature-radii-mm, --feature-search-mm and --feature-smoothness: every value must be positive");
-  }
-  if (r.feature_search_mm.size() != r.fit.feature.smoothness.size())
-    throw UsageError("--feature-smoothness needs one value per --feature-search-mm radius");
-  if (!(r.fit.feature.temperature > 0)) throw UsageError("--feature-temperature must be positive");
   r.fit.scan_points = vm["scan-points"].as<int>();
-  if (r.fit.scan_points < 100) throw UsageError("--scan-points must be at least 100");
   r.mm_per_unit = mm_per_unit_option(vm);
   if (vm.count("scan-mm-per-unit")) r.scan_mm_per_unit = vm["scan-mm-per-unit"].as<double>();
   r.flag_distance_mm = vm["flag-distance-mm"].as<double>();
   r.flag_support = vm["flag-support"].as<double>();
   if (vm.count("truth")) r.truth = vm["truth"].as<std::string>();
   if (vm.count("truth-vertices")) r.truth_vertices = vm["truth-vertices"].as<std::string>();
-  if (!r.truth_vertices.empty() && r.truth.empty()) throw UsageError("--truth-vertices is used with --truth");
   if (vm.count("landmarks")) r.landmarks = vm["landmarks"].as<std::string>();
   if (vm.count("template-landmarks")) r.template_landmarks = vm["template-landmarks"].as<std::string>();
   if (vm.count("evaluate-landmarks")) r.evaluate_landmarks = vm["evaluate-landmarks"].as<std::string>();
-  if (!r.template_landmarks.empty() && r.landmarks.empty() && r.evaluate_landmarks.empty())
-    throw UsageError("--template-landmarks is used with --landmarks or --evaluate-landmarks");
   r.skip_bad = vm["skip-bad"].as<bool>();
   r.write_posed_scans = vm["posed-scans"].as<bool>();
   r.force = vm["force"].as<bool>();

@@ -29,112 +29,16 @@
 #include "workflows/register.h"
 #include "workflows/scan_screening.h"
 #include "workflows/shape_coder.h"
+#include "python/arrays.h"
 
 namespace py = pybind11;
 namespace fs = std::filesystem;
+using namespace pybind11::literals;
 
 namespace ledvae {
 namespace {
 
-// ---- arrays ---------------------------------------------------------------------------------------
-
-template <class Matrix>
-py::array_t<typename Matrix::Scalar> owned_array(Matrix&& matrix, std::vector<py::ssize_t> shape) {
-  using Scalar = typename Matrix::Scalar;
-  auto* owner = new Matrix(std::move(matrix));
-  py::capsule free_when_done(owner, [](void* p) { delete static_cast<Matrix*>(p); });
-  std::vector<py::ssize_t> strides(shape.size());
-  py::ssize_t stride = sizeof(Scalar);
-  for (size_t i = shape.size(); i-- > 0;) {
-    strides[i] = stride;
-    stride *= shape[i];
-  }
-  return py::array_t<Scalar>(shape, strides, owner->data(), free_when_done);
-}
-
-py::array_t<double> vertices_array(Vertices v) {
-  const py::ssize_t rows = v.rows();
-  return owned_array(std::move(v), {rows, 3});
-}
-
-py::array_t<double> matrix_array(const Eigen::MatrixXd& m) {
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  RowMajor r = m;
-  const py::ssize_t rows = r.rows(), cols = r.cols();
-  return owned_array(std::move(r), {rows, cols});
-}
-
-py::array_t<double> vector_array(Eigen::VectorXd v) {
-  const py::ssize_t n = v.size();
-  return owned_array(std::move(v), {n});
-}
-
-// A numeric array of the given dimensions (-1: any) as C-contiguous float64 / int32; UsageError naming
-// the argument otherwise (strings, objects, wrong shapes), never a crash.
-template <class Scalar>
-py::array_t<Scalar, py::array::c_style> numeric_array(const py::object& object, const std::string& what, std::vector<py::ssize_t> dims,
-                                                      const std::string& expected) {
-  py::array_t<Scalar, py::array::c_style | py::array::forcecast> a;
-  try {
-    const py::array as_array = py::array::ensure(object);
-    if (!as_array || !(py::isinstance<py::array_t<double>>(as_array) || as_array.dtype().kind() == 'f' || as_array.dtype().kind() == 'i' ||
-                       as_array.dtype().kind() == 'u'))
-      throw UsageError(what + ": expected a numeric array " + expected + ", got " +
-                       std::string(py::str(py::type::of(object).attr("__name__"))) +
-                       (as_array ? " of dtype " + std::string(py::str(as_array.dtype())) : std::string()));
-    a = py::array_t<Scalar, py::array::c_style | py::array::forcecast>::ensure(as_array);
-  } catch (const py::error_already_set&) {
-    throw UsageError(what + ": expected a numeric array " + expected);
-  }
-  if (!a) throw UsageError(what + ": expected a numeric array " + expected);
-  bool ok = a.ndim() == static_cast<py::ssize_t>(dims.size());
-  for (size_t i = 0; ok && i < dims.size(); ++i) ok = dims[i] < 0 || a.shape(static_cast<py::ssize_t>(i)) == dims[i];
-  if (!ok) {
-    std::string shape = "(";
-    for (py::ssize_t i = 0; i < a.ndim(); ++i) shape += (i ? ", " : "") + std::to_string(a.shape(i));
-    throw UsageError(what + ": expected an array " + expected + ", got shape " + shape + (a.ndim() == 1 ? ",)" : ")"));
-  }
-  return a;
-}
-
-Vertices to_vertices(const py::array_t<double, py::array::c_style>& a, py::ssize_t first = -1) {
-  const py::ssize_t n = a.ndim() == 3 ? a.shape(1) : a.shape(0);
-  const double* data = a.data() + (first >= 0 ? first * n * 3 : 0);
-  return Eigen::Map<const Vertices>(data, n, 3);
-}
-
-Vertices vertices_from(const py::object& object, const std::string& what) {
-  return to_vertices(numeric_array<double>(object, what, {-1, 3}, "of shape (N, 3)"));
-}
-
-Faces faces_from(const py::object& object, const std::string& what) {
-  const auto a = numeric_array<int>(object, what, {-1, 3}, "of shape (M, 3)");
-  return Eigen::Map<const Faces>(a.data(), a.shape(0), 3);
-}
-
-// One mesh (N, 3) or a stack (M, N, 3); `single` says which was given.
-std::vector<Vertices> meshes_from(const py::object& object, const std::string& what, bool* single) {
-  const py::array any = py::array::ensure(object);
-  const bool stacked = any && any.ndim() == 3;
-  const auto a = stacked ? numeric_array<double>(object, what, {-1, -1, 3}, "of shape (M, N, 3)")
-                         : numeric_array<double>(object, what, {-1, 3}, "of shape (N, 3) or (M, N, 3)");
-  std::vector<Vertices> meshes;
-  if (stacked)
-    for (py::ssize_t m = 0; m < a.shape(0); ++m) meshes.push_back(to_vertices(a, m));
-  else
-    meshes.push_back(to_vertices(a));
-  *single = !stacked;
-  return meshes;
-}
-
-py::array_t<double> meshes_array(std::vector<Vertices> meshes, bool single) {
-  if (single && meshes.size() == 1) return vertices_array(std::move(meshes[0]));
-  const py::ssize_t m = static_cast<py::ssize_t>(meshes.size()), n = meshes.empty() ? 0 : meshes[0].rows();
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> all(m, n * 3);
-  for (py::ssize_t i = 0; i < m; ++i)
-    all.row(i) = Eigen::Map<const Eigen::RowVectorXd>(meshes[static_cast<size_t>(i)].data(), n * 3);
-  return owned_array(std::move(all), {m, n, 3});
-}
+using namespace python;  // python/arrays.h
 
 py::object json_to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
@@ -224,7 +128,7 @@ class Model {
         as_meshes.push_back(Mesh{std::move(meshes[i]), {}, {}});
         names.push_back(single ? "vertices" : "vertices[" + std::to_string(i) + "]");
       }
-      encoded = encode_meshes(coder, reference, std::move(as_meshes), names, options);
+      encoded = encode_meshes(*loaded_, reference, std::move(as_meshes), names, options);
     }
     py::object codes = matrix_array(encoded.codes);
     if (single) codes = codes.attr("reshape")(encoded.codes.cols());
@@ -290,28 +194,15 @@ class Model {
     out["supported"] = supported;
     out["fit_distance"] = vector_array(result.fit.distance * unit);
     out["unit"] = registrar.unit();
-    py::dict row;
-    row["subject"] = name;
-    row["scan_vertices"] = quality.scan_vertices;
-    row["scale"] = quality.scale;
-    row["rigid_residual"] = quality.rigid_residual;
-    row["pose_inlier_share"] = quality.pose_inlier_share;
-    row["distance_mean"] = quality.distance_mean;
-    row["distance_median"] = quality.distance_median;
-    row["distance_p95"] = quality.distance_p95;
-    row["support_share"] = quality.support_share;
-    row["warnings"] = joined_warnings(quality.warnings);
-    out["row"] = row;
+    out["row"] = py::dict("subject"_a = name, "scan_vertices"_a = quality.scan_vertices, "scale"_a = quality.scale,
+                          "rigid_residual"_a = quality.rigid_residual, "pose_inlier_share"_a = quality.pose_inlier_share,
+                          "distance_mean"_a = quality.distance_mean, "distance_median"_a = quality.distance_median,
+                          "distance_p95"_a = quality.distance_p95, "support_share"_a = quality.support_share,
+                          "warnings"_a = joined_warnings(quality.warnings));
     py::list regions;
-    for (const RegionReliability& g : quality.regions) {
-      py::dict d;
-      d["region"] = g.region;
-      d["vertices"] = g.vertices;
-      d["support_share"] = g.support_share;
-      d["distance_median"] = g.distance_median;
-      d["reliable"] = g.reliable;
-      regions.append(d);
-    }
+    for (const RegionReliability& g : quality.regions)
+      regions.append(py::dict("region"_a = g.region, "vertices"_a = g.vertices, "support_share"_a = g.support_share,
+                              "distance_median"_a = g.distance_median, "reliable"_a = g.reliable));
     out["regions"] = regions;
     out["scan"] = vertices_array(result.scan.V);  // the scan as given, moved into the model's frame
     return out;
@@ -392,21 +283,12 @@ py::dict compare(const py::kwargs& kwargs) {
   nlohmann::json summary = result.summary;
   py::dict out = json_to_python(summary);
   py::list regions;
-  for (const CompareRegion& r : result.regions) {
-    py::dict d;
-    d["region"] = r.region;
-    d["latents"] = r.latents;
-    d["test"] = r.test;
-    d["statistic"] = r.statistic;
-    d["f"] = r.f;
-    d["df1"] = r.df1;
-    d["df2"] = r.df2;
-    d["p"] = r.p;
-    d["permutation_p"] = r.permutation_p;
-    d["q"] = r.q;
-    d["permutation_q"] = r.permutation_q;
-    regions.append(d);
-  }
+  for (const CompareRegion& r : result.regions)
+    regions.append(py::dict("region"_a = r.region, "latents"_a = r.latents, "test"_a = r.test, "statistic"_a = r.statistic,
+                            "f"_a = r.f, "df1"_a = r.df1, "df2"_a = r.df2, "p"_a = r.p, "permutation_p"_a = r.permutation_p,
+                            "q"_a = r.q, "permutation_q"_a = r.permutation_q,
+                            "unreliable_registrations"_a = r.unreliable_registrations >= 0 ? py::object(py::int_(r.unreliable_registrations)) : py::object(py::none()),
+                            "registration_unreliable"_a = r.registration_unreliable));
   out["results"] = regions;
   out["folder"] = result.folder.string();
   return out;

@@ -18,7 +18,7 @@
 #include "studies/study_data.h"
 #include "viz/charts.h"
 #include "viz/render.h"
-#include "workflows/register.h"
+#include "workflows/region_reliability.h"
 
 namespace ledvae {
 

@@ -379,7 +379,7 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
   s.match = selection.match;
   s.unit = unit.name;
   s.mm_per_unit = unit.mm_per_unit;
-  s.alignment = {align_mode_name(o.align), alignment.rms_before * unit.mm_per_unit, alignment.rms_after * unit.mm_per_unit};
+  s.alignment = {align_mode_name(*o.align), alignment.rms_before * unit.mm_per_unit, alignment.rms_after * unit.mm_per_unit};
   for (const ProfileRegionResult& x : regions) {
     s.regions.push_back({x.region, x.mahalanobis, x.percentile, x.p, x.holm_p, x.chi2_percentile, x.flag, x.deviates, x.registration});
     if (x.registration == "unreliable") s.unreliable_registration.push_back(x.region);
@@ -393,10 +393,12 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
 }  // namespace
 
 // The progress lines are left to the caller: the study prints nothing while it works.
-ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
-  check_options(o);
-  StudyOutput out(o.out, o.force, "profile", o.command_line);
-  const LoadedModel loaded(o.model_dir, o.device, o.threads);
+ProfileResult run_profile(const ProfileOptions& options, const Progress&) {
+  check_options(options);
+  StudyOutput out(options.out, options.force, "profile", options.command_line);
+  const LoadedModel loaded(options.model_dir, options.device, options.threads);
+  ProfileOptions o = options;
+  o.align = o.registration ? AlignMode::None : resolve_alignment(options.align, loaded.manifest());
   const std::shared_ptr<const TrainedModel> model = loaded.network();
   const NumericTable reference = read_numeric_table(o.reference, {}, true);
   const std::vector<int> latent_cols = model_latent_columns(*model, reference);
@@ -409,7 +411,7 @@ ProfileResult run_profile(const ProfileOptions& o, const Progress&) {
   out.set_code_kind(code_kind_name(kind));
   const ShapeCoder& coder = loaded.coder(kind);
   ScanReliability reliability = recorded_reliability(o, subject_id);
-  const AlignedScan scan = o.registration ? registered_scan(out, o, loaded, reliability) : read_aligned_scan(coder, o.scan, o.align);
+  const AlignedScan scan = o.registration ? registered_scan(out, o, loaded, reliability) : read_aligned_scan(coder, o.scan, *o.align);
   const Eigen::RowVectorXd code = coder.encode({scan.mesh.V}).row(0);
   const Screening screening = screen_scan(screening_reference(coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);

@@ -38,7 +38,7 @@ struct ProfileOptions {
   // The subject's id; empty: the scan's file stem. Only an explicit id leaves the reference (and gives
   // bare match values from its own row).
   std::string subject;
-  AlignMode align = AlignMode::None;
+  std::optional<AlignMode> align;            // none: what the model was prepared with (--align model); with registration: none
   std::optional<double> mm_per_unit;         // of the displacement and RMS; default: the model's (model units when unknown)
   // A raw scan (any topology, holes, any pose): registered into the template's correspondence first
   // (workflows/register.h; model_dir, threads and device are taken from here). The output then also has

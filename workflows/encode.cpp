@@ -8,6 +8,7 @@
 #include "workflows/scan_screening.h"
 #include "analysis/io/codes.h"
 #include "analysis/shape/coordinate_cache.h"
+#include "analysis/shape/model_directory.h"
 #include "analysis/io/csv.h"
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
@@ -53,14 +54,17 @@ void check_encode_options(const EncodeOptions& o, const ShapeCoder& model) {
 
 }  // namespace
 
-EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, std::vector<Mesh> meshes,
-                            const std::vector<std::string>& names, const EncodeOptions& o) {
+EncodedMeshes encode_meshes(const LoadedModel& loaded, const ScreeningReference& reference, std::vector<Mesh> meshes,
+                            const std::vector<std::string>& names, const EncodeOptions& options) {
+  const ShapeCoder& model = loaded.coder(options.codes);
+  EncodeOptions o = options;
+  o.align = resolve_alignment(options.align, loaded.manifest());
   check_encode_options(o, model);
   if (names.size() != meshes.size()) throw UsageError("encode_meshes: one name per mesh");
   std::vector<Vertices> aligned;
   std::vector<double> raw_sizes;
   for (size_t i = 0; i < meshes.size(); ++i) {
-    AlignedScan scan = align_scan(model, std::move(meshes[i]), names[i], o.align);
+    AlignedScan scan = align_scan(model, std::move(meshes[i]), names[i], *o.align);
     aligned.push_back(std::move(scan.mesh.V));
     raw_sizes.push_back(scan.raw_size);
   }
@@ -90,6 +94,7 @@ ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model,
   ro.model_dir = o.model_dir;
   ro.threads = o.threads;
   ro.device = o.device;
+  if (!loaded.trained()) ro.fit.stages = FitStages::NicpOnly;  // a prepared model has no generator: free-form registration
   const ScanRegistrar registrar(ro, loaded);
   ReadScans r;
   ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
@@ -119,7 +124,7 @@ ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, const Load
   for (size_t i = 0; i < o.scans.entries.size(); ++i) {
     const DatasetEntry& e = o.scans.entries[i];
     try {
-      AlignedScan scan = read_aligned_scan(model, e.file, o.align);
+      AlignedScan scan = read_aligned_scan(model, e.file, *o.align);
       report.mean_residual_before += scan.alignment.rms_before;
       report.mean_residual_after += scan.alignment.rms_after;
       r.meshes.push_back(std::move(scan.mesh.V));
@@ -163,10 +168,12 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder&
 
 }  // namespace
 
-EncodeReport encode_scans(const EncodeOptions& o) {
+EncodeReport encode_scans(const EncodeOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (o.with_sigma && o.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
-  const LoadedModel loaded(o.model_dir, o.device, o.threads);
+  if (options.with_sigma && options.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
+  const LoadedModel loaded(options.model_dir, options.device, options.threads);
+  EncodeOptions o = options;
+  o.align = o.registration ? AlignMode::None : resolve_alignment(options.align, loaded.manifest());  // registration puts scans in the model's frame
   const ShapeCoder& model = loaded.coder(o.codes);
   check_encode_options(o, model);
   if (!o.template_file.empty()) {
@@ -176,6 +183,7 @@ EncodeReport encode_scans(const EncodeOptions& o) {
                        model.template_sha256() + "); these scans belong to another template");
   }
   EncodeReport report;
+  report.align = *o.align;
   report.fitted_codes = model.fits_codes();
   ReadScans scans = read_scans(o, model, loaded, report);
   Eigen::MatrixXd sigma;

@@ -24,13 +24,14 @@ struct EncodeOptions {
   std::filesystem::path out;          // codes.csv
   // Eigenprojection: exact, local by construction, what the studies should read (README, "Which codes").
   CodeKind codes = CodeKind::Eigenprojection;
-  AlignMode align = AlignMode::None;
+  std::optional<AlignMode> align;      // none: what the model was prepared with (encode --align model)
   bool with_sigma = false;
   bool skip_bad = false;
   bool allow_outliers = false;         // encode scans the screening calls outliers (marked in the CSV)
   std::filesystem::path template_file; // optional: the scans' template, checked against the model's
   // Raw scans: each is first registered into the template's correspondence (workflows/register.h,
-  // with these options; model_dir, threads and device are taken from here), then encoded.
+  // with these options; model_dir, threads and device are taken from here; a model that is prepared but
+  // not trained registers free-form, --fit nicp), then encoded; `align` is then none.
   std::optional<RegisterOptions> registration;
   Device device = Device::Cpu;
   int threads = 0;
@@ -40,6 +41,7 @@ struct EncodeReport {
   int encoded = 0, rejected = 0;
   int unusual = 0, outliers_allowed = 0;  // screening verdicts among the encoded
   int registration_warnings = 0;          // --register: scans registered with a poor-fit warning
+  AlignMode align = AlignMode::None;      // the alignment used (options.align, or the model's)
   double mean_residual_before = 0, mean_residual_after = 0;  // alignment RMS, raw units
   double seconds = 0;
   bool fitted_codes = false;              // a GAN's codes, fitted by optimisation (it has no encoder)
@@ -59,14 +61,16 @@ AlignedScan read_aligned_scan(const ShapeCoder& model, const std::filesystem::pa
 AlignedScan align_scan(const ShapeCoder& model, Mesh mesh, const std::string& name, AlignMode align);
 
 struct ScreeningReference;
+class LoadedModel;
 // Meshes in memory encoded as encode_scans encodes its files (without --skip-bad): each checked against the
-// template and aligned (options.align), encoded (options.with_sigma), screened; an outlier is an InputError
-// naming it, with encode's message, unless options.allow_outliers. `names` stand for the files.
+// template and aligned (options.align), encoded into options.codes (options.with_sigma), screened; an
+// outlier is an InputError naming it, with encode's message, unless options.allow_outliers. `names` stand
+// for the files; `reference` is the screening reference of model.coder(options.codes).
 struct EncodedMeshes {
   Eigen::MatrixXd codes, sigma;        // M x latent; sigma empty unless asked
   std::vector<std::string> screening;  // the codes CSV's screening column per mesh
 };
-EncodedMeshes encode_meshes(const ShapeCoder& model, const ScreeningReference& reference, std::vector<Mesh> meshes,
+EncodedMeshes encode_meshes(const LoadedModel& model, const ScreeningReference& reference, std::vector<Mesh> meshes,
                             const std::vector<std::string>& names, const EncodeOptions& options);
 // A Dataset from files given on the command line (subject = file stem).
 Dataset dataset_from_files(const std::vector<std::string>& files);

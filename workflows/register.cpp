@@ -41,41 +41,6 @@ Eigen::VectorXd correspondence_errors(const Vertices& fitted, const Vertices& tr
   return (apply_alignment(fit, fitted) - truth).rowwise().norm();
 }
 
-std::vector<RegionReliability> region_reliability(const Registration& fit,
-                                                  const std::vector<std::pair<std::string, std::vector<int>>>& regions,
-                                                  double mm_per_unit, double flag_distance_mm, double flag_support) {
-  std::vector<RegionReliability> out;
-  for (const auto& [name, vertices] : regions) {
-    RegionReliability g;
-    g.region = name;
-    g.vertices = static_cast<int>(vertices.size());
-    std::vector<bool> supported(fit.supported.size(), false);
-    int count = 0;
-    for (const int v : vertices)
-      if (fit.supported[static_cast<size_t>(v)]) supported[static_cast<size_t>(v)] = true, ++count;
-    g.support_share = vertices.empty() ? 0.0 : static_cast<double>(count) / static_cast<double>(vertices.size());
-    g.distance_median = count ? masked_quantile(fit.distance, supported, 0.5) * mm_per_unit : 0.0;
-    g.reliable = count > 0 && g.support_share >= flag_support && g.distance_median <= flag_distance_mm;
-    out.push_back(g);
-  }
-  return out;
-}
-
-RegionReliabilityTable read_region_reliability(const std::filesystem::path& file) {
-  const CsvTable t = read_csv(file);
-  const int subject = t.column("subject"), region = t.column("region"), reliable = t.column("reliable");
-  RegionReliabilityTable table;
-  for (size_t r = 0; r < t.rows.size(); ++r) {
-    const double value = t.number(r, reliable);
-    if (value != 0 && value != 1)
-      throw InputError(file.string() + ": line " + std::to_string(t.line_numbers[r]) + ": reliable is " +
-                       t.rows[r][static_cast<size_t>(reliable)] + ", expected 0 or 1");
-    table[t.rows[r][static_cast<size_t>(subject)]][t.rows[r][static_cast<size_t>(region)]] = value == 1;
-  }
-  if (table.empty()) throw InputError(file.string() + ": no rows (expected register's regions.csv)");
-  return table;
-}
-
 std::vector<bool> read_vertex_mask(const std::filesystem::path& file, int vertex_count) {
   const CsvTable t = read_csv(file);
   const int vertex = t.column("vertex"), supported = t.find_column("supported");
@@ -143,6 +108,23 @@ namespace {
 void check_register_options(const RegisterOptions& o) {
   if (o.noise_mm <= 0) throw UsageError("--noise-mm must be positive");
   if (o.max_distance_mm <= 0) throw UsageError("--max-distance-mm must be positive");
+  if (o.fit.prior_weight < 0) throw UsageError("--prior-weight must not be negative");
+  if (o.fit.prior_iterations < 1) throw UsageError("--prior-iterations must be at least 1");
+  for (const double value : o.fit.nicp.stiffness)
+    if (!(value > 0)) throw UsageError("--stiffness: every value must be positive");
+  if (o.fit.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
+  for (const auto* list : {&o.feature_radii_mm, &o.feature_search_mm, &o.fit.feature.smoothness}) {
+    if (list->empty()) throw UsageError("--feature-radii-mm, --feature-search-mm and --feature-smoothness need at least one value");
+    for (const double value : *list)
+      if (!(value > 0)) throw UsageError("--feature-radii-mm, --feature-search-mm and --feature-smoothness: every value must be positive");
+  }
+  if (o.feature_search_mm.size() != o.fit.feature.smoothness.size())
+    throw UsageError("--feature-smoothness needs one value per --feature-search-mm radius");
+  if (!(o.fit.feature.temperature > 0)) throw UsageError("--feature-temperature must be positive");
+  if (o.fit.scan_points < 100) throw UsageError("--scan-points must be at least 100");
+  if (!o.truth_vertices.empty() && o.truth.empty()) throw UsageError("--truth-vertices is used with --truth");
+  if (!o.template_landmarks.empty() && o.landmarks.empty() && o.evaluate_landmarks.empty())
+    throw UsageError("--template-landmarks is used with --landmarks or --evaluate-landmarks");
 }
 }  // namespace
 

@@ -15,6 +15,7 @@
 
 #include "analysis/shape/dataset.h"
 #include "encoder/runtime.h"
+#include "workflows/region_reliability.h"
 #include "workflows/registration.h"
 
 namespace ledvae {
@@ -132,16 +133,6 @@ double correspondence_error(const Vertices& fitted, const Vertices& truth, const
 // `fit_on` holds (all when empty).
 Eigen::VectorXd correspondence_errors(const Vertices& fitted, const Vertices& truth, const std::vector<bool>& fit_on = {});
 
-// How far a registration can be trusted in one region: the share of its vertices that a scan point
-// supports and their median distance to the scan (mm, or model units); reliable when the share is at least
-// flag_support and the median at most flag_distance_mm (register's --flag-support and --flag-distance-mm).
-// register writes one row per scan and region to regions.csv.
-struct RegionReliability {
-  std::string region;
-  int vertices = 0;
-  double support_share = 0, distance_median = 0;
-  bool reliable = false;
-};
 // One scan's row of registration.csv (the measured columns, lengths in mm or model units) and its rows of
 // regions.csv.
 struct RegistrationQuality {
@@ -151,15 +142,6 @@ struct RegistrationQuality {
   std::vector<std::string> warnings;  // poor fit
   std::vector<RegionReliability> regions;
 };
-
-std::vector<RegionReliability> region_reliability(const Registration& fit,
-                                                  const std::vector<std::pair<std::string, std::vector<int>>>& regions,
-                                                  double mm_per_unit, double flag_distance_mm, double flag_support);
-
-// register's regions.csv read back: per subject, per region, whether its registration is reliable.
-// InputError naming the file and line for a missing column or a reliable value other than 0 or 1.
-using RegionReliabilityTable = std::map<std::string, std::map<std::string, bool>>;  // subject -> region -> reliable
-RegionReliabilityTable read_region_reliability(const std::filesystem::path& file);
 
 // A CSV vertex[,supported] as a mask over vertex_count vertices (the listed vertices whose supported is
 // not 0). InputError naming the file and line for a vertex out of range.

@@ -292,9 +292,13 @@ AlignMode model_alignment(const nlohmann::json& manifest) {
   return parameters.value("align_training", std::string("none")) == "procrustes" ? AlignMode::Rigid : AlignMode::None;
 }
 
-AlignMode resolve_align_option(const std::string& text, const std::filesystem::path& model_dir) {
-  if (text == "model") return model_alignment(ModelDirectory(model_dir).read_manifest());
+std::optional<AlignMode> parse_align_option(const std::string& text) {
+  if (text == "model") return std::nullopt;
   return parse_align_mode(text);
+}
+
+AlignMode resolve_alignment(const std::optional<AlignMode>& asked, const nlohmann::json& manifest) {
+  return asked ? *asked : model_alignment(manifest);
 }
 
 }  // namespace ledvae

@@ -121,8 +121,10 @@ std::string verified_template_sha256(const ModelDirectory& folder, const nlohman
 // How scans are aligned before encoding when the user does not say: rigid for a model whose training
 // meshes were Procrustes-aligned (parameters.align_training), none otherwise.
 AlignMode model_alignment(const nlohmann::json& manifest);
-// An --align value: "model" (the default: model_alignment), "none", "rigid" or "similarity".
-AlignMode resolve_align_option(const std::string& text, const std::filesystem::path& model_dir);
+// An --align value: "model" (nothing: what the model was prepared with), "none", "rigid" or "similarity".
+std::optional<AlignMode> parse_align_option(const std::string& text);
+// The alignment asked for, or the model's (model_alignment) when none was.
+AlignMode resolve_alignment(const std::optional<AlignMode>& asked, const nlohmann::json& manifest);
 
 // Millimetres per model unit: `given` if set, else model.json's parameters.mm_per_unit (prepare
 // --mm-per-unit); UsageError naming --mm-per-unit when neither is known or the value is not positive.
