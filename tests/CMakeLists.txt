@@ -25,7 +25,14 @@ foreach(suite IN LISTS LEDVAE_SHARED_FIXTURE_SUITES)
 endforeach()
 # The Python module's tests (tests/python, pytest), beside the command line they are compared with.
 if(LEDVAE_PYTHON_MODULE_DIR)
+  # An instrumented module (scripts/sanitize.sh) needs the sanitizer runtimes loaded first into python3.
+  set(python_preload "")
+  if(CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE ubsan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+    set(python_preload ";LD_PRELOAD=${asan_runtime}:${ubsan_runtime}")
+  endif()
   add_test(NAME Python COMMAND ${LEDVAE_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(Python PROPERTIES TIMEOUT ${test_timeout} ENVIRONMENT
-    "PYTHONPATH=${LEDVAE_PYTHON_MODULE_DIR};LEDVAE_BINARY=$<TARGET_FILE:ledvae>;LEDVAE_SHARED_DIR=${LEDVAE_SHARED_DIR};PYTHONDONTWRITEBYTECODE=1")
+    "PYTHONPATH=${LEDVAE_PYTHON_MODULE_DIR};LEDVAE_BINARY=$<TARGET_FILE:ledvae>;LEDVAE_SHARED_DIR=${LEDVAE_SHARED_DIR};PYTHONDONTWRITEBYTECODE=1${python_preload}")
 endif()
