@@ -85,6 +85,11 @@ std::string joined(const std::vector<std::string>& words) {
   return line;
 }
 
+// One registration: its parts by attribute (r.vertices) or by key (r["vertices"]).
+struct RegistrationResult {
+  py::dict parts;
+};
+
 // ---- the model ------------------------------------------------------------------------------------
 
 class Model {
@@ -170,7 +175,7 @@ class Model {
     return meshes_array(std::move(meshes), false);
   }
 
-  py::dict register_scan(const py::object& vertices, const py::object& faces, const std::string& name, const py::kwargs& kwargs) {
+  RegistrationResult register_scan(const py::object& vertices, const py::object& faces, const std::string& name, const py::kwargs& kwargs) {
     std::vector<std::string> args = {"--model=" + dir_.string(), "--out=-"};
     for (auto& a : option_arguments(kwargs, {"scans", "subjects", "files", "out", "model", "skip_bad", "truth", "truth_vertices", "landmarks",
                                              "evaluate_landmarks", "posed_scans", "force"},
@@ -205,7 +210,7 @@ class Model {
                               "distance_median"_a = g.distance_median, "reliable"_a = g.reliable));
     out["regions"] = regions;
     out["scan"] = vertices_array(result.scan.V);  // the scan as given, moved into the model's frame
-    return out;
+    return RegistrationResult{out};
   }
 
  private:
@@ -389,6 +394,24 @@ PYBIND11_MODULE(ledvae, m) {
         py::arg("title") = "", py::arg("lighting") = true,
         "an offscreen render (needs an X display, e.g. xvfb-run) -> uint8 (height, width, 3); a field colours the vertices");
 
+  py::class_<RegistrationResult>(m, "Registration",
+                                 "one registered scan: vertices, faces, supported, fit_distance, unit, row, regions, scan "
+                                 "(attributes, or keys as in a dict)")
+      .def("__getitem__", [](const RegistrationResult& r, const std::string& key) -> py::object {
+        if (!r.parts.contains(key)) throw py::key_error(key);
+        return r.parts[key.c_str()];
+      })
+      .def("__getattr__", [](const RegistrationResult& r, const std::string& key) -> py::object {
+        if (!r.parts.contains(key)) throw py::attribute_error("Registration has no '" + key + "'");
+        return r.parts[key.c_str()];
+      })
+      .def("__contains__", [](const RegistrationResult& r, const std::string& key) { return r.parts.contains(key); })
+      .def("keys", [](const RegistrationResult& r) { return r.parts.attr("keys")(); })
+      .def("as_dict", [](const RegistrationResult& r) { return py::dict(r.parts); })
+      .def("__repr__", [](const RegistrationResult& r) {
+        return "<ledvae.Registration " + std::string(py::str(r.parts["row"])) + ">";
+      });
+
   py::class_<Model>(m, "Model", "a model directory (prepared, or trained), loaded once")
       .def(py::init<const std::string&, const std::string&, int>(), py::arg("path"), py::arg("device") = "cpu", py::arg("threads") = 0)
       .def_property_readonly("path", &Model::path)
@@ -410,7 +433,7 @@ PYBIND11_MODULE(ledvae, m) {
       .def("generate", &Model::generate, py::arg("n") = 16, py::arg("seed") = 1, py::arg("truncation") = 0.8,
            "the meshes `ledvae generate --random n` writes, (n, N, 3)")
       .def("register", &Model::register_scan, py::arg("vertices"), py::arg("faces"), py::arg("name") = "scan",
-           "a raw scan (any topology) -> dict: vertices (template correspondence, model frame), faces, supported, fit_distance "
+           "a raw scan (any topology) -> Registration: vertices (template correspondence, model frame), faces, supported, fit_distance "
            "(mm or units), row (its registration.csv columns), regions (regions.csv), scan (posed); `ledvae register`'s "
            "options as keywords (fit=, scale=, scan_mm_per_unit=, fit_regions=[...], features=, ...)");
 }

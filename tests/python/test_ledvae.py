@@ -120,6 +120,9 @@ def test_register_equals_the_command_line(work, model):
         assert mine["reliable"] == (theirs["reliable"] == "1")
         assert abs(mine["support_share"] - float(theirs["support_share"])) <= 0.5e-4
     assert r["supported"].dtype == np.bool_ and r["supported"].shape == (len(written),)
+    assert r.vertices is r["vertices"] and "row" in r and set(r.as_dict()) == set(r.keys())
+    with pytest.raises(AttributeError):
+        r.no_such_part
     assert r["fit_distance"].shape == (len(written),) and r["unit"] == "mm"
     # The same options give the same registration again (the registrar is kept between calls).
     np.testing.assert_array_equal(model.register(V, F, name="raw", threads=2)["vertices"], r["vertices"])
