@@ -6,12 +6,15 @@
 
 #include "cli/options.h"
 #include "studies/compare_study.h"
+#include "encoder/trainer.h"
 #include "studies/profile_study.h"
 #include "workflows/encode.h"
 #include "workflows/register.h"
 
 namespace ledvae {
 
+po::options_description train_option_table();
+TrainOptions train_options(const po::variables_map& vm, const std::string& command_line);  // resolve_train_options applied
 po::options_description register_option_table();
 RegisterOptions register_options(const po::variables_map& vm);  // scans left empty
 po::options_description encode_option_table();

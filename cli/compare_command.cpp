@@ -56,7 +56,6 @@ CompareOptions compare_options(const po::variables_map& vm, const std::string& c
   c.max_unreliable_share = vm["max-unreliable-share"].as<double>();
   if (vm.count("model")) c.model = vm["model"].as<std::string>();
   c.mm_per_unit = mm_per_unit_option(vm);
-  if (c.mm_per_unit && !c.model) throw UsageError("--mm-per-unit scales the effect maps: it needs --model");
   c.device = parse_device(vm["device"].as<std::string>());
   c.command_line = command_line;
   return c;
@@ -90,7 +89,7 @@ int compare_study_command(const std::vector<std::string>& args, const std::strin
                      "Freedman-Lane residuals with covariates), q-values across regions, Welch t and Cohen's d per latent.",
                      o, args, vm))
     return 0;
-  const CompareResult result = run_compare(compare_options(vm, command_line), Progress());
+  const CompareResult result = run_compare(compare_options(vm, command_line));
   print_compare(result, vm["covariates"].as<std::string>());
   return 0;
 }

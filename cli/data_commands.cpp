@@ -98,14 +98,9 @@ int synth_command(const std::vector<std::string>& args, const std::string&) {
     for (const auto& text : vm["region-amplitude"].as<std::vector<std::string>>()) s.region_amplitudes.push_back(parse_region_amplitude(text, t));
   s.fade_hops = vm["fade-hops"].as<int>();
   s.smooth_iterations = vm["smooth"].as<int>();
-  if (s.smooth_iterations < 0) throw UsageError("--smooth must not be negative");
   s.tangential = vm["tangential"].as<double>();
-  if (!(s.tangential >= 0)) throw UsageError("--tangential must be non-negative");
   s.region_correlation = vm["region-correlation"].as<double>();
-  if (!(s.region_correlation >= 0 && s.region_correlation < 1)) throw UsageError("--region-correlation must be in [0, 1)");
   s.shift_fraction = vm["shift-fraction"].as<double>();
-  if (s.fade_hops < 1) throw UsageError("--fade-hops must be at least 1");
-  if (!(s.shift_fraction > 0 && s.shift_fraction < 1)) throw UsageError("--shift-fraction must be in (0, 1)");
   if (vm.count("shift"))
     for (const auto& text : vm["shift"].as<std::vector<std::string>>())
       s.shifts.push_back(parse_factor_shift(text, t, s.factors_per_region));
@@ -171,15 +166,10 @@ int transfer_pca_command(const std::vector<std::string>& args, const std::string
   if (!(mm > 0) || !(source_mm > 0)) throw UsageError("--mm-per-unit and --source-mm-per-unit must be positive");
   PcaTransferOptions t;
   t.source_scale = source_mm / mm;
-  const std::string scale = vm["scale"].as<std::string>();
-  if (scale != "keep" && scale != "fit") throw UsageError("--scale '" + scale + "': expected keep or fit");
-  t.registration.fit_scale = scale == "fit";
-  if (!(vm["noise-mm"].as<double>() > 0) || !(vm["max-distance-mm"].as<double>() > 0))
-    throw UsageError("--noise-mm and --max-distance-mm must be positive");
+  t.registration.fit_scale = choice_option(vm, "scale", {"keep", "fit"}) == "fit";
   t.registration.noise = vm["noise-mm"].as<double>() / mm;
   t.registration.max_distance = vm["max-distance-mm"].as<double>() / mm;
   t.registration.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
-  if (t.registration.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
   t.registration.threads = threads_option(vm);
   const PcaModel source = load_pca_model(vm["pca-model"].as<std::string>());
   const Mesh template_mesh = read_mesh(vm["template"].as<std::string>());
@@ -233,24 +223,13 @@ PrepareOptions prepare_options(const po::variables_map& vm) {
   p.selection.remove_first = vm["remove-first"].as<int>();
   p.signed_distance = parse_signed_distance(vm["signed-distance"].as<std::string>());
   p.std_floor_fraction = vm["std-floor"].as<double>();
-  if (!(p.std_floor_fraction >= 0 && p.std_floor_fraction <= 1)) throw UsageError("--std-floor must be in [0, 1]");
-  if (vm.count("mm-per-unit")) {
-    p.mm_per_unit = vm["mm-per-unit"].as<double>();
-    if (!(*p.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
-  }
+  if (vm.count("mm-per-unit")) p.mm_per_unit = vm["mm-per-unit"].as<double>();
   p.split = parse_split(vm["split"].as<std::string>());
   p.threads = threads_option(vm);
-  if (p.eigen_k < 1) throw UsageError("--eigen-k must be at least 1");
-  if (p.selection.kappa < 1) throw UsageError("--kappa must be at least 1");
-  if (p.selection.remove_first < 0) throw UsageError("--remove-first must be non-negative");
   p.sampling = parse_int_list(vm["sampling"].as<std::string>(), "--sampling", 1);
   p.spiral_length = vm["spiral-length"].as<int>();
   p.dilation = vm["dilation"].as<int>();
-  const std::string align_training = vm["align-training"].as<std::string>();
-  if (align_training != "none" && align_training != "procrustes")
-    throw UsageError("--align-training '" + align_training + "': expected none or procrustes");
-  p.align_training = align_training == "procrustes";
-  if (p.spiral_length < 1 || p.dilation < 1) throw UsageError("--spiral-length and --dilation must be at least 1");
+  p.align_training = choice_option(vm, "align-training", {"none", "procrustes"}) == "procrustes";
   return p;
 }
 
@@ -287,45 +266,6 @@ int prepare_command(const std::vector<std::string>& args, const std::string& com
   return kExitOk;
 }
 
-namespace {
-
-// The mesh with faces (and colours) from `faces_from` when given, for vertex-only meshes.
-Mesh mesh_to_render(const std::string& file, const std::string& faces_from) {
-  Mesh mesh = read_mesh(file);
-  if (!faces_from.empty()) {
-    const Mesh t = read_mesh(faces_from);
-    if (t.vertex_count() != mesh.vertex_count())
-      throw InputError(file + ": has " + std::to_string(mesh.vertex_count()) + " vertices, the template has " +
-                       std::to_string(t.vertex_count()));
-    mesh.F = t.F;
-    if (!mesh.has_colours()) mesh.C = t.C;
-  }
-  if (mesh.face_count() == 0) throw InputError(file + ": has no faces (give --faces-from TEMPLATE)");
-  return mesh;
-}
-
-// FILE.csv:COLUMN, one row per vertex (NA allowed), titled by the column.
-ScalarField field_from_csv(const std::string& spec, int vertex_count) {
-  const size_t colon = spec.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size())
-    throw UsageError("--field '" + spec + "': expected FILE.csv:COLUMN");
-  const CsvTable table = read_csv(spec.substr(0, colon));
-  const int column = table.column(spec.substr(colon + 1));
-  if (static_cast<int>(table.rows.size()) != vertex_count)
-    throw InputError(table.file + ": " + std::to_string(table.rows.size()) + " rows for a mesh of " + std::to_string(vertex_count) +
-                     " vertices (one row per vertex expected)");
-  ScalarField field;
-  field.values.resize(vertex_count);
-  for (size_t i = 0; i < table.rows.size(); ++i) {
-    const std::string& cell = table.rows[i][static_cast<size_t>(column)];
-    field.values[static_cast<Eigen::Index>(i)] = cell == "NA" ? std::nan("") : table.number(i, column);
-  }
-  field.title = spec.substr(colon + 1);
-  return field;
-}
-
-}  // namespace
-
 int render_command(const std::vector<std::string>& args, const std::string&) {
   po::options_description o("options");
   o.add_options()
@@ -349,12 +289,11 @@ int render_command(const std::vector<std::string>& args, const std::string&) {
   RenderOptions r;
   r.width = vm["width"].as<int>();
   r.height = vm["height"].as<int>();
-  if (r.width < 16 || r.height < 16 || r.width > 8192 || r.height > 8192)
-    throw UsageError("--width and --height must be between 16 and 8192");
+  check_render_size(r);
   r.camera = parse_camera_preset(vm["camera"].as<std::string>());
-  const Mesh mesh = mesh_to_render(vm["mesh"].as<std::string>(), vm["faces-from"].as<std::string>());
+  const Mesh mesh = read_mesh_with_faces_from(vm["mesh"].as<std::string>(), vm["faces-from"].as<std::string>());
   if (vm.count("field")) {
-    r.field = field_from_csv(vm["field"].as<std::string>(), mesh.vertex_count());
+    r.field = read_vertex_field(vm["field"].as<std::string>(), mesh.vertex_count());
     r.field->map = parse_colour_map(vm["colour-map"].as<std::string>());
     r.field->max = vm["max"].as<double>();
     if (!vm["title"].as<std::string>().empty()) r.field->title = vm["title"].as<std::string>();

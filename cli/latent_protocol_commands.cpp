@@ -36,8 +36,7 @@ LatentPairOptions pair_options(const po::variables_map& vm, const std::string& c
   p.out = vm["out"].as<std::string>();
   p.figure_size = vm["figure-size"].as<int>();
   p.force = vm["force"].as<bool>();
-  p.threads = threads_option(vm);
-  p.device = device_option(vm);
+  set_runtime_options(vm, p);
   p.command_line = command_line;
   return p;
 }
@@ -129,8 +128,7 @@ int manipulate_study_command(const std::vector<std::string>& args, const std::st
   m.out = vm["out"].as<std::string>();
   m.figure_size = vm["figure-size"].as<int>();
   m.force = vm["force"].as<bool>();
-  m.threads = threads_option(vm);
-  m.device = device_option(vm);
+  set_runtime_options(vm, m);
   m.command_line = command_line;
   const ManipulationResult r = run_manipulation(m);
   const ManipulationSummary& s = r.summary;

@@ -41,10 +41,9 @@ int locality_study_command(const std::vector<std::string>& args, const std::stri
   s.seed = vm["seed"].as<std::uint64_t>();
   s.out = vm["out"].as<std::string>();
   s.force = vm["force"].as<bool>();
-  s.threads = threads_option(vm);
-  s.device = device_option(vm);
+  set_runtime_options(vm, s);
   s.command_line = command_line;
-  const LocalityResult r = run_locality_study(s, Progress());
+  const LocalityResult r = run_locality_study(s);
   std::printf("%d test meshes x %d perturbations per region\n", r.summary.meshes, r.summary.perturbations_per_region);
   std::printf("%-16s %14s %12s %s\n", "codes", "off-diagonal", "own change", "largest leak");
   for (const LocalityCodes& c : r.summary.codes)

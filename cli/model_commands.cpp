@@ -10,6 +10,7 @@
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "encoder/trained_model.h"
+#include "encoder/train_settings.h"
 #include "encoder/trainer.h"
 #include "studies/edit.h"
 #include "workflows/encode.h"
@@ -19,52 +20,6 @@
 namespace ledvae {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-// With --resume, every hyper-parameter not given on the command line is the checkpoint's (the trainer
-// still refuses explicit values that differ from it, naming them).
-void inherit_checkpoint_hyperparameters(const po::variables_map& vm, const fs::path& state_file, TrainOptions& t) {
-  if (!fs::exists(state_file)) return;  // the trainer reports the missing checkpoint
-  TrainOptions saved;
-  try {
-    saved = train_options_from_hyperparameters(nlohmann::json::parse(read_file_bytes(state_file)).at("hyperparameters"));
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(state_file.string() + ": not a checkpoint state (" + e.what() + ")");
-  }
-  auto defaulted = [&](const char* option) { return !vm.count(option) || vm[option].defaulted(); };
-  if (defaulted("arch")) t.arch = saved.arch;
-  if (defaulted("batch-size")) t.batch_size = saved.batch_size;
-  if (defaulted("lr")) t.lr = saved.lr;
-  if (defaulted("alpha")) t.alpha = saved.alpha;
-  if (defaulted("beta")) t.beta = saved.beta;
-  if (defaulted("eta1")) t.eta1 = saved.eta1;
-  if (defaulted("eta2")) t.eta2 = saved.eta2;
-  if (defaulted("channels")) t.channels = saved.channels;
-  if (defaulted("paper-losses")) t.paper_losses = saved.paper_losses;
-  if (defaulted("seed")) t.seed = saved.seed;
-  if (defaulted("lr-decay")) {
-    t.lr_decay_every = saved.lr_decay_every;
-    t.lr_decay_factor = saved.lr_decay_factor;
-  }
-  if (defaulted("warmup-epochs")) t.warmup_epochs = saved.warmup_epochs;
-  if (defaulted("early-stopping")) t.early_stopping_patience = saved.early_stopping_patience;
-  if (defaulted("region-mixing")) t.region_mixing = saved.region_mixing;
-  if (defaulted("encoder")) t.local_encoder = saved.local_encoder;
-  if (defaulted("generator")) t.linear_generator = saved.linear_generator;
-  if (defaulted("dip-weight")) t.dip_weight = saved.dip_weight;
-  if (defaulted("dip-lambda-od")) t.dip_lambda_od = saved.dip_lambda_od;
-  if (defaulted("dip-lambda-d")) t.dip_lambda_d = saved.dip_lambda_d;
-  if (defaulted("dip-covariance")) t.dip_reference_covariance = saved.dip_reference_covariance;
-  if (defaulted("consistency-weight")) t.consistency_weight = saved.consistency_weight;
-  if (defaulted("consistency-margin")) t.consistency_margin = saved.consistency_margin;
-  if (defaulted("critic-lr")) t.critic_lr = saved.critic_lr;
-  if (defaulted("critic-every")) t.critic_every = saved.critic_every;
-  if (defaulted("clip")) t.clip = saved.clip;
-  if (defaulted("gradient-penalty")) t.gradient_penalty = saved.gradient_penalty;
-  if (defaulted("instance-noise")) t.instance_noise = saved.instance_noise;
-  if (defaulted("epochs")) t.epochs = saved.epochs;  // the interrupted run's target
-}
 
 TrainOptions train_options(const po::variables_map& vm, const std::string& command_line) {
   TrainOptions t = preset_train_options(parse_train_preset(vm["preset"].as<std::string>()));
@@ -80,15 +35,8 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   if (vm.count("warmup-epochs")) t.warmup_epochs = vm["warmup-epochs"].as<int>();
   if (vm.count("early-stopping")) t.early_stopping_patience = vm["early-stopping"].as<int>();
   if (vm.count("region-mixing")) t.region_mixing = vm["region-mixing"].as<double>();
-  const std::string encoder = vm["encoder"].as<std::string>();
-  if (encoder != "spiral" && encoder != "local") throw UsageError("--encoder '" + encoder + "': expected spiral or local");
-  t.local_encoder = encoder == "local";
-  if (vm.count("generator")) {
-    const std::string generator = vm["generator"].as<std::string>();
-    if (generator != "spiral" && generator != "linear-spiral")
-      throw UsageError("--generator '" + generator + "': expected linear-spiral or spiral");
-    t.linear_generator = generator == "linear-spiral";
-  }
+  t.local_encoder = choice_option(vm, "encoder", {"spiral", "local"}) == "local";
+  if (vm.count("generator")) t.linear_generator = choice_option(vm, "generator", {"linear-spiral", "spiral"}) == "linear-spiral";
   if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
   if (vm.count("beta")) t.beta = vm["beta"].as<double>();
   if (vm.count("eta1")) t.eta1 = vm["eta1"].as<double>();
@@ -97,9 +45,7 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   t.dip_weight = vm["dip-weight"].as<double>();
   t.dip_lambda_od = vm["dip-lambda-od"].as<double>();
   t.dip_lambda_d = vm["dip-lambda-d"].as<double>();
-  const std::string covariance = vm["dip-covariance"].as<std::string>();
-  if (covariance != "batch" && covariance != "reference") throw UsageError("--dip-covariance '" + covariance + "': expected batch or reference");
-  t.dip_reference_covariance = covariance == "reference";
+  t.dip_reference_covariance = choice_option(vm, "dip-covariance", {"batch", "reference"}) == "reference";
   t.consistency_weight = vm["consistency-weight"].as<double>();
   t.consistency_margin = vm["consistency-margin"].as<double>();
   if (vm.count("critic-lr")) t.critic_lr = vm["critic-lr"].as<double>();
@@ -107,30 +53,22 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   if (vm.count("clip")) t.clip = vm["clip"].as<double>();
   if (vm.count("gradient-penalty")) t.gradient_penalty = vm["gradient-penalty"].as<double>();
   t.instance_noise = vm["instance-noise"].as<double>();
-  // A GAN trains at the reference's fixed rates unless told otherwise: the default preset's schedule and
-  // early stopping are the VAEs' (a GAN's validation loss is its critic's).
-  if (is_gan_arch(t.arch)) {
-    if (!vm.count("lr")) t.lr = 1e-4;
-    if (!vm.count("lr-decay")) t.lr_decay_every = 0;
-    if (!vm.count("warmup-epochs")) t.warmup_epochs = 0;
-    if (!vm.count("early-stopping")) t.early_stopping_patience = 0;
-  }
-  // The reference SD-VAE draws 4 meshes a batch (16 once swapped), not the other models' 16.
-  if (t.arch == Arch::SdVae && t.preset == TrainPreset::Reference && !vm.count("batch-size")) t.batch_size = 4;
   t.paper_losses = vm["paper-losses"].as<bool>();
   t.seed = vm["seed"].as<std::uint64_t>();
   t.checkpoint_every = vm["checkpoint-every"].as<int>();
   t.resume = vm["resume"].as<bool>();
-  t.threads = threads_option(vm);
-  t.device = device_option(vm);
+  set_runtime_options(vm, t);
   t.command_line = command_line;
-  if (t.resume) inherit_checkpoint_hyperparameters(vm, ModelDirectory::checkpoint_state(ModelDirectory(vm["model"].as<std::string>()).checkpoint_folder()), t);
-  return t;
+  TrainSettings given;
+  for (TrainSetting setting : all_train_settings()) {
+    const char* option = train_setting_option(setting);
+    if (vm.count(option) && !vm[option].defaulted()) given.insert(setting);
+  }
+  return resolve_train_options(t, given, vm["model"].as<std::string>());
 }
 
-}  // namespace
 
-int train_command(const std::vector<std::string>& args, const std::string& command_line) {
+po::options_description train_option_table() {
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "model directory written by `ledvae prepare`")
@@ -191,6 +129,11 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
       ("resume", po::bool_switch(), "continue from checkpoint/ with its hyper-parameters (any given must match; --epochs may grow)");
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
+  return o;
+}
+
+int train_command(const std::vector<std::string>& args, const std::string& command_line) {
+  po::options_description o = train_option_table();
   po::variables_map vm;
   if (!parse_options("train", "--model MODEL_DIR [--arch ARCH] [--epochs 40] [...]",
                      "Trains the generative model of a prepared model directory (led-ae by default, the paper's\n"
@@ -246,12 +189,8 @@ EncodeOptions encode_options(const po::variables_map& vm) {
   e.skip_bad = vm["skip-bad"].as<bool>();
   e.allow_outliers = vm["allow-outliers"].as<bool>();
   e.template_file = vm["template"].as<std::string>();
-  if (raw) {
-    if (!vm["align"].defaulted()) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
-    e.registration = RegisterOptions();
-  }
-  e.threads = threads_option(vm);
-  e.device = device_option(vm);
+  if (raw) e.registration = RegisterOptions();
+  set_runtime_options(vm, e);
   return e;
 }
 
@@ -445,9 +384,7 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
   e.split = vm["split"].as<std::string>();
   e.factors = vm["factors"].as<std::string>();
   e.device = device_option(vm);
-  if (e.split != "train" && e.split != "val" && e.split != "test") throw UsageError("--split must be train, val or test, not '" + e.split + "'");
   if (vm.count("retest-noise-mm")) e.retest_noise_mm = vm["retest-noise-mm"].as<double>();
-  if (e.retest_noise_mm && !(*e.retest_noise_mm >= 0)) throw UsageError("--retest-noise-mm must be non-negative");
   e.mm_per_unit = mm_per_unit_option(vm);
   e.seed = g.seed;
   e.threads = g.threads;
@@ -456,9 +393,7 @@ int evaluate_command(const std::vector<std::string>& args, const std::string&) {
   e.generation = vm["generation"].as<bool>();
   e.generation_options = g;
   e.vp = vm["vp"].as<bool>();
-  const std::string vp_protocol = vm["vp-protocol"].as<std::string>();
-  if (vp_protocol == "code") e.vp_options = VpOptions::code_protocol();
-  else if (vp_protocol != "paper") throw UsageError("--vp-protocol must be paper or code, not '" + vp_protocol + "'");
+  if (choice_option(vm, "vp-protocol", {"paper", "code"}) == "code") e.vp_options = VpOptions::code_protocol();
   e.vp_options.pairs = vm["vp-pairs"].as<int>();
   const EvaluateResult r = run_evaluate(e);
   const char* u = r.unit.c_str();
@@ -535,8 +470,7 @@ int edit_command(const std::vector<std::string>& args, const std::string&) {
   e.drag.iterations = vm["drag-iterations"].as<int>();
   e.drag.learning_rate = vm["drag-lr"].as<double>();
   e.mm_per_unit = mm_per_unit_option(vm);
-  e.threads = threads_option(vm);
-  e.device = device_option(vm);
+  set_runtime_options(vm, e);
   run_edit(e);
   return 0;
 }

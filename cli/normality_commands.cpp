@@ -85,7 +85,7 @@ int normality_study_command(const std::vector<std::string>& args, const std::str
   read_normality_test_options(vm, command_line, n);
   n.table = vm["table"].as<std::string>();
   n.columns = parse_name_list(vm["columns"].as<std::string>());
-  print_headline(run_normality_study(n, Progress()));
+  print_headline(run_normality_study(n));
   return 0;
 }
 

@@ -72,6 +72,18 @@ int parse_int(const std::string& text, const std::string& option) {
   return static_cast<int>(v);
 }
 
+std::string choice_option(const po::variables_map& vm, const char* option, std::initializer_list<const char*> choices) {
+  const std::string value = vm[option].as<std::string>();
+  std::string expected;
+  size_t k = 0;
+  for (const char* choice : choices) {
+    if (value == choice) return value;
+    expected += std::string(k == 0 ? "" : (k + 1 == choices.size() ? " or " : ", ")) + choice;
+    ++k;
+  }
+  throw UsageError("--" + std::string(option) + " '" + value + "': expected " + expected);
+}
+
 std::vector<std::string> parse_name_list(const std::string& text) {
   std::vector<std::string> out;
   size_t start = 0;

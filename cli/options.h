@@ -3,6 +3,7 @@
 // is a UsageError (exit 2) that names the option and what was expected.
 #pragma once
 #include <boost/program_options.hpp>
+#include <initializer_list>
 #include <optional>
 #include <string>
 #include <utility>
@@ -25,6 +26,12 @@ void add_threads_option(po::options_description& o, const char* what = "worker t
 int threads_option(const po::variables_map& vm);  // resolved: 0 becomes the core count
 void add_device_option(po::options_description& o);
 Device device_option(const po::variables_map& vm);  // UsageError for anything but cpu or cuda
+// --threads and --device onto an options struct that has both.
+template <class Options>
+void set_runtime_options(const po::variables_map& vm, Options& options) {
+  options.threads = threads_option(vm);
+  options.device = device_option(vm);
+}
 void add_force_option(po::options_description& o, const char* what = "replace --out if it exists");
 void add_out_option(po::options_description& o, const char* default_value, const char* what = "results folder");
 // --mm-per-unit X: the given value (positive and finite, else UsageError), or nothing when not given.
@@ -37,6 +44,8 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& opti
 std::vector<double> parse_double_list(const std::string& text, const std::string& option);
 // "a,b,c" -> names (empty items dropped).
 std::vector<std::string> parse_name_list(const std::string& text);
+// The value of --option when it is one of `choices`; UsageError listing them in order otherwise.
+std::string choice_option(const po::variables_map& vm, const char* option, std::initializer_list<const char*> choices);
 // "lo:hi" -> (lo, hi) with lo < hi.
 std::pair<double, double> parse_range(const std::string& text, const std::string& option);
 // "EVERY:FACTOR" -> (every >= 1, factor > 0).

@@ -88,8 +88,7 @@ ProfileOptions profile_options(const po::variables_map& vm, const std::string& c
   if (vm.count("registration-regions")) p.registration_regions = vm["registration-regions"].as<std::string>();
   p.out = vm["out"].as<std::string>();
   p.force = vm["force"].as<bool>();
-  p.threads = threads_option(vm);
-  p.device = device_option(vm);
+  set_runtime_options(vm, p);
   p.command_line = command_line;
   return p;
 }
@@ -105,7 +104,7 @@ int profile_study_command(const std::vector<std::string>& args, const std::strin
                      o, args, vm))
     return 0;
   const ProfileOptions p = profile_options(vm, command_line);
-  print_profile(run_profile(p, Progress()));
+  print_profile(run_profile(p));
   return 0;
 }
 

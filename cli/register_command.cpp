@@ -87,23 +87,17 @@ RegisterOptions register_options(const po::variables_map& vm) {
   r.model_dir = vm["model"].as<std::string>();
   r.out = vm["out"].as<std::string>();
   r.fit.stages = parse_fit_stages(vm["fit"].as<std::string>());
-  const std::string scale = vm["scale"].as<std::string>();
-  if (scale != "keep" && scale != "fit") throw UsageError("--scale '" + scale + "': expected keep or fit");
-  r.fit.fit_scale = scale == "fit";
+  r.fit.fit_scale = choice_option(vm, "scale", {"keep", "fit"}) == "fit";
   r.noise_mm = vm["noise-mm"].as<double>();
   r.max_distance_mm = vm["max-distance-mm"].as<double>();
   r.fit.prior_weight = vm["prior-weight"].as<double>();
   r.fit.prior_iterations = vm["prior-iterations"].as<int>();
   r.fit.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
   if (vm.count("fit-regions")) {
-    std::stringstream list(vm["fit-regions"].as<std::string>());
-    for (std::string name; std::getline(list, name, ',');)
-      if (!name.empty()) r.fit_regions.push_back(name);
+    r.fit_regions = parse_name_list(vm["fit-regions"].as<std::string>());
     if (r.fit_regions.empty()) throw UsageError("--fit-regions needs at least one region name");
   }
-  const std::string features = vm["features"].as<std::string>();
-  if (features != "on" && features != "off") throw UsageError("--features '" + features + "': expected on or off");
-  r.fit.features = features == "on";
+  r.fit.features = choice_option(vm, "features", {"on", "off"}) == "on";
   r.feature_radii_mm = parse_double_list(vm["feature-radii-mm"].as<std::string>(), "--feature-radii-mm");
   r.feature_search_mm = parse_double_list(vm["feature-search-mm"].as<std::string>(), "--feature-search-mm");
   r.fit.feature.smoothness = parse_double_list(vm["feature-smoothness"].as<std::string>(), "--feature-smoothness");
@@ -121,8 +115,7 @@ RegisterOptions register_options(const po::variables_map& vm) {
   r.skip_bad = vm["skip-bad"].as<bool>();
   r.write_posed_scans = vm["posed-scans"].as<bool>();
   r.force = vm["force"].as<bool>();
-  r.threads = threads_option(vm);
-  r.device = device_option(vm);
+  set_runtime_options(vm, r);
   return r;
 }
 
@@ -205,9 +198,7 @@ int simulate_scan_command(const std::vector<std::string>& args, const std::strin
   if (s.noise < 0 || s.holes < 0 || s.hole_radius < 0 || s.remove_fraction < 0 || s.remove_fraction >= 1 || s.crop_fraction < 0 ||
       s.crop_fraction >= 1)
     throw UsageError("--noise, --holes and --hole-radius must not be negative; --remove and --crop must be in [0, 1)");
-  const std::string axis = vm["crop-axis"].as<std::string>();
-  if (axis != "x" && axis != "y" && axis != "z") throw UsageError("--crop-axis '" + axis + "': expected x, y or z");
-  s.crop_axis = axis[0] - 'x';
+  s.crop_axis = choice_option(vm, "crop-axis", {"x", "y", "z"})[0] - 'x';
   s.rotation_degrees = parse_three(vm["rotate"].as<std::string>(), "--rotate");
   s.translation = parse_three(vm["translate"].as<std::string>(), "--translate").transpose();
   s.scale = vm["scale"].as<double>();

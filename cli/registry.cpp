@@ -8,6 +8,7 @@
 #include "analysis/core/progress.h"
 #include "analysis/core/version.h"
 #include "cli/commands.h"
+#include "studies/study_output.h"
 
 namespace ledvae {
 
@@ -31,17 +32,17 @@ const std::vector<CommandEntry>& command_registry() {
       {"", "study", "statistical studies: eigenprojections, normality, signed-distance, locality, compare, associate, profile, traversals, interpolate, swap, manipulate", nullptr},
       {"", "report", "one self-contained HTML page from study results folders", report_command},
       {"", "bench", "benchmark the eigendecomposition and prepare on a template", bench_command},
-      {"study", "eigenprojections", "distributions and normality of the local eigenprojections of a model's meshes", eigenprojection_study_command},
-      {"study", "normality", "the same normality tests on any numeric columns of a CSV", normality_study_command},
-      {"study", "locality", "does a change in one region move only that region's codes: the regions x regions change matrix", locality_study_command},
-      {"study", "signed-distance", "which displacement field makes the better eigenprojection targets: normality, read-out, retest", signed_distance_study_command},
-      {"study", "compare", "per-region group comparison of codes (Hotelling / MANOVA / MANCOVA, permutations, effect maps)", compare_study_command},
-      {"study", "associate", "per-region canonical correlation of codes with genotype dosages", associate_study_command},
-      {"study", "profile", "one subject's normative profile against a reference cohort", profile_study_command},
-      {"study", "traversals", "per-latent traversals of the generator: displacement per region, in-region share", traversal_study_command},
-      {"study", "interpolate", "interpolation and progressive per-region replacement between two subjects", interpolate_study_command},
-      {"study", "swap", "latent swapping: each region's codes of one subject put into another", swap_study_command},
-      {"study", "manipulate", "direct manipulation: move chosen vertices to targets through their region's codes only", manipulate_study_command},
+      {"study", study_kind_name(StudyKind::Eigenprojections), "distributions and normality of the local eigenprojections of a model's meshes", eigenprojection_study_command},
+      {"study", study_kind_name(StudyKind::Normality), "the same normality tests on any numeric columns of a CSV", normality_study_command},
+      {"study", study_kind_name(StudyKind::Locality), "does a change in one region move only that region's codes: the regions x regions change matrix", locality_study_command},
+      {"study", study_kind_name(StudyKind::SignedDistance), "which displacement field makes the better eigenprojection targets: normality, read-out, retest", signed_distance_study_command},
+      {"study", study_kind_name(StudyKind::Compare), "per-region group comparison of codes (Hotelling / MANOVA / MANCOVA, permutations, effect maps)", compare_study_command},
+      {"study", study_kind_name(StudyKind::Associate), "per-region canonical correlation of codes with genotype dosages", associate_study_command},
+      {"study", study_kind_name(StudyKind::Profile), "one subject's normative profile against a reference cohort", profile_study_command},
+      {"study", study_kind_name(StudyKind::Traversals), "per-latent traversals of the generator: displacement per region, in-region share", traversal_study_command},
+      {"study", study_kind_name(StudyKind::Interpolate), "interpolation and progressive per-region replacement between two subjects", interpolate_study_command},
+      {"study", study_kind_name(StudyKind::Swap), "latent swapping: each region's codes of one subject put into another", swap_study_command},
+      {"study", study_kind_name(StudyKind::Manipulate), "direct manipulation: move chosen vertices to targets through their region's codes only", manipulate_study_command},
   };
   return registry;
 }

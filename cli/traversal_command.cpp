@@ -61,10 +61,9 @@ int traversal_study_command(const std::vector<std::string>& args, const std::str
   t.factors = vm["factors"].as<std::string>();
   t.figure_size = vm["figure-size"].as<int>();
   t.force = vm["force"].as<bool>();
-  t.threads = threads_option(vm);
-  t.device = device_option(vm);
+  set_runtime_options(vm, t);
   t.command_line = command_line;
-  print_traversals(run_traversals(t, Progress()));
+  print_traversals(run_traversals(t));
   return 0;
 }
 

@@ -1,46 +1,22 @@
 #include "encoder/model_config.h"
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 
 namespace ledvae {
 
-Arch parse_arch(const std::string& name) {
-  if (name == "led-vae") return Arch::LedVae;
-  if (name == "vae") return Arch::Vae;
-  if (name == "led-ae") return Arch::LedAe;
-  if (name == "pca") return Arch::Pca;
-  if (name == "pca-bundle") return Arch::PcaBundle;
-  if (name == "dip-vae-i") return Arch::DipVaeI;
-  if (name == "sd-vae") return Arch::SdVae;
-  if (name == "lsgan") return Arch::Lsgan;
-  if (name == "wgan") return Arch::Wgan;
-  if (name == "led-lsgan") return Arch::LedLsgan;
-  if (name == "led-wgan") return Arch::LedWgan;
-  throw UsageError("--arch '" + name + "': expected led-ae, led-vae, vae, dip-vae-i, sd-vae, lsgan, wgan, led-lsgan, led-wgan, pca or pca-bundle");
-}
+namespace {
+// The order of the --arch message.
+constexpr EnumName<Arch> kArchNames[] = {
+    {Arch::LedAe, "led-ae"}, {Arch::LedVae, "led-vae"}, {Arch::Vae, "vae"},         {Arch::DipVaeI, "dip-vae-i"},
+    {Arch::SdVae, "sd-vae"}, {Arch::Lsgan, "lsgan"},    {Arch::Wgan, "wgan"},       {Arch::LedLsgan, "led-lsgan"},
+    {Arch::LedWgan, "led-wgan"}, {Arch::Pca, "pca"},    {Arch::PcaBundle, "pca-bundle"}};
+constexpr EnumName<TrainPreset> kPresetNames[] = {{TrainPreset::Default, "default"}, {TrainPreset::Reference, "reference"}};
+}  // namespace
 
-const char* arch_name(Arch arch) {
-  switch (arch) {
-    case Arch::Vae: return "vae";
-    case Arch::LedAe: return "led-ae";
-    case Arch::Pca: return "pca";
-    case Arch::PcaBundle: return "pca-bundle";
-    case Arch::DipVaeI: return "dip-vae-i";
-    case Arch::SdVae: return "sd-vae";
-    case Arch::Lsgan: return "lsgan";
-    case Arch::Wgan: return "wgan";
-    case Arch::LedLsgan: return "led-lsgan";
-    case Arch::LedWgan: return "led-wgan";
-    case Arch::LedVae: break;
-  }
-  return "led-vae";
-}
-
-TrainPreset parse_train_preset(const std::string& name) {
-  if (name == "default") return TrainPreset::Default;
-  if (name == "reference") return TrainPreset::Reference;
-  throw UsageError("--preset '" + name + "': expected default or reference");
-}
+Arch parse_arch(const std::string& name) { return parse_enum(kArchNames, name, "--arch"); }
+const char* arch_name(Arch arch) { return enum_name(kArchNames, arch); }
+TrainPreset parse_train_preset(const std::string& name) { return parse_enum(kPresetNames, name, "--preset"); }
 
 TrainOptions preset_train_options(TrainPreset preset) {
   TrainOptions o;

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 
 namespace ledvae {
@@ -45,13 +46,12 @@ void configure_torch(const TorchRuntime& runtime) {
     throw UsageError("--device cuda: this LibTorch build has no CUDA support or no GPU is visible; use --device cpu");
 }
 
-Device parse_device(const std::string& name) {
-  if (name == "cpu") return Device::Cpu;
-  if (name == "cuda") return Device::Cuda;
-  throw UsageError("--device '" + name + "': expected cpu or cuda");
-}
+namespace {
+constexpr EnumName<Device> kDeviceNames[] = {{Device::Cpu, "cpu"}, {Device::Cuda, "cuda"}};
+}  // namespace
 
-const char* device_name(Device device) { return device == Device::Cuda ? "cuda" : "cpu"; }
+Device parse_device(const std::string& name) { return parse_enum(kDeviceNames, name, "--device"); }
+const char* device_name(Device device) { return enum_name(kDeviceNames, device); }
 
 std::string torch_summary() {
   std::ostringstream out;

@@ -122,7 +122,6 @@ class Model {
     const EncodeOptions& options = encode_options_for(args);
     bool single = false;
     std::vector<Vertices> meshes = meshes_from(vertices, "encode: vertices", &single);
-    const ShapeCoder& coder = this->coder(options.codes);
     const ScreeningReference& reference = screening(options.codes);
     EncodedMeshes encoded;
     {
@@ -276,11 +275,11 @@ py::tuple read_mesh_arrays(const std::string& path) {
 template <class Options, class Result>
 Result run_study(const py::kwargs& kwargs, const std::string& study, po::options_description table,
                  Options (*to_options)(const po::variables_map&, const std::string&),
-                 Result (*run)(const Options&, const Progress&)) {
+                 Result (*run)(const Options&)) {
   const std::vector<std::string> args = option_arguments(kwargs, {}, study);
   const Options options = to_options(parse_as("study " + study, std::move(table), args), "python: " + study + " " + joined(args));
   py::gil_scoped_release release;
-  return run(options, Progress(false));
+  return run(options);
 }
 
 py::dict compare(const py::kwargs& kwargs) {
@@ -319,7 +318,6 @@ py::array_t<std::uint8_t> render(const py::object& vertices, const py::object& f
       if (mesh.F(f, k) < 0 || mesh.F(f, k) >= mesh.V.rows())
         throw InputError("render: faces: face " + std::to_string(f) + " refers to vertex " + std::to_string(mesh.F(f, k)) + ", not one of the " +
                          std::to_string(mesh.V.rows()) + " points");
-  if (width < 16 || height < 16 || width > 8192 || height > 8192) throw UsageError("render: width and height must be between 16 and 8192");
   RenderOptions options;
   options.width = width;
   options.height = height;

@@ -18,6 +18,8 @@
 #include "analysis/io/genotype_source.h"
 #include "analysis/io/sumstats.h"
 #include "analysis/stats/gwas_summary.h"
+#include "studies/association_block.h"
+#include "studies/association_inputs.h"
 #include "studies/gwas_figures.h"
 #include "studies/study_data.h"
 
@@ -25,94 +27,6 @@ namespace ledvae {
 
 using nlohmann::json;
 namespace fs = std::filesystem;
-
-// ---- summary.json -------------------------------------------------------------------------------
-
-void to_json(json& j, const AssociationHit& h) {
-  j = {{"region", h.region}, {"variant", h.variant}, {"canonical_correlation", h.canonical_correlation}, {"p", h.p}};
-}
-
-void from_json(const json& j, AssociationHit& h) {
-  h.region = j.at("region").get<std::string>();
-  h.variant = j.at("variant").get<std::string>();
-  h.canonical_correlation = j.at("canonical_correlation").get<double>();
-  h.p = j.at("p").get<double>();
-}
-
-void to_json(json& j, const AssociateSummary& s) {
-  j = s.header;
-  j["codes"] = s.codes;
-  j["genotypes"] = s.genotypes;
-  j["genotype_format"] = s.genotype_format;
-  j["missing_calls"] = s.missing_calls;
-  j["processes"] = s.processes;
-  const JoinCounts& c = s.join;
-  j["join"] = {{"genotype_samples", c.genotype_samples}, {"code_subjects", c.code_subjects}, {"analysed", c.analysed},
-               {"codes_without_genotypes", c.codes_without_genotypes}, {"genotypes_without_codes", c.genotypes_without_codes},
-               {"without_covariates", c.without_covariates}, {"matched_on", c.matched_on}};
-  j["covariates"] = s.covariates;
-  const VariantCounts& v = s.variants;
-  j["variants"] = {{"read", v.read}, {"tested", v.tested}, {"monomorphic", v.monomorphic}, {"untestable", v.untestable},
-                   {"filtered_chromosome", v.filtered_chromosome}, {"filtered_extract", v.filtered_extract},
-                   {"filtered_maf", v.filtered_maf}, {"filtered_missing_rate", v.filtered_missing_rate},
-                   {"multiallelic_skipped", v.multiallelic_skipped}};
-  j["regions"] = s.regions;
-  j["tests"] = s.tests;
-  j["bonferroni_threshold"] = s.bonferroni_threshold;
-  j["significant_bonferroni"] = s.significant_bonferroni;
-  j["genome_wide"] = s.genome_wide;
-  j["suggestive"] = s.suggestive;
-  j["clump_kb"] = s.clump_kb;
-  j["per_test"] = json::array();
-  for (const GwasTestSummary& t : s.per_test)
-    j["per_test"].push_back({{"test", t.test}, {"df1", t.df1}, {"file", t.file}, {"tests", t.tests}, {"lambda_gc", t.lambda_gc},
-                             {"share_p_below_0.05", t.share_p_below_0_05}, {"genome_wide_hits", t.genome_wide_hits},
-                             {"suggestive_hits", t.suggestive_hits}, {"leads", t.leads}});
-  j["leads"] = json::array();
-  for (const LeadVariant& l : s.leads)
-    j["leads"].push_back({{"test", l.test}, {"chrom", l.chrom}, {"pos", l.pos}, {"id", l.id}, {"p", l.p}, {"minus_log10_p", l.minus_log10_p},
-                          {"canonical_correlation", l.canonical_correlation}, {"clump_size", l.clump_size}, {"genome_wide", l.genome_wide}});
-  j["top"] = s.top;
-}
-
-void from_json(const json& j, AssociateSummary& s) {
-  s.header = j.get<StudyHeader>();
-  s.codes = j.at("codes").get<std::string>();
-  s.genotypes = j.at("genotypes").get<std::string>();
-  s.genotype_format = j.at("genotype_format").get<std::string>();
-  s.missing_calls = j.at("missing_calls").get<std::string>();
-  s.processes = j.at("processes").get<int>();
-  const json& c = j.at("join");
-  s.join = {c.at("genotype_samples").get<long>(), c.at("code_subjects").get<long>(), c.at("analysed").get<long>(),
-            c.at("codes_without_genotypes").get<long>(), c.at("genotypes_without_codes").get<long>(),
-            c.at("without_covariates").get<long>(), c.at("matched_on").get<std::string>()};
-  s.covariates = j.at("covariates").get<std::vector<std::string>>();
-  const json& v = j.at("variants");
-  s.variants = {v.at("read").get<long long>(), v.at("tested").get<long long>(), v.at("monomorphic").get<long long>(),
-                v.at("untestable").get<long long>(), v.at("filtered_chromosome").get<long long>(), v.at("filtered_extract").get<long long>(),
-                v.at("filtered_maf").get<long long>(), v.at("filtered_missing_rate").get<long long>(),
-                v.at("multiallelic_skipped").get<long long>()};
-  s.regions = j.at("regions").get<std::size_t>();
-  s.tests = j.at("tests").get<long long>();
-  s.bonferroni_threshold = j.at("bonferroni_threshold").get<double>();
-  s.significant_bonferroni = j.at("significant_bonferroni").get<long long>();
-  s.genome_wide = j.at("genome_wide").get<double>();
-  s.suggestive = j.at("suggestive").get<double>();
-  s.clump_kb = j.at("clump_kb").get<double>();
-  s.per_test.clear();
-  for (const json& t : j.at("per_test"))
-    s.per_test.push_back({t.at("test").get<std::string>(), t.at("df1").get<int>(), t.at("file").get<std::string>(), t.at("tests").get<long long>(),
-                          t.at("genome_wide_hits").get<long long>(), t.at("suggestive_hits").get<long long>(),
-                          t.at("lambda_gc").is_null() ? std::nan("") : t.at("lambda_gc").get<double>(),
-                          t.at("share_p_below_0.05").is_null() ? std::nan("") : t.at("share_p_below_0.05").get<double>(),
-                          t.at("leads").get<long>()});
-  s.leads.clear();
-  for (const json& l : j.at("leads"))
-    s.leads.push_back({l.at("test").get<std::string>(), l.at("chrom").get<std::string>(), l.at("id").get<std::string>(), l.at("pos").get<long long>(),
-                       l.at("p").get<double>(), l.at("minus_log10_p").get<double>(), l.at("canonical_correlation").get<double>(),
-                       l.at("clump_size").get<int>(), l.at("genome_wide").get<bool>()});
-  s.top = j.at("top").get<std::vector<AssociationHit>>();
-}
 
 // ---- the study ----------------------------------------------------------------------------------
 
@@ -127,251 +41,6 @@ void check_options(const AssociateOptions& o) {
     throw UsageError("--genome-wide and --suggestive must be in (0, 1), the suggestive threshold not below the genome-wide one");
   if (!(o.clump_kb >= 0)) throw UsageError("--clump-kb must be non-negative");
   if (!(o.alpha > 0 && o.alpha < 1)) throw UsageError("--alpha must be in (0, 1)");
-}
-
-// The analysed subjects: codes row, genotype sample and covariate values of each, in codes order.
-struct GeneticSubjects {
-  std::vector<size_t> code_rows, sample_rows;
-  Eigen::MatrixXd covariates;  // analysed x c, the intercept first
-  std::vector<std::string> covariate_names;
-  JoinCounts counts;
-};
-
-GeneticSubjects join_subjects(const AssociateOptions& o, const NumericTable& codes, const GenotypeSource& g) {
-  GeneticSubjects s;
-  JoinCounts& n = s.counts;
-  const std::vector<SampleId>& samples = g.samples();
-  n.genotype_samples = static_cast<long>(samples.size());
-  n.code_subjects = static_cast<long>(codes.ids.size());
-  // IID where it is unique among the samples, FID_IID always (where there is an FID).
-  std::unordered_map<std::string, size_t> by_iid, by_fid_iid;
-  std::unordered_set<std::string> repeated;
-  for (size_t i = 0; i < samples.size(); ++i) {
-    if (!by_iid.emplace(samples[i].iid, i).second) repeated.insert(samples[i].iid);
-    if (!samples[i].fid.empty() && !by_fid_iid.emplace(samples[i].fid + "_" + samples[i].iid, i).second)
-      throw InputError(g.file() + ": sample " + samples[i].fid + " " + samples[i].iid + " appears twice");
-  }
-  for (const std::string& r : repeated) by_iid.erase(r);
-  if (!repeated.empty() && by_fid_iid.empty())
-    throw InputError(g.file() + ": sample '" + *repeated.begin() + "' appears twice");
-  bool used_iid = false, used_fid_iid = false;
-  std::vector<size_t> rows, sample_of;
-  std::vector<char> sample_used(samples.size(), 0);
-  for (size_t r = 0; r < codes.ids.size(); ++r) {
-    const std::string& id = codes.ids[r];
-    auto it = by_iid.find(id);
-    if (it != by_iid.end()) {
-      used_iid = true;
-    } else {
-      it = by_fid_iid.find(id);
-      if (it == by_fid_iid.end()) {
-        ++n.codes_without_genotypes;
-        continue;
-      }
-      used_fid_iid = true;
-    }
-    if (sample_used[it->second]) throw InputError(codes.file + ": subject '" + id + "' appears twice");
-    sample_used[it->second] = 1;
-    rows.push_back(r);
-    sample_of.push_back(it->second);
-  }
-  n.genotypes_without_codes = n.genotype_samples - static_cast<long>(rows.size());
-  n.matched_on = used_iid && used_fid_iid ? "IID and FID_IID" : used_fid_iid ? "FID_IID" : "IID";
-  if (rows.empty())
-    throw InputError("no subject of " + codes.file + " is among the " + std::to_string(samples.size()) + " samples of " + g.file() +
-                     " (compared with their IID and FID_IID), e.g. '" + codes.ids.front() + "' against '" + samples.front().iid + "'");
-  // Covariates: subjects without a row, or with a missing value, are left out (counted).
-  std::vector<size_t> kept;
-  CsvTable table;
-  std::vector<size_t> table_rows;
-  if (o.subjects) {
-    table = read_csv(*o.subjects);
-    const int subject_column = table.column("subject");
-    std::unordered_map<std::string, size_t> row_of;
-    for (size_t r = 0; r < table.rows.size(); ++r)
-      if (!row_of.emplace(table.rows[r][static_cast<size_t>(subject_column)], r).second)
-        throw InputError(table.file + ": line " + std::to_string(table.line_numbers[r]) + ": subject '" +
-                         table.rows[r][static_cast<size_t>(subject_column)] + "' appears twice");
-    std::vector<int> columns;
-    for (const std::string& c : o.covariates) columns.push_back(table.column(c));
-    for (size_t k = 0; k < rows.size(); ++k) {
-      const auto it = row_of.find(codes.ids[rows[k]]);
-      bool complete = it != row_of.end();
-      for (int c : columns)
-        if (complete && is_missing_cell(table.rows[it->second][static_cast<size_t>(c)])) complete = false;
-      if (!complete) {
-        ++n.without_covariates;
-        continue;
-      }
-      kept.push_back(k);
-      table_rows.push_back(it->second);
-    }
-  } else {
-    for (size_t k = 0; k < rows.size(); ++k) kept.push_back(k);
-  }
-  for (size_t k : kept) {
-    s.code_rows.push_back(rows[k]);
-    s.sample_rows.push_back(sample_of[k]);
-  }
-  n.analysed = static_cast<long>(s.code_rows.size());
-  const Eigen::Index m = static_cast<Eigen::Index>(s.code_rows.size());
-  s.covariates = Eigen::MatrixXd::Ones(m, 1);
-  if (o.subjects && !o.covariates.empty() && m > 0) {
-    const CovariateDesign d = covariate_design(table, table_rows, o.covariates);
-    s.covariates.conservativeResize(m, 1 + d.columns.cols());
-    s.covariates.rightCols(d.columns.cols()) = d.columns;
-    s.covariate_names = d.names;
-  }
-  return s;
-}
-
-// The variant filters that need no genotypes: --chr and --extract.
-struct SiteFilter {
-  std::set<std::string> chromosomes;
-  std::unordered_set<std::string> ids;
-  bool by_id = false;
-};
-
-SiteFilter site_filter(const AssociateOptions& o) {
-  SiteFilter f;
-  f.chromosomes.insert(o.chromosomes.begin(), o.chromosomes.end());
-  if (o.extract) {
-    std::ifstream in(*o.extract);
-    if (!in) throw InputError(o.extract->string() + ": cannot open the --extract list");
-    std::string line;
-    while (std::getline(in, line)) {
-      while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
-      const size_t start = line.find_first_not_of(" \t");
-      if (start != std::string::npos) f.ids.insert(line.substr(start, line.find_first_of(" \t", start) - start));
-    }
-    f.by_id = true;
-  }
-  return f;
-}
-
-// A candidate for the lead table and the top list.
-struct Hit {
-  int test = 0;
-  Association a;
-};
-
-// What one block contributes: per test its summary-statistics lines and -log10 p of its tested
-// variants; the hits below the suggestive threshold, and the block's 20 strongest region tests.
-struct BlockOutput {
-  std::vector<std::string> text;
-  std::vector<std::vector<double>> minus_log10_p;
-  std::vector<Hit> hits, strongest;
-  std::vector<ManhattanPoint> omnibus_points;
-  VariantCounts counts;
-};
-
-// ---- serialisation of a block's output for MPI ----
-class Bytes {
- public:
-  void put(const std::string& s) {
-    put(static_cast<std::uint64_t>(s.size()));
-    data_ += s;
-  }
-  template <class T>
-  void put(const T& v) {
-    static_assert(std::is_trivially_copyable<T>::value, "plain values only");
-    data_.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
-  const std::string& data() const { return data_; }
-
- private:
-  std::string data_;
-};
-
-class Reader {
- public:
-  explicit Reader(const std::string& d) : d_(d) {}
-  template <class T>
-  T get() {
-    T v;
-    if (at_ + sizeof v > d_.size()) throw std::runtime_error("truncated message between MPI ranks");
-    std::memcpy(&v, d_.data() + at_, sizeof v);
-    at_ += sizeof v;
-    return v;
-  }
-  std::string text() {
-    const auto n = get<std::uint64_t>();
-    if (at_ + n > d_.size()) throw std::runtime_error("truncated message between MPI ranks");
-    std::string s = d_.substr(at_, n);
-    at_ += n;
-    return s;
-  }
-
- private:
-  const std::string& d_;
-  size_t at_ = 0;
-};
-
-void put_hit(Bytes& b, const Hit& h) {
-  b.put(h.test);
-  b.put(h.a.chrom);
-  b.put(h.a.id);
-  b.put(h.a.pos);
-  b.put(h.a.minus_log10_p);
-  b.put(h.a.canonical_correlation);
-}
-
-Hit get_hit(Reader& r) {
-  Hit h;
-  h.test = r.get<int>();
-  h.a.chrom = r.text();
-  h.a.id = r.text();
-  h.a.pos = r.get<long long>();
-  h.a.minus_log10_p = r.get<double>();
-  h.a.canonical_correlation = r.get<double>();
-  return h;
-}
-
-std::string serialise(const BlockOutput& o) {
-  Bytes b;
-  b.put(static_cast<std::uint64_t>(o.text.size()));
-  for (size_t t = 0; t < o.text.size(); ++t) {
-    b.put(o.text[t]);
-    b.put(static_cast<std::uint64_t>(o.minus_log10_p[t].size()));
-    for (double v : o.minus_log10_p[t]) b.put(v);
-  }
-  for (const std::vector<Hit>* list : {&o.hits, &o.strongest}) {
-    b.put(static_cast<std::uint64_t>(list->size()));
-    for (const Hit& h : *list) put_hit(b, h);
-  }
-  b.put(static_cast<std::uint64_t>(o.omnibus_points.size()));
-  for (const ManhattanPoint& p : o.omnibus_points) {
-    b.put(p.chrom);
-    b.put(p.pos);
-    b.put(p.minus_log10_p);
-  }
-  b.put(o.counts);
-  return b.data();
-}
-
-BlockOutput deserialise(const std::string& bytes) {
-  Reader r(bytes);
-  BlockOutput o;
-  const auto tests = r.get<std::uint64_t>();
-  o.text.resize(tests);
-  o.minus_log10_p.resize(tests);
-  for (size_t t = 0; t < tests; ++t) {
-    o.text[t] = r.text();
-    o.minus_log10_p[t].resize(r.get<std::uint64_t>());
-    for (double& v : o.minus_log10_p[t]) v = r.get<double>();
-  }
-  for (std::vector<Hit>* list : {&o.hits, &o.strongest}) {
-    list->resize(r.get<std::uint64_t>());
-    for (Hit& h : *list) h = get_hit(r);
-  }
-  o.omnibus_points.resize(r.get<std::uint64_t>());
-  for (ManhattanPoint& p : o.omnibus_points) {
-    p.chrom = r.text();
-    p.pos = r.get<long long>();
-    p.minus_log10_p = r.get<double>();
-  }
-  o.counts = r.get<VariantCounts>();
-  return o;
 }
 
 // ---- testing a block ----
@@ -455,7 +124,7 @@ BlockOutput test_slice(const Study& s, const GenotypeBlock& block, long long blo
       append_line(out.text[static_cast<size_t>(test)], info, t.alt_frequency[v], t.observed[v], t.r2(test, v), t.f(test, v), t.df1(test, v),
                   t.df2(test, v), lp);
       out.minus_log10_p[static_cast<size_t>(test)].push_back(lp);
-      const Hit hit{test, {info.chrom, info.id, info.pos, lp, std::sqrt(t.r2(test, v))}};
+      const BlockHit hit{test, {info.chrom, info.id, info.pos, lp, std::sqrt(t.r2(test, v))}};
       if (lp >= suggestive) out.hits.push_back(hit);
       if (test < regions) out.strongest.push_back(hit);
       const long long index = block_start + kept[first + static_cast<size_t>(pass[j])];
@@ -466,8 +135,8 @@ BlockOutput test_slice(const Study& s, const GenotypeBlock& block, long long blo
   return out;
 }
 
-void keep_strongest(std::vector<Hit>& hits, size_t how_many) {
-  const auto stronger = [](const Hit& a, const Hit& b) { return a.a.minus_log10_p > b.a.minus_log10_p; };
+void keep_strongest(std::vector<BlockHit>& hits, size_t how_many) {
+  const auto stronger = [](const BlockHit& a, const BlockHit& b) { return a.a.minus_log10_p > b.a.minus_log10_p; };
   if (hits.size() > how_many) {
     std::nth_element(hits.begin(), hits.begin() + static_cast<long>(how_many), hits.end(), stronger);
     hits.resize(how_many);
@@ -522,7 +191,7 @@ struct Gathered {
   std::vector<std::unique_ptr<SumstatsWriter>> writers;
   std::vector<InflationAccumulator> inflation;
   std::vector<long long> genome_wide_hits, suggestive_hits;
-  std::vector<Hit> hits, strongest;
+  std::vector<BlockHit> hits, strongest;
   std::vector<ManhattanPoint> omnibus_points;
   VariantCounts counts;
   std::vector<double> strong_region_tests;  // -log10 p of every region test below alpha / regions (Bonferroni candidates)
@@ -539,7 +208,7 @@ void absorb(Gathered& g, BlockOutput&& b, double genome_wide, double bonferroni_
       if (t < regions && lp >= bonferroni_candidate) g.strong_region_tests.push_back(lp);
     }
   }
-  for (const Hit& h : b.hits) ++g.suggestive_hits[static_cast<size_t>(h.test)];
+  for (const BlockHit& h : b.hits) ++g.suggestive_hits[static_cast<size_t>(h.test)];
   g.hits.insert(g.hits.end(), b.hits.begin(), b.hits.end());
   g.strongest.insert(g.strongest.end(), b.strongest.begin(), b.strongest.end());
   keep_strongest(g.strongest, 20);
@@ -572,9 +241,9 @@ void read_and_test(const Study& s, GenotypeSource& source, const ProcessGroup& g
     if (owner == group.rank()) {
       BlockOutput out = compute_block(s, filter, block, start);
       if (group.rank() == 0) absorb(*gathered, std::move(out), genome_wide, bonferroni_candidate);
-      else group.send(0, serialise(out));
+      else group.send(0, serialise_block(out));
     } else if (group.rank() == 0) {
-      absorb(*gathered, deserialise(group.receive(owner)), genome_wide, bonferroni_candidate);
+      absorb(*gathered, deserialise_block(group.receive(owner)), genome_wide, bonferroni_candidate);
     }
     if (bar) bar->advance(static_cast<long long>(block.variants.size()));
     ++index;
@@ -631,7 +300,7 @@ AssociateSummary finish(StudyOutput& out, const AssociateOptions& o, const std::
     ts.genome_wide_hits = g.genome_wide_hits[t];
     ts.suggestive_hits = g.suggestive_hits[t];
     std::vector<Association> hits;
-    for (const Hit& h : g.hits)
+    for (const BlockHit& h : g.hits)
       if (static_cast<size_t>(h.test) == t) hits.push_back(h.a);
     for (const Lead& lead : clump_by_distance(hits, static_cast<long long>(std::llround(o.clump_kb * 1000)))) {
       s.leads.push_back({names[t], lead.variant.chrom, lead.variant.id, lead.variant.pos, std::pow(10.0, -lead.variant.minus_log10_p),
@@ -641,7 +310,7 @@ AssociateSummary finish(StudyOutput& out, const AssociateOptions& o, const std::
     s.per_test.push_back(ts);
   }
   std::stable_sort(s.leads.begin(), s.leads.end(), [](const LeadVariant& a, const LeadVariant& b) { return a.minus_log10_p > b.minus_log10_p; });
-  for (const Hit& h : g.strongest)
+  for (const BlockHit& h : g.strongest)
     s.top.push_back({names[static_cast<size_t>(h.test)], h.a.id, h.a.canonical_correlation, std::pow(10.0, -h.a.minus_log10_p)});
   write_leads(out, s.leads);
   write_regions_table(out, s.per_test);
@@ -675,7 +344,7 @@ AssociateResult run_associate(const AssociateOptions& o, const Progress& progres
   const int threads = resolve_threads(o.threads);
   const ProcessGroup& group = ProcessGroup::world();
   std::unique_ptr<StudyOutput> out;
-  if (group.rank() == 0) out = std::make_unique<StudyOutput>(o.out, o.force, "associate", o.command_line);
+  if (group.rank() == 0) out = std::make_unique<StudyOutput>(o.out, o.force, StudyKind::Associate, o.command_line);
   const NumericTable codes = read_numeric_table(o.codes, {}, true);
   require_no_constant_columns(codes);
   std::unique_ptr<GenotypeSource> source = open_genotypes(o.genotypes);

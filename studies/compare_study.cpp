@@ -25,91 +25,6 @@ namespace ledvae {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// ---- summary.json -------------------------------------------------------------------------------
-
-namespace {
-double number_or_nan(const json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }  // NaN is written as null
-}  // namespace
-
-void to_json(json& j, const CompareRegionSummary& r) {
-  j = {{"region", r.region}, {"p", r.p}, {"q", r.q}, {"permutation_p", r.permutation_p ? json(*r.permutation_p) : json()}};
-  if (r.unreliable_registrations) {
-    j["unreliable_registrations"] = *r.unreliable_registrations;
-    j["registration_unreliable"] = r.registration_unreliable;
-  }
-}
-
-void from_json(const json& j, CompareRegionSummary& r) {
-  r.region = j.at("region").get<std::string>();
-  r.p = number_or_nan(j.at("p"));
-  r.q = number_or_nan(j.at("q"));
-  const json& perm = j.at("permutation_p");
-  r.permutation_p = perm.is_null() ? std::nullopt : std::optional<double>(perm.get<double>());
-  if (j.contains("unreliable_registrations")) {
-    r.unreliable_registrations = j.at("unreliable_registrations").get<int>();
-    r.registration_unreliable = j.at("registration_unreliable").get<bool>();
-  }
-}
-
-void to_json(json& j, const EffectMapSummary& m) {
-  j = {{"files", m.files}, {"peak_in_region_displacement", m.peak_in_region_displacement}, {"max_abs_displacement", m.max_abs_displacement}};
-  if (!m.figures.empty()) j["figures"] = m.figures;
-}
-
-void from_json(const json& j, EffectMapSummary& m) {
-  m.files = j.at("files").get<std::vector<std::string>>();
-  m.peak_in_region_displacement = j.at("peak_in_region_displacement").get<std::map<std::string, double>>();
-  m.max_abs_displacement = number_or_nan(j.at("max_abs_displacement"));
-  m.figures = j.contains("figures") ? j["figures"].get<std::vector<std::string>>() : std::vector<std::string>();
-}
-
-void to_json(json& j, const CompareSummary& s) {
-  j = s.header;
-  j["codes"] = s.codes;
-  j["subjects"] = s.subjects;
-  j["group"] = s.group;
-  j["reference"] = s.reference;
-  j["levels"] = s.levels;
-  j["covariates"] = s.covariates;
-  j["test"] = s.test;
-  j["permutations"] = s.permutations;
-  j["seed"] = s.seed;
-  j["adjustment"] = s.adjustment;
-  j["p_values"] = s.p_values;
-  j["regions"] = s.regions;
-  j["significant_at_q_0.05"] = s.significant_at_q_0_05;
-  j["unreliable_registration"] = s.unreliable_registration;
-  if (!s.model.empty()) {
-    j["effect_maps"] = s.effect_maps;
-    j["model"] = s.model;
-    j["unit"] = s.unit;
-    j["mm_per_unit"] = s.mm_per_unit;
-  }
-}
-
-void from_json(const json& j, CompareSummary& s) {
-  s.header = j.get<StudyHeader>();
-  s.codes = j.at("codes").get<std::string>();
-  s.subjects = j.at("subjects").get<std::string>();
-  s.group = j.at("group").get<std::string>();
-  s.reference = j.at("reference").get<std::string>();
-  s.levels = j.at("levels").get<std::map<std::string, int>>();
-  s.covariates = j.at("covariates").get<std::vector<std::string>>();
-  s.test = j.at("test").get<std::string>();
-  s.permutations = j.at("permutations").get<long>();
-  s.seed = j.at("seed").get<std::uint64_t>();
-  s.adjustment = j.at("adjustment").get<std::string>();
-  s.p_values = j.value("p_values", "parametric");
-  s.regions = j.at("regions").get<std::vector<CompareRegionSummary>>();
-  s.significant_at_q_0_05 = j.at("significant_at_q_0.05").get<std::vector<std::string>>();
-  s.unreliable_registration = j.value("unreliable_registration", std::vector<std::string>());
-  s.model = j.value("model", "");
-  s.unit = j.value("unit", "units");
-  s.mm_per_unit = j.value("mm_per_unit", 1.0);
-  s.effect_maps = j.contains("effect_maps") ? j["effect_maps"].get<std::map<std::string, EffectMapSummary>>()
-                                            : std::map<std::string, EffectMapSummary>();
-}
-
 // ---- the study ----------------------------------------------------------------------------------
 
 namespace {
@@ -516,6 +431,7 @@ void write_effect_maps(StudyOutput& out, const CompareOptions& o, int threads, c
 
 int resolved_threads(const CompareOptions& o) {
   if (o.permutations < 0) throw UsageError("--permutations must be 0 or more");
+  if (o.mm_per_unit && !o.model) throw UsageError("--mm-per-unit scales the effect maps: it needs --model");
   if (!(o.max_unreliable_share >= 0 && o.max_unreliable_share <= 1)) throw UsageError("--max-unreliable-share must be between 0 and 1");
   if (o.shrinkage && o.permutations < 1)
     throw UsageError("--shrinkage needs --permutations: with a shrunk covariance the F distribution does not hold, so its p-values are "
@@ -525,9 +441,9 @@ int resolved_threads(const CompareOptions& o) {
 
 }  // namespace
 
-CompareResult run_compare(const CompareOptions& options, const Progress&) {
+CompareResult run_compare(const CompareOptions& options) {
   const int threads = resolved_threads(options);
-  StudyOutput out(options.out, options.force, "compare", options.command_line);
+  StudyOutput out(options.out, options.force, StudyKind::Compare, options.command_line);
   const CompareData d = read_compare_data(options);
   out.set_code_kind(d.codes.code_kind);
   CompareResult result;

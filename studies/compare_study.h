@@ -112,6 +112,6 @@ struct CompareResult {
 // Writes results.csv, latents.csv, summary.json, minus_log10_q.png and with a model
 // effect_<level>.{ply,csv,png} and effect_<level>_regions.png into options.out.
 // UsageError for bad options, InputError for bad data (nothing written then).
-CompareResult run_compare(const CompareOptions& options, const Progress& progress);
+CompareResult run_compare(const CompareOptions& options);
 
 }  // namespace ledvae

@@ -142,13 +142,13 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   const size_t true_factors = regions * static_cast<size_t>(population.factors_per_region) + 1;
   if (ModelDirectory(p.model).split("train").names.size() > 2 * true_factors)  // enough meshes to fit the factors' fields
     trav.factors = p.population / "factors.csv";
-  const TraversalSummary ts = run_traversals(trav, progress).summary;
+  const TraversalSummary ts = run_traversals(trav).summary;
   progress.step(printed("      mean in-region share of a latent's displacement %.3f (chance %.3f)", ts.mean_in_region_share, ts.chance_share));
   progress.step("      locality: one region of the test meshes perturbed at a time; how much the codes of the others move");
   auto loc = demo_study<LocalityOptions>(o, p, "locality", threads);
   loc.model_dir = p.model;
   loc.meshes = 10;
-  const LocalitySummary ls = run_locality_study(loc, progress).summary;
+  const LocalitySummary ls = run_locality_study(loc).summary;
   std::string shares;
   for (const LocalityCodes& c : ls.codes) shares += (shares.empty() ? "" : ", ") + c.codes + printed(" %.1f %%", 100 * c.off_diagonal_share);
   progress.step("      off-diagonal share of the code change: " + shares + printed("; smallest corr(mu, zhat) %.3f", ls.smallest_agreement));
@@ -160,7 +160,7 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   cmp.reference = "control";
   cmp.permutations = o.permutations;
   cmp.model = p.model;
-  progress.step("      regions with q < 0.05: " + joined(run_compare(cmp, progress).summary.significant_at_q_0_05));
+  progress.step("      regions with q < 0.05: " + joined(run_compare(cmp).summary.significant_at_q_0_05));
   progress.step("[9/9] normative profile of the patient, from a raw camera-like scan, against the cohort's controls");
   auto prof = demo_study<ProfileOptions>(o, p, "profile", threads);
   prof.model_dir = p.model;
@@ -183,7 +183,7 @@ std::vector<fs::path> run_studies(const DemoOptions& o, const DemoPaths& p, cons
   prof.registration = RegisterOptions();
   prof.registration->mm_per_unit = 100;
   prof.subject = "patient";
-  const ProfileSummary profile = run_profile(prof, progress).summary;
+  const ProfileSummary profile = run_profile(prof).summary;
   progress.step("      regions above the 99th percentile: " + joined(profile.above_99th) + "; deviating (Holm, 5 %): " +
                 joined(profile.deviating));
   return {cmp.out, prof.out, loc.out, trav.out, eig.out};

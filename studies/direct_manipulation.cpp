@@ -11,6 +11,7 @@
 #include "analysis/shape/model_directory.h"
 #include "analysis/shape/regions.h"
 #include "encoder/trained_model.h"
+#include "studies/json_fields.h"
 #include "studies/study_data.h"
 #include "viz/render.h"
 
@@ -18,32 +19,27 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+template <class F>
+void fields(ManipulationSummary& s, const F& f) {
+  f("model", s.model), f("start", s.start), f("unit", s.unit), f("mm_per_unit", s.mm_per_unit), f("iterations", s.iterations),
+      f("learning_rate", s.learning_rate), f("regions", s.regions), f("vertices", s.vertices),
+      f("mean_distance_before", s.mean_distance_before), f("mean_distance_after", s.mean_distance_after),
+      f("max_distance_after", s.max_distance_after), f("mean_displacement_inside", s.mean_displacement_inside),
+      f("mean_displacement_outside", s.mean_displacement_outside), f("mean_displacement_border", s.mean_displacement_border),
+      f("outside_to_inside", s.outside_to_inside);
+}
+
+}  // namespace
+
 void to_json(nlohmann::json& j, const ManipulationSummary& s) {
   j = s.header;
-  j.update({{"model", s.model}, {"start", s.start}, {"unit", s.unit}, {"mm_per_unit", s.mm_per_unit}, {"iterations", s.iterations},
-            {"learning_rate", s.learning_rate}, {"regions", s.regions}, {"vertices", s.vertices},
-            {"mean_distance_before", s.mean_distance_before}, {"mean_distance_after", s.mean_distance_after},
-            {"max_distance_after", s.max_distance_after}, {"mean_displacement_inside", s.mean_displacement_inside},
-            {"mean_displacement_outside", s.mean_displacement_outside}, {"mean_displacement_border", s.mean_displacement_border},
-            {"outside_to_inside", s.outside_to_inside}});
+  fields(for_writing(s), JsonWriter{j});
 }
 void from_json(const nlohmann::json& j, ManipulationSummary& s) {
   j.get_to(s.header);
-  s.model = j.at("model").get<std::string>();
-  s.start = j.at("start").get<std::string>();
-  s.unit = j.at("unit").get<std::string>();
-  s.mm_per_unit = j.at("mm_per_unit").get<double>();
-  s.iterations = j.at("iterations").get<int>();
-  s.learning_rate = j.at("learning_rate").get<double>();
-  s.regions = j.at("regions").get<std::vector<std::string>>();
-  s.vertices = j.at("vertices").get<int>();
-  s.mean_distance_before = j.at("mean_distance_before").get<double>();
-  s.mean_distance_after = j.at("mean_distance_after").get<double>();
-  s.max_distance_after = j.at("max_distance_after").get<double>();
-  s.mean_displacement_inside = j.at("mean_displacement_inside").get<double>();
-  s.mean_displacement_outside = j.at("mean_displacement_outside").get<double>();
-  s.mean_displacement_border = j.at("mean_displacement_border").get<double>();
-  s.outside_to_inside = j.at("outside_to_inside").get<double>();
+  fields(s, JsonReader{j});
 }
 
 namespace {
@@ -125,7 +121,7 @@ ManipulationResult run_manipulation(const ManipulationOptions& o) {
   const Eigen::RowVectorXd z0 = start_code(o, *model, dir);
   const Vertices initial = model->generate(z0).front();
   const std::vector<Target> targets = read_targets(o.targets, *model, initial, unit.mm_per_unit);
-  StudyOutput out(o.out, o.force, "manipulate", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Manipulate, o.command_line);
 
   ManipulationSummary s;
   s.model = fs::absolute(o.model_dir).lexically_normal().string();

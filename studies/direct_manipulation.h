@@ -52,10 +52,7 @@ struct ManipulationSummary {
 void to_json(nlohmann::json& j, const ManipulationSummary& s);
 void from_json(const nlohmann::json& j, ManipulationSummary& s);
 
-struct ManipulationResult {
-  ManipulationSummary summary;
-  std::filesystem::path folder;
-};
+using ManipulationResult = StudyResult<ManipulationSummary>;
 
 ManipulationResult run_manipulation(const ManipulationOptions& options);
 

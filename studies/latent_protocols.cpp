@@ -9,6 +9,7 @@
 #include "analysis/shape/model_directory.h"
 #include "analysis/shape/regions.h"
 #include "encoder/trained_model.h"
+#include "studies/json_fields.h"
 #include "studies/study_data.h"
 #include "viz/render.h"
 
@@ -16,35 +17,34 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
-void to_json(nlohmann::json& j, const RegionStep& s) {
-  j = {{"region", s.region}, {"in_region_share", s.in_region_share}, {"region_mean_displacement", s.region_mean_displacement},
-       {"target_distance_in_region", s.target_distance_in_region}};
+namespace {
+
+template <class F>
+void fields(RegionStep& s, const F& f) {
+  f("region", s.region), f("in_region_share", s.in_region_share), f("region_mean_displacement", s.region_mean_displacement),
+      f("target_distance_in_region", s.target_distance_in_region);
 }
-void from_json(const nlohmann::json& j, RegionStep& s) {
-  s.region = j.at("region").get<std::string>();
-  s.in_region_share = j.at("in_region_share").get<double>();
-  s.region_mean_displacement = j.at("region_mean_displacement").get<double>();
-  s.target_distance_in_region = j.at("target_distance_in_region").get<double>();
+
+template <class F>
+void fields(LatentPairSummary& s, const F& f) {
+  f("model", s.model), f("from", s.from), f("to", s.to), f("unit", s.unit), f("mm_per_unit", s.mm_per_unit),
+      f("from_to_distance", s.from_to_distance), f("chance_share", s.chance_share), f("mean_in_region_share", s.mean_in_region_share),
+      f("regions", s.regions);
 }
+
+}  // namespace
+
+void to_json(nlohmann::json& j, const RegionStep& s) { fields(for_writing(s), JsonWriter{j}); }
+void from_json(const nlohmann::json& j, RegionStep& s) { fields(s, JsonReader{j}); }
 
 void to_json(nlohmann::json& j, const LatentPairSummary& s) {
   j = s.header;
-  j.update({{"model", s.model}, {"from", s.from}, {"to", s.to}, {"unit", s.unit}, {"mm_per_unit", s.mm_per_unit},
-            {"from_to_distance", s.from_to_distance}, {"chance_share", s.chance_share},
-            {"mean_in_region_share", s.mean_in_region_share}, {"regions", s.regions}});
-  if (s.steps > 0) j["steps"] = s.steps;
+  fields(for_writing(s), JsonWriter{j});
+  if (s.steps > 0) j["steps"] = s.steps;  // interpolate
 }
 void from_json(const nlohmann::json& j, LatentPairSummary& s) {
   j.get_to(s.header);
-  s.model = j.at("model").get<std::string>();
-  s.from = j.at("from").get<std::string>();
-  s.to = j.at("to").get<std::string>();
-  s.unit = j.at("unit").get<std::string>();
-  s.mm_per_unit = j.at("mm_per_unit").get<double>();
-  s.from_to_distance = j.at("from_to_distance").get<double>();
-  s.chance_share = j.at("chance_share").get<double>();
-  s.mean_in_region_share = j.at("mean_in_region_share").get<double>();
-  s.regions = j.at("regions").get<std::vector<RegionStep>>();
+  fields(s, JsonReader{j});
   s.steps = j.value("steps", 0);
 }
 
@@ -179,7 +179,7 @@ GridOptions grid_options(const LatentPairOptions& o, const std::string& title) {
 LatentPairResult run_interpolation(const LatentPairOptions& o) {
   SubjectPair p = load_pair(o, DefaultPair::FirstAndFarthest);
   const TrainedModel& model = *p.model;
-  StudyOutput out(o.out, o.force, "interpolate", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Interpolate, o.command_line);
   const double scale = p.unit.mm_per_unit;
   LatentPairSummary s = start_summary(out, o, p);
   s.steps = o.steps;
@@ -250,7 +250,7 @@ LatentPairResult run_interpolation(const LatentPairOptions& o) {
 LatentPairResult run_latent_swap(const LatentPairOptions& o) {
   SubjectPair p = load_pair(o, DefaultPair::FirstTwo);
   const TrainedModel& model = *p.model;
-  StudyOutput out(o.out, o.force, "swap", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Swap, o.command_line);
   const double scale = p.unit.mm_per_unit;
   LatentPairSummary s = start_summary(out, o, p);
   const int kappa = model.kappa();

@@ -56,10 +56,7 @@ struct LatentPairSummary {
 void to_json(nlohmann::json& j, const LatentPairSummary& s);
 void from_json(const nlohmann::json& j, LatentPairSummary& s);
 
-struct LatentPairResult {
-  LatentPairSummary summary;
-  std::filesystem::path folder;
-};
+using LatentPairResult = StudyResult<LatentPairSummary>;
 
 LatentPairResult run_interpolation(const LatentPairOptions& options);
 LatentPairResult run_latent_swap(const LatentPairOptions& options);

@@ -10,6 +10,7 @@
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/eigenprojection_codes.h"
 #include "analysis/shape/model_directory.h"
+#include "studies/json_fields.h"
 #include "studies/study_data.h"
 #include "viz/charts.h"
 
@@ -17,24 +18,38 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+template <class F>
+void fields(LocalityCodes& c, const F& f) {
+  f("codes", c.codes), f("off_diagonal_share", c.off_diagonal_share), f("mean_own_change", c.mean_own_change),
+      f("largest_leak", c.largest_leak), f("largest_leak_from", c.largest_leak_from), f("largest_leak_to", c.largest_leak_to);
+}
+
+template <class F>
+void fields(RegionAgreement& a, const F& f) {
+  f("region", a.region), f("correlation", a.correlation), f("mean_abs_difference", a.mean_abs_difference);
+}
+
+template <class F>
+void fields(LocalitySummary& s, const F& f) {
+  f("model", s.model), f("meshes", s.meshes), f("perturbations_per_region", s.perturbations_per_region), f("modes", s.modes),
+      f("bumps", s.bumps), f("fade_hops", s.fade_hops), f("codes", s.codes);
+}
+
+}  // namespace
+
+void to_json(nlohmann::json& j, const LocalityCodes& c) { fields(for_writing(c), JsonWriter{j}); }
+void from_json(const nlohmann::json& j, LocalityCodes& c) { fields(c, JsonReader{j}); }
+void to_json(nlohmann::json& j, const RegionAgreement& a) { fields(for_writing(a), JsonWriter{j}); }
+void from_json(const nlohmann::json& j, RegionAgreement& a) { fields(a, JsonReader{j}); }
+
 void to_json(nlohmann::json& j, const LocalitySummary& s) {
   j = s.header;
-  j["model"] = s.model;
+  fields(for_writing(s), JsonWriter{j});
   if (!s.arch.empty()) j["arch"] = s.arch;
-  j["meshes"] = s.meshes;
-  j["perturbations_per_region"] = s.perturbations_per_region;
-  j["modes"] = s.modes;
-  j["bumps"] = s.bumps;
-  j["fade_hops"] = s.fade_hops;
-  j["codes"] = nlohmann::json::array();
-  for (const LocalityCodes& c : s.codes)
-    j["codes"].push_back({{"codes", c.codes}, {"off_diagonal_share", c.off_diagonal_share}, {"mean_own_change", c.mean_own_change},
-                          {"largest_leak", c.largest_leak}, {"largest_leak_from", c.largest_leak_from},
-                          {"largest_leak_to", c.largest_leak_to}});
   if (!s.agreement.empty()) {
-    j["agreement"] = nlohmann::json::array();
-    for (const RegionAgreement& a : s.agreement)
-      j["agreement"].push_back({{"region", a.region}, {"correlation", a.correlation}, {"mean_abs_difference", a.mean_abs_difference}});
+    j["agreement"] = s.agreement;
     j["smallest_agreement"] = s.smallest_agreement;
   }
 }
@@ -42,20 +57,10 @@ void to_json(nlohmann::json& j, const LocalitySummary& s) {
 void from_json(const nlohmann::json& j, LocalitySummary& s) {
   s = LocalitySummary();
   s.header = j.get<StudyHeader>();
-  s.model = j.at("model").get<std::string>();
+  fields(s, JsonReader{j});
   s.arch = j.value("arch", "");
-  s.meshes = j.at("meshes").get<int>();
-  s.perturbations_per_region = j.at("perturbations_per_region").get<int>();
-  s.modes = j.at("modes").get<int>();
-  s.bumps = j.at("bumps").get<int>();
-  s.fade_hops = j.at("fade_hops").get<int>();
-  for (const auto& c : j.at("codes"))
-    s.codes.push_back({c.at("codes").get<std::string>(), c.at("off_diagonal_share").get<double>(), c.at("mean_own_change").get<double>(),
-                       c.at("largest_leak").get<double>(), c.at("largest_leak_from").get<std::string>(),
-                       c.at("largest_leak_to").get<std::string>()});
   if (j.contains("agreement")) {
-    for (const auto& a : j["agreement"])
-      s.agreement.push_back({a.at("region").get<std::string>(), a.at("correlation").get<double>(), a.at("mean_abs_difference").get<double>()});
+    j["agreement"].get_to(s.agreement);
     s.smallest_agreement = j.at("smallest_agreement").get<double>();
   }
 }
@@ -230,9 +235,9 @@ void render_figures(StudyOutput& out, const LocalityResult& r) {
 }  // namespace
 
 // The progress lines are left to the caller (the command's table, the demo's headline); the bar is the study's.
-LocalityResult run_locality_study(const LocalityOptions& o, const Progress&) {
+LocalityResult run_locality_study(const LocalityOptions& o) {
   check_options(o);
-  StudyOutput out(o.out, o.force, "locality", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Locality, o.command_line);
   const ModelDirectory dir(o.model_dir);
   const PreparedModel model = read_prepared_model(dir);
   const std::vector<CodeKind> kinds = code_kinds(o, model.manifest);

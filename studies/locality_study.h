@@ -69,7 +69,7 @@ struct LocalityResult {
   std::vector<Eigen::MatrixXd> change;  // per kind of summary.codes: regions x regions
 };
 
-LocalityResult run_locality_study(const LocalityOptions& options, const Progress& progress);
+LocalityResult run_locality_study(const LocalityOptions& options);
 
 // The off-diagonal share of a square matrix of non-negative changes: sum off the diagonal / sum.
 double off_diagonal_share(const Eigen::MatrixXd& change);

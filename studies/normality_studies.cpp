@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 
 void to_json(nlohmann::json& j, const NormalitySummary& s) {
   j = s.header;
-  if (s.header.study == "eigenprojections") {
+  if (s.header.study == StudyKind::Eigenprojections) {
     j["model"] = s.model;
     j["source"] = s.source;
     j["split"] = s.split;
@@ -39,7 +39,7 @@ void to_json(nlohmann::json& j, const NormalitySummary& s) {
 void from_json(const nlohmann::json& j, NormalitySummary& s) {
   s = NormalitySummary();
   s.header = j.get<StudyHeader>();
-  if (s.header.study == "eigenprojections") {
+  if (s.header.study == StudyKind::Eigenprojections) {
     s.model = j.at("model").get<std::string>();
     s.source = j.at("source").get<std::string>();
     s.split = j.at("split").get<std::string>();
@@ -214,7 +214,7 @@ void check_eigenprojection_options(const EigenprojectionOptions& o) {
 NormalityStudyResult run_eigenprojection_study(const EigenprojectionOptions& o, const Progress& progress) {
   check_eigenprojection_options(o);
   const int threads = resolve_threads(o.threads);
-  StudyOutput out(o.out, o.force, "eigenprojections", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Eigenprojections, o.command_line);
   const PreparedModel model = read_prepared_model(o.model_dir);
   const MeshSample sample = read_meshes(o, static_cast<int>(model.mean.rows()), threads, progress);
   const NumericTable t = eigenprojection_table(model, sample, threads);
@@ -231,9 +231,9 @@ NormalityStudyResult run_eigenprojection_study(const EigenprojectionOptions& o, 
                          });
 }
 
-NormalityStudyResult run_normality_study(const NormalityOptions& o, const Progress&) {
+NormalityStudyResult run_normality_study(const NormalityOptions& o) {
   const int threads = resolve_threads(o.threads);
-  StudyOutput out(o.out, o.force, "normality", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Normality, o.command_line);
   const NumericTable t = read_numeric_table(o.table, o.columns, false);
   out.set_code_kind(t.code_kind);
   NormalitySummary summary;

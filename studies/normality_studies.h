@@ -63,6 +63,6 @@ struct NormalityStudyResult {
 
 // UsageError for a bad option value, InputError for bad data (naming the file, column or block).
 NormalityStudyResult run_eigenprojection_study(const EigenprojectionOptions& options, const Progress& progress);
-NormalityStudyResult run_normality_study(const NormalityOptions& options, const Progress& progress);
+NormalityStudyResult run_normality_study(const NormalityOptions& options);
 
 }  // namespace ledvae

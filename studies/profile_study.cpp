@@ -14,6 +14,7 @@
 #include "analysis/stats/mahalanobis.h"
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
+#include "studies/json_fields.h"
 #include "studies/study_data.h"
 #include "workflows/encode.h"
 #include "workflows/loaded_model.h"
@@ -25,20 +26,36 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+template <class F>
+void fields(ProfileRegion& r, const F& f) {
+  f("region", r.region), f("mahalanobis", r.mahalanobis), f("percentile", r.percentile), f("p", r.p), f("holm_p", r.holm_p),
+      f("deviates", r.deviates), f("flag", r.flag), f("chi2_percentile", r.chi2_percentile);
+}
+
+template <class F>
+void fields(ProfileAlignment& a, const F& f) {
+  f("mode", a.mode), f("rms_before", a.rms_before), f("rms_after", a.rms_after);
+}
+
+// The keys every profile has; unit, mm_per_unit, max_abs_displacement and unreliable_registration came later.
+template <class F>
+void fields(ProfileSummary& s, const F& f) {
+  f("model", s.model), f("subject", s.subject), f("scan", s.scan), f("reference", s.reference), f("reference_n", s.reference_n),
+      f("match", s.match), f("alignment", s.alignment), f("regions", s.regions), f("above_95th", s.above_95th),
+      f("above_99th", s.above_99th), f("deviating_holm_0.05", s.deviating), f("omnibus", s.omnibus), f("screening", s.screening);
+}
+
+}  // namespace
+
 void to_json(nlohmann::json& j, const ProfileRegion& r) {
-  j = {{"region", r.region}, {"mahalanobis", r.mahalanobis}, {"percentile", r.percentile}, {"p", r.p}, {"holm_p", r.holm_p},
-       {"deviates", r.deviates}, {"flag", r.flag}, {"chi2_percentile", r.chi2_percentile}, {"registration", r.registration}};
+  fields(for_writing(r), JsonWriter{j});
+  j["registration"] = r.registration;
 }
 
 void from_json(const nlohmann::json& j, ProfileRegion& r) {
-  r.region = j.at("region").get<std::string>();
-  r.mahalanobis = j.at("mahalanobis").get<double>();
-  r.percentile = j.at("percentile").get<double>();
-  r.p = j.at("p").get<double>();
-  r.holm_p = j.at("holm_p").get<double>();
-  r.deviates = j.at("deviates").get<bool>();
-  r.flag = j.at("flag").get<std::string>();
-  r.chi2_percentile = j.at("chi2_percentile").get<double>();
+  fields(r, JsonReader{j});
   r.registration = j.value("registration", "");
 }
 
@@ -60,57 +77,27 @@ void from_json(const nlohmann::json& j, ProfileOmnibus& o) {
   o.chi2_percentile = j.at("chi2_percentile").get<double>();
 }
 
-void to_json(nlohmann::json& j, const ProfileAlignment& a) {
-  j = {{"mode", a.mode}, {"rms_before", a.rms_before}, {"rms_after", a.rms_after}};
-}
-
-void from_json(const nlohmann::json& j, ProfileAlignment& a) {
-  a.mode = j.at("mode").get<std::string>();
-  a.rms_before = j.at("rms_before").get<double>();
-  a.rms_after = j.at("rms_after").get<double>();
-}
+void to_json(nlohmann::json& j, const ProfileAlignment& a) { fields(for_writing(a), JsonWriter{j}); }
+void from_json(const nlohmann::json& j, ProfileAlignment& a) { fields(a, JsonReader{j}); }
 
 void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j = s.header;
-  j["model"] = s.model;
-  j["subject"] = s.subject;
-  j["scan"] = s.scan;
-  j["reference"] = s.reference;
-  j["reference_n"] = s.reference_n;
-  j["match"] = s.match;
+  fields(for_writing(s), JsonWriter{j});
   j["unit"] = s.unit;
   j["mm_per_unit"] = s.mm_per_unit;
   j["max_abs_displacement"] = s.max_abs_displacement;
-  j["alignment"] = s.alignment;
-  j["regions"] = s.regions;
-  j["above_95th"] = s.above_95th;
-  j["above_99th"] = s.above_99th;
-  j["deviating_holm_0.05"] = s.deviating;
   j["unreliable_registration"] = s.unreliable_registration;
   j["multiplicity"] = "holm across regions, familywise 5 %";
-  j["omnibus"] = s.omnibus;
-  j["screening"] = s.screening;
 }
 
 void from_json(const nlohmann::json& j, ProfileSummary& s) {
+  s = ProfileSummary();
   s.header = j.get<StudyHeader>();
-  s.model = j.at("model").get<std::string>();
-  s.subject = j.at("subject").get<std::string>();
-  s.scan = j.at("scan").get<std::string>();
-  s.reference = j.at("reference").get<std::string>();
-  s.reference_n = j.at("reference_n").get<std::size_t>();
-  s.match = j.at("match").get<std::string>();
+  fields(s, JsonReader{j});
   s.unit = j.value("unit", "units");
   s.mm_per_unit = j.value("mm_per_unit", 1.0);
   s.max_abs_displacement = j.value("max_abs_displacement", 0.0);
-  s.alignment = j.at("alignment").get<ProfileAlignment>();
-  s.regions = j.at("regions").get<std::vector<ProfileRegion>>();
-  s.above_95th = j.at("above_95th").get<std::vector<std::string>>();
-  s.above_99th = j.at("above_99th").get<std::vector<std::string>>();
-  s.deviating = j.at("deviating_holm_0.05").get<std::vector<std::string>>();
   s.unreliable_registration = j.value("unreliable_registration", std::vector<std::string>());
-  s.omnibus = j.at("omnibus").get<ProfileOmnibus>();
-  s.screening = j.at("screening").get<std::string>();
 }
 
 namespace {
@@ -210,14 +197,7 @@ Eigen::MatrixXd reference_codes(const NumericTable& reference, const std::vector
   return codes;
 }
 
-CodeKind reference_code_kind(const NumericTable& reference) {
-  if (reference.code_kind.empty()) return CodeKind::Mu;
-  try {
-    return parse_code_kind(reference.code_kind);
-  } catch (const UsageError&) {
-    throw InputError(reference.file + ": code_kind '" + reference.code_kind + "' is neither eigenprojection nor mu");
-  }
-}
+CodeKind reference_code_kind(const NumericTable& reference) { return reference.code_kind.value_or(CodeKind::Mu); }
 
 std::string percentile_flag(double percentile) { return percentile > 99 ? "above_99th" : percentile > 95 ? "above_95th" : ""; }
 
@@ -381,7 +361,7 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
   s.mm_per_unit = unit.mm_per_unit;
   s.alignment = {align_mode_name(*o.align), alignment.rms_before * unit.mm_per_unit, alignment.rms_after * unit.mm_per_unit};
   for (const ProfileRegionResult& x : regions) {
-    s.regions.push_back({x.region, x.mahalanobis, x.percentile, x.p, x.holm_p, x.chi2_percentile, x.flag, x.deviates, x.registration});
+    s.regions.push_back(x);  // its summary part
     if (x.registration == "unreliable") s.unreliable_registration.push_back(x.region);
     if (x.percentile > 95) s.above_95th.push_back(x.region);
     if (x.percentile > 99) s.above_99th.push_back(x.region);
@@ -393,9 +373,9 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
 }  // namespace
 
 // The progress lines are left to the caller: the study prints nothing while it works.
-ProfileResult run_profile(const ProfileOptions& options, const Progress&) {
+ProfileResult run_profile(const ProfileOptions& options) {
   check_options(options);
-  StudyOutput out(options.out, options.force, "profile", options.command_line);
+  StudyOutput out(options.out, options.force, StudyKind::Profile, options.command_line);
   const LoadedModel loaded(options.model_dir, options.device, options.threads);
   ProfileOptions o = options;
   o.align = o.registration ? AlignMode::None : resolve_alignment(options.align, loaded.manifest());
@@ -408,14 +388,14 @@ ProfileResult run_profile(const ProfileOptions& options, const Progress&) {
 
   // The scan is encoded into the kind of codes the reference holds (code_kind; older files: mu).
   const CodeKind kind = reference_code_kind(reference);
-  out.set_code_kind(code_kind_name(kind));
+  out.set_code_kind(kind);
   const ShapeCoder& coder = loaded.coder(kind);
   ScanReliability reliability = recorded_reliability(o, subject_id);
   const AlignedScan scan = o.registration ? registered_scan(out, o, loaded, reliability) : read_aligned_scan(coder, o.scan, *o.align);
   const Eigen::RowVectorXd code = coder.encode({scan.mesh.V}).row(0);
   const Screening screening = screen_scan(screening_reference(coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);
-  if (screening.verdict == "outlier" && !o.allow_outliers)
+  if (screening.verdict == ScreeningVerdict::Outlier && !o.allow_outliers)
     throw InputError(o.scan.string() + ": refused as out of distribution: " + screening.reason + " (--allow-outliers profiles it anyway)");
   const Eigen::MatrixXd ref_codes = reference_codes(reference, selection.members, latent_cols);
   ProfileResult result;

@@ -111,12 +111,9 @@ void to_json(nlohmann::json& j, const ProfileSummary& s);
 void from_json(const nlohmann::json& j, ProfileSummary& s);
 
 // One region's row of results.csv and its latents' rows of latents.csv.
-struct ProfileRegionResult {
-  std::string region;
-  double mahalanobis = 0, d2 = 0, percentile = 0, p = 1, holm_p = 1, chi2_percentile = 0;
-  std::string flag;
-  bool deviates = false;
-  std::string registration;  // as ProfileRegion's
+// A region's summary entry with what the tables and figures need besides.
+struct ProfileRegionResult : ProfileRegion {
+  double d2 = 0;
   Eigen::VectorXd code, reference_mean, reference_sd, z;  // kappa each
 };
 
@@ -128,6 +125,6 @@ struct ProfileResult {
 
 // UsageError for a bad option value (align, match without reference_subjects); InputError for bad data
 // (an existing out without force, files, too few reference subjects, a singular reference covariance).
-ProfileResult run_profile(const ProfileOptions& options, const Progress& progress);
+ProfileResult run_profile(const ProfileOptions& options);
 
 }  // namespace ledvae

@@ -174,16 +174,20 @@ std::string headline(const SignedDistanceSummary& s) {
 }
 
 // One line of headline numbers per study, read from its summary.json through the study's summary type.
-std::string headline(const nlohmann::json& s, const std::string& study) {
-  if (study == "eigenprojections" || study == "normality") return headline(s.get<NormalitySummary>());
-  if (study == "compare") return headline(s.get<CompareSummary>());
-  if (study == "associate") return headline(s.get<AssociateSummary>());
-  if (study == "profile") return headline(s.get<ProfileSummary>());
-  if (study == "traversals") return headline(s.get<TraversalSummary>());
-  if (study == "signed-distance") return headline(s.get<SignedDistanceSummary>());
-  if (study == "locality") return headline(s.get<LocalitySummary>());
-  if (study == "interpolate" || study == "swap") return headline(s.get<LatentPairSummary>());
-  if (study == "manipulate") return headline(s.get<ManipulationSummary>());
+std::string headline(const nlohmann::json& s, StudyKind study) {
+  switch (study) {
+    case StudyKind::Eigenprojections:
+    case StudyKind::Normality: return headline(s.get<NormalitySummary>());
+    case StudyKind::Compare: return headline(s.get<CompareSummary>());
+    case StudyKind::Associate: return headline(s.get<AssociateSummary>());
+    case StudyKind::Profile: return headline(s.get<ProfileSummary>());
+    case StudyKind::Traversals: return headline(s.get<TraversalSummary>());
+    case StudyKind::SignedDistance: return headline(s.get<SignedDistanceSummary>());
+    case StudyKind::Locality: return headline(s.get<LocalitySummary>());
+    case StudyKind::Interpolate:
+    case StudyKind::Swap: return headline(s.get<LatentPairSummary>());
+    case StudyKind::Manipulate: return headline(s.get<ManipulationSummary>());
+  }
   return "results";
 }
 
@@ -226,12 +230,14 @@ void add_folder(const fs::path& folder, int index, size_t max_rows, ReportParts&
     line = headline(s, header.study);
   } catch (const nlohmann::json::exception& e) {
     throw InputError((folder / "summary.json").string() + ": not a summary this program wrote (" + e.what() + ")");
+  } catch (const InputError& e) {
+    throw InputError((folder / "summary.json").string() + ": not a summary this program wrote (" + e.what() + ")");
   }
   const std::string anchor = "s" + std::to_string(index), name = html_escape(folder.filename().string());
-  parts.head_lines << "<li><a href=\"#" << anchor << "\">" << html_escape(header.study) << " — " << name << "</a>: " << line << "</li>\n";
+  parts.head_lines << "<li><a href=\"#" << anchor << "\">" << study_kind_name(header.study) << " — " << name << "</a>: " << line << "</li>\n";
   parts.provenance << "<tr><td>" << html_escape(folder.string()) << "</td><td>" << html_escape(header.program) << "</td><td><code>"
                    << html_escape(header.command_line) << "</code></td><td>" << utc_time(folder / "summary.json") << "</td></tr>\n";
-  parts.body << "<section id=\"" << anchor << "\"><h2>" << html_escape(header.study) << ": " << name << "</h2>\n<p>" << line << "</p>\n"
+  parts.body << "<section id=\"" << anchor << "\"><h2>" << study_kind_name(header.study) << ": " << name << "</h2>\n<p>" << line << "</p>\n"
              << folder_contents_html(folder, max_rows) << "</section>\n";
 }
 

@@ -16,54 +16,43 @@
 #include "analysis/stats/moments.h"
 #include "analysis/stats/multiplicity.h"
 #include "analysis/stats/normality.h"
+#include "studies/json_fields.h"
 #include "studies/study_data.h"
 
 namespace ledvae {
 
 namespace fs = std::filesystem;
 
-void to_json(nlohmann::json& j, const VariantMeasures& v) {
-  j = {{"variant", v.variant}, {"components", v.components}, {"shapiro_rejections", v.shapiro_rejections},
-       {"shapiro_rejections_q", v.shapiro_rejections_q}, {"max_excess_kurtosis", v.max_excess_kurtosis},
-       {"mean_abs_excess_kurtosis", v.mean_abs_excess_kurtosis}, {"readout_error", v.readout_error},
-       {"retest_mean_sd", v.retest_mean_sd}, {"retest_max_sd", v.retest_max_sd}};
+namespace {
+
+template <class F>
+void fields(VariantMeasures& v, const F& f) {
+  f("variant", v.variant), f("components", v.components), f("shapiro_rejections", v.shapiro_rejections),
+      f("shapiro_rejections_q", v.shapiro_rejections_q), f("max_excess_kurtosis", v.max_excess_kurtosis),
+      f("mean_abs_excess_kurtosis", v.mean_abs_excess_kurtosis), f("readout_error", v.readout_error),
+      f("retest_mean_sd", v.retest_mean_sd), f("retest_max_sd", v.retest_max_sd);
 }
 
-void from_json(const nlohmann::json& j, VariantMeasures& v) {
-  v.variant = j.at("variant").get<std::string>();
-  v.components = j.at("components").get<int>();
-  v.shapiro_rejections = j.at("shapiro_rejections").get<int>();
-  v.shapiro_rejections_q = j.at("shapiro_rejections_q").get<int>();
-  v.max_excess_kurtosis = j.at("max_excess_kurtosis").get<double>();
-  v.mean_abs_excess_kurtosis = j.at("mean_abs_excess_kurtosis").get<double>();
-  v.readout_error = j.at("readout_error").get<double>();
-  v.retest_mean_sd = j.at("retest_mean_sd").get<double>();
-  v.retest_max_sd = j.at("retest_max_sd").get<double>();
+template <class F>
+void fields(SignedDistanceSummary& s, const F& f) {
+  f("model", s.model), f("train", s.train), f("test", s.test), f("noise_mm", s.noise_mm), f("noise_units", s.noise_units),
+      f("mm_per_unit", s.mm_per_unit), f("pca_readout_error", s.pca_readout_error), f("variants", s.variants);
 }
+
+}  // namespace
+
+void to_json(nlohmann::json& j, const VariantMeasures& v) { fields(for_writing(v), JsonWriter{j}); }
+void from_json(const nlohmann::json& j, VariantMeasures& v) { fields(v, JsonReader{j}); }
 
 void to_json(nlohmann::json& j, const SignedDistanceSummary& s) {
   j = s.header;
-  j["model"] = s.model;
-  j["train"] = s.train;
-  j["test"] = s.test;
-  j["noise_mm"] = s.noise_mm;
-  j["noise_units"] = s.noise_units;
-  j["mm_per_unit"] = s.mm_per_unit;
-  j["pca_readout_error"] = s.pca_readout_error;
-  j["variants"] = s.variants;
+  fields(for_writing(s), JsonWriter{j});
 }
 
 void from_json(const nlohmann::json& j, SignedDistanceSummary& s) {
   s = SignedDistanceSummary();
   s.header = j.get<StudyHeader>();
-  s.model = j.at("model").get<std::string>();
-  s.train = j.at("train").get<int>();
-  s.test = j.at("test").get<int>();
-  s.noise_mm = j.at("noise_mm").get<double>();
-  s.noise_units = j.at("noise_units").get<double>();
-  s.mm_per_unit = j.at("mm_per_unit").get<double>();
-  s.pca_readout_error = j.at("pca_readout_error").get<double>();
-  s.variants = j.at("variants").get<std::vector<VariantMeasures>>();
+  fields(s, JsonReader{j});
 }
 
 namespace {
@@ -218,7 +207,7 @@ SignedDistanceStudyResult run_signed_distance_study(const SignedDistanceStudyOpt
   const PreparedModel model = read_prepared_model(dir);
   SignedDistanceSummary summary;
   summary.mm_per_unit = resolve_mm_per_unit(o.mm_per_unit, model.manifest, o.model_dir.string());
-  StudyOutput out(o.out, o.force, "signed-distance", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::SignedDistance, o.command_line);
   progress.step("eigenbases of " + std::to_string(model.local_bases.size()) + " regions");
   const RegionBases regions = region_bases(model, threads);
   progress.step("reading the training and test meshes");

@@ -4,9 +4,11 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "analysis/io/codes.h"
 #include "analysis/io/csv.h"
 
 namespace ledvae {
@@ -23,7 +25,7 @@ struct NumericTable {
   Eigen::MatrixXd values;            // rows x columns
   std::vector<Block> blocks;
   std::vector<std::string> skipped;  // columns left out (not numeric, `file`, `*_sigma`)
-  std::string code_kind;             // a codes CSV's `code_kind` column (mu, eigenprojection), else empty
+  std::optional<CodeKind> code_kind; // a codes CSV's `code_kind` column, else none
 };
 
 // Columns named `<block>_<k>` (k a positive integer) form blocks in order of first appearance; any

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 #include "analysis/core/version.h"
 #include "analysis/shape/model_directory.h"
@@ -27,20 +28,43 @@ void from_json(const nlohmann::json& j, Figures& f) {
   }
 }
 
+namespace {
+constexpr EnumName<StudyKind> kStudyNames[] = {
+    {StudyKind::Eigenprojections, "eigenprojections"}, {StudyKind::Normality, "normality"}, {StudyKind::Locality, "locality"},
+    {StudyKind::SignedDistance, "signed-distance"},    {StudyKind::Compare, "compare"},     {StudyKind::Associate, "associate"},
+    {StudyKind::Profile, "profile"},                   {StudyKind::Traversals, "traversals"}, {StudyKind::Interpolate, "interpolate"},
+    {StudyKind::Swap, "swap"},                         {StudyKind::Manipulate, "manipulate"}};
+}  // namespace
+
+const char* study_kind_name(StudyKind kind) { return enum_name(kStudyNames, kind); }
+
+StudyKind parse_study_kind(const std::string& name) {
+  for (const EnumName<StudyKind>& entry : kStudyNames)
+    if (name == entry.name) return entry.value;
+  throw InputError("study '" + name + "' is not one this program writes");
+}
+
 void to_json(nlohmann::json& j, const StudyHeader& h) {
-  j = {{"study", h.study}, {"program", h.program}, {"command_line", h.command_line}, {"figures", h.figures}};
-  if (!h.codes.empty()) j["code_kind"] = h.codes;
+  j = {{"study", study_kind_name(h.study)}, {"program", h.program}, {"command_line", h.command_line}, {"figures", h.figures}};
+  if (h.codes) j["code_kind"] = code_kind_name(*h.codes);
 }
 
 void from_json(const nlohmann::json& j, StudyHeader& h) {
-  h.study = j.at("study").get<std::string>();
+  h.study = parse_study_kind(j.at("study").get<std::string>());
   h.program = j.value("program", "");
   h.command_line = j.value("command_line", "");
   h.figures = j.contains("figures") ? j["figures"].get<Figures>() : Figures();
-  h.codes = j.value("code_kind", "");
+  h.codes.reset();
+  if (j.contains("code_kind")) {
+    try {
+      h.codes = parse_code_kind(j["code_kind"].get<std::string>());
+    } catch (const UsageError&) {
+      throw InputError("code_kind '" + j["code_kind"].get<std::string>() + "' is neither eigenprojection nor mu");
+    }
+  }
 }
 
-StudyOutput::StudyOutput(const fs::path& destination, bool replace_existing, const std::string& study, const std::string& command_line)
+StudyOutput::StudyOutput(const fs::path& destination, bool replace_existing, StudyKind study, const std::string& command_line)
     : staged_(destination, replace_existing), study_(study), command_line_(command_line) {}
 
 StudyHeader StudyOutput::header() const {

@@ -4,10 +4,12 @@
 #pragma once
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "analysis/core/files.h"
+#include "analysis/io/codes.h"
 
 namespace ledvae {
 
@@ -20,22 +22,36 @@ struct Figures {
 void to_json(nlohmann::json& j, const Figures& f);
 void from_json(const nlohmann::json& j, Figures& f);
 
+// The studies, by the name their summary.json's "study" and the `study` command use.
+enum class StudyKind {
+  Eigenprojections, Normality, Locality, SignedDistance, Compare, Associate, Profile, Traversals, Interpolate, Swap, Manipulate
+};
+const char* study_kind_name(StudyKind kind);
+// InputError naming the study for a name no study of this program writes.
+StudyKind parse_study_kind(const std::string& name);
+
 // The head of every summary.json.
 struct StudyHeader {
-  std::string study;
+  StudyKind study = StudyKind::Normality;
   std::string program;       // "ledvae <version>"
   std::string command_line;
   Figures figures;
-  std::string codes;         // "code_kind": the codes studied (mu, eigenprojection) when the input says; else not written
+  std::optional<CodeKind> codes;  // "code_kind": the codes studied when the input says; else not written
 };
+// What a study returns when its summary says everything: the summary and the committed folder.
+template <class Summary>
+struct StudyResult {
+  Summary summary;
+  std::filesystem::path folder;
+};
+
 void to_json(nlohmann::json& j, const StudyHeader& h);
 void from_json(const nlohmann::json& j, StudyHeader& h);
 
 class StudyOutput {
  public:
   // Refuses (InputError) an existing non-empty destination unless replace_existing.
-  StudyOutput(const std::filesystem::path& destination, bool replace_existing, const std::string& study,
-              const std::string& command_line);
+  StudyOutput(const std::filesystem::path& destination, bool replace_existing, StudyKind study, const std::string& command_line);
 
   const std::filesystem::path& folder() const { return staged_.path(); }  // write here
   const std::filesystem::path& destination() const { return staged_.destination(); }
@@ -47,7 +63,7 @@ class StudyOutput {
   bool figures_possible();
   void add_figure(const std::string& file_name) { figures_.files.push_back(file_name); }
   // The kind of codes the study read (a codes CSV's code_kind), recorded in the header.
-  void set_code_kind(const std::string& kind) { codes_ = kind; }
+  void set_code_kind(std::optional<CodeKind> kind) { codes_ = kind; }
 
   void write_csv(const std::string& file_name, const std::vector<std::string>& header,
                  const std::vector<std::vector<std::string>>& rows) const;
@@ -60,7 +76,9 @@ class StudyOutput {
  private:
   void commit_json(const nlohmann::json& summary);
   StagedDirectory staged_;
-  std::string study_, command_line_, codes_;
+  StudyKind study_;
+  std::string command_line_;
+  std::optional<CodeKind> codes_;
   Figures figures_;
 };
 

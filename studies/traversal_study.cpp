@@ -11,6 +11,7 @@
 #include "analysis/shape/model_directory.h"
 #include "encoder/trained_model.h"
 #include "studies/study_data.h"
+#include "studies/json_fields.h"
 #include "viz/charts.h"
 #include "viz/render.h"
 #include "workflows/true_factors.h"
@@ -19,38 +20,38 @@ namespace ledvae {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// The keys every summary has; the others were added later (read with their defaults) or are optional.
+template <class F>
+void fields(TraversalSummary& s, const F& f) {
+  f("model", s.model), f("range", s.range), f("latents", s.latents), f("chance_share", s.chance_share),
+      f("mean_in_region_share", s.mean_in_region_share), f("in_region_share_by_region", s.in_region_share_by_region);
+}
+
+}  // namespace
+
 void to_json(nlohmann::json& j, const TraversalSummary& s) {
   j = s.header;
-  j["model"] = s.model;
+  fields(for_writing(s), JsonWriter{j});
   if (!s.arch.empty()) j["arch"] = s.arch;
-  j["range"] = s.range;
   j["unit"] = s.unit;
   j["mm_per_unit"] = s.mm_per_unit;
-  j["latents"] = s.latents;
   j["mean_own_region_distance"] = s.mean_own_region_distance;
-  j["chance_share"] = s.chance_share;
-  j["mean_in_region_share"] = s.mean_in_region_share;
   if (!s.factors.empty()) j["factors"] = s.factors;
   if (s.mean_own_region_factor_share) j["mean_own_region_factor_share"] = *s.mean_own_region_factor_share;
-  j["in_region_share_by_region"] = nlohmann::json::object();
-  for (const auto& [region, share] : s.in_region_share_by_region) j["in_region_share_by_region"][region] = share;
 }
 
 void from_json(const nlohmann::json& j, TraversalSummary& s) {
+  s = TraversalSummary();
   s.header = j.get<StudyHeader>();
-  s.model = j.at("model").get<std::string>();
+  fields(s, JsonReader{j});
   s.arch = j.value("arch", "");
-  s.range = j.at("range").get<double>();
   s.unit = j.value("unit", "units");
   s.mm_per_unit = j.value("mm_per_unit", 1.0);
-  s.latents = j.at("latents").get<int>();
   s.mean_own_region_distance = j.value("mean_own_region_distance", 0.0);
-  s.chance_share = j.at("chance_share").get<double>();
-  s.mean_in_region_share = j.at("mean_in_region_share").get<double>();
   s.factors = j.value("factors", "");
-  s.mean_own_region_factor_share.reset();
   if (j.contains("mean_own_region_factor_share")) s.mean_own_region_factor_share = j["mean_own_region_factor_share"].get<double>();
-  s.in_region_share_by_region = j.at("in_region_share_by_region").get<std::map<std::string, double>>();
 }
 
 namespace {
@@ -269,10 +270,10 @@ TraversalSummary make_summary(const StudyOutput& out, const TraversalOptions& o,
 }  // namespace
 
 // The progress lines are left to the caller: the study prints nothing while it works.
-TraversalResult run_traversals(const TraversalOptions& o, const Progress&) {
+TraversalResult run_traversals(const TraversalOptions& o) {
   check_options(o);
   const DistanceUnit unit = distance_unit(o.mm_per_unit, ModelDirectory(o.model_dir).read_manifest(), o.model_dir.string());
-  StudyOutput out(o.out, o.force, "traversals", o.command_line);
+  StudyOutput out(o.out, o.force, StudyKind::Traversals, o.command_line);
   const auto model = TrainedModel::load(o.model_dir, o.device, o.threads);
   const std::vector<Vertices> shapes = traversal_shapes(*model, o.range);
   const FactorFit fit = fit_factors(o);

@@ -84,6 +84,6 @@ struct TraversalResult {
 
 // UsageError for a bad option value (range, figure_size); InputError for bad data (an existing out
 // without force, the model, the factors and the training split's meshes).
-TraversalResult run_traversals(const TraversalOptions& options, const Progress& progress);
+TraversalResult run_traversals(const TraversalOptions& options);
 
 }  // namespace ledvae

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 
 namespace ledvae {
@@ -28,9 +29,8 @@ Rgb interpolate(const Stop (&stops)[N], double t) {
 }  // namespace
 
 ColourMap parse_colour_map(const std::string& name) {
-  if (name == "sequential") return ColourMap::Sequential;
-  if (name == "diverging") return ColourMap::Diverging;
-  throw UsageError("--colour-map '" + name + "': expected sequential or diverging");
+  static constexpr EnumName<ColourMap> names[] = {{ColourMap::Sequential, "sequential"}, {ColourMap::Diverging, "diverging"}};
+  return parse_enum(names, name, "--colour-map");
 }
 
 Rgb map_colour(ColourMap map, double t) {

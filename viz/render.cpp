@@ -10,20 +10,24 @@
 #include <cmath>
 #include <memory>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
+#include "analysis/io/csv.h"
+#include "analysis/io/mesh_io.h"
 #include "viz/display.h"
 #include "viz/mesh_scene.h"
 #include "viz/window_png.h"
 
 namespace ledvae {
 
-CameraPreset parse_camera_preset(const std::string& name) {
-  if (name == "front") return CameraPreset::Front;
-  if (name == "left") return CameraPreset::Left;
-  if (name == "right") return CameraPreset::Right;
-  if (name == "three-quarter") return CameraPreset::ThreeQuarter;
-  throw UsageError("--camera '" + name + "': expected front, left, right or three-quarter");
-}
+namespace {
+constexpr EnumName<CameraPreset> kCameraNames[] = {{CameraPreset::Front, "front"},
+                                                   {CameraPreset::Left, "left"},
+                                                   {CameraPreset::Right, "right"},
+                                                   {CameraPreset::ThreeQuarter, "three-quarter"}};
+}  // namespace
+
+CameraPreset parse_camera_preset(const std::string& name) { return parse_enum(kCameraNames, name, "--camera"); }
 
 Colours field_colours(const ScalarField& field, double* lo_out, double* hi_out) {
   double max = field.max;
@@ -91,11 +95,52 @@ void render_mesh_window(const Mesh& mesh, const RenderOptions& options, Use&& us
 
 }  // namespace
 
+void check_render_size(const RenderOptions& options) {
+  if (options.width < 16 || options.height < 16 || options.width > 8192 || options.height > 8192)
+    throw UsageError("render width and height must be between 16 and 8192 pixels (got " + std::to_string(options.width) + " x " +
+                     std::to_string(options.height) + ")");
+}
+
+ScalarField read_vertex_field(const std::string& spec, int vertex_count) {
+  const size_t colon = spec.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == spec.size())
+    throw UsageError("--field '" + spec + "': expected FILE.csv:COLUMN");
+  const CsvTable table = read_csv(spec.substr(0, colon));
+  const int column = table.column(spec.substr(colon + 1));
+  if (static_cast<int>(table.rows.size()) != vertex_count)
+    throw InputError(table.file + ": " + std::to_string(table.rows.size()) + " rows for a mesh of " + std::to_string(vertex_count) +
+                     " vertices (one row per vertex expected)");
+  ScalarField field;
+  field.values.resize(vertex_count);
+  for (size_t i = 0; i < table.rows.size(); ++i) {
+    const std::string& cell = table.rows[i][static_cast<size_t>(column)];
+    field.values[static_cast<Eigen::Index>(i)] = cell == "NA" ? std::nan("") : table.number(i, column);
+  }
+  field.title = spec.substr(colon + 1);
+  return field;
+}
+
+Mesh read_mesh_with_faces_from(const std::filesystem::path& file, const std::filesystem::path& faces_from) {
+  Mesh mesh = read_mesh(file);
+  if (!faces_from.empty()) {
+    const Mesh t = read_mesh(faces_from);
+    if (t.vertex_count() != mesh.vertex_count())
+      throw InputError(file.string() + ": has " + std::to_string(mesh.vertex_count()) + " vertices, the template has " +
+                       std::to_string(t.vertex_count()));
+    mesh.F = t.F;
+    if (!mesh.has_colours()) mesh.C = t.C;
+  }
+  if (mesh.face_count() == 0) throw InputError(file.string() + ": has no faces (give --faces-from TEMPLATE)");
+  return mesh;
+}
+
 void render_mesh_png(const Mesh& mesh, const std::filesystem::path& png, const RenderOptions& options) {
+  check_render_size(options);
   render_mesh_window(mesh, options, [&](vtkRenderWindow* window) { write_window_png(window, png); });
 }
 
 RgbImage render_mesh_image(const Mesh& mesh, const RenderOptions& options) {
+  check_render_size(options);
   RgbImage image;
   render_mesh_window(mesh, options, [&](vtkRenderWindow* window) { image = grab_window(window); });
   return image;

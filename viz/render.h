@@ -34,6 +34,17 @@ struct RenderOptions {
   std::optional<Mesh> wireframe;  // another mesh's edges drawn over the mesh (red), e.g. a registered template
 };
 
+// UsageError unless width and height are between 16 and 8192 pixels; render_mesh_png/image check it.
+void check_render_size(const RenderOptions& options);
+
+// FILE.csv:COLUMN, one row per vertex (NA allowed), titled by the column; InputError naming the file
+// when its rows are not one per vertex, UsageError for a spec without a column.
+ScalarField read_vertex_field(const std::string& spec, int vertex_count);
+
+// The mesh of `file`, with the faces (and, when it has none, the colours) of `faces_from` when that is
+// not empty, for vertex-only meshes; InputError when the vertex counts differ or no faces result.
+Mesh read_mesh_with_faces_from(const std::filesystem::path& file, const std::filesystem::path& faces_from);
+
 // The per-vertex colours of a field and the value range [lo, hi] the map spans.
 Colours field_colours(const ScalarField& field, double* lo = nullptr, double* hi = nullptr);
 

@@ -47,8 +47,13 @@ std::string outlier_refusal(const Screening& s, const std::string& name) {
   return name + ": refused as out of distribution: " + s.reason + " (--allow-outliers encodes it anyway)";
 }
 
-void check_encode_options(const EncodeOptions& o, const ShapeCoder& model) {
+// What needs no model, refused before one is loaded.
+void check_encode_request(const EncodeOptions& o) {
   if (o.with_sigma && o.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
+  if (o.registration && o.align) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
+}
+
+void check_encode_options(const EncodeOptions& o, const ShapeCoder& model) {
   if (o.with_sigma && !model.has_sigma()) throw UsageError("--with-sigma: this model's codes have no sigma (led-ae)");
 }
 
@@ -56,6 +61,7 @@ void check_encode_options(const EncodeOptions& o, const ShapeCoder& model) {
 
 EncodedMeshes encode_meshes(const LoadedModel& loaded, const ScreeningReference& reference, std::vector<Mesh> meshes,
                             const std::vector<std::string>& names, const EncodeOptions& options) {
+  check_encode_request(options);
   const ShapeCoder& model = loaded.coder(options.codes);
   EncodeOptions o = options;
   o.align = resolve_alignment(options.align, loaded.manifest());
@@ -73,7 +79,7 @@ EncodedMeshes encode_meshes(const LoadedModel& loaded, const ScreeningReference&
   for (size_t i = 0; i < aligned.size(); ++i) {
     const Screening s = screen_scan(reference, raw_sizes[i], aligned[i], o.align == AlignMode::Similarity,
                                     result.codes.row(static_cast<Eigen::Index>(i)));
-    if (s.verdict == "outlier" && !o.allow_outliers) throw InputError(outlier_refusal(s, names[i]));
+    if (s.verdict == ScreeningVerdict::Outlier && !o.allow_outliers) throw InputError(outlier_refusal(s, names[i]));
     result.screening.push_back(screening_note(s, o.allow_outliers));
   }
   return result;
@@ -149,14 +155,14 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder&
     const Eigen::Index row = static_cast<Eigen::Index>(k);
     const Screening s = screen_scan(reference, scans.raw_sizes[k], scans.meshes[k], o.align == AlignMode::Similarity, mu.row(row));
     const DatasetEntry& e = o.scans.entries[scans.kept[k]];
-    if (s.verdict == "outlier" && !o.allow_outliers) {
+    if (s.verdict == ScreeningVerdict::Outlier && !o.allow_outliers) {
       const std::string why = outlier_refusal(s, e.file.string());
       if (!o.skip_bad) throw InputError(why);
       scans.rejected.emplace_back(scans.kept[k], why);
       continue;
     }
-    report.unusual += s.verdict == "unusual";
-    report.outliers_allowed += s.verdict == "outlier";
+    report.unusual += s.verdict == ScreeningVerdict::Unusual;
+    report.outliers_allowed += s.verdict == ScreeningVerdict::Outlier;
     rows.push_back(row);
     codes.subjects.push_back(e.subject);
     codes.files.push_back(e.relative);
@@ -170,7 +176,7 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder&
 
 EncodeReport encode_scans(const EncodeOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  if (options.with_sigma && options.codes != CodeKind::Mu) throw UsageError("--with-sigma needs --codes mu (eigenprojections have no sigma)");
+  check_encode_request(options);
   const LoadedModel loaded(options.model_dir, options.device, options.threads);
   EncodeOptions o = options;
   o.align = o.registration ? AlignMode::None : resolve_alignment(options.align, loaded.manifest());  // registration puts scans in the model's frame
@@ -191,7 +197,7 @@ EncodeReport encode_scans(const EncodeOptions& options) {
   Codes codes;
   codes.regions = model.region_names();
   codes.kappa = model.kappa();
-  codes.kind = code_kind_name(o.codes);
+  codes.kind = o.codes;
   const std::vector<Eigen::Index> rows = screen_codes(o, model, scans, mu, codes, report);
   codes.mu = mu(rows, Eigen::all);
   if (o.with_sigma) codes.sigma = sigma(rows, Eigen::all);

@@ -186,6 +186,8 @@ void evaluate_generation(const EvaluateOptions& o, const TrainedModel& model, co
 }  // namespace
 
 EvaluateResult run_evaluate(const EvaluateOptions& o) {
+  if (o.split != "train" && o.split != "val" && o.split != "test") throw UsageError("--split must be train, val or test, not '" + o.split + "'");
+  if (o.retest_noise_mm && !(*o.retest_noise_mm >= 0)) throw UsageError("--retest-noise-mm must be non-negative");
   const ModelDirectory dir(o.model_dir);
   const auto model = TrainedModel::load(dir.root(), o.device, o.threads);
   const SplitSubjects split = dir.split(o.split);

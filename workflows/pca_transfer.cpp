@@ -30,6 +30,8 @@ Eigen::MatrixXd interpolate_components(const Eigen::MatrixXd& components, const 
 
 PcaTransfer transfer_pca_model(const PcaModel& source, const Mesh& template_mesh, const PcaTransferOptions& o) {
   if (!(o.source_scale > 0 && std::isfinite(o.source_scale))) throw UsageError("the source scale must be positive");
+  if (o.registration.nicp.stiffness.empty()) throw UsageError("--stiffness needs at least one value");
+  if (!(o.registration.noise > 0) || !(o.registration.max_distance > 0)) throw UsageError("--noise-mm and --max-distance-mm must be positive");
   if (source.mean.F.rows() == 0) throw InputError("the PCA model's mean.ply has no faces");
   Mesh scaled = source.mean;
   scaled.V *= o.source_scale;

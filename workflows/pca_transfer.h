@@ -9,7 +9,7 @@
 #include <filesystem>
 
 #include "analysis/shape/pca_model.h"
-#include "workflows/registration.h"
+#include "analysis/geometry/registration.h"
 
 namespace ledvae {
 

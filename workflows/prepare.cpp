@@ -235,7 +235,19 @@ void copy_template(const PrepareOptions& o, const ModelDirectory& dir) {
 
 }  // namespace
 
+void check_prepare_options(const PrepareOptions& p) {
+  if (!(p.std_floor_fraction >= 0 && p.std_floor_fraction <= 1)) throw UsageError("--std-floor must be in [0, 1]");
+  if (p.mm_per_unit && !(*p.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
+  if (p.eigen_k < 1) throw UsageError("--eigen-k must be at least 1");
+  if (p.selection.kappa < 1) throw UsageError("--kappa must be at least 1");
+  if (p.selection.remove_first < 0) throw UsageError("--remove-first must be non-negative");
+  if (p.spiral_length < 1 || p.dilation < 1) throw UsageError("--spiral-length and --dilation must be at least 1");
+  for (int factor : p.sampling)
+    if (factor < 1) throw UsageError("--sampling: every pooling factor must be at least 1");
+}
+
 PrepareReport prepare_model(const PrepareOptions& o) {
+  check_prepare_options(o);
   const auto start = Clock::now();
   const int threads = resolve_threads(o.threads);
   PrepareReport report;

@@ -60,6 +60,8 @@ struct PrepareReport {
   std::vector<RegionSummary> regions;
 };
 
+// UsageError naming the option for a value out of range (prepare_model checks it first).
+void check_prepare_options(const PrepareOptions& options);
 PrepareReport prepare_model(const PrepareOptions& options);
 std::string format_prepare_summary(const PrepareReport& report);
 

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "workflows/registration.h"
+#include "analysis/geometry/registration.h"
 
 namespace ledvae {
 

@@ -1,5 +1,5 @@
 // `ledvae register`: raw scans -> meshes in the model's template correspondence and frame
-// (workflows/registration.h), written to a staged output folder: <subject>.ply, <subject>_fit.ply
+// (analysis/geometry/registration.h), written to a staged output folder: <subject>.ply, <subject>_fit.ply
 // (per-vertex fit_distance in mm or model units, supported 0/1), registration.csv (one row per scan),
 // regions.csv (per scan and region: support, median distance, reliable 0/1),
 // subjects.csv (subject,file of the registered meshes, for `encode --subjects`) and, with --skip-bad,
@@ -16,7 +16,8 @@
 #include "analysis/shape/dataset.h"
 #include "encoder/runtime.h"
 #include "workflows/region_reliability.h"
-#include "workflows/registration.h"
+#include "analysis/geometry/registration.h"
+#include "analysis/io/landmarks.h"
 
 namespace ledvae {
 

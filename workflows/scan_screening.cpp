@@ -8,6 +8,8 @@
 #include "analysis/shape/model_directory.h"
 #include "workflows/shape_coder.h"
 
+#include "analysis/core/enum_names.h"
+
 namespace ledvae {
 
 namespace {
@@ -37,16 +39,16 @@ std::string unit_factor(double ratio) {
 
 }  // namespace
 
-double vertex_spread(const Vertices& v) {
-  // The centroid evaluated once: inside the reduction Eigen would recompute it for every row (quadratic:
-  // 0.65 s for 20,000 vertices, seconds for a camera's scan).
-  const Eigen::RowVector3d centroid = v.colwise().mean();
-  return std::sqrt((v.rowwise() - centroid).rowwise().squaredNorm().mean());
+const char* screening_verdict_name(ScreeningVerdict verdict) {
+  static constexpr EnumName<ScreeningVerdict> names[] = {
+      {ScreeningVerdict::Ok, "ok"}, {ScreeningVerdict::Unusual, "unusual"}, {ScreeningVerdict::Outlier, "outlier"}};
+  return enum_name(names, verdict);
 }
 
 std::string screening_note(const Screening& s, bool allowed) {
-  if (s.verdict == "ok") return "ok";
-  return s.verdict + (allowed && s.verdict == "outlier" ? " (allowed)" : "") + ": " + s.reason;
+  if (s.verdict == ScreeningVerdict::Ok) return "ok";
+  return std::string(screening_verdict_name(s.verdict)) + (allowed && s.verdict == ScreeningVerdict::Outlier ? " (allowed)" : "") + ": " +
+         s.reason;
 }
 
 ScreeningReference screening_reference(const ShapeCoder& model, const std::filesystem::path& model_dir) {
@@ -95,7 +97,7 @@ Screening screen_scan(const ScreeningReference& reference, double raw_size, cons
   else if (s.largest_code > l.unusual_code)
     unusual.push_back(printed("code reaches |mu| = %.3g", s.largest_code));
   const std::vector<std::string>& why = outlier.empty() ? unusual : outlier;
-  s.verdict = !outlier.empty() ? "outlier" : !unusual.empty() ? "unusual" : "ok";
+  s.verdict = !outlier.empty() ? ScreeningVerdict::Outlier : !unusual.empty() ? ScreeningVerdict::Unusual : ScreeningVerdict::Ok;
   for (const std::string& w : why) s.reason += (s.reason.empty() ? "" : "; ") + w;
   return s;
 }

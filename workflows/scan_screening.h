@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/geometry/alignment.h"
 #include "analysis/geometry/mesh.h"
 
 namespace ledvae {
@@ -33,17 +34,17 @@ struct ScreeningReference {
 };
 ScreeningReference screening_reference(const ShapeCoder& model, const std::filesystem::path& model_dir);
 
+enum class ScreeningVerdict { Ok, Unusual, Outlier };
+const char* screening_verdict_name(ScreeningVerdict verdict);  // "ok", "unusual", "outlier"
+
 struct Screening {
   double rms_to_mean = 0;     // model units, after alignment
   double rms_ratio = 0;       // rms_to_mean / the largest training RMS distance
   double size_ratio = 1;      // the scan's size / the mean shape's (before alignment)
   double largest_code = 0;    // max |mu|
-  std::string verdict;        // ok, unusual, outlier
+  ScreeningVerdict verdict = ScreeningVerdict::Ok;
   std::string reason;         // what was measured and the likely cause; empty when ok
 };
-
-// RMS distance of the vertices to their centroid.
-double vertex_spread(const Vertices& v);
 
 // raw_size: vertex_spread of the scan as read; aligned: after the encoding's alignment (scale_aligned:
 // a similarity, which absorbs a unit factor, so the size is not checked); mu: its code.

@@ -9,13 +9,6 @@
 
 namespace ledvae {
 
-CodeKind parse_code_kind(const std::string& name) {
-  if (name == "mu") return CodeKind::Mu;
-  if (name == "eigenprojection") return CodeKind::Eigenprojection;
-  throw UsageError("--codes '" + name + "': expected eigenprojection or mu");
-}
-
-const char* code_kind_name(CodeKind kind) { return kind == CodeKind::Mu ? "mu" : "eigenprojection"; }
 
 struct ShapeCoder::Impl {
   CodeKind kind = CodeKind::Mu;

@@ -11,15 +11,13 @@
 #include <vector>
 
 #include "analysis/geometry/mesh.h"
+#include "analysis/io/codes.h"
 #include "encoder/runtime.h"
 
 namespace ledvae {
 
 class TrainedModel;
 
-enum class CodeKind { Mu, Eigenprojection };
-CodeKind parse_code_kind(const std::string& name);  // "mu" or "eigenprojection"; UsageError naming --codes
-const char* code_kind_name(CodeKind kind);
 
 class ShapeCoder {
  public:

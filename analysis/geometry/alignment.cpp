@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 
 namespace ledvae {
@@ -61,19 +62,19 @@ Alignment inverse(const Alignment& a) {
   return b;
 }
 
-AlignMode parse_align_mode(const std::string& text) {
-  if (text == "none") return AlignMode::None;
-  if (text == "rigid") return AlignMode::Rigid;
-  if (text == "similarity") return AlignMode::Similarity;
-  throw UsageError("--align '" + text + "': expected none, rigid or similarity");
-}
+namespace {
+constexpr EnumName<AlignMode> kAlignModeNames[] = {
+    {AlignMode::None, "none"}, {AlignMode::Rigid, "rigid"}, {AlignMode::Similarity, "similarity"}};
+}  // namespace
 
-const char* align_mode_name(AlignMode mode) {
-  switch (mode) {
-    case AlignMode::Rigid: return "rigid";
-    case AlignMode::Similarity: return "similarity";
-    default: return "none";
-  }
+AlignMode parse_align_mode(const std::string& text) { return parse_enum(kAlignModeNames, text, "--align"); }
+const char* align_mode_name(AlignMode mode) { return enum_name(kAlignModeNames, mode); }
+
+double vertex_spread(const Vertices& v) {
+  // The centroid evaluated once: inside the reduction Eigen would recompute it for every row (quadratic:
+  // 0.65 s for 20,000 vertices, seconds for a camera's scan).
+  const Eigen::RowVector3d centroid = v.colwise().mean();
+  return std::sqrt((v.rowwise() - centroid).rowwise().squaredNorm().mean());
 }
 
 Vertices apply_alignment(const Alignment& a, const Vertices& source) {

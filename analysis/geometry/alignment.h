@@ -27,6 +27,9 @@ Alignment procrustes(const Vertices& source, const Vertices& reference, bool wit
 Alignment weighted_procrustes(const Vertices& source, const Vertices& reference, const Eigen::VectorXd& weights,
                               bool with_scale);
 Vertices apply_alignment(const Alignment& a, const Vertices& source);
+
+// The size of a point set: the RMS distance of its points to their centroid.
+double vertex_spread(const Vertices& v);
 // outer(inner(x)); the inverse x = (x' - t) R / s. rms_* are not carried.
 Alignment compose(const Alignment& outer, const Alignment& inner);
 Alignment inverse(const Alignment& a);

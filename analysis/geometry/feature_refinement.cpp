@@ -9,6 +9,7 @@
 #include <unordered_map>
 
 #include "analysis/core/errors.h"
+#include "analysis/geometry/graph.h"
 #include "analysis/core/parallel.h"
 #include "analysis/geometry/normals.h"
 #include "analysis/geometry/smooth_field.h"
@@ -122,14 +123,7 @@ NicpResult refine_by_features(const Mesh& start, const Mesh& scan_mesh, const Su
   const double widest = *std::max_element(o.search_radii.begin(), o.search_radii.end());
   const RadiusGrid grid(scan_mesh.V, widest);
 
-  std::vector<std::pair<int, int>> edges;
-  for (Eigen::Index f = 0; f < start.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = start.F(f, k), b = start.F(f, (k + 1) % 3);
-      edges.emplace_back(std::min(a, b), std::max(a, b));
-    }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  const std::vector<std::pair<int, int>> edges = unique_edge_pairs(start.F);
   const double cos_limit = std::cos(o.max_normal_angle_degrees * M_PI / 180.0);
 
   Vertices u = Vertices::Zero(n, 3);

@@ -8,7 +8,7 @@
 
 namespace ledvae {
 
-Edges unique_edges(const Faces& faces) {
+std::vector<std::pair<int, int>> unique_edge_pairs(const Faces& faces) {
   std::vector<std::pair<int, int>> edges;
   edges.reserve(static_cast<size_t>(faces.rows()) * 3);
   for (Eigen::Index f = 0; f < faces.rows(); ++f)
@@ -19,6 +19,11 @@ Edges unique_edges(const Faces& faces) {
     }
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  return edges;
+}
+
+Edges unique_edges(const Faces& faces) {
+  const std::vector<std::pair<int, int>> edges = unique_edge_pairs(faces);
   Edges out(static_cast<Eigen::Index>(edges.size()), 2);
   for (size_t e = 0; e < edges.size(); ++e) out.row(static_cast<Eigen::Index>(e)) << edges[e].first, edges[e].second;
   return out;

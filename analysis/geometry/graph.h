@@ -2,6 +2,7 @@
 // one-ring adjacency in compressed form (neighbours of v sorted ascending). No weights.
 #pragma once
 #include <Eigen/Core>
+#include <utility>
 #include <vector>
 
 #include "analysis/geometry/mesh.h"
@@ -21,6 +22,7 @@ struct Adjacency {
 
 // The three edges of every face, made undirected, sorted and de-duplicated (PyG FaceToEdge).
 Edges unique_edges(const Faces& faces);
+std::vector<std::pair<int, int>> unique_edge_pairs(const Faces& faces);  // the same edges as pairs (i < j)
 Adjacency adjacency_from_edges(const Edges& edges, int vertex_count);
 
 // Connected components of the subgraph induced by `vertices` (ascending global indices).

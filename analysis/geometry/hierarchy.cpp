@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "analysis/core/errors.h"
+#include "analysis/geometry/graph.h"
 #include "analysis/geometry/surface_index.h"
 
 namespace ledvae {
@@ -156,14 +157,7 @@ HierarchyLevel simplify_level(const Mesh& mesh, int factor) {
     for (int k = 0; k < 3; ++k) quadric[mesh.F(f, k)] += plane * plane.transpose();
   }
   // Candidate edges in sorted (i < j) order; the heap breaks ties on the smaller edge id.
-  std::vector<std::pair<int, int>> edges;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) {
-      const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
-      edges.emplace_back(std::min(a, b), std::max(a, b));
-    }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  std::vector<std::pair<int, int>> edges = unique_edge_pairs(mesh.F);  // rewritten as vertices merge
   std::vector<std::vector<int>> edges_of(static_cast<size_t>(n));
   for (size_t e = 0; e < edges.size(); ++e) {
     edges_of[edges[e].first].push_back(static_cast<int>(e));

@@ -1,6 +1,7 @@
 #include "analysis/io/codes.h"
 
 #include "analysis/io/csv.h"
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 
@@ -21,7 +22,7 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
     if (with_sigma)
       for (const auto& name : code_columns(c.regions, c.kappa, "_sigma")) out << ',' << name;
     if (!c.screening.empty()) out << ",screening";
-    if (!c.kind.empty()) out << ",code_kind";
+    if (c.kind) out << ",code_kind";
     out << '\n';
     out.precision(9);
     for (Eigen::Index s = 0; s < c.mu.rows(); ++s) {
@@ -30,21 +31,30 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
       if (with_sigma)
         for (Eigen::Index j = 0; j < c.sigma.cols(); ++j) out << ',' << c.sigma(s, j);
       if (!c.screening.empty()) out << ',' << csv_escape(c.screening[static_cast<size_t>(s)]);
-      if (!c.kind.empty()) out << ',' << csv_escape(c.kind);
+      if (c.kind) out << ',' << code_kind_name(*c.kind);
       out << '\n';
     }
   });
 }
 
-std::string code_kind_of(const CsvTable& table, const std::filesystem::path& path) {
+namespace {
+constexpr EnumName<CodeKind> kCodeKindNames[] = {{CodeKind::Eigenprojection, "eigenprojection"}, {CodeKind::Mu, "mu"}};
+}  // namespace
+
+CodeKind parse_code_kind(const std::string& name) { return parse_enum(kCodeKindNames, name, "--codes"); }
+const char* code_kind_name(CodeKind kind) { return enum_name(kCodeKindNames, kind); }
+
+std::optional<CodeKind> code_kind_of(const CsvTable& table, const std::filesystem::path& path) {
   const int column = table.find_column("code_kind");
-  if (column < 0 || table.rows.empty()) return "";
+  if (column < 0 || table.rows.empty()) return std::nullopt;
   const std::string kind = table.rows[0][static_cast<size_t>(column)];
   for (size_t r = 1; r < table.rows.size(); ++r)
     if (table.rows[r][static_cast<size_t>(column)] != kind)
       throw InputError(path.string() + ": line " + std::to_string(r + 2) + ": code_kind '" + table.rows[r][static_cast<size_t>(column)] +
                        "' differs from line 2's '" + kind + "' (codes of two kinds in one file)");
-  return kind;
+  for (const EnumName<CodeKind>& entry : kCodeKindNames)
+    if (kind == entry.name) return entry.value;
+  throw InputError(path.string() + ": line 2: code_kind '" + kind + "' is neither eigenprojection nor mu");
 }
 
 Codes read_codes_csv(const std::filesystem::path& path, const std::vector<std::string>& regions, int kappa) {

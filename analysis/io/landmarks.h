@@ -10,6 +10,8 @@
 
 #include "analysis/geometry/mesh.h"
 
+#include "analysis/geometry/landmark_pairs.h"
+
 namespace ledvae {
 
 struct TemplateLandmarks {
@@ -43,12 +45,6 @@ ScanLandmarks read_ljson_landmarks(const std::filesystem::path& file);
 std::string ibug_landmark_group(const std::string& name);
 void write_scan_landmarks(const std::filesystem::path& file, const std::string& subject, const ScanLandmarks& landmarks);
 
-// The landmarks both sets name, in the template's order: scan points (rows) and template vertices.
-struct LandmarkPairs {
-  Vertices scan_points;
-  std::vector<int> template_vertices;
-  std::vector<std::string> names;
-};
 LandmarkPairs pair_landmarks(const TemplateLandmarks& on_template, const ScanLandmarks& on_scan);
 
 }  // namespace ledvae

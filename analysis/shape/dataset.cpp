@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "analysis/io/csv.h"
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 #include "analysis/io/mesh_io.h"
 
@@ -63,12 +64,8 @@ Dataset read_subjects_csv(const fs::path& csv) {
 }
 
 const char* split_name(SplitPart part) {
-  switch (part) {
-    case SplitPart::Train: return "train";
-    case SplitPart::Val: return "val";
-    case SplitPart::Test: return "test";
-  }
-  return "?";
+  static constexpr EnumName<SplitPart> names[] = {{SplitPart::Train, "train"}, {SplitPart::Val, "val"}, {SplitPart::Test, "test"}};
+  return enum_name(names, part);
 }
 
 std::string SplitPercentages::text() const {

@@ -1,24 +1,17 @@
 #include "analysis/shape/signed_distance.h"
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 
 namespace ledvae {
 
-SignedDistance parse_signed_distance(const std::string& name) {
-  if (name == "norm") return SignedDistance::Norm;
-  if (name == "normal") return SignedDistance::Normal;
-  if (name == "xyz") return SignedDistance::Xyz;
-  throw UsageError("--signed-distance '" + name + "': expected norm, normal or xyz");
-}
+namespace {
+constexpr EnumName<SignedDistance> kSignedDistanceNames[] = {
+    {SignedDistance::Norm, "norm"}, {SignedDistance::Normal, "normal"}, {SignedDistance::Xyz, "xyz"}};
+}  // namespace
 
-const char* signed_distance_name(SignedDistance variant) {
-  switch (variant) {
-    case SignedDistance::Norm: return "norm";
-    case SignedDistance::Normal: return "normal";
-    case SignedDistance::Xyz: return "xyz";
-  }
-  return "norm";
-}
+SignedDistance parse_signed_distance(const std::string& name) { return parse_enum(kSignedDistanceNames, name, "--signed-distance"); }
+const char* signed_distance_name(SignedDistance variant) { return enum_name(kSignedDistanceNames, variant); }
 
 int channel_count(SignedDistance variant) { return variant == SignedDistance::Xyz ? 3 : 1; }
 

@@ -56,6 +56,11 @@ SyntheticPopulation design_population(const Template& t, const SynthOptions& o) 
   const int n = t.vertex_count(), k = o.factors_per_region, regions = t.region_count();
   if (k < 1) throw UsageError("--factors-per-region must be at least 1");
   if (o.subjects < 1) throw UsageError("--subjects must be at least 1");
+  if (o.smooth_iterations < 0) throw UsageError("--smooth must not be negative");
+  if (!(o.tangential >= 0)) throw UsageError("--tangential must be non-negative");
+  if (!(o.region_correlation >= 0 && o.region_correlation < 1)) throw UsageError("--region-correlation must be in [0, 1)");
+  if (o.fade_hops < 1) throw UsageError("--fade-hops must be at least 1");
+  if (!(o.shift_fraction > 0 && o.shift_fraction < 1)) throw UsageError("--shift-fraction must be in (0, 1)");
   SyntheticPopulation p;
   p.fields = Eigen::MatrixXd::Zero(3 * static_cast<Eigen::Index>(n), regions * k);
   const Eigen::Vector3d lo = t.mesh.V.colwise().minCoeff(), hi = t.mesh.V.colwise().maxCoeff();

@@ -18,7 +18,7 @@
 #include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
-#include "encoder/phantom_model.h"
+#include "phantom_model.h"
 #include "encoder/trained_model.h"
 #include "encoder/training_step.h"
 #include "analysis/core/parallel.h"
@@ -183,7 +183,7 @@ TEST_F(TinyModel, EncodeWritesEigenprojectionsByDefaultAndSaysWhich) {
                        mesh(1).string()).exit_code, 0);
   const PreparedModel prepared = read_prepared_model(model());
   const Codes codes = read_codes_csv(out, prepared.region_names, 3);
-  EXPECT_EQ(codes.kind, "eigenprojection");
+  EXPECT_EQ(codes.kind, CodeKind::Eigenprojection);
   const Eigen::MatrixXd zhat = eigenprojection_codes(prepared, {read_mesh(mesh(0)).V, read_mesh(mesh(1)).V});
   EXPECT_LT((codes.mu - zhat).cwiseAbs().maxCoeff(), 1e-8 * (1 + zhat.cwiseAbs().maxCoeff()));  // 9 significant digits
   // The first mesh's nose vertices moved: only the nose's codes change.
@@ -201,7 +201,7 @@ TEST_F(TinyModel, EncodeWritesEigenprojectionsByDefaultAndSaysWhich) {
   EXPECT_NE(r.output.find("--with-sigma needs --codes mu"), std::string::npos) << r.output;
   ASSERT_EQ(run_ledvae("encode --codes mu --with-sigma --model " + model().string() + " --out " + out.string() + " " +
                        mesh(0).string()).exit_code, 0);
-  EXPECT_EQ(read_codes_csv(out, prepared.region_names, 3).kind, "mu");
+  EXPECT_EQ(read_codes_csv(out, prepared.region_names, 3).kind, CodeKind::Mu);
 }
 
 // --arch led-ae: the code is the eigenprojection (no encoder gradient: the encoder keeps its initial
@@ -317,19 +317,6 @@ TEST_F(TinyModel, RigidAlignmentRecoversTheCodesOfMovedScans) {
   const Eigen::MatrixXd za = loaded->encode(original), zb = loaded->encode(moved);
   const double scale = std::sqrt((za.rowwise() - za.colwise().mean()).squaredNorm() / za.size()) + 1e-12;
   EXPECT_LT((za - zb).cwiseAbs().maxCoeff(), 1e-4 * std::max(scale, 1.0));
-}
-
-TEST(Procrustes, RecoversAKnownSimilarity) {
-  Vertices y = Vertices::Random(50, 3);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, 1, -0.3).normalized()).toRotationMatrix();
-  const Vertices x = ((y * R.transpose()) * 2.5).rowwise() + Eigen::RowVector3d(1, 2, 3);
-  const Alignment a = procrustes(x, y, true);
-  EXPECT_NEAR(a.scale, 0.4, 1e-12);
-  EXPECT_LT(a.rms_after, 1e-12);
-  EXPECT_LT((a.rotation - R.transpose()).cwiseAbs().maxCoeff(), 1e-12);
-  const Alignment rigid = procrustes(x, y, false);
-  EXPECT_EQ(rigid.scale, 1.0);
-  EXPECT_GT(rigid.rms_after, 0.1);
 }
 
 // A scan in the wrong units (x1000) is refused before its code is trusted, naming the factor; with
@@ -549,37 +536,6 @@ TEST(TrainPresets, DefaultAndReferenceWeights) {
   EXPECT_EQ(resolve_model_config(m, vae).weights.alpha, 1.0);
   EXPECT_EQ(resolve_model_config(m, vae).weights.eta1, 0.0);
   EXPECT_THROW(parse_train_preset("fast"), UsageError);
-}
-
-TEST(TrainSchedule, WarmupThenStepDecay) {
-  TrainOptions o;  // lr 1e-3, warm-up 1 epoch, halving every 10
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 1, 0, 10), 1e-4);
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 1, 4, 10), 5e-4);
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 1, 9, 10), 1e-3);
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 10, 3, 10), 1e-3);
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 11, 0, 10), 5e-4);
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 21, 5, 10), 2.5e-4);
-  o.warmup_epochs = 2;
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 2, 4, 10), 1e-3 * 15 / 20);
-  o.warmup_epochs = 0;
-  o.lr_decay_every = 0;
-  EXPECT_DOUBLE_EQ(scheduled_learning_rate(o, 30, 0, 10), 1e-3);
-}
-
-TEST(TrainSchedule, EarlyStoppingAfterPatienceEpochsWithoutImprovement) {
-  EarlyStopping e(2);
-  EXPECT_TRUE(e.update(1, 10.0));
-  EXPECT_TRUE(e.update(2, 9.0));
-  EXPECT_FALSE(e.update(3, 8.995));  // less than 1e-3 of 9 better: not an improvement
-  EXPECT_FALSE(e.should_stop(3));
-  EXPECT_FALSE(e.update(4, 9.5));
-  EXPECT_TRUE(e.should_stop(4));
-  EXPECT_EQ(e.best_epoch(), 2);
-  EXPECT_EQ(e.best_loss(), 9.0);
-  EarlyStopping never(0);
-  never.update(1, 1.0);
-  never.update(9, 2.0);
-  EXPECT_FALSE(never.should_stop(9));
 }
 
 // A budget shorter than one epoch: the first epoch completes, none is started after it, and the

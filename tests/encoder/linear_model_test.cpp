@@ -9,7 +9,7 @@
 #include "analysis/io/csv.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/shape/model_directory.h"
-#include "encoder/phantom_model.h"
+#include "phantom_model.h"
 #include "encoder/trained_model.h"
 #include "studies/traversal_study.h"
 #include "test_support.h"
@@ -116,7 +116,7 @@ TEST_F(LinearModels, TheBundleReconstructsEveryRegionAndItsLatentsMoveTheirRegio
   t.model_dir = model;
   t.out = dir_.path() / "trav";
   t.figure_size = 64;
-  const TraversalResult r = run_traversals(t, Progress(false));
+  const TraversalResult r = run_traversals(t);
   for (const LatentTraversal& l : r.latents) EXPECT_DOUBLE_EQ(l.in_region_share, 1.0) << l.latent;
 }
 

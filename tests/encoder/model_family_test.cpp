@@ -13,7 +13,7 @@
 #include "encoder/model_config.h"
 #include "encoder/network.h"
 #include "encoder/training_step.h"
-#include "encoder/phantom_model.h"
+#include "phantom_model.h"
 #include "encoder/trained_model.h"
 #include "encoder/trainer.h"
 #include "studies/traversal_study.h"
@@ -368,7 +368,7 @@ void expect_gan_pair_trains(const std::string& vanilla) {
     t.out = dir.path() / ("trav_" + arch);
     t.figure_size = 64;
     t.threads = 1;
-    const TraversalResult traversal = run_traversals(t, Progress(false));
+    const TraversalResult traversal = run_traversals(t);
     share[arch] = traversal.summary.mean_in_region_share;
     std::printf("%s: diversity %.4f of the data's %.4f, in-region share %.3f (chance %.3f)\n", arch.c_str(), diversity, data_diversity,
                 share[arch], traversal.summary.chance_share);

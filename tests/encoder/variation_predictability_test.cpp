@@ -7,6 +7,7 @@
 #include "analysis/shape/regions.h"
 #include "analysis/shape/template.h"
 #include "encoder/model_config.h"
+#include "phantom_model.h"
 #include "test_support.h"
 #include "workflows/populations.h"
 #include "workflows/prepare.h"
@@ -26,23 +27,15 @@ class VpModel : public ::testing::Test {
   }
   static void build() {
     dir_ = new testing::ScratchDir();
-    const fs::path ph = dir_->path() / "ph", pop = dir_->path() / "pop";
-    write_phantom(ph, 1300, false);
-    TemplateOptions palette;
-    palette.palette = ph / "palette.csv";
     SynthOptions population;
     population.subjects = 20;
     population.seed = 3;
     population.factors_per_region = 2;
-    write_synthetic_population(load_template(ph / "phantom.ply", palette), population, pop, false, 2);
-    PrepareOptions p;
-    p.template_file = ph / "phantom.ply";
-    p.template_options = palette;
-    p.subjects_csv = pop / "subjects.csv";
+    PrepareOptions p = testing::phantom_prepare_options(testing::write_phantom_population(dir_->path(), 1300, population),
+                                                        dir_->path() / "model");
     p.selection.kappa = 2;
     p.eigen_k = 3;
     p.sampling = {4, 4};
-    p.out = dir_->path() / "model";
     prepare_model(p);
     prepared_ = new PreparedModel(read_prepared_model(ModelDirectory(p.out)));
   }

@@ -66,7 +66,7 @@ CompareOptions options(const ScratchDir& dir) {
 TEST(CompareStudy, FindsTheShiftedRegionAndIsReproducible) {
   ScratchDir dir;
   write_cohort(dir.path(), 40, 50, 1.0, 3);
-  const CompareResult r = run_compare(options(dir), Progress(false));
+  const CompareResult r = run_compare(options(dir));
   ASSERT_EQ(r.regions.size(), 3u);
   EXPECT_EQ(r.regions[1].region, "jaw");
   EXPECT_LT(r.regions[1].q, 0.01);
@@ -95,7 +95,7 @@ TEST(CompareStudy, FindsTheShiftedRegionAndIsReproducible) {
   CompareOptions one_thread = options(dir);
   one_thread.force = true;
   one_thread.threads = 1;
-  EXPECT_EQ(run_compare(one_thread, Progress(false)).regions.size(), 3u);
+  EXPECT_EQ(run_compare(one_thread).regions.size(), 3u);
   EXPECT_EQ(read_file_bytes(dir / "out" / "results.csv"), first);  // same seed, any thread count
   // the command, without a display: the same numbers, no figure, and summary.json and the output say why
   const auto headless = run_ledvae(args(dir, "--force"), "env -u DISPLAY");
@@ -124,14 +124,14 @@ TEST(CompareStudy, ARegionWhoseRegistrationIsUnreliableIsMarkedNotCalledSignific
   CompareOptions o = options(dir);
   o.registration_regions = dir / "regions.csv";
   write_region_reliability(o.registration_regions, 90, 9);  // 10 %: not more than the default share
-  CompareResult r = run_compare(o, Progress(false));
+  CompareResult r = run_compare(o);
   EXPECT_EQ(r.regions[1].unreliable_registrations, 9);
   EXPECT_FALSE(r.regions[1].registration_unreliable);
   EXPECT_EQ(r.summary.significant_at_q_0_05, std::vector<std::string>{"jaw"});
   EXPECT_EQ(read_csv(dir / "out" / "results.csv").rows[1][read_csv(dir / "out" / "results.csv").column("unreliable_registrations")], "9");
   write_region_reliability(o.registration_regions, 90, 10);  // 11 %
   o.force = true;
-  r = run_compare(o, Progress(false));
+  r = run_compare(o);
   EXPECT_TRUE(r.regions[1].registration_unreliable);
   EXPECT_LT(r.regions[1].q, 0.01);  // the test itself is unchanged
   EXPECT_TRUE(r.summary.significant_at_q_0_05.empty());
@@ -144,9 +144,9 @@ TEST(CompareStudy, ARegionWhoseRegistrationIsUnreliableIsMarkedNotCalledSignific
   EXPECT_NE(cli.output.find("registration unreliable for 10 subjects (not called significant)"), std::string::npos) << cli.output;
   // A subject the registration does not know, and a bad share, are refused.
   write_region_reliability(o.registration_regions, 80, 0);
-  EXPECT_THROW(run_compare(o, Progress(false)), InputError);
+  EXPECT_THROW(run_compare(o), InputError);
   o.max_unreliable_share = 1.5;
-  EXPECT_THROW(run_compare(o, Progress(false)), UsageError);
+  EXPECT_THROW(run_compare(o), UsageError);
 }
 
 TEST(CompareStudy, ManovaAndMancovaRoutes) {
@@ -155,7 +155,7 @@ TEST(CompareStudy, ManovaAndMancovaRoutes) {
   CompareOptions o = options(dir);
   o.covariates = {"age", "sex"};
   o.reference = "control";
-  const CompareResult r = run_compare(o, Progress(false));
+  const CompareResult r = run_compare(o);
   ASSERT_EQ(r.regions.size(), 3u);
   EXPECT_EQ(r.regions[1].test, "mancova-pillai");
   EXPECT_LT(r.regions[1].q, 0.01);
@@ -181,9 +181,12 @@ TEST(CompareStudy, BadOptionsAreUsageErrorsAndWriteNothing) {
   shrunk_mancova.shrinkage = true;
   shrunk_mancova.covariates = {"age"};
   unknown_reference.reference = "nobody";
-  EXPECT_THROW(run_compare(negative, Progress(false)), UsageError);
-  EXPECT_THROW(run_compare(shrunk_mancova, Progress(false)), UsageError);
-  EXPECT_THROW(run_compare(unknown_reference, Progress(false)), UsageError);
+  CompareOptions scale_without_model = options(dir);
+  scale_without_model.mm_per_unit = 10.0;  // the library refuses it as the command did
+  EXPECT_THROW(run_compare(scale_without_model), UsageError);
+  EXPECT_THROW(run_compare(negative), UsageError);
+  EXPECT_THROW(run_compare(shrunk_mancova), UsageError);
+  EXPECT_THROW(run_compare(unknown_reference), UsageError);
   EXPECT_FALSE(fs::exists(dir / "out"));
   const auto r = run_ledvae(args(dir, "--reference nobody"));
   EXPECT_EQ(r.exit_code, 2) << r.output;
@@ -194,7 +197,7 @@ TEST(CompareStudy, BadOptionsAreUsageErrorsAndWriteNothing) {
 // Every key of summary.json, the optional ones (effect maps, a null permutation p) included, reads back.
 TEST(CompareStudy, SummaryRoundTripsThroughJson) {
   CompareSummary s;
-  s.header = {"compare", "ledvae 1.0", "ledvae study compare --codes c.csv", Figures{{"minus_log10_q.png"}, ""}};
+  s.header = {StudyKind::Compare, "ledvae 1.0", "ledvae study compare --codes c.csv", Figures{{"minus_log10_q.png"}, ""}};
   s.codes = "c.csv";
   s.subjects = "s.csv";
   s.group = "group";
@@ -323,7 +326,7 @@ TEST(CompareStudy, ShrinkageRunsWhereThePooledCovarianceIsSingular) {
   make_ears_collinear(dir.path());
   CompareOptions o = options(dir);
   o.shrinkage = true;
-  const CompareResult r = run_compare(o, Progress(false));
+  const CompareResult r = run_compare(o);
   ASSERT_EQ(r.regions.size(), 3u);
   EXPECT_GT(r.regions[2].shrinkage, 0.0);
   EXPECT_LT(r.regions[1].permutation_p, 0.01);
@@ -333,7 +336,7 @@ TEST(CompareStudy, ShrinkageRunsWhereThePooledCovarianceIsSingular) {
   EXPECT_EQ(r.summary.p_values, "permutation");
   o.permutations = 0;
   o.force = true;
-  EXPECT_THROW(run_compare(o, Progress(false)), UsageError);
+  EXPECT_THROW(run_compare(o), UsageError);
   const CsvTable res = read_csv(dir / "out" / "results.csv");
   EXPECT_GT(res.number(2, res.column("shrinkage")), 0.0);
   EXPECT_LT(res.number(1, res.column("permutation_p")), 0.01);

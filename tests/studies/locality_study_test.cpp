@@ -83,8 +83,8 @@ TEST(Locality, CorrelatedFlameCohortsFlagTheChangedRegionAndTheCodesAreExactlyLo
     c.reference = "control";
     c.permutations = 0;
     c.out = dir.path() / ("compare_" + name);
-    const CompareResult r = run_compare(c, Progress(false));
-    EXPECT_EQ(r.summary.header.codes, "eigenprojection");
+    const CompareResult r = run_compare(c);
+    EXPECT_EQ(r.summary.header.codes, CodeKind::Eigenprojection);
     bool changed_found = false;
     for (const CompareRegion& x : r.regions)
       if (x.region == name) changed_found = x.q < 0.05;
@@ -101,7 +101,7 @@ TEST(Locality, CorrelatedFlameCohortsFlagTheChangedRegionAndTheCodesAreExactlyLo
   o.model_dir = model;
   o.meshes = 8;
   o.out = dir.path() / "locality";
-  const LocalityResult l = run_locality_study(o, Progress(false));
+  const LocalityResult l = run_locality_study(o);
   ASSERT_EQ(l.summary.codes.size(), 1u);  // prepared only: the eigenprojections
   EXPECT_LE(l.summary.codes[0].off_diagonal_share, 0.05);
   for (Eigen::Index p = 0; p < l.change[0].rows(); ++p) EXPECT_GT(l.change[0](p, p), 0.02) << l.regions[static_cast<size_t>(p)];

@@ -66,7 +66,7 @@ TEST(NormalityStudy, RejectsTheMixtureBlockAndNotTheGaussianOne) {
   NormalityOptions o;
   o.table = dir / "table.csv";
   o.out = dir / "out";
-  const NormalityStudyResult r = run_normality_study(o, Progress(false));
+  const NormalityStudyResult r = run_normality_study(o);
   ASSERT_EQ(r.folder, dir / "out");
   const CsvTable t = read_csv(dir / "out" / "results.csv");
   ASSERT_EQ(t.rows.size(), 4u);

@@ -13,6 +13,7 @@
 
 #include "analysis/core/files.h"
 #include "analysis/core/random.h"
+#include "studies/study_output.h"
 #include "test_support.h"
 #include "viz/display.h"
 
@@ -80,6 +81,22 @@ std::vector<EmbeddedImage> embedded_images(const std::string& html) {
 std::array<int, 2> png_size(const std::filesystem::path& file) {
   const testing::PngImage image = testing::read_png(file);
   return {image.width, image.height};
+}
+
+// Every study's name is one table (StudyKind); a summary naming no study of this program is refused naming the file.
+TEST(Report, AStudyNameNoStudyWritesIsRefusedNamingTheSummary) {
+  for (StudyKind k : {StudyKind::Eigenprojections, StudyKind::Normality, StudyKind::Locality, StudyKind::SignedDistance, StudyKind::Compare,
+                      StudyKind::Associate, StudyKind::Profile, StudyKind::Traversals, StudyKind::Interpolate, StudyKind::Swap,
+                      StudyKind::Manipulate})
+    EXPECT_EQ(parse_study_kind(study_kind_name(k)), k) << study_kind_name(k);
+  EXPECT_STREQ(study_kind_name(StudyKind::SignedDistance), "signed-distance");
+  ScratchDir dir;
+  std::filesystem::create_directories(dir / "odd");
+  testing::write_text(dir / "odd" / "summary.json", R"({"study": "horoscope", "program": "ledvae", "command_line": ""})");
+  const std::string message = testing::input_error_of([&] { write_report({dir / "odd"}, dir / "report.html", "t", 10); });
+  EXPECT_NE(message.find("summary.json: not a summary this program wrote"), std::string::npos) << message;
+  EXPECT_NE(message.find("study 'horoscope'"), std::string::npos) << message;
+  EXPECT_FALSE(std::filesystem::exists(dir / "report.html"));
 }
 
 TEST(Report, HtmlEscape) {

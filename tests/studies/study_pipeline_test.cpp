@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/core/files.h"
+#include "phantom_model.h"
 #include "analysis/core/parallel.h"
 #include "analysis/io/csv.h"
 #include "analysis/io/mesh_io.h"
@@ -78,11 +79,8 @@ class StudyPipeline : public ::testing::Test {
     root_ = new testing::ScratchDir();
     const fs::path d = root_->path();
     const int threads = hardware_threads();
-    write_phantom(d / "ph", 5000, false);
-    TemplateOptions palette;
-    palette.palette = d / "ph" / "palette.csv";
-    const Template t = load_template(d / "ph" / "phantom.ply", palette);
-    write_synthetic_population(t, population(400, 1), d / "train", false, threads);
+    const testing::PhantomPopulation phantom = testing::write_phantom_population(d, 5000, population(400, 1), "train", threads);
+    const Template t = phantom.loaded();
     SynthOptions plain = population(160, 22), confounded = population(160, 23), patient = population(1, 5);
     plain.shifts = confounded.shifts = {parse_factor_shift("nose:1:1.5", t, 5)};
     // Cases are 10 years older on average and the forehead's factor 1 grows 2 sd per 10 years: a 2 sd
@@ -93,12 +91,8 @@ class StudyPipeline : public ::testing::Test {
     write_synthetic_population(t, plain, d / "plain", false, threads);
     write_synthetic_population(t, confounded, d / "confounded", false, threads);
     write_synthetic_population(t, patient, d / "patient", false, threads);
-    PrepareOptions p;
-    p.template_file = d / "ph" / "phantom.ply";
-    p.template_options = palette;
+    PrepareOptions p = testing::phantom_prepare_options(phantom, d / "model");
     p.eigen_k = 30;
-    p.subjects_csv = d / "train" / "subjects.csv";
-    p.out = d / "model";
     prepare_model(p);
     TrainOptions train;
     train.arch = Arch::LedVae;  // the studies of mu need an encoder
@@ -146,7 +140,7 @@ class StudyPipeline : public ::testing::Test {
       o.model_dir = model();
       o.factors = dir() / "train" / "factors.csv";
       o.out = dir() / "trav";
-      return run_traversals(o, Progress(false));
+      return run_traversals(o);
     }();
     return result;
   }
@@ -281,7 +275,7 @@ TEST_F(StudyPipeline, LocalityStudyFindsTheEigenprojectionsExactlyLocal) {
   o.modes = 2;
   o.bumps = 2;
   o.out = dir() / "locality";
-  const LocalityResult r = run_locality_study(o, Progress(false));
+  const LocalityResult r = run_locality_study(o);
   ASSERT_EQ(r.summary.codes.size(), 2u);
   EXPECT_EQ(r.summary.codes[0].codes, "eigenprojection");
   EXPECT_EQ(r.summary.perturbations_per_region, 6);
@@ -308,7 +302,7 @@ TEST_F(StudyPipeline, LocalityStudyFindsTheEigenprojectionsExactlyLocal) {
 }
 
 TEST_F(StudyPipeline, CompareFindsOnlyTheShiftedRegion) {
-  const CompareResult r = run_compare(compare("plain", "cmp_plain"), Progress(false));
+  const CompareResult r = run_compare(compare("plain", "cmp_plain"));
   expect_only_nose(read_csv(r.folder / "results.csv"));
   EXPECT_EQ(r.summary.significant_at_q_0_05, std::vector<std::string>{"nose"});
 }
@@ -316,7 +310,7 @@ TEST_F(StudyPipeline, CompareFindsOnlyTheShiftedRegion) {
 TEST_F(StudyPipeline, EffectMapOfTheShiftMovesTheNoseMost) {
   CompareOptions o = compare("plain", "cmp");
   o.model = model();
-  const CompareResult r = run_compare(o, Progress(false));
+  const CompareResult r = run_compare(o);
   // The decoded group difference, region by region: the nose moves most.
   const auto summary = nlohmann::json::parse(read_file_bytes(r.folder / "summary.json"));
   const auto& peaks = summary["effect_maps"]["case"]["peak_in_region_displacement"];
@@ -336,12 +330,12 @@ TEST_F(StudyPipeline, EffectMapOfTheShiftMovesTheNoseMost) {
 TEST_F(StudyPipeline, CovariatesRemoveTheConfoundedRegion) {
   // Without the covariate the confounded region (forehead, acting through the cases' older age) is
   // found with the shifted one; with it, only the shifted region remains.
-  const CompareResult raw = run_compare(compare("confounded", "raw"), Progress(false));
+  const CompareResult raw = run_compare(compare("confounded", "raw"));
   EXPECT_LT(q_of(raw, "forehead"), 0.05) << "the confounder does not show without covariates";
   EXPECT_LT(q_of(raw, "nose"), 0.01);
   CompareOptions o = compare("confounded", "adjusted");
   o.covariates = {"age"};
-  const CompareResult adjusted = run_compare(o, Progress(false));
+  const CompareResult adjusted = run_compare(o);
   expect_only_nose(read_csv(adjusted.folder / "results.csv"));
   EXPECT_GT(q_of(adjusted, "forehead"), 0.05);
   EXPECT_EQ(adjusted.regions[0].test, "mancova-pillai");
@@ -350,7 +344,7 @@ TEST_F(StudyPipeline, CovariatesRemoveTheConfoundedRegion) {
 
 TEST_F(StudyPipeline, ProfileIsTheMahalanobisDistanceToTheMatchedControls) {
   // Recomputed here from `encode`'s code of the same scan and the control rows of plain.csv.
-  const ProfileResult r = run_profile(profile("profile"), Progress(false));
+  const ProfileResult r = run_profile(profile("profile"));
   EncodeOptions e;
   e.model_dir = model();
   e.scans = dataset_from_files({patient_scan().string()});
@@ -427,7 +421,7 @@ TEST_F(StudyPipeline, ProfileOfARawScanRegistersItFirst) {
   o.registration = RegisterOptions();
   o.registration->mm_per_unit = 100;  // the phantom's decimetres
   const long loads_before = TrainedModel::load_count();
-  const ProfileResult raw = run_profile(o, Progress(false));
+  const ProfileResult raw = run_profile(o);
   EXPECT_EQ(TrainedModel::load_count() - loads_before, 1);  // one network for the profile, the registration and the codes
   EXPECT_TRUE(fs::exists(raw.folder / "registered.ply"));
   EXPECT_TRUE(fs::exists(raw.folder / "fit.ply"));
@@ -466,7 +460,7 @@ TEST_F(StudyPipeline, ProfileOfARawScanRegistersItFirst) {
 }
 
 TEST_F(StudyPipeline, ProfileMarksARegionWhoseRegistrationIsUnreliableInsteadOfCallingItDeviating) {
-  const ProfileResult plain = run_profile(profile("profile_unmarked"), Progress(false));
+  const ProfileResult plain = run_profile(profile("profile_unmarked"));
   size_t top = 0;
   for (size_t r = 0; r < plain.regions.size(); ++r)
     if (plain.regions[r].percentile > plain.regions[top].percentile) top = r;
@@ -479,7 +473,7 @@ TEST_F(StudyPipeline, ProfileMarksARegionWhoseRegistrationIsUnreliableInsteadOfC
   }
   ProfileOptions o = profile("profile_marked");
   o.registration_regions = dir() / "patient_regions.csv";
-  const ProfileResult r = run_profile(o, Progress(false));
+  const ProfileResult r = run_profile(o);
   for (size_t k = 0; k < r.regions.size(); ++k) {
     EXPECT_EQ(r.regions[k].percentile, plain.regions[k].percentile);  // the test itself is unchanged
     if (r.regions[k].region == marked) {
@@ -496,9 +490,9 @@ TEST_F(StudyPipeline, ProfileMarksARegionWhoseRegistrationIsUnreliableInsteadOfC
   EXPECT_EQ(t.rows[top][static_cast<size_t>(t.column("registration"))], "unreliable");
   o.subject = "someone_else";
   o.out = dir() / "profile_marked_other";
-  EXPECT_THROW(run_profile(o, Progress(false)), InputError);
+  EXPECT_THROW(run_profile(o), InputError);
   o.registration = RegisterOptions();
-  EXPECT_THROW(run_profile(o, Progress(false)), UsageError);
+  EXPECT_THROW(run_profile(o), UsageError);
   EXPECT_FALSE(fs::exists(dir() / "profile_marked_other"));
 }
 
@@ -511,7 +505,7 @@ TEST_F(StudyPipeline, ProfileBareMatchTakesTheSubjectsOwnValueAndLeavesItOut) {
   o.match = {{"group", ""}};
   o.subject = plain.rows[3][0];
   o.scan = dir() / "plain" / plain.rows[3][1];
-  const ProfileResult r = run_profile(o, Progress(false));
+  const ProfileResult r = run_profile(o);
   const CsvTable t = read_csv(r.folder / "results.csv");
   EXPECT_EQ(t.number(0, t.column("reference_n")), same - 1);
   EXPECT_EQ(nlohmann::json::parse(read_file_bytes(r.folder / "summary.json"))["match"], "group=" + group);
@@ -560,7 +554,7 @@ TEST_F(StudyPipeline, DistancesAreInMillimetresWhenTheUnitIsKnown) {
   t.model_dir = model();
   t.mm_per_unit = 100;
   t.out = dir() / "trav_mm";
-  const TraversalResult mm = run_traversals(t, Progress(false));
+  const TraversalResult mm = run_traversals(t);
   EXPECT_EQ(mm.summary.unit, "mm");
   const auto summary = nlohmann::json::parse(read_file_bytes(mm.folder / "summary.json"));
   EXPECT_EQ(summary.at("unit"), "mm");
@@ -574,10 +568,10 @@ TEST_F(StudyPipeline, DistancesAreInMillimetresWhenTheUnitIsKnown) {
   CompareOptions c = compare("plain", "cmp_units");
   c.permutations = 0;
   c.model = model();
-  const CompareResult units = run_compare(c, Progress(false));
+  const CompareResult units = run_compare(c);
   c.out = dir() / "cmp_mm";
   c.mm_per_unit = 100;
-  const CompareResult millimetres = run_compare(c, Progress(false));
+  const CompareResult millimetres = run_compare(c);
   EXPECT_EQ(units.summary.unit, "units");
   EXPECT_EQ(millimetres.summary.unit, "mm");
   const CsvTable u = read_csv(units.folder / "effect_case.csv"), m = read_csv(millimetres.folder / "effect_case.csv");
@@ -590,7 +584,7 @@ TEST_F(StudyPipeline, DistancesAreInMillimetresWhenTheUnitIsKnown) {
 
   t.mm_per_unit = -1;
   t.out = dir() / "trav_bad_unit";
-  EXPECT_THROW(run_traversals(t, Progress(false)), UsageError);
+  EXPECT_THROW(run_traversals(t), UsageError);
   EXPECT_FALSE(fs::exists(t.out));
 }
 

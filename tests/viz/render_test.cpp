@@ -2,10 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
+#include "analysis/io/mesh_io.h"
 #include "analysis/synthetic/phantom.h"
 #include "test_support.h"
 #include "viz/display.h"
@@ -175,6 +177,52 @@ TEST(ColourMaps, EndsAndMiddle) {
   EXPECT_DOUBLE_EQ(hi, 2.0);
   EXPECT_EQ(c(1, 0), 247);  // 0 is the middle of a diverging scale
   EXPECT_THROW(parse_colour_map("rainbow"), UsageError);
+}
+
+// What `render` reads from files (the command and a library caller share these).
+TEST(RenderInputs, AVertexFieldColumnIsOneRowPerVertexWithNa) {
+  testing::ScratchDir dir;
+  testing::write_text(dir / "f.csv", "vertex,d\n0,1.5\n1,NA\n2,-2\n");
+  const ScalarField f = read_vertex_field((dir / "f.csv").string() + ":d", 3);
+  ASSERT_EQ(f.values.size(), 3);
+  EXPECT_EQ(f.values[0], 1.5);
+  EXPECT_TRUE(std::isnan(f.values[1]));
+  EXPECT_EQ(f.values[2], -2.0);
+  EXPECT_EQ(f.title, "d");
+  const std::string wrong = testing::input_error_of([&] { read_vertex_field((dir / "f.csv").string() + ":d", 4); });
+  EXPECT_NE(wrong.find("f.csv: 3 rows for a mesh of 4 vertices"), std::string::npos) << wrong;
+  EXPECT_THROW(read_vertex_field((dir / "f.csv").string(), 3), UsageError);
+}
+
+TEST(RenderInputs, FacesFromATemplateOfTheSameSize) {
+  testing::ScratchDir dir;
+  const Phantom phantom = make_phantom(500);
+  Mesh points = phantom.mesh;
+  points.F.resize(0, 3);
+  points.C.resize(0, 3);
+  write_ply(dir / "points.ply", points);
+  write_ply(dir / "template.ply", phantom.mesh);
+  EXPECT_NE(testing::input_error_of([&] { read_mesh_with_faces_from(dir / "points.ply", ""); }).find("has no faces"), std::string::npos);
+  const Mesh m = read_mesh_with_faces_from(dir / "points.ply", dir / "template.ply");
+  EXPECT_EQ(m.F, phantom.mesh.F);
+  EXPECT_EQ(m.C.rows(), phantom.mesh.V.rows());
+  Mesh fewer = points;
+  fewer.V.conservativeResize(fewer.V.rows() - 1, 3);
+  write_ply(dir / "fewer.ply", fewer);
+  EXPECT_NE(testing::input_error_of([&] { read_mesh_with_faces_from(dir / "fewer.ply", dir / "template.ply"); }).find("the template has"),
+            std::string::npos);
+}
+
+TEST(RenderInputs, ImageSizeIsChecked) {
+  RenderOptions o;
+  o.width = 15;
+  EXPECT_THROW(check_render_size(o), UsageError);
+  o.width = 8193;
+  EXPECT_THROW(check_render_size(o), UsageError);
+  o.width = 16;
+  o.height = 8192;
+  EXPECT_NO_THROW(check_render_size(o));
+  EXPECT_THROW(render_mesh_image(make_phantom(500).mesh, RenderOptions{10, 10}), UsageError);  // before any display is needed
 }
 
 }  // namespace

@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <map>
 
+#include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "test_support.h"
 
@@ -55,6 +57,37 @@ TEST(Prepare, AKilledRunLeavesNothingThatStopsTheSameCommand) {
     const std::string name = e.path().filename().string();
     EXPECT_TRUE(name.find(".partial-") == std::string::npos && name.find(".lock") == std::string::npos) << name;
   }
+}
+
+// The library refuses what the command refuses, before it reads anything (the template does not exist).
+TEST(Prepare, OutOfRangeOptionsAreRefusedByTheLibraryNamingTheOption) {
+  const auto message = [](const std::function<void(PrepareOptions&)>& change) {
+    PrepareOptions p;
+    p.template_file = "/nonexistent/template.ply";
+    change(p);
+    try {
+      prepare_model(p);
+    } catch (const UsageError& e) {
+      return std::string(e.what());
+    } catch (const std::exception& e) {
+      return std::string("not a UsageError: ") + e.what();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message([](PrepareOptions& p) { p.eigen_k = 0; }), "--eigen-k must be at least 1");
+  EXPECT_EQ(message([](PrepareOptions& p) { p.selection.kappa = 0; }), "--kappa must be at least 1");
+  EXPECT_EQ(message([](PrepareOptions& p) { p.selection.remove_first = -1; }), "--remove-first must be non-negative");
+  EXPECT_EQ(message([](PrepareOptions& p) { p.std_floor_fraction = 1.5; }), "--std-floor must be in [0, 1]");
+  EXPECT_EQ(message([](PrepareOptions& p) { p.mm_per_unit = 0.0; }), "--mm-per-unit must be positive");
+  EXPECT_EQ(message([](PrepareOptions& p) { p.dilation = 0; }), "--spiral-length and --dilation must be at least 1");
+  EXPECT_EQ(message([](PrepareOptions& p) { p.sampling = {4, 0}; }), "--sampling: every pooling factor must be at least 1");
+  // In range, the same options get as far as the template.
+  EXPECT_NE(message([](PrepareOptions&) {}), "accepted");
+  EXPECT_EQ(message([](PrepareOptions&) {}).rfind("not a UsageError", 0), 0u);
+  // The command says the same.
+  const testing::CommandResult r = testing::run_ledvae("prepare --template /nonexistent.ply --data /nonexistent --out /tmp/x --eigen-k 0");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--eigen-k must be at least 1"), std::string::npos) << r.output;
 }
 
 }  // namespace

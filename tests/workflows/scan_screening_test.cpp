@@ -26,7 +26,7 @@ TEST(ScanScreening, ATrainingLikeScanIsOk) {
   const ScreeningReference r = blob_reference(&mean);
   const Vertices scan = mean.array() + 0.01;
   const Screening s = screen_scan(r, vertex_spread(scan), scan, false, Eigen::RowVectorXd::Constant(10, 1.5));
-  EXPECT_EQ(s.verdict, "ok");
+  EXPECT_EQ(s.verdict, ScreeningVerdict::Ok);
   EXPECT_NEAR(s.rms_to_mean, 0.01 * std::sqrt(3.0), 1e-12);
   EXPECT_NEAR(s.size_ratio, 1.0, 1e-12);
   EXPECT_EQ(screening_note(s, false), "ok");
@@ -37,14 +37,14 @@ TEST(ScanScreening, MillimetresAgainstMetresIsRefusedNamingTheFactor) {
   const ScreeningReference r = blob_reference(&mean);
   const Vertices scan = 1000 * mean;
   const Screening s = screen_scan(r, vertex_spread(scan), scan, false, Eigen::RowVectorXd::Zero(10));
-  EXPECT_EQ(s.verdict, "outlier");
+  EXPECT_EQ(s.verdict, ScreeningVerdict::Outlier);
   EXPECT_NE(s.reason.find("x1000 (millimetres against metres?)"), std::string::npos) << s.reason;
   // The other way round, and in inches.
   EXPECT_NE(screen_scan(r, vertex_spread(mean) / 1000, mean / 1000, false, Eigen::RowVectorXd::Zero(10)).reason.find("x1/1000"),
             std::string::npos);
   EXPECT_NE(screen_scan(r, 25.4 * vertex_spread(mean), mean, false, Eigen::RowVectorXd::Zero(10)).reason.find("inches"), std::string::npos);
   // A similarity alignment absorbs the factor: the size is not held against the scan.
-  EXPECT_EQ(screen_scan(r, vertex_spread(scan), mean, true, Eigen::RowVectorXd::Zero(10)).verdict, "ok");
+  EXPECT_EQ(screen_scan(r, vertex_spread(scan), mean, true, Eigen::RowVectorXd::Zero(10)).verdict, ScreeningVerdict::Ok);
 }
 
 TEST(ScanScreening, AFarCoordinateAndHugeCodesAreRefused) {
@@ -53,19 +53,19 @@ TEST(ScanScreening, AFarCoordinateAndHugeCodesAreRefused) {
   Vertices scan = mean;
   scan(7, 1) = 1e30;
   const Screening far = screen_scan(r, vertex_spread(scan), scan, false, Eigen::RowVectorXd::Zero(10));
-  EXPECT_EQ(far.verdict, "outlier");
+  EXPECT_EQ(far.verdict, ScreeningVerdict::Outlier);
   EXPECT_NE(far.reason.find("a coordinate far out"), std::string::npos) << far.reason;
   EXPECT_NE(far.reason.find("RMS distance to the mean shape"), std::string::npos) << far.reason;
   Eigen::RowVectorXd code = Eigen::RowVectorXd::Zero(10);
   code[3] = -12;
-  EXPECT_EQ(screen_scan(r, vertex_spread(mean), mean, false, code).verdict, "outlier");
+  EXPECT_EQ(screen_scan(r, vertex_spread(mean), mean, false, code).verdict, ScreeningVerdict::Outlier);
   code[3] = 6;
   const Screening unusual = screen_scan(r, vertex_spread(mean), mean, false, code);
-  EXPECT_EQ(unusual.verdict, "unusual");
+  EXPECT_EQ(unusual.verdict, ScreeningVerdict::Unusual);
   EXPECT_EQ(screening_note(unusual, false), "unusual: code reaches |mu| = 6");
   // Between one and three times the largest training distance: unusual, not refused.
   const Vertices off = mean.array() + 0.1 / std::sqrt(3.0);
-  EXPECT_EQ(screen_scan(r, vertex_spread(off), off, false, Eigen::RowVectorXd::Zero(10)).verdict, "unusual");
+  EXPECT_EQ(screen_scan(r, vertex_spread(off), off, false, Eigen::RowVectorXd::Zero(10)).verdict, ScreeningVerdict::Unusual);
 }
 
 }  // namespace

@@ -19,10 +19,10 @@ TEST(CodesCsv, CodeKindColumnRoundTripsAndMixedKindsAreRefused) {
   c.regions = {"nose"};
   c.kappa = 2;
   c.mu = (Eigen::MatrixXd(2, 2) << 0.5, -1, 2, 0.25).finished();
-  c.kind = "eigenprojection";
+  c.kind = CodeKind::Eigenprojection;
   write_codes_csv(dir.path() / "codes.csv", c);
   const Codes back = read_codes_csv(dir.path() / "codes.csv", {"nose"}, 2);
-  EXPECT_EQ(back.kind, "eigenprojection");
+  EXPECT_EQ(back.kind, CodeKind::Eigenprojection);
   EXPECT_EQ(back.mu, c.mu);
   testing::write_text(dir.path() / "mixed.csv", "subject,file,nose_1,nose_2,code_kind\na,a.ply,1,2,mu\nb,b.ply,3,4,eigenprojection\n");
   try {
@@ -32,7 +32,11 @@ TEST(CodesCsv, CodeKindColumnRoundTripsAndMixedKindsAreRefused) {
     EXPECT_NE(std::string(e.what()).find("line 3"), std::string::npos) << e.what();
   }
   testing::write_text(dir.path() / "old.csv", "subject,file,nose_1,nose_2\na,a.ply,1,2\n");
-  EXPECT_EQ(read_codes_csv(dir.path() / "old.csv", {"nose"}, 2).kind, "");
+  EXPECT_FALSE(read_codes_csv(dir.path() / "old.csv", {"nose"}, 2).kind.has_value());
+  // A kind no encoder writes is refused where it is read, naming the file and the value.
+  testing::write_text(dir.path() / "odd.csv", "subject,file,nose_1,nose_2,code_kind\na,a.ply,1,2,pca\n");
+  const std::string odd = testing::input_error_of([&] { read_codes_csv(dir.path() / "odd.csv", {"nose"}, 2); });
+  EXPECT_NE(odd.find("odd.csv: line 2: code_kind 'pca' is neither eigenprojection nor mu"), std::string::npos) << odd;
 }
 
 }  // namespace

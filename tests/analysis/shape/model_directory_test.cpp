@@ -5,6 +5,7 @@
 #include "analysis/core/errors.h"
 #include "analysis/io/npy.h"
 #include "analysis/synthetic/phantom.h"
+#include "phantom_model.h"
 #include "test_support.h"
 #include "workflows/populations.h"
 #include "workflows/prepare.h"
@@ -15,23 +16,14 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path prepare_phantom(const testing::ScratchDir& dir, SignedDistance variant) {
-  write_phantom(dir / "ph", 1300, true);
-  TemplateOptions palette;
-  palette.palette = dir / "ph" / "palette.csv";
   SynthOptions population;
   population.subjects = 30;
   population.factors_per_region = 3;
-  write_synthetic_population(load_template(dir / "ph" / "phantom.ply", palette), population, dir / "pop", true, 2);
-  PrepareOptions p;
-  p.template_file = dir / "ph" / "phantom.ply";
-  p.template_options = palette;
-  p.subjects_csv = dir / "pop" / "subjects.csv";
+  PrepareOptions p = testing::phantom_prepare_options(testing::write_phantom_population(dir.path(), 1300, population), dir / "model");
   p.selection.kappa = 3;
   p.eigen_k = 6;
   p.sampling = {4, 4};
   p.signed_distance = variant;
-  p.out = dir / "model";
-  p.force = true;
   prepare_model(p);
   return p.out;
 }

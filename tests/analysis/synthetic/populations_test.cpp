@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include <Eigen/Geometry>
 #include <map>
 #include <set>
@@ -95,6 +97,28 @@ TEST(Synth, SmoothedFieldsStayInTheirRegionKeepTheirPeakAndVaryLessAlongEdgesOve
   }
   // Brought back to the same peak, a narrow field can come out steeper; over all fields they are smoother.
   EXPECT_LT(rough_smoothed, 0.8 * rough_raw);
+}
+
+// The library refuses what `synth` refuses, naming the option.
+TEST(Synth, OutOfRangeOptionsAreUsageErrors) {
+  const Template t = make_template(make_phantom(500).mesh, {}, "phantom");
+  const auto message = [&](const std::function<void(SynthOptions&)>& change) {
+    SynthOptions o;
+    o.subjects = 3;
+    change(o);
+    try {
+      design_population(t, o);
+    } catch (const UsageError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message([](SynthOptions& o) { o.tangential = -1; }), "--tangential must be non-negative");
+  EXPECT_EQ(message([](SynthOptions& o) { o.region_correlation = 1; }), "--region-correlation must be in [0, 1)");
+  EXPECT_EQ(message([](SynthOptions& o) { o.smooth_iterations = -2; }), "--smooth must not be negative");
+  EXPECT_EQ(message([](SynthOptions& o) { o.fade_hops = 0; }), "--fade-hops must be at least 1");
+  EXPECT_EQ(message([](SynthOptions& o) { o.shift_fraction = 1; }), "--shift-fraction must be in (0, 1)");
+  EXPECT_EQ(message([](SynthOptions&) {}), "accepted");
 }
 
 TEST(Synth, FieldsStayInTheirRegionAndFactorsAreReproducible) {

@@ -17,11 +17,11 @@
 
 #include "analysis/geometry/alignment.h"
 #include "analysis/geometry/feature_refinement.h"
+#include "analysis/geometry/landmark_pairs.h"
 #include "analysis/geometry/mesh.h"
 #include "analysis/geometry/nicp.h"
 #include "analysis/geometry/normal_refinement.h"
 #include "analysis/geometry/surface_index.h"
-#include "analysis/io/landmarks.h"
 
 namespace ledvae {
 

@@ -1,4 +1,4 @@
-#include "workflows/registration.h"
+#include "analysis/geometry/registration.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "workflows/registration.h"
+#include "analysis/geometry/registration.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/Cholesky>
@@ -7,29 +7,22 @@
 #include <memory>
 #include <cmath>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 #include "analysis/geometry/normals.h"
 #include "analysis/geometry/rigid_registration.h"
 
 namespace ledvae {
 
-FitStages parse_fit_stages(const std::string& text) {
-  if (text == "prior+nicp") return FitStages::PriorThenNicp;
-  if (text == "prior+normal") return FitStages::PriorThenNormal;
-  if (text == "prior") return FitStages::PriorOnly;
-  if (text == "nicp") return FitStages::NicpOnly;
-  throw UsageError("--fit '" + text + "': expected prior+nicp, prior+normal, prior or nicp");
-}
+namespace {
+constexpr EnumName<FitStages> kFitStagesNames[] = {{FitStages::PriorThenNicp, "prior+nicp"},
+                                                   {FitStages::PriorThenNormal, "prior+normal"},
+                                                   {FitStages::PriorOnly, "prior"},
+                                                   {FitStages::NicpOnly, "nicp"}};
+}  // namespace
 
-const char* fit_stages_name(FitStages stages) {
-  switch (stages) {
-    case FitStages::PriorOnly: return "prior";
-    case FitStages::PriorThenNormal: return "prior+normal";
-    case FitStages::NicpOnly: return "nicp";
-    case FitStages::PriorThenNicp: return "prior+nicp";
-    default: return "prior+normal";
-  }
-}
+FitStages parse_fit_stages(const std::string& text) { return parse_enum(kFitStagesNames, text, "--fit"); }
+const char* fit_stages_name(FitStages stages) { return enum_name(kFitStagesNames, stages); }
 
 double masked_quantile(const Eigen::VectorXd& values, const std::vector<bool>& mask, double q) {
   std::vector<double> kept;
@@ -122,6 +115,14 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
       H += w * A.transpose() * A;
       g += w * A.transpose() * r;
     };
+    // One direction's point-to-plane term: per used match (a vertex or a scan point) its residual and
+    // its row of the Jacobian, filled by `match`.
+    auto add_matches = [&](const std::vector<Eigen::Index>& used, const auto& match) {
+      Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
+      Eigen::VectorXd r(A.rows());
+      for (Eigen::Index k = 0; k < A.rows(); ++k) match(used[static_cast<size_t>(k)], r[k], A.row(k));
+      add_term(A, r);
+    };
     {  // template vertex -> scan surface
       const std::vector<SurfacePoint> hits = posed.surface->closest_all(Y, o.threads);
       const double cutoff = std::max(3 * median_distance(hits), o.max_distance);
@@ -131,15 +132,11 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
         if ((trusted.empty() || trusted[static_cast<size_t>(i)]) &&
             match_is_trusted(hits[static_cast<size_t>(i)], template_normals.row(i), cutoff, cos_limit))
           used.push_back(i);
-      Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
-      Eigen::VectorXd r(A.rows());
-      for (Eigen::Index k = 0; k < A.rows(); ++k) {
-        const Eigen::Index i = used[static_cast<size_t>(k)];
+      add_matches(used, [&](Eigen::Index i, double& r, auto&& a) {
         const SurfacePoint& h = hits[static_cast<size_t>(i)];
-        r[k] = h.normal.dot(Y.row(i) - h.point);
-        A.row(k) = h.normal * J.middleRows(3 * i, 3);
-      }
-      add_term(A, r);
+        r = h.normal.dot(Y.row(i) - h.point);
+        a = h.normal * J.middleRows(3 * i, 3);
+      });
     }
     {  // scan point -> template surface
       const SurfaceIndex surface(Y, F);
@@ -150,17 +147,13 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
         if ((used_faces.empty() || used_faces[static_cast<size_t>(hits[static_cast<size_t>(p)].face)]) &&
             match_is_trusted(hits[static_cast<size_t>(p)], posed.normals.row(p), cutoff, cos_limit))
           used.push_back(p);
-      Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
-      Eigen::VectorXd r(A.rows());
-      for (Eigen::Index k = 0; k < A.rows(); ++k) {
-        const Eigen::Index p = used[static_cast<size_t>(k)];
+      add_matches(used, [&](Eigen::Index p, double& r, auto&& a) {
         const SurfacePoint& h = hits[static_cast<size_t>(p)];
-        r[k] = h.normal.dot(h.point - posed.points.row(p));
+        r = h.normal.dot(h.point - posed.points.row(p));
         Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(3, L);
         for (int c = 0; c < 3; ++c) rows += h.barycentric[c] * J.middleRows(3 * F(h.face, c), 3);
-        A.row(k) = h.normal * rows;
-      }
-      add_term(A, r);
+        a = h.normal * rows;
+      });
     }
     H.diagonal().array() += o.prior_weight;
     g += o.prior_weight * state.z.transpose();
