@@ -79,10 +79,7 @@ ProfileOptions profile_options(const po::variables_map& vm, const std::string& c
   p.scan = vm["scan"].as<std::string>();
   if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
   p.align = parse_align_option(vm["align"].as<std::string>());
-  if (vm["register"].as<bool>()) {
-    if (!vm["align"].defaulted()) throw UsageError("--register brings the scan into the model's frame itself; drop --align");
-    p.registration = RegisterOptions();
-  }
+  if (vm["register"].as<bool>()) p.registration = RegisterOptions();
   p.mm_per_unit = mm_per_unit_option(vm);
   p.allow_outliers = vm["allow-outliers"].as<bool>();
   if (vm.count("registration-regions")) p.registration_regions = vm["registration-regions"].as<std::string>();

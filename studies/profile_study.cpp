@@ -107,6 +107,7 @@ void check_options(const ProfileOptions& o) {
   for (const MatchRule& r : o.match)
     if (r.column.empty()) throw UsageError("--match '=" + r.value + "': expected column or column=value");
   if (!o.match.empty() && o.reference_subjects.empty()) throw UsageError("--match needs --reference-subjects");
+  if (o.registration && o.align) throw UsageError("--register brings the scan into the model's frame itself; drop --align");
   if (o.registration && !o.registration_regions.empty())
     throw UsageError("--registration-regions is for a scan registered earlier; with --register the study measures the registration itself");
 }
