@@ -5,14 +5,12 @@
 
 namespace ledvae {
 
-namespace {
 // The order of the --arch message.
 constexpr EnumName<Arch> kArchNames[] = {
     {Arch::LedAe, "led-ae"}, {Arch::LedVae, "led-vae"}, {Arch::Vae, "vae"},         {Arch::DipVaeI, "dip-vae-i"},
     {Arch::SdVae, "sd-vae"}, {Arch::Lsgan, "lsgan"},    {Arch::Wgan, "wgan"},       {Arch::LedLsgan, "led-lsgan"},
     {Arch::LedWgan, "led-wgan"}, {Arch::Pca, "pca"},    {Arch::PcaBundle, "pca-bundle"}};
 constexpr EnumName<TrainPreset> kPresetNames[] = {{TrainPreset::Default, "default"}, {TrainPreset::Reference, "reference"}};
-}  // namespace
 
 Arch parse_arch(const std::string& name) { return parse_enum(kArchNames, name, "--arch"); }
 const char* arch_name(Arch arch) { return enum_name(kArchNames, arch); }

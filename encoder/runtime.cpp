@@ -46,9 +46,7 @@ void configure_torch(const TorchRuntime& runtime) {
     throw UsageError("--device cuda: this LibTorch build has no CUDA support or no GPU is visible; use --device cpu");
 }
 
-namespace {
 constexpr EnumName<Device> kDeviceNames[] = {{Device::Cpu, "cpu"}, {Device::Cuda, "cuda"}};
-}  // namespace
 
 Device parse_device(const std::string& name) { return parse_enum(kDeviceNames, name, "--device"); }
 const char* device_name(Device device) { return enum_name(kDeviceNames, device); }

@@ -10,8 +10,7 @@ out="${1:?usage: scripts/chamfer_benchmark.sh OUT_DIR [N] [THREADS]}"
 n="${2:-600}"
 threads="${3:-2}"
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 for seed in 1 2; do
   [[ -d "pop$seed-$n" ]] || "$ledvae" --quiet synth --template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" \
     --include-contours --subjects "$n" --seed "$seed" --region-correlation 0.5 --smooth 20 --out "pop$seed-$n" > /dev/null

@@ -12,8 +12,7 @@ out="${1:?usage: scripts/evaluation_suite.sh OUT_DIR [EPOCHS]}"
 epochs="${2:-60}"
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 threads="${THREADS:-2}"
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 [[ -d pop ]] || "$ledvae" --quiet synth --template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" \
   --include-contours --subjects 1000 --seed 11 --factors-per-region 3 --out pop
 common=(--epochs "$epochs" --batch-size 4 --lr 1e-3 --lr-decay 20:0.5 --alpha 0 --threads "$threads")

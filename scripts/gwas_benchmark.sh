@@ -9,8 +9,7 @@
 set -euo pipefail
 out="${1:?usage: scripts/gwas_benchmark.sh OUT_DIR}"
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 [[ -f g100k.bed ]] || plink2 --dummy 2000 100000 0.02 0.0 acgt --seed 1 --make-bed --out g100k > /dev/null
 [[ -f g1m.bed ]] || plink2 --dummy 2000 1000000 0.02 0.0 acgt --seed 2 --make-bed --out g1m > /dev/null
 if [[ ! -f codes.csv ]]; then

@@ -14,8 +14,7 @@ minutes="${2:-20}"
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 template=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
 population=(--region-correlation 0.6 --tangential 1.9)
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 [[ -d pop ]] || "$ledvae" --quiet synth "${template[@]}" --subjects 1000 --seed 21 "${population[@]}" --out pop
 for arch in led-vae led-ae; do
   if [[ ! -f "model-$arch/network.pt" ]]; then

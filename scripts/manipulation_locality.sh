@@ -11,8 +11,7 @@ set -euo pipefail
 out="${1:?usage: scripts/manipulation_locality.sh OUT_DIR [EPOCHS]}"
 epochs="${2:-60}"
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 [[ -d ph ]] || "$ledvae" --quiet phantom --out ph --vertices 5000
 [[ -d train ]] || "$ledvae" --quiet synth --template ph/phantom.ply --palette ph/palette.csv --subjects 400 --seed 1 --out train
 if [[ ! -f model/network.pt ]]; then

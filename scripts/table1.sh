@@ -18,8 +18,7 @@ subjects="${3:-1000}"
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 threads="${THREADS:-2}"
 models=(${MODELS:-vae lsgan wgan dip-vae-i sd-vae led-vae led-lsgan led-wgan pca pca-bundle})
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 flame=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
 if [[ -n "${POPULATION:-}" ]]; then
   data=(--data "$POPULATION")

@@ -16,8 +16,7 @@ variant="${3:-xyz}"
 shift $(( $# < 3 ? $# : 3 ))
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 template=(--template "$templates/head_flame5023.ply" --palette "$templates/head_flame5023.regions.csv" --include-contours)
-mkdir -p "$out"
-cd "$out"
+mkdir -p "$out" && cd "$out"
 [[ -d pop ]] || "$ledvae" --quiet synth "${template[@]}" --subjects 1000 --seed 11 "$@" --out pop
 model="model-$variant"
 "$ledvae" --quiet prepare "${template[@]}" --subjects pop/subjects.csv --signed-distance "$variant" --mm-per-unit 1000 \

@@ -93,18 +93,12 @@ struct AssociateSummary {
   std::vector<LeadVariant> leads;         // every test's clumped leads below `suggestive`, strongest first
   std::vector<AssociationHit> top;        // up to 20 region tests, by increasing p
 };
-void to_json(nlohmann::json& j, const JoinCounts& c);
-void from_json(const nlohmann::json& j, JoinCounts& c);
-void to_json(nlohmann::json& j, const VariantCounts& v);
-void from_json(const nlohmann::json& j, VariantCounts& v);
-void to_json(nlohmann::json& j, const GwasTestSummary& t);
-void from_json(const nlohmann::json& j, GwasTestSummary& t);
-void to_json(nlohmann::json& j, const LeadVariant& l);
-void from_json(const nlohmann::json& j, LeadVariant& l);
-void to_json(nlohmann::json& j, const AssociationHit& h);
-void from_json(const nlohmann::json& j, AssociationHit& h);
-void to_json(nlohmann::json& j, const AssociateSummary& s);
-void from_json(const nlohmann::json& j, AssociateSummary& s);
+void to_json(nlohmann::json& j, const JoinCounts& c); void from_json(const nlohmann::json& j, JoinCounts& c);
+void to_json(nlohmann::json& j, const VariantCounts& v); void from_json(const nlohmann::json& j, VariantCounts& v);
+void to_json(nlohmann::json& j, const GwasTestSummary& t); void from_json(const nlohmann::json& j, GwasTestSummary& t);
+void to_json(nlohmann::json& j, const LeadVariant& l); void from_json(const nlohmann::json& j, LeadVariant& l);
+void to_json(nlohmann::json& j, const AssociationHit& h); void from_json(const nlohmann::json& j, AssociationHit& h);
+void to_json(nlohmann::json& j, const AssociateSummary& s); void from_json(const nlohmann::json& j, AssociateSummary& s);
 
 using AssociateResult = StudyResult<AssociateSummary>;  // folder: empty on MPI ranks other than 0
 

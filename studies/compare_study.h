@@ -67,8 +67,7 @@ struct CompareRegionSummary {
   std::optional<int> unreliable_registrations;  // with registration_regions (key absent without)
   bool registration_unreliable = false;
 };
-void to_json(nlohmann::json& j, const CompareRegionSummary& r);
-void from_json(const nlohmann::json& j, CompareRegionSummary& r);
+void to_json(nlohmann::json& j, const CompareRegionSummary& r); void from_json(const nlohmann::json& j, CompareRegionSummary& r);
 
 // summary.json "effect_maps" entries: one level against the reference, decoded through the model.
 struct EffectMapSummary {
@@ -77,8 +76,7 @@ struct EffectMapSummary {
   double max_abs_displacement = 0;   // of the whole difference (in the summary's unit)
   std::vector<std::string> figures;  // empty (no key): rendered none
 };
-void to_json(nlohmann::json& j, const EffectMapSummary& m);
-void from_json(const nlohmann::json& j, EffectMapSummary& m);
+void to_json(nlohmann::json& j, const EffectMapSummary& m); void from_json(const nlohmann::json& j, EffectMapSummary& m);
 
 struct CompareSummary {
   StudyHeader header;
@@ -100,8 +98,7 @@ struct CompareSummary {
   double mm_per_unit = 1;
   std::map<std::string, EffectMapSummary> effect_maps;  // level -> map
 };
-void to_json(nlohmann::json& j, const CompareSummary& s);
-void from_json(const nlohmann::json& j, CompareSummary& s);
+void to_json(nlohmann::json& j, const CompareSummary& s); void from_json(const nlohmann::json& j, CompareSummary& s);
 
 struct CompareResult {
   CompareSummary summary;

@@ -36,14 +36,12 @@ void from_json(const json& j, CompareRegionSummary& r) {
 
 namespace {
 
-template <class F>
-void fields(EffectMapSummary& m, const F& f) {
+template <class F> void fields(EffectMapSummary& m, const F& f) {
   f("files", m.files), f("peak_in_region_displacement", m.peak_in_region_displacement), f("max_abs_displacement", m.max_abs_displacement);
 }
 
 // The keys every summary has; p_values, unreliable_registration and the model's came later.
-template <class F>
-void fields(CompareSummary& s, const F& f) {
+template <class F> void fields(CompareSummary& s, const F& f) {
   f("codes", s.codes), f("subjects", s.subjects), f("group", s.group), f("reference", s.reference), f("levels", s.levels),
       f("covariates", s.covariates), f("test", s.test), f("permutations", s.permutations), f("seed", s.seed),
       f("adjustment", s.adjustment), f("regions", s.regions), f("significant_at_q_0.05", s.significant_at_q_0_05);

@@ -21,8 +21,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class F>
-void fields(ManipulationSummary& s, const F& f) {
+template <class F> void fields(ManipulationSummary& s, const F& f) {
   f("model", s.model), f("start", s.start), f("unit", s.unit), f("mm_per_unit", s.mm_per_unit), f("iterations", s.iterations),
       f("learning_rate", s.learning_rate), f("regions", s.regions), f("vertices", s.vertices),
       f("mean_distance_before", s.mean_distance_before), f("mean_distance_after", s.mean_distance_after),

@@ -49,8 +49,7 @@ struct ManipulationSummary {
   double mean_displacement_inside = 0, mean_displacement_outside = 0, mean_displacement_border = 0;
   double outside_to_inside = 0;
 };
-void to_json(nlohmann::json& j, const ManipulationSummary& s);
-void from_json(const nlohmann::json& j, ManipulationSummary& s);
+void to_json(nlohmann::json& j, const ManipulationSummary& s); void from_json(const nlohmann::json& j, ManipulationSummary& s);
 
 using ManipulationResult = StudyResult<ManipulationSummary>;
 

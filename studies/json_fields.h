@@ -30,3 +30,8 @@ template <class T>
 T& for_writing(const T& value) { return const_cast<T&>(value); }
 
 }  // namespace ledvae
+
+// to_json and from_json of a type that is nothing but its fields() (both declared in its header).
+#define LEDVAE_JSON_FROM_FIELDS(Type)                                                         \
+  void to_json(nlohmann::json& j, const Type& v) { fields(for_writing(v), JsonWriter{j}); } \
+  void from_json(const nlohmann::json& j, Type& v) { fields(v, JsonReader{j}); }

@@ -19,14 +19,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class F>
-void fields(RegionStep& s, const F& f) {
+template <class F> void fields(RegionStep& s, const F& f) {
   f("region", s.region), f("in_region_share", s.in_region_share), f("region_mean_displacement", s.region_mean_displacement),
       f("target_distance_in_region", s.target_distance_in_region);
 }
 
-template <class F>
-void fields(LatentPairSummary& s, const F& f) {
+template <class F> void fields(LatentPairSummary& s, const F& f) {
   f("model", s.model), f("from", s.from), f("to", s.to), f("unit", s.unit), f("mm_per_unit", s.mm_per_unit),
       f("from_to_distance", s.from_to_distance), f("chance_share", s.chance_share), f("mean_in_region_share", s.mean_in_region_share),
       f("regions", s.regions);
@@ -34,8 +32,7 @@ void fields(LatentPairSummary& s, const F& f) {
 
 }  // namespace
 
-void to_json(nlohmann::json& j, const RegionStep& s) { fields(for_writing(s), JsonWriter{j}); }
-void from_json(const nlohmann::json& j, RegionStep& s) { fields(s, JsonReader{j}); }
+LEDVAE_JSON_FROM_FIELDS(RegionStep)
 
 void to_json(nlohmann::json& j, const LatentPairSummary& s) {
   j = s.header;
@@ -249,10 +246,10 @@ LatentPairResult run_interpolation(const LatentPairOptions& o) {
 
 LatentPairResult run_latent_swap(const LatentPairOptions& o) {
   SubjectPair p = load_pair(o, DefaultPair::FirstTwo);
-  const TrainedModel& model = *p.model;
   StudyOutput out(o.out, o.force, StudyKind::Swap, o.command_line);
-  const double scale = p.unit.mm_per_unit;
   LatentPairSummary s = start_summary(out, o, p);
+  const TrainedModel& model = *p.model;
+  const double scale = p.unit.mm_per_unit;
   const int kappa = model.kappa();
   const auto& names = model.region_names();
   Eigen::MatrixXd swapped(static_cast<Eigen::Index>(names.size()), p.z_from.size());

@@ -53,8 +53,7 @@ struct LatentPairSummary {
   double mean_in_region_share = 0;      // over the replacement (or swap) steps
   std::vector<RegionStep> regions;      // model order
 };
-void to_json(nlohmann::json& j, const LatentPairSummary& s);
-void from_json(const nlohmann::json& j, LatentPairSummary& s);
+void to_json(nlohmann::json& j, const LatentPairSummary& s); void from_json(const nlohmann::json& j, LatentPairSummary& s);
 
 using LatentPairResult = StudyResult<LatentPairSummary>;
 

@@ -20,29 +20,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class F>
-void fields(LocalityCodes& c, const F& f) {
+template <class F> void fields(LocalityCodes& c, const F& f) {
   f("codes", c.codes), f("off_diagonal_share", c.off_diagonal_share), f("mean_own_change", c.mean_own_change),
       f("largest_leak", c.largest_leak), f("largest_leak_from", c.largest_leak_from), f("largest_leak_to", c.largest_leak_to);
 }
 
-template <class F>
-void fields(RegionAgreement& a, const F& f) {
+template <class F> void fields(RegionAgreement& a, const F& f) {
   f("region", a.region), f("correlation", a.correlation), f("mean_abs_difference", a.mean_abs_difference);
 }
 
-template <class F>
-void fields(LocalitySummary& s, const F& f) {
+template <class F> void fields(LocalitySummary& s, const F& f) {
   f("model", s.model), f("meshes", s.meshes), f("perturbations_per_region", s.perturbations_per_region), f("modes", s.modes),
       f("bumps", s.bumps), f("fade_hops", s.fade_hops), f("codes", s.codes);
 }
 
 }  // namespace
 
-void to_json(nlohmann::json& j, const LocalityCodes& c) { fields(for_writing(c), JsonWriter{j}); }
-void from_json(const nlohmann::json& j, LocalityCodes& c) { fields(c, JsonReader{j}); }
-void to_json(nlohmann::json& j, const RegionAgreement& a) { fields(for_writing(a), JsonWriter{j}); }
-void from_json(const nlohmann::json& j, RegionAgreement& a) { fields(a, JsonReader{j}); }
+LEDVAE_JSON_FROM_FIELDS(LocalityCodes)
+LEDVAE_JSON_FROM_FIELDS(RegionAgreement)
 
 void to_json(nlohmann::json& j, const LocalitySummary& s) {
   j = s.header;

@@ -59,8 +59,7 @@ struct LocalitySummary {
   std::vector<RegionAgreement> agreement;  // mu against zhat on the test split; empty without mu
   double smallest_agreement = 0;           // with mu only
 };
-void to_json(nlohmann::json& j, const LocalitySummary& s);
-void from_json(const nlohmann::json& j, LocalitySummary& s);
+void to_json(nlohmann::json& j, const LocalitySummary& s); void from_json(const nlohmann::json& j, LocalitySummary& s);
 
 struct LocalityResult {
   std::filesystem::path folder;

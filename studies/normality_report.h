@@ -73,8 +73,7 @@ struct NormalityCounts {
   double largest_ks_distance = 0;
   std::vector<std::string> skipped_columns;         // NumericTable::skipped
 };
-void to_json(nlohmann::json& j, const NormalityCounts& c);
-void from_json(const nlohmann::json& j, NormalityCounts& c);
+void to_json(nlohmann::json& j, const NormalityCounts& c); void from_json(const nlohmann::json& j, NormalityCounts& c);
 
 NormalityCounts normality_counts(const NumericTable& table, const NormalityReport& report, double q_threshold);
 

@@ -52,8 +52,7 @@ struct NormalitySummary {
   std::string table;   // the CSV as given
   NormalityCounts normality;
 };
-void to_json(nlohmann::json& j, const NormalitySummary& s);
-void from_json(const nlohmann::json& j, NormalitySummary& s);
+void to_json(nlohmann::json& j, const NormalitySummary& s); void from_json(const nlohmann::json& j, NormalitySummary& s);
 
 struct NormalityStudyResult {
   std::filesystem::path folder;  // the committed results folder

@@ -28,20 +28,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class F>
-void fields(ProfileRegion& r, const F& f) {
+template <class F> void fields(ProfileRegion& r, const F& f) {
   f("region", r.region), f("mahalanobis", r.mahalanobis), f("percentile", r.percentile), f("p", r.p), f("holm_p", r.holm_p),
       f("deviates", r.deviates), f("flag", r.flag), f("chi2_percentile", r.chi2_percentile);
 }
 
-template <class F>
-void fields(ProfileAlignment& a, const F& f) {
+template <class F> void fields(ProfileAlignment& a, const F& f) {
   f("mode", a.mode), f("rms_before", a.rms_before), f("rms_after", a.rms_after);
 }
 
 // The keys every profile has; unit, mm_per_unit, max_abs_displacement and unreliable_registration came later.
-template <class F>
-void fields(ProfileSummary& s, const F& f) {
+template <class F> void fields(ProfileSummary& s, const F& f) {
   f("model", s.model), f("subject", s.subject), f("scan", s.scan), f("reference", s.reference), f("reference_n", s.reference_n),
       f("match", s.match), f("alignment", s.alignment), f("regions", s.regions), f("above_95th", s.above_95th),
       f("above_99th", s.above_99th), f("deviating_holm_0.05", s.deviating), f("omnibus", s.omnibus), f("screening", s.screening);
@@ -77,8 +74,7 @@ void from_json(const nlohmann::json& j, ProfileOmnibus& o) {
   o.chi2_percentile = j.at("chi2_percentile").get<double>();
 }
 
-void to_json(nlohmann::json& j, const ProfileAlignment& a) { fields(for_writing(a), JsonWriter{j}); }
-void from_json(const nlohmann::json& j, ProfileAlignment& a) { fields(a, JsonReader{j}); }
+LEDVAE_JSON_FROM_FIELDS(ProfileAlignment)
 
 void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j = s.header;

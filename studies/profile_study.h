@@ -101,14 +101,10 @@ struct ProfileSummary {
   ProfileOmnibus omnibus;
   std::string screening;  // "ok", or the verdict and what was measured
 };
-void to_json(nlohmann::json& j, const ProfileRegion& r);
-void from_json(const nlohmann::json& j, ProfileRegion& r);
-void to_json(nlohmann::json& j, const ProfileOmnibus& o);
-void from_json(const nlohmann::json& j, ProfileOmnibus& o);
-void to_json(nlohmann::json& j, const ProfileAlignment& a);
-void from_json(const nlohmann::json& j, ProfileAlignment& a);
-void to_json(nlohmann::json& j, const ProfileSummary& s);
-void from_json(const nlohmann::json& j, ProfileSummary& s);
+void to_json(nlohmann::json& j, const ProfileRegion& r); void from_json(const nlohmann::json& j, ProfileRegion& r);
+void to_json(nlohmann::json& j, const ProfileOmnibus& o); void from_json(const nlohmann::json& j, ProfileOmnibus& o);
+void to_json(nlohmann::json& j, const ProfileAlignment& a); void from_json(const nlohmann::json& j, ProfileAlignment& a);
+void to_json(nlohmann::json& j, const ProfileSummary& s); void from_json(const nlohmann::json& j, ProfileSummary& s);
 
 // One region's row of results.csv and its latents' rows of latents.csv.
 // A region's summary entry with what the tables and figures need besides.

@@ -25,24 +25,21 @@ namespace fs = std::filesystem;
 
 namespace {
 
-template <class F>
-void fields(VariantMeasures& v, const F& f) {
+template <class F> void fields(VariantMeasures& v, const F& f) {
   f("variant", v.variant), f("components", v.components), f("shapiro_rejections", v.shapiro_rejections),
       f("shapiro_rejections_q", v.shapiro_rejections_q), f("max_excess_kurtosis", v.max_excess_kurtosis),
       f("mean_abs_excess_kurtosis", v.mean_abs_excess_kurtosis), f("readout_error", v.readout_error),
       f("retest_mean_sd", v.retest_mean_sd), f("retest_max_sd", v.retest_max_sd);
 }
 
-template <class F>
-void fields(SignedDistanceSummary& s, const F& f) {
+template <class F> void fields(SignedDistanceSummary& s, const F& f) {
   f("model", s.model), f("train", s.train), f("test", s.test), f("noise_mm", s.noise_mm), f("noise_units", s.noise_units),
       f("mm_per_unit", s.mm_per_unit), f("pca_readout_error", s.pca_readout_error), f("variants", s.variants);
 }
 
 }  // namespace
 
-void to_json(nlohmann::json& j, const VariantMeasures& v) { fields(for_writing(v), JsonWriter{j}); }
-void from_json(const nlohmann::json& j, VariantMeasures& v) { fields(v, JsonReader{j}); }
+LEDVAE_JSON_FROM_FIELDS(VariantMeasures)
 
 void to_json(nlohmann::json& j, const SignedDistanceSummary& s) {
   j = s.header;

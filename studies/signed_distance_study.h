@@ -52,10 +52,8 @@ struct SignedDistanceSummary {
   double pca_readout_error = 0;   // PCA with as many components as each variant
   std::vector<VariantMeasures> variants;
 };
-void to_json(nlohmann::json& j, const VariantMeasures& v);
-void from_json(const nlohmann::json& j, VariantMeasures& v);
-void to_json(nlohmann::json& j, const SignedDistanceSummary& s);
-void from_json(const nlohmann::json& j, SignedDistanceSummary& s);
+void to_json(nlohmann::json& j, const VariantMeasures& v); void from_json(const nlohmann::json& j, VariantMeasures& v);
+void to_json(nlohmann::json& j, const SignedDistanceSummary& s); void from_json(const nlohmann::json& j, SignedDistanceSummary& s);
 
 struct SignedDistanceStudyResult {
   std::filesystem::path folder;

@@ -28,13 +28,11 @@ void from_json(const nlohmann::json& j, Figures& f) {
   }
 }
 
-namespace {
 constexpr EnumName<StudyKind> kStudyNames[] = {
     {StudyKind::Eigenprojections, "eigenprojections"}, {StudyKind::Normality, "normality"}, {StudyKind::Locality, "locality"},
     {StudyKind::SignedDistance, "signed-distance"},    {StudyKind::Compare, "compare"},     {StudyKind::Associate, "associate"},
     {StudyKind::Profile, "profile"},                   {StudyKind::Traversals, "traversals"}, {StudyKind::Interpolate, "interpolate"},
     {StudyKind::Swap, "swap"},                         {StudyKind::Manipulate, "manipulate"}};
-}  // namespace
 
 const char* study_kind_name(StudyKind kind) { return enum_name(kStudyNames, kind); }
 

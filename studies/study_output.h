@@ -19,8 +19,7 @@ struct Figures {
   std::vector<std::string> files;
   std::string skipped;  // non-empty: no figures, for this reason
 };
-void to_json(nlohmann::json& j, const Figures& f);
-void from_json(const nlohmann::json& j, Figures& f);
+void to_json(nlohmann::json& j, const Figures& f); void from_json(const nlohmann::json& j, Figures& f);
 
 // The studies, by the name their summary.json's "study" and the `study` command use.
 enum class StudyKind {
@@ -45,8 +44,7 @@ struct StudyResult {
   std::filesystem::path folder;
 };
 
-void to_json(nlohmann::json& j, const StudyHeader& h);
-void from_json(const nlohmann::json& j, StudyHeader& h);
+void to_json(nlohmann::json& j, const StudyHeader& h); void from_json(const nlohmann::json& j, StudyHeader& h);
 
 class StudyOutput {
  public:

@@ -23,8 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 
 // The keys every summary has; the others were added later (read with their defaults) or are optional.
-template <class F>
-void fields(TraversalSummary& s, const F& f) {
+template <class F> void fields(TraversalSummary& s, const F& f) {
   f("model", s.model), f("range", s.range), f("latents", s.latents), f("chance_share", s.chance_share),
       f("mean_in_region_share", s.mean_in_region_share), f("in_region_share_by_region", s.in_region_share_by_region);
 }

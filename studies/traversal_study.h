@@ -51,8 +51,7 @@ struct TraversalSummary {
   std::optional<double> mean_own_region_factor_share;  // with factors only
   std::map<std::string, double> in_region_share_by_region;  // mean over the region's latents
 };
-void to_json(nlohmann::json& j, const TraversalSummary& s);
-void from_json(const nlohmann::json& j, TraversalSummary& s);
+void to_json(nlohmann::json& j, const TraversalSummary& s); void from_json(const nlohmann::json& j, TraversalSummary& s);
 
 // With factors: the least-squares change of the true factors that the latent's traversal displacement
 // corresponds to (its row of factor_moves.csv) and results.csv's factor columns.

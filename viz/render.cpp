@@ -20,12 +20,8 @@
 
 namespace ledvae {
 
-namespace {
-constexpr EnumName<CameraPreset> kCameraNames[] = {{CameraPreset::Front, "front"},
-                                                   {CameraPreset::Left, "left"},
-                                                   {CameraPreset::Right, "right"},
-                                                   {CameraPreset::ThreeQuarter, "three-quarter"}};
-}  // namespace
+constexpr EnumName<CameraPreset> kCameraNames[] = {
+    {CameraPreset::Front, "front"}, {CameraPreset::Left, "left"}, {CameraPreset::Right, "right"}, {CameraPreset::ThreeQuarter, "three-quarter"}};
 
 CameraPreset parse_camera_preset(const std::string& name) { return parse_enum(kCameraNames, name, "--camera"); }
 

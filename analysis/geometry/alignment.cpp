@@ -62,10 +62,8 @@ Alignment inverse(const Alignment& a) {
   return b;
 }
 
-namespace {
 constexpr EnumName<AlignMode> kAlignModeNames[] = {
     {AlignMode::None, "none"}, {AlignMode::Rigid, "rigid"}, {AlignMode::Similarity, "similarity"}};
-}  // namespace
 
 AlignMode parse_align_mode(const std::string& text) { return parse_enum(kAlignModeNames, text, "--align"); }
 const char* align_mode_name(AlignMode mode) { return enum_name(kAlignModeNames, mode); }

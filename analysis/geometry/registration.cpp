@@ -14,12 +14,8 @@
 
 namespace ledvae {
 
-namespace {
-constexpr EnumName<FitStages> kFitStagesNames[] = {{FitStages::PriorThenNicp, "prior+nicp"},
-                                                   {FitStages::PriorThenNormal, "prior+normal"},
-                                                   {FitStages::PriorOnly, "prior"},
-                                                   {FitStages::NicpOnly, "nicp"}};
-}  // namespace
+constexpr EnumName<FitStages> kFitStagesNames[] = {
+    {FitStages::PriorThenNicp, "prior+nicp"}, {FitStages::PriorThenNormal, "prior+normal"}, {FitStages::PriorOnly, "prior"}, {FitStages::NicpOnly, "nicp"}};
 
 FitStages parse_fit_stages(const std::string& text) { return parse_enum(kFitStagesNames, text, "--fit"); }
 const char* fit_stages_name(FitStages stages) { return enum_name(kFitStagesNames, stages); }

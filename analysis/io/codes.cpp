@@ -37,9 +37,7 @@ void write_codes_csv(const std::filesystem::path& path, const Codes& c) {
   });
 }
 
-namespace {
 constexpr EnumName<CodeKind> kCodeKindNames[] = {{CodeKind::Eigenprojection, "eigenprojection"}, {CodeKind::Mu, "mu"}};
-}  // namespace
 
 CodeKind parse_code_kind(const std::string& name) { return parse_enum(kCodeKindNames, name, "--codes"); }
 const char* code_kind_name(CodeKind kind) { return enum_name(kCodeKindNames, kind); }

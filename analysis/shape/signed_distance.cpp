@@ -5,10 +5,8 @@
 
 namespace ledvae {
 
-namespace {
 constexpr EnumName<SignedDistance> kSignedDistanceNames[] = {
     {SignedDistance::Norm, "norm"}, {SignedDistance::Normal, "normal"}, {SignedDistance::Xyz, "xyz"}};
-}  // namespace
 
 SignedDistance parse_signed_distance(const std::string& name) { return parse_enum(kSignedDistanceNames, name, "--signed-distance"); }
 const char* signed_distance_name(SignedDistance variant) { return enum_name(kSignedDistanceNames, variant); }
