@@ -3,7 +3,7 @@ include(GoogleTest)
 file(GLOB LEDVAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/*_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/*/*/*_test.cpp)
 # The fuzz targets, replayed over their corpus by fuzz/corpus_replay_test.cpp (scripts/fuzz.sh fuzzes them).
 file(GLOB LEDVAE_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzzer.cpp)
-add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} ${LEDVAE_FUZZ_TARGETS} fuzz/fuzz_input.cpp test_support.cpp phantom_model.cpp)
+add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} ${LEDVAE_FUZZ_TARGETS} fuzz/fuzz_input.cpp test_support.cpp phantom_model.cpp encoder/tiny_model.cpp)
 target_include_directories(ledvae_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ledvae_tests PRIVATE led_cli GTest::gtest GTest::gtest_main VTK::IOImage VTK::IOLegacy VTK::CommonDataModel VTK::RenderingCore
   VTK::InteractionWidgets)
