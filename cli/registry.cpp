@@ -2,6 +2,7 @@
 
 #include "analysis/core/process_group.h"
 
+#include <csignal>
 #include <iostream>
 
 #include "analysis/core/errors.h"
@@ -98,6 +99,10 @@ int run_guarded(const std::string& name, CommandFunction run, const std::vector<
 }  // namespace
 
 int run_cli(int argc, char** argv) {
+  // Past the file-size limit (ulimit -f, a scheduler's quota) a write then fails with EFBIG, which the
+  // writers report as exit 3 naming the file and leaving nothing half-written; by default the kernel's
+  // SIGXFSZ would kill the process mid-write instead.
+  std::signal(SIGXFSZ, SIG_IGN);
   std::vector<std::string> args(argv + 1, argv + argc);
   std::string command_line = "ledvae";
   for (const auto& a : args) command_line += " " + a;

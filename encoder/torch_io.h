@@ -4,6 +4,7 @@
 
 #include <filesystem>
 
+#include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/geometry/mesh.h"
 
@@ -18,7 +19,13 @@ template <typename Saveable>
 void save_atomically(const Saveable& object, const std::filesystem::path& path) {
   torch::serialize::OutputArchive archive;
   object.save(archive);
-  replace_file_atomically(path, [&](const std::filesystem::path& tmp) { archive.save_to(tmp.string()); });
+  replace_file_atomically(path, [&](const std::filesystem::path& tmp) {
+    try {
+      archive.save_to(tmp.string());
+    } catch (const c10::Error& e) {  // a full disk or the file-size limit; torch's message names only the archive
+      throw InputError(path.string() + ": write failed (" + e.what_without_backtrace() + "); nothing was written in its place");
+    }
+  });
 }
 
 // Loads weights saved by save_atomically into a module built from model.json, checking that every

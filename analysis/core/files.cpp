@@ -54,9 +54,12 @@ void write_file_atomically(const fs::path& path, const std::function<void(std::o
   replace_file_atomically(path, [&](const fs::path& tmp) {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw InputError(path.string() + ": cannot open file for writing");
+    errno = 0;
     write(out);
     out.flush();
-    if (!out) throw InputError(path.string() + ": write failed (disk full?)");
+    if (!out)
+      throw InputError(path.string() + ": write failed (" + (errno ? std::strerror(errno) : "disk full?") +
+                       "); nothing was written in its place");
   });
 }
 

@@ -101,10 +101,11 @@ TEST(Synth, SmoothedFieldsStayInTheirRegionKeepTheirPeakAndVaryLessAlongEdgesOve
 
 // The library refuses what `synth` refuses, naming the option.
 TEST(Synth, OutOfRangeOptionsAreUsageErrors) {
-  const Template t = make_template(make_phantom(500).mesh, {}, "phantom");
+  const Template t = make_template(make_phantom(2000).mesh, {}, "phantom");
   const auto message = [&](const std::function<void(SynthOptions&)>& change) {
     SynthOptions o;
     o.subjects = 3;
+    o.factors_per_region = 3;
     change(o);
     try {
       design_population(t, o);
