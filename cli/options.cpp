@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
 #include "analysis/core/parallel.h"
 
@@ -74,14 +75,9 @@ int parse_int(const std::string& text, const std::string& option) {
 
 std::string choice_option(const po::variables_map& vm, const char* option, std::initializer_list<const char*> choices) {
   const std::string value = vm[option].as<std::string>();
-  std::string expected;
-  size_t k = 0;
-  for (const char* choice : choices) {
+  for (const char* choice : choices)
     if (value == choice) return value;
-    expected += std::string(k == 0 ? "" : (k + 1 == choices.size() ? " or " : ", ")) + choice;
-    ++k;
-  }
-  throw UsageError("--" + std::string(option) + " '" + value + "': expected " + expected);
+  throw UsageError("--" + std::string(option) + " '" + value + "': expected " + or_list(choices));
 }
 
 std::vector<std::string> parse_name_list(const std::string& text) {

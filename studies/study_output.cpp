@@ -37,8 +37,7 @@ constexpr EnumName<StudyKind> kStudyNames[] = {
 const char* study_kind_name(StudyKind kind) { return enum_name(kStudyNames, kind); }
 
 StudyKind parse_study_kind(const std::string& name) {
-  for (const EnumName<StudyKind>& entry : kStudyNames)
-    if (name == entry.name) return entry.value;
+  if (const std::optional<StudyKind> kind = find_enum(kStudyNames, name)) return *kind;
   throw InputError("study '" + name + "' is not one this program writes");
 }
 

@@ -50,8 +50,7 @@ std::optional<CodeKind> code_kind_of(const CsvTable& table, const std::filesyste
     if (table.rows[r][static_cast<size_t>(column)] != kind)
       throw InputError(path.string() + ": line " + std::to_string(r + 2) + ": code_kind '" + table.rows[r][static_cast<size_t>(column)] +
                        "' differs from line 2's '" + kind + "' (codes of two kinds in one file)");
-  for (const EnumName<CodeKind>& entry : kCodeKindNames)
-    if (kind == entry.name) return entry.value;
+  if (const std::optional<CodeKind> known = find_enum(kCodeKindNames, kind)) return known;
   throw InputError(path.string() + ": line 2: code_kind '" + kind + "' is neither eigenprojection nor mu");
 }
 
