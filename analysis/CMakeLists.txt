@@ -21,7 +21,7 @@ if(LEDVAE_MPI AND MPI_C_FOUND)
 endif()
 
 add_library(led_geometry geometry/alignment.cpp geometry/eigenbasis.cpp geometry/graph.cpp geometry/hierarchy.cpp
-  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp geometry/feature_refinement.cpp geometry/smooth_field.cpp geometry/point_grid.cpp geometry/registration.cpp)
+  geometry/laplacian.cpp geometry/normals.cpp geometry/spirals.cpp geometry/surface_index.cpp geometry/rigid_registration.cpp geometry/nicp.cpp geometry/normal_refinement.cpp geometry/feature_refinement.cpp geometry/smooth_field.cpp geometry/point_grid.cpp geometry/registration.cpp geometry/region_spirals.cpp)
 target_include_directories(led_geometry PUBLIC ${SPECTRA_INCLUDE_DIR})
 target_link_libraries(led_geometry PUBLIC led_core Eigen3::Eigen PRIVATE CGAL::CGAL)
 
@@ -33,7 +33,7 @@ add_library(led_stats stats/region_gwas.cpp stats/gwas_summary.cpp stats/canonic
   stats/disentanglement.cpp stats/generation_metrics.cpp stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
 target_link_libraries(led_stats PUBLIC led_core led_geometry Eigen3::Eigen)  # generation_metrics.h includes geometry
 
-add_library(led_shape shape/code_agreement.cpp shape/coordinate_cache.cpp shape/eigenprojection_codes.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp
+add_library(led_shape shape/code_agreement.cpp shape/code_locality.cpp shape/coordinate_cache.cpp shape/eigenprojection_codes.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp
   shape/pca_model.cpp shape/regions.cpp shape/shape_pca.cpp shape/template.cpp)
 target_link_libraries(led_shape PUBLIC led_io led_geometry nlohmann_json::nlohmann_json)
 

@@ -35,7 +35,7 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   if (vm.count("warmup-epochs")) t.warmup_epochs = vm["warmup-epochs"].as<int>();
   if (vm.count("early-stopping")) t.early_stopping_patience = vm["early-stopping"].as<int>();
   if (vm.count("region-mixing")) t.region_mixing = vm["region-mixing"].as<double>();
-  t.local_encoder = choice_option(vm, "encoder", {"spiral", "local"}) == "local";
+  if (vm.count("encoder")) t.encoder = parse_encoder_kind(vm["encoder"].as<std::string>());
   if (vm.count("generator")) t.linear_generator = choice_option(vm, "generator", {"linear-spiral", "spiral"}) == "linear-spiral";
   if (vm.count("alpha")) t.alpha = vm["alpha"].as<double>();
   if (vm.count("beta")) t.beta = vm["beta"].as<double>();
@@ -93,8 +93,11 @@ po::options_description train_option_table() {
       ("lr-decay", po::value<std::string>(), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs, or 0 for a fixed rate (preset: 10:0.5; reference fixed)")
       ("warmup-epochs", po::value<int>(), "epochs over which the learning rate ramps up linearly (preset: 1; reference 0)")
       ("early-stopping", po::value<int>(), "stop after this many epochs without a better validation loss and keep the best epoch's weights; 0: never (preset: 5; reference 0)")
-      ("encoder", po::value<std::string>()->default_value("spiral"), "spiral: the paper's encoder over the whole mesh; local "
-       "(beyond the paper): one linear map per region from its own vertices, so that a region's mu depends on nothing else")
+      ("encoder", po::value<std::string>(), "the network of mu. region-spiral (beyond the paper): the paper's spiral convolutions "
+       "and pooling on each region's own vertices, one code head per region, so that a region's mu depends on nothing "
+       "else (led-vae's default); spiral: the paper's encoder over the whole mesh, whose codes borrow from correlated "
+       "neighbours (the reference preset's and the baselines' default); local (beyond the paper): one linear map per region "
+       "from its own vertices")
       ("generator", po::value<std::string>(), "linear-spiral (beyond the paper): a linear map from the code to every vertex "
        "plus the paper's spiral generator, which learns what is not linear (reaches the eigenprojections' linear read-out in "
        "a few epochs); spiral: the paper's generator alone (preset: linear-spiral; reference spiral)")

@@ -10,11 +10,19 @@ constexpr EnumName<Arch> kArchNames[] = {
     {Arch::LedAe, "led-ae"}, {Arch::LedVae, "led-vae"}, {Arch::Vae, "vae"},         {Arch::DipVaeI, "dip-vae-i"},
     {Arch::SdVae, "sd-vae"}, {Arch::Lsgan, "lsgan"},    {Arch::Wgan, "wgan"},       {Arch::LedLsgan, "led-lsgan"},
     {Arch::LedWgan, "led-wgan"}, {Arch::Pca, "pca"},    {Arch::PcaBundle, "pca-bundle"}};
+constexpr EnumName<EncoderKind> kEncoderNames[] = {
+    {EncoderKind::Spiral, "spiral"}, {EncoderKind::Local, "local"}, {EncoderKind::RegionSpiral, "region-spiral"}};
 constexpr EnumName<TrainPreset> kPresetNames[] = {{TrainPreset::Default, "default"}, {TrainPreset::Reference, "reference"}};
 
 Arch parse_arch(const std::string& name) { return parse_enum(kArchNames, name, "--arch"); }
 const char* arch_name(Arch arch) { return enum_name(kArchNames, arch); }
 TrainPreset parse_train_preset(const std::string& name) { return parse_enum(kPresetNames, name, "--preset"); }
+EncoderKind parse_encoder_kind(const std::string& name) { return parse_enum(kEncoderNames, name, "--encoder"); }
+const char* encoder_kind_name(EncoderKind kind) { return enum_name(kEncoderNames, kind); }
+
+EncoderKind default_encoder(Arch arch, TrainPreset preset) {
+  return arch == Arch::LedVae && preset == TrainPreset::Default ? EncoderKind::RegionSpiral : EncoderKind::Spiral;
+}
 
 TrainOptions preset_train_options(TrainPreset preset) {
   TrainOptions o;
@@ -36,7 +44,7 @@ namespace {
 // A linear shape model has no network and no loss weights; the channels are kept for the variation
 // predictability classifier, which is the same for every model.
 ModelConfig linear_model_config(const PreparedModel& model, const TrainOptions& o, int levels) {
-  if (o.alpha || o.beta || o.eta1 || o.eta2 || o.local_encoder || o.region_mixing > 0 || o.paper_losses)
+  if (o.alpha || o.beta || o.eta1 || o.eta2 || o.encoder || o.region_mixing > 0 || o.paper_losses)
     throw UsageError(std::string("--arch ") + arch_name(o.arch) + " is fitted in closed form: --alpha, --beta, --eta1, --eta2, "
                      "--encoder, --region-mixing and --paper-losses do not apply");
   ModelConfig c;
@@ -56,7 +64,7 @@ ModelConfig linear_model_config(const PreparedModel& model, const TrainOptions& 
 // weights: alpha 10 (LED 50), eta 0.5 (LED-LSGAN) or 0.25 (LED-WGAN; default preset 3), given as --eta1.
 void configure_gan(const TrainOptions& o, ModelConfig& c) {
   const bool led = o.arch == Arch::LedLsgan || o.arch == Arch::LedWgan, wgan = is_wgan_arch(o.arch);
-  if (o.beta.value_or(0) != 0 || o.eta2.value_or(0) != 0 || o.local_encoder || o.region_mixing > 0)
+  if (o.beta.value_or(0) != 0 || o.eta2.value_or(0) != 0 || o.encoder || o.region_mixing > 0)
     throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no encoder: --beta, --eta2, --encoder and --region-mixing do not apply");
   if (!led && o.eta1.value_or(0) != 0) throw UsageError(std::string("--arch ") + arch_name(o.arch) + " has no LE term; drop --eta1 (or use led-" + arch_name(o.arch) + ")");
   if (o.critic_every < 1) throw UsageError("--critic-every must be at least 1");
@@ -110,11 +118,12 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
                      std::to_string(levels) + " hierarchy levels");
   c.shape.latent = model.manifest.at("latent_size").get<int>();
   c.shape.variational = true;
-  c.shape.encoder = o.local_encoder ? EncoderKind::Local : EncoderKind::Spiral;
+  if (o.encoder && o.arch == Arch::LedAe)
+    throw UsageError(std::string("--encoder ") + encoder_kind_name(*o.encoder) + ": an led-ae model (the default) has no encoder "
+                     "to choose (its code is the eigenprojection); the encoder is chosen for --arch led-vae, vae, dip-vae-i or sd-vae");
+  const bool has_encoder = o.arch != Arch::LedAe && !is_gan_arch(o.arch);
+  c.shape.encoder = has_encoder ? o.encoder.value_or(default_encoder(o.arch, o.preset)) : EncoderKind::Spiral;
   c.shape.generator = o.linear_generator ? GeneratorKind::LinearSpiral : GeneratorKind::Spiral;
-  if (o.local_encoder && o.arch == Arch::LedAe)
-    throw UsageError("--encoder local: an led-ae model (the default) has no encoder to choose (its code is the "
-                     "eigenprojection); the encoder is chosen for --arch led-vae or vae");
   c.paper_losses = o.paper_losses;
   if (o.arch == Arch::DipVaeI) {
     c.weights.dip = o.dip_weight;
@@ -140,7 +149,8 @@ ModelConfig resolve_model_config(const PreparedModel& model, const TrainOptions&
   if (o.warmup_epochs > 0) c.hyperparameters["warmup_epochs"] = o.warmup_epochs;
   if (o.early_stopping_patience > 0) c.hyperparameters["early_stopping_patience"] = o.early_stopping_patience;
   if (o.region_mixing > 0) c.hyperparameters["region_mixing"] = o.region_mixing;
-  if (o.local_encoder) c.hyperparameters["encoder"] = "local";
+  // Always recorded where there is an encoder (a model without the key predates the choice: spiral).
+  if (has_encoder) c.hyperparameters["encoder"] = encoder_kind_name(c.shape.encoder);
   if (o.linear_generator) c.hyperparameters["generator"] = "linear-spiral";
   if (o.arch == Arch::DipVaeI)
     c.hyperparameters["dip"] = {{"weight", o.dip_weight}, {"lambda_od", o.dip_lambda_od}, {"lambda_d", o.dip_lambda_d},
@@ -175,7 +185,13 @@ TrainOptions train_options_from_hyperparameters(const nlohmann::json& h) {
   o.warmup_epochs = h.value("warmup_epochs", 0);
   o.early_stopping_patience = h.value("early_stopping_patience", 0);
   o.region_mixing = h.value("region_mixing", 0.0);
-  o.local_encoder = h.value("encoder", std::string("spiral")) == "local";
+  if (o.arch != Arch::LedAe && !is_gan_arch(o.arch) && !is_linear_arch(o.arch)) {
+    try {
+      o.encoder = parse_encoder_kind(h.value("encoder", std::string("spiral")));
+    } catch (const UsageError& e) {
+      throw InputError(std::string("recorded hyper-parameters: ") + e.what());
+    }
+  }
   o.linear_generator = h.value("generator", std::string("spiral")) == "linear-spiral";
   if (h.contains("alpha")) o.alpha = h["alpha"].get<double>();
   if (h.contains("beta")) o.beta = h["beta"].get<double>();

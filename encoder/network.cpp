@@ -175,6 +175,8 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
     if (latents != shape.latent)
       throw std::invalid_argument("network: the regions' kappa sum to " + std::to_string(latents) + ", the latent size is " +
                                   std::to_string(shape.latent));
+  } else if (shape.encoder == EncoderKind::RegionSpiral) {
+    build_region_spiral_encoder(model);
   } else {
     int in = 3;
     for (int l = 0; l < levels; ++l) {
@@ -207,7 +209,59 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
   }
 }
 
+void LedVaeNetworkImpl::build_region_spiral_encoder(const PreparedModel& model) {
+  std::vector<std::vector<int>> regions;
+  for (const LocalEigenbasis& b : model.local_bases) regions.push_back(b.vertices);
+  const RegionSpiralLayout layout = region_spiral_layout(model.hierarchy, model.spirals, regions);
+  region_gather_ = make_gather_table(std::vector<int64_t>(layout.gather.begin(), layout.gather.end()), {});
+  register_buffer("region_gather", region_gather_.index);
+  int in = 3;
+  for (size_t l = 0; l < layout.levels.size(); ++l) {
+    encoder_convs->push_back(SpiralConv(in, shape_.channels[l], layout.levels[l].spirals));
+    encoder_pools->push_back(down_pool(layout.levels[l].kept));
+    in = shape_.channels[l];
+  }
+  local_mu = register_module("local_mu", torch::nn::ModuleList());
+  local_logvar = register_module("local_logvar", torch::nn::ModuleList());
+  int latents = 0;
+  for (size_t r = 0; r < model.local_bases.size(); ++r) {
+    const int stage = layout.head_stage[r], region = static_cast<int>(r);
+    const int channels = shape_.channels[static_cast<size_t>(std::max(0, stage - 1))];
+    const int kappa = static_cast<int>(model.local_bases[r].basis.cols()), inputs = layout.head_vertices(region) * channels;
+    local_mu->push_back(torch::nn::Linear(inputs, kappa));
+    if (shape_.variational) local_logvar->push_back(torch::nn::Linear(inputs, kappa));
+    head_stage_.push_back(stage);
+    head_offset_.push_back(layout.stage_offsets[static_cast<size_t>(stage)][r]);
+    head_count_.push_back(layout.head_vertices(region));
+    latents += kappa;
+  }
+  if (latents != shape_.latent)
+    throw std::invalid_argument("network: the regions' kappa sum to " + std::to_string(latents) + ", the latent size is " +
+                                std::to_string(shape_.latent));
+}
+
+// Each region's head reads its own copy's features at its stage; no copy's features mix with another's.
+std::pair<torch::Tensor, torch::Tensor> LedVaeNetworkImpl::encode_regions(const torch::Tensor& x) {
+  const int64_t batch = x.size(0);
+  std::vector<torch::Tensor> stages;
+  torch::Tensor h = scaled_gather(x, region_gather_);
+  for (size_t l = 0; l < encoder_convs->size(); ++l) {
+    h = torch::elu(encoder_convs[l]->as<SpiralConv>()->forward(h));
+    if (l == 0) stages.push_back(h);
+    h = encoder_pools[l]->as<Pool>()->forward(h);
+    stages.push_back(h);
+  }
+  std::vector<torch::Tensor> mu, logvar;
+  for (size_t r = 0; r < head_stage_.size(); ++r) {
+    const torch::Tensor f = stages[static_cast<size_t>(head_stage_[r])].narrow(1, head_offset_[r], head_count_[r]).reshape({batch, -1});
+    mu.push_back(local_mu[r]->as<torch::nn::Linear>()->forward(f));
+    if (shape_.variational) logvar.push_back(local_logvar[r]->as<torch::nn::Linear>()->forward(f));
+  }
+  return {torch::cat(mu, 1), shape_.variational ? torch::cat(logvar, 1) : torch::Tensor()};
+}
+
 std::pair<torch::Tensor, torch::Tensor> LedVaeNetworkImpl::encode(const torch::Tensor& x) {
+  if (shape_.encoder == EncoderKind::RegionSpiral) return encode_regions(x);
   if (shape_.encoder == EncoderKind::Local) {
     std::vector<torch::Tensor> mu, logvar;
     for (size_t r = 0; r < region_vertices_.size(); ++r) {
@@ -242,7 +296,9 @@ torch::Tensor LedVaeNetworkImpl::generate(const torch::Tensor& z) {
 
 std::vector<torch::Tensor> LedVaeNetworkImpl::encoder_parameters() {
   std::vector<torch::Tensor> out;
-  if (shape_.encoder == EncoderKind::Local) {
+  if (shape_.encoder == EncoderKind::RegionSpiral)
+    for (auto& p : encoder_convs->parameters()) out.push_back(p);
+  if (shape_.encoder != EncoderKind::Spiral) {
     for (auto& p : local_mu->parameters()) out.push_back(p);
     if (shape_.variational)
       for (auto& p : local_logvar->parameters()) out.push_back(p);

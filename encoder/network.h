@@ -7,7 +7,9 @@
 
 #include <vector>
 
+#include "analysis/geometry/region_spirals.h"
 #include "analysis/shape/model_directory.h"
+#include "encoder/encoder_kind.h"
 
 namespace ledvae {
 
@@ -47,10 +49,6 @@ TORCH_MODULE(Pool);
 Pool down_pool(const std::vector<int>& kept);
 Pool up_pool(const Eigen::SparseMatrix<double>& U);
 
-// The encoder: the paper's spiral network over the whole mesh, or (beyond the paper) one linear map per
-// region from that region's standardised vertices (3 N_w) to its kappa latents — a region's code then
-// depends on its own vertices only, by construction.
-enum class EncoderKind { Spiral, Local };
 // The generator: the paper's spiral network, or (beyond the paper) a linear map from the code to every
 // vertex plus that spiral network, which then learns only what the linear map cannot say. The local
 // eigenprojections are linear in the shape, so the linear map alone reaches the linear read-out ceiling
@@ -83,7 +81,7 @@ class LedVaeNetworkImpl : public torch::nn::Module {
   const NetworkShape& shape() const { return shape_; }
 
   torch::nn::ModuleList encoder_convs, encoder_pools, generator_convs, generator_pools;
-  torch::nn::ModuleList local_mu, local_logvar;  // EncoderKind::Local: one Linear per region
+  torch::nn::ModuleList local_mu, local_logvar;  // EncoderKind::Local and RegionSpiral: one Linear per region
   torch::nn::Linear mu_head{nullptr}, logvar_head{nullptr}, generator_input{nullptr};
   torch::nn::Linear generator_linear{nullptr};  // GeneratorKind::LinearSpiral: latent -> 3 V, no bias
   torch::nn::Linear critic_head{nullptr};       // NetworkShape::critic: latent -> 1
@@ -93,6 +91,13 @@ class LedVaeNetworkImpl : public torch::nn::Module {
   NetworkShape shape_;
   int coarsest_vertices_ = 0, vertices_ = 0;
   std::vector<torch::Tensor> region_vertices_;  // EncoderKind::Local: (N_w) int64 per region
+  // EncoderKind::RegionSpiral: the gather of every region's copy of its vertices, and per region the
+  // stage its head reads (the layout's head_stage) with the copy's first entry and size there.
+  GatherTable region_gather_;
+  std::vector<int> head_stage_, head_offset_, head_count_;
+
+  std::pair<torch::Tensor, torch::Tensor> encode_regions(const torch::Tensor& x);
+  void build_region_spiral_encoder(const PreparedModel& model);
 };
 TORCH_MODULE(LedVaeNetwork);
 

@@ -61,7 +61,7 @@ void copy_setting(TrainSetting setting, const TrainOptions& from, TrainOptions& 
     case TrainSetting::WarmupEpochs: to.warmup_epochs = from.warmup_epochs; break;
     case TrainSetting::EarlyStopping: to.early_stopping_patience = from.early_stopping_patience; break;
     case TrainSetting::RegionMixing: to.region_mixing = from.region_mixing; break;
-    case TrainSetting::Encoder: to.local_encoder = from.local_encoder; break;
+    case TrainSetting::Encoder: to.encoder = from.encoder; break;
     case TrainSetting::Generator: to.linear_generator = from.linear_generator; break;
     case TrainSetting::Alpha: to.alpha = from.alpha; break;
     case TrainSetting::Beta: to.beta = from.beta; break;

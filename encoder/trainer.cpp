@@ -8,7 +8,6 @@
 #include <cstdio>
 
 #include "analysis/geometry/graph.h"
-#include "analysis/shape/code_agreement.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/io/csv.h"
 #include "analysis/core/errors.h"
@@ -23,6 +22,7 @@
 #include "encoder/training_checkpoint.h"
 #include "encoder/training_data.h"
 #include "encoder/training_step.h"
+#include "encoder/validation_codes.h"
 
 namespace ledvae {
 
@@ -100,7 +100,11 @@ class TrainingRun {
     for (const EpochLog& row : log)
       if (row.epoch == report.best_epoch) report.best_val_reconstruction = row.val_reconstruction;
     if (report.best_epoch != epoch) restore_weights(*net_, best_);
-    if (o_.arch == Arch::LedVae) report_code_agreement(report);
+    if (o_.arch == Arch::LedVae) {
+      const ValidationSplit split{model_, cache_, train_, val_, mean_, std_, device_};
+      report_code_agreement(net_, terms_, split, report);
+      report_code_locality(net_, terms_.kappa(), split, report);
+    }
     save_trained_model(report);
     report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (report.stopped_by != StopReason::Epochs)
@@ -417,38 +421,6 @@ class TrainingRun {
       distance += raw_distance.sum().item<double>() / val_.size();
     }
     row.val_relative_error = distance > 0 ? row.val_vertex_error / distance : 0;
-  }
-
-  // corr(mu, zhat) per region on the validation split: how local the learned codes are where it counts.
-  void report_code_agreement(TrainReport& report) {
-    torch::NoGradGuard no_grad;
-    net_->eval();
-    const Eigen::Index latent = config_.shape.latent;
-    Eigen::MatrixXd mu(static_cast<Eigen::Index>(val_.size()), latent), zhat(mu.rows(), latent);
-    const size_t batch = 64;
-    for (size_t first = 0; first < val_.size(); first += batch) {
-      const size_t count = std::min(val_.size() - first, batch);
-      const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
-      mu.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(net_->encode(x).first);
-      zhat.middleRows(static_cast<Eigen::Index>(first), static_cast<Eigen::Index>(count)) = tensor_to_matrix(terms_.eigenprojections(x));
-    }
-    if (mu.rows() < 2) return;
-    const int kappa = terms_.kappa();
-    const std::vector<RegionAgreement> agreement = code_agreement(mu, zhat, model_.region_names, kappa);
-    std::string poor;
-    std::fprintf(stderr, "code agreement on the validation split, corr(mu, zhat) per region:");
-    for (const RegionAgreement& a : agreement) {
-      report.val_code_agreement.push_back({a.region, {a.correlation, a.mean_abs_difference}});
-      std::fprintf(stderr, " %s %.3f", a.region.c_str(), a.correlation);
-      if (a.correlation < TrainReport::kPoorAgreement) poor += (poor.empty() ? "" : ", ") + a.region;
-    }
-    std::fprintf(stderr, "\n");
-    if (!poor.empty())
-      std::fprintf(stderr,
-                   "warning: the learned codes of %s follow their local eigenprojections poorly (corr < %.2f): they may "
-                   "borrow from other regions. For statistics use `encode --codes eigenprojection`, or train longer, "
-                   "with a larger --eta1, or --arch led-ae\n",
-                   poor.c_str(), TrainReport::kPoorAgreement);
   }
 
   void save_trained_model(const TrainReport& report) {

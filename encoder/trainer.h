@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "encoder/encoder_kind.h"
 #include "encoder/runtime.h"
 
 namespace ledvae {
@@ -78,7 +79,7 @@ struct TrainOptions {
   // share of the training iterations (0: none; the reference's annealing counted samples, not iterations).
   double instance_noise = 0;
   std::vector<int> channels;             // default 32 per level, 64 at the coarsest
-  bool local_encoder = false;            // one linear map per region from its own vertices (network.h)
+  std::optional<EncoderKind> encoder;    // unset: default_encoder(arch, preset)
   bool linear_generator = true;          // a linear path from the code beside the spiral generator (network.h); reference: off
   std::uint64_t seed = 1;
   int threads = 0;
@@ -99,6 +100,12 @@ struct EpochLog {
   // units), and that divided by the validation meshes' mean distance to the mean shape.
   double val_vertex_error = 0, val_relative_error = 0;
 };
+
+// The encoder a model gets when --encoder is not given: the LED-VAE's (default preset) is the region-spiral
+// encoder, whose codes are local by construction (README: "Which codes to study"); the reference preset
+// and the baselines (vae, dip-vae-i, sd-vae) keep the paper's spiral encoder. Undefined for architectures
+// without an encoder (led-ae, the GANs, the linear models).
+EncoderKind default_encoder(Arch arch, TrainPreset preset);
 
 // The options of a preset (all others at their defaults).
 TrainOptions preset_train_options(TrainPreset preset);
@@ -125,6 +132,11 @@ class EarlyStopping {
 enum class StopReason { Epochs, EarlyStopping, TimeBudget };
 const char* stop_reason_name(StopReason reason);  // "epochs", "early-stopping", "max-minutes"
 
+struct CodeLocalityReport {
+  double off_diagonal_share = 0, largest_leak = 0;  // largest_leak: code sd, perturbed region leak_from, codes of leak_to
+  std::string leak_from, leak_to;
+};
+
 struct TrainReport {
   std::vector<EpochLog> epochs;
   int first_epoch = 1;  // > 1 when resumed
@@ -138,6 +150,10 @@ struct TrainReport {
   // (empty for led-ae, whose mu is zhat); a warning is printed below kPoorAgreement.
   std::vector<std::pair<std::string, std::pair<double, double>>> val_code_agreement;
   static constexpr double kPoorAgreement = 0.9;
+  // The off-diagonal share of mu on the validation split (validation_codes.h), LED-VAE only; a warning above
+  // kLeakyLocality.
+  std::optional<CodeLocalityReport> val_mu_locality;
+  static constexpr double kLeakyLocality = 0.05;
   bool below_baseline() const { return best_val_reconstruction < 0.9 * mean_shape_baseline; }
 };
 

@@ -42,6 +42,11 @@ nlohmann::json training_block(const nlohmann::json& hyperparameters, const Train
       agreement[region] = {{"correlation", values.first}, {"mean_abs_difference", values.second}};
     t["val_code_agreement"] = agreement;
   }
+  if (report.val_mu_locality) {
+    const CodeLocalityReport& l = *report.val_mu_locality;
+    t["val_mu_locality"] = {{"off_diagonal_share", l.off_diagonal_share}, {"largest_leak", l.largest_leak},
+                            {"largest_leak_from", l.leak_from}, {"largest_leak_to", l.leak_to}};
+  }
   t["weights"] = weights;
   t["log"] = ModelDirectory::train_log_name();
   t["command"] = o.command_line;

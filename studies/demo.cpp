@@ -88,9 +88,10 @@ void prepare_train_encode(const DemoOptions& o, const DemoPaths& p, int threads,
   prepare.command_line = o.command_line;
   const PrepareReport report = prepare_model(prepare);
   std::printf("%s", format_prepare_summary(report).c_str());
-  progress.step("[4/9] train a short LED-VAE (" + std::to_string(o.epochs) + " epochs, batch 8, Adam 1e-3, alpha 1)");
   TrainOptions train;
   train.arch = Arch::LedVae;  // the paper's model, so that the locality study compares its mu with zhat
+  progress.step("[4/9] train a short LED-VAE (" + std::string(encoder_kind_name(default_encoder(train.arch, train.preset))) +
+                " encoder, " + std::to_string(o.epochs) + " epochs, batch 8, Adam 1e-3, alpha 1)");
   train.epochs = o.epochs;
   // A few minutes of CPU: smaller batches, a larger step and lighter smoothing than the 40-epoch
   // defaults, so that the short run visibly learns.

@@ -149,7 +149,8 @@ std::string headline(const TraversalSummary& s) {
 std::string headline(const LocalitySummary& s) {
   std::string h = "off-diagonal share of the code change when one region moves";
   for (const LocalityCodes& c : s.codes)
-    h += "; <b>" + html_escape(c.codes) + "</b> " + number(100 * c.off_diagonal_share) + " % (largest leak " + number(c.largest_leak) +
+    h += "; <b>" + html_escape(c.codes) + (c.codes == "mu" && !s.encoder.empty() ? " (" + html_escape(s.encoder) + " encoder)" : "") +
+         "</b> " + number(100 * c.off_diagonal_share) + " % (largest leak " + number(c.largest_leak) +
          " sd, " + html_escape(c.largest_leak_from) + " → " + html_escape(c.largest_leak_to) + ")";
   if (!s.agreement.empty()) h += "; smallest corr(mu, zhat) " + number(s.smallest_agreement);
   return h;

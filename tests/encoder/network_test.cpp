@@ -182,6 +182,47 @@ TEST_F(TinyModel, LossTargetsAreTheEigenprojectionsOfEveryVariant) {
   }
 }
 
+// d mu_w / d x_v for every vertex v outside region w: exactly zero with the region-spiral and local
+// encoders at any weights; not with the paper's spiral encoder (so the test can tell them apart).
+TEST_F(TinyModel, RegionSpiralAndLocalCodesDependOnTheirRegionsVerticesOnly) {
+  const PreparedModel m = read_prepared_model(model());
+  const int vertices = m.hierarchy.meshes[0].vertex_count();
+  for (EncoderKind kind : {EncoderKind::RegionSpiral, EncoderKind::Local, EncoderKind::Spiral}) {
+    NetworkShape shape = model_config_from_manifest(m, model()).shape;
+    shape.encoder = kind;
+    torch::manual_seed(3);
+    LedVaeNetwork net(m, shape);
+    float largest_outside = 0, smallest_inside = 1e30f;
+    int64_t offset = 0;
+    for (const LocalEigenbasis& b : m.local_bases) {
+      const torch::Tensor x = torch::randn({2, vertices, 3}).requires_grad_(true);
+      const int64_t kappa = b.basis.cols();
+      net->encode(x).first.narrow(1, offset, kappa).sum().backward();
+      offset += kappa;
+      const torch::Tensor per_vertex = x.grad().abs().sum(torch::IntArrayRef{0, 2});  // (N)
+      torch::Tensor inside = torch::zeros({vertices}, torch::kBool);
+      for (int v : b.vertices) inside[v] = true;
+      largest_outside = std::max(largest_outside, per_vertex.masked_select(~inside).max().item<float>());
+      smallest_inside = std::min(smallest_inside, per_vertex.masked_select(inside).sum().item<float>());
+    }
+    SCOPED_TRACE(encoder_kind_name(kind));
+    EXPECT_GT(smallest_inside, 0.0f);
+    if (kind == EncoderKind::Spiral) EXPECT_GT(largest_outside, 0.0f);
+    else EXPECT_EQ(largest_outside, 0.0f);
+  }
+}
+
+// led-vae's default encoder is recorded; a model trained before the choice (no "encoder") loads as spiral.
+TEST_F(TinyModel, TheEncoderIsRecordedAndOldModelsLoadTheirs) {
+  PreparedModel m = read_prepared_model(model());
+  EXPECT_EQ(m.manifest.at("training").at("encoder"), "region-spiral");
+  EXPECT_EQ(model_config_from_manifest(m, model()).shape.encoder, EncoderKind::RegionSpiral);
+  m.manifest["training"].erase("encoder");
+  EXPECT_EQ(model_config_from_manifest(m, model()).shape.encoder, EncoderKind::Spiral);
+  m.manifest["training"]["encoder"] = "conv";
+  EXPECT_THROW(model_config_from_manifest(m, model()), InputError);
+}
+
 TEST(TrainPresets, DefaultAndReferenceWeights) {
   PreparedModel m;
   m.manifest = {{"latent_size", 6}};
@@ -198,6 +239,15 @@ TEST(TrainPresets, DefaultAndReferenceWeights) {
   EXPECT_EQ(d.weights.eta2, 0.05);
   EXPECT_EQ(d.hyperparameters.at("warmup_epochs"), 1);
   EXPECT_EQ(d.hyperparameters.at("early_stopping_patience"), 5);
+  EXPECT_EQ(d.shape.encoder, EncoderKind::RegionSpiral);  // local codes by construction (README)
+  EXPECT_EQ(d.hyperparameters.at("encoder"), "region-spiral");
+  EXPECT_FALSE(ae.hyperparameters.contains("encoder"));
+  TrainOptions given = led_vae;
+  given.encoder = EncoderKind::Spiral;
+  EXPECT_EQ(resolve_model_config(m, given).hyperparameters.at("encoder"), "spiral");
+  given.arch = Arch::LedAe;
+  EXPECT_THROW(resolve_model_config(m, given), UsageError);
+  EXPECT_THROW(parse_encoder_kind("conv"), UsageError);
   const TrainOptions reference = preset_train_options(TrainPreset::Reference);
   EXPECT_EQ(reference.lr, 1e-4);
   EXPECT_EQ(reference.batch_size, 16);
@@ -208,12 +258,15 @@ TEST(TrainPresets, DefaultAndReferenceWeights) {
   EXPECT_EQ(r.weights.alpha, 50.0);
   EXPECT_EQ(r.weights.eta1, 1.0);
   EXPECT_EQ(r.weights.eta2, 0.5);
+  EXPECT_EQ(r.shape.encoder, EncoderKind::Spiral);  // the paper's
   EXPECT_FALSE(r.hyperparameters.contains("warmup_epochs"));  // so that older checkpoints still resume
   EXPECT_FALSE(r.hyperparameters.contains("lr_decay_every"));
   TrainOptions vae = reference;
   vae.arch = Arch::Vae;
   EXPECT_EQ(resolve_model_config(m, vae).weights.alpha, 1.0);
   EXPECT_EQ(resolve_model_config(m, vae).weights.eta1, 0.0);
+  vae.preset = TrainPreset::Default;
+  EXPECT_EQ(resolve_model_config(m, vae).shape.encoder, EncoderKind::Spiral);  // the baseline keeps the paper's
   EXPECT_THROW(parse_train_preset("fast"), UsageError);
 }
 

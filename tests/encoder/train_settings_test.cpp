@@ -67,7 +67,7 @@ TEST(TrainSettings, AResumedRunTakesEveryUnsetSettingFromTheCheckpoint) {
   EXPECT_EQ(r.lr, 0.002);
   EXPECT_EQ(r.lr_decay_every, 3);
   EXPECT_EQ(r.lr_decay_factor, 0.25);
-  EXPECT_TRUE(r.local_encoder);
+  EXPECT_EQ(r.encoder, EncoderKind::Local);
   EXPECT_EQ(r.epochs, 20);  // given: the run may grow
   // Without resume nothing is read.
   t.resume = false;
