@@ -93,11 +93,12 @@ po::options_description train_option_table() {
       ("lr-decay", po::value<std::string>(), "EVERY:FACTOR — multiply the learning rate by FACTOR every EVERY epochs, or 0 for a fixed rate (preset: 10:0.5; reference fixed)")
       ("warmup-epochs", po::value<int>(), "epochs over which the learning rate ramps up linearly (preset: 1; reference 0)")
       ("early-stopping", po::value<int>(), "stop after this many epochs without a better validation loss and keep the best epoch's weights; 0: never (preset: 5; reference 0)")
-      ("encoder", po::value<std::string>(), "the network of mu. region-spiral (beyond the paper): the paper's spiral convolutions "
-       "and pooling on each region's own vertices, one code head per region, so that a region's mu depends on nothing "
-       "else (led-vae's default); spiral: the paper's encoder over the whole mesh, whose codes borrow from correlated "
-       "neighbours (the reference preset's and the baselines' default); local (beyond the paper): one linear map per region "
-       "from its own vertices")
+      ("encoder", po::value<std::string>(), "the network of mu. local (beyond the paper; led-vae's default): one linear map "
+       "per region from that region's own vertices, so that a region's mu depends on nothing else; region-spiral (beyond the "
+       "paper): the paper's spiral convolutions and pooling on each region's own vertices, one code head per region (as local, "
+       "and reconstructs better, but its codes carried a one-region change less reliably: docs/locality.md); spiral: the "
+       "paper's encoder over the whole mesh, whose codes borrow from correlated neighbours (the reference preset's and the "
+       "baselines' default)")
       ("generator", po::value<std::string>(), "linear-spiral (beyond the paper): a linear map from the code to every vertex "
        "plus the paper's spiral generator, which learns what is not linear (reaches the eigenprojections' linear read-out in "
        "a few epochs); spiral: the paper's generator alone (preset: linear-spiral; reference spiral)")

@@ -21,7 +21,7 @@ EncoderKind parse_encoder_kind(const std::string& name) { return parse_enum(kEnc
 const char* encoder_kind_name(EncoderKind kind) { return enum_name(kEncoderNames, kind); }
 
 EncoderKind default_encoder(Arch arch, TrainPreset preset) {
-  return arch == Arch::LedVae && preset == TrainPreset::Default ? EncoderKind::RegionSpiral : EncoderKind::Spiral;
+  return arch == Arch::LedVae && preset == TrainPreset::Default ? EncoderKind::Local : EncoderKind::Spiral;
 }
 
 TrainOptions preset_train_options(TrainPreset preset) {

@@ -202,6 +202,14 @@ LedVaeNetworkImpl::LedVaeNetworkImpl(const PreparedModel& model, const NetworkSh
     else torch::nn::init::xavier_uniform_(p.value());
   }
   if (shape.critic) critic_head = register_module("critic_head", torch::nn::Linear(shape.latent, 1));  // default init
+  // The local encoder's posterior starts narrow (sigma 0.1 of a code sd). Its heads read 1/sqrt(inputs)-scaled
+  // vertices, so an Adam step moves the log-variance by about the learning rate, mostly through the bias:
+  // from the reference's zero bias (sigma 1, as wide as the codes) it was still at a median sigma of 0.43
+  // after 24 epochs, and the generator had learned from codes drowned in noise (docs/locality.md).
+  if (shape.encoder == EncoderKind::Local && shape.variational) {
+    torch::NoGradGuard no_grad;
+    for (const auto& head : *local_logvar) head->as<torch::nn::Linear>()->bias.fill_(std::log(0.01));
+  }
   // The linear path starts at zero, so that the untrained generator is the paper's.
   if (generator_linear) {
     torch::NoGradGuard no_grad;

@@ -101,10 +101,10 @@ struct EpochLog {
   double val_vertex_error = 0, val_relative_error = 0;
 };
 
-// The encoder a model gets when --encoder is not given: the LED-VAE's (default preset) is the region-spiral
-// encoder, whose codes are local by construction (README: "Which codes to study"); the reference preset
-// and the baselines (vae, dip-vae-i, sd-vae) keep the paper's spiral encoder. Undefined for architectures
-// without an encoder (led-ae, the GANs, the linear models).
+// The encoder a model gets when --encoder is not given: the LED-VAE's (default preset) is the local encoder,
+// whose codes are local by construction and carry a one-region change as zhat does (docs/locality.md: the
+// three encoders measured); the reference preset and the baselines (vae, dip-vae-i, sd-vae) keep the
+// paper's spiral encoder. Spiral for architectures without an encoder (led-ae, the GANs, linear models).
 EncoderKind default_encoder(Arch arch, TrainPreset preset);
 
 // The options of a preset (all others at their defaults).

@@ -94,7 +94,7 @@ void report_code_locality(LedVaeNetwork& net, int kappa, const ValidationSplit& 
     std::fprintf(stderr,
                  "warning: mu is not local: a change confined to one region moves the codes of others (off-diagonal share "
                  "%.1f %%, above %.0f %%), so a group difference in one region can show in its neighbours. For statistics "
-                 "use `encode --codes eigenprojection`, or train with --encoder region-spiral\n",
+                 "use `encode --codes eigenprojection`, or train with --encoder local\n",
                  100 * r.off_diagonal_share, 100 * TrainReport::kLeakyLocality);
 }
 

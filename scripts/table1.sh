@@ -10,7 +10,8 @@
 # seed 11, 4000 mm per unit as evaluation_suite.sh), batch 4 (SD-VAE: 4 drawn, 16 swapped), every model
 # at its own defaults of `ledvae train` otherwise (GANs: the default preset: G Adam / RMSprop 1e-4, D every
 # iteration, WGANs with the gradient penalty 10 and no clipping, LED-WGAN eta 3, no instance noise).
-# MODELS="vae led-vae ..." picks a subset; THREADS (2) the threads of each command.
+# MODELS="vae led-vae ..." picks a subset (led-vae-spiral, led-vae-local: the LED-VAE with that --encoder instead
+# of its default region-spiral one); THREADS (2) the threads of each command.
 set -euo pipefail
 out="${1:?usage: scripts/table1.sh OUT_DIR [EPOCHS] [SUBJECTS]}"
 epochs="${2:-20}"
@@ -32,8 +33,12 @@ for arch in "${models[@]}"; do
   if [[ ! -f "$arch/model.json" ]] || ! grep -q '"training"' "$arch/model.json"; then
     "$ledvae" --quiet prepare "${flame[@]}" --eigen-k 45 "${data[@]}" --mm-per-unit 4000 --out "$arch" --force
     extra=()
-    [[ $arch == led-vae ]] && extra=(--arch led-vae --eta1 0.5 --eta2 0.05)
-    [[ $arch != led-vae ]] && extra=(--arch "$arch")
+    # led-vae: its default (region-spiral) encoder; led-vae-spiral and led-vae-local: the other encoders.
+    case $arch in
+      led-vae) extra=(--arch led-vae --eta1 0.5 --eta2 0.05) ;;
+      led-vae-*) extra=(--arch led-vae --eta1 0.5 --eta2 0.05 --encoder "${arch#led-vae-}") ;;
+      *) extra=(--arch "$arch") ;;
+    esac
     echo "training $arch" >&2
     "$ledvae" --quiet train --model "$arch" --epochs "$epochs" --batch-size 4 --threads "$threads" "${extra[@]}"
   fi

@@ -212,11 +212,28 @@ TEST_F(TinyModel, RegionSpiralAndLocalCodesDependOnTheirRegionsVerticesOnly) {
   }
 }
 
+// The local encoder's posterior starts narrow (sigma about 0.1, network.cpp), the spiral encoder's at the
+// reference's zero log-variance bias (sigma about 1).
+TEST_F(TinyModel, TheLocalEncodersPosteriorStartsNarrow) {
+  const PreparedModel m = read_prepared_model(model());
+  const torch::Tensor x = torch::randn({8, m.hierarchy.meshes[0].vertex_count(), 3});
+  for (EncoderKind kind : {EncoderKind::Local, EncoderKind::Spiral}) {
+    NetworkShape shape = model_config_from_manifest(m, model()).shape;
+    shape.encoder = kind;
+    torch::manual_seed(5);
+    LedVaeNetwork net(m, shape);
+    torch::NoGradGuard no_grad;
+    const double sigma = torch::exp(0.5 * net->encode(x).second).median().item<double>();
+    if (kind == EncoderKind::Local) EXPECT_NEAR(sigma, 0.1, 0.05);
+    else EXPECT_GT(sigma, 0.3);
+  }
+}
+
 // led-vae's default encoder is recorded; a model trained before the choice (no "encoder") loads as spiral.
 TEST_F(TinyModel, TheEncoderIsRecordedAndOldModelsLoadTheirs) {
   PreparedModel m = read_prepared_model(model());
-  EXPECT_EQ(m.manifest.at("training").at("encoder"), "region-spiral");
-  EXPECT_EQ(model_config_from_manifest(m, model()).shape.encoder, EncoderKind::RegionSpiral);
+  EXPECT_EQ(m.manifest.at("training").at("encoder"), "local");
+  EXPECT_EQ(model_config_from_manifest(m, model()).shape.encoder, EncoderKind::Local);
   m.manifest["training"].erase("encoder");
   EXPECT_EQ(model_config_from_manifest(m, model()).shape.encoder, EncoderKind::Spiral);
   m.manifest["training"]["encoder"] = "conv";
@@ -239,8 +256,8 @@ TEST(TrainPresets, DefaultAndReferenceWeights) {
   EXPECT_EQ(d.weights.eta2, 0.05);
   EXPECT_EQ(d.hyperparameters.at("warmup_epochs"), 1);
   EXPECT_EQ(d.hyperparameters.at("early_stopping_patience"), 5);
-  EXPECT_EQ(d.shape.encoder, EncoderKind::RegionSpiral);  // local codes by construction (README)
-  EXPECT_EQ(d.hyperparameters.at("encoder"), "region-spiral");
+  EXPECT_EQ(d.shape.encoder, EncoderKind::Local);  // local codes by construction (docs/locality.md)
+  EXPECT_EQ(d.hyperparameters.at("encoder"), "local");
   EXPECT_FALSE(ae.hyperparameters.contains("encoder"));
   TrainOptions given = led_vae;
   given.encoder = EncoderKind::Spiral;
