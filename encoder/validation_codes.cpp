@@ -56,12 +56,15 @@ void report_code_agreement(LedVaeNetwork& net, const LossTerms& terms, const Val
     if (a.correlation < TrainReport::kPoorAgreement) poor += (poor.empty() ? "" : ", ") + a.region;
   }
   std::fprintf(stderr, "\n");
+  // A local encoder cannot borrow from other regions: its poor agreement is a code not yet learned.
+  const bool local = net->shape().encoder != EncoderKind::Spiral;
   if (!poor.empty())
     std::fprintf(stderr,
-                 "warning: the learned codes of %s follow their local eigenprojections poorly (corr < %.2f): they may "
-                 "borrow from other regions. For statistics use `encode --codes eigenprojection`, or train longer, "
-                 "with a larger --eta1, or --arch led-ae\n",
-                 poor.c_str(), TrainReport::kPoorAgreement);
+                 "warning: the learned codes of %s follow their local eigenprojections poorly (corr < %.2f)%s. For "
+                 "statistics use `encode --codes eigenprojection`, or train longer, with a larger --eta1, or --arch led-ae\n",
+                 poor.c_str(), TrainReport::kPoorAgreement,
+                 local ? " (its encoder is local, so they are not borrowed from other regions: they are not learned yet)"
+                       : ": they may borrow from other regions");
 }
 
 void report_code_locality(LedVaeNetwork& net, int kappa, const ValidationSplit& split, TrainReport& report) {

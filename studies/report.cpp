@@ -150,8 +150,10 @@ std::string headline(const LocalitySummary& s) {
   std::string h = "off-diagonal share of the code change when one region moves";
   for (const LocalityCodes& c : s.codes)
     h += "; <b>" + html_escape(c.codes) + (c.codes == "mu" && !s.encoder.empty() ? " (" + html_escape(s.encoder) + " encoder)" : "") +
-         "</b> " + number(100 * c.off_diagonal_share) + " % (largest leak " + number(c.largest_leak) +
-         " sd, " + html_escape(c.largest_leak_from) + " → " + html_escape(c.largest_leak_to) + ")";
+         "</b> " + number(100 * c.off_diagonal_share) + " %" +
+         (c.largest_leak > 0 ? " (largest leak " + number(c.largest_leak) + " sd, " + html_escape(c.largest_leak_from) + " → " +
+                                   html_escape(c.largest_leak_to) + ")"
+                             : " (no leak)");
   if (!s.agreement.empty()) h += "; smallest corr(mu, zhat) " + number(s.smallest_agreement);
   return h;
 }

@@ -123,6 +123,25 @@ TEST_F(TinyModel, DefaultLedAeStartsAtTheLeastSquaresReadOutOfTheEigenprojection
   EXPECT_LT(worst, 1e-3 * scale) << "largest difference " << worst << " of displacements up to " << scale;
 }
 
+// train measures mu's locality on the validation split: the default (local) encoder's is 0 (up to the
+// rounding of other batch sizes) and says nothing; the spiral encoder's leaks, and train warns and records it.
+TEST_F(TinyModel, TrainingMeasuresTheLocalityOfMuAndWarnsAboveFivePercent) {
+  const nlohmann::json manifest = ModelDirectory(model()).read_manifest();
+  ASSERT_TRUE(manifest.at("training").contains("val_mu_locality")) << manifest.dump(2);
+  EXPECT_LT(manifest["training"]["val_mu_locality"].at("off_diagonal_share").get<double>(), 1e-4);
+  const fs::path spiral = fresh_copy("spiral_locality");
+  const auto r = run_ledvae("train --model " + spiral.string() + " --arch led-vae --encoder spiral --epochs 1 --batch-size 4");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("locality of mu on the validation split"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warning: mu is not local"), std::string::npos) << r.output;
+  const nlohmann::json trained = ModelDirectory(spiral).read_manifest().at("training");
+  EXPECT_EQ(trained.at("encoder"), "spiral");
+  const nlohmann::json& locality = trained.at("val_mu_locality");
+  EXPECT_GT(locality.at("off_diagonal_share").get<double>(), TrainReport::kLeakyLocality);
+  EXPECT_GT(locality.at("largest_leak").get<double>(), 0.0);
+  EXPECT_FALSE(locality.at("largest_leak_from").get<std::string>().empty());
+}
+
 // A trained LED-VAE reports how its mu follows zhat on the validation split, in the report and model.json.
 TEST_F(TinyModel, TrainingRecordsTheCodeAgreementOnTheValidationSplit) {
   const nlohmann::json manifest = ModelDirectory(model()).read_manifest();
