@@ -37,14 +37,15 @@ train_encoders() {
     local m="$prefix-$e"
     [[ -d "$m-locality" ]] || "$ledvae" --quiet study locality --model "$m" --out "$m-locality" --force > /dev/null
     python3 - "$m" <<'PY'
-import json, sys
+import csv, json, sys
 m = sys.argv[1]
 t = json.load(open(f"{m}/model.json"))["training"]
+saved = [r for r in csv.DictReader(open(f"{m}/train_log.csv")) if int(r["epoch"]) == t["weights_epoch"]][0]
 s = json.load(open(f"{m}-locality/summary.json"))
 mu = [c for c in s["codes"] if c["codes"] == "mu"][0]
 short = t.get("val_mu_locality", {}).get("off_diagonal_share", float("nan"))
 print(f'{m}: encoder {t["encoder"]}, {t["epochs_completed"]} epochs ({t["stopped_by"]}), val error / distance to mean '
-      f'{t["val_reconstruction"]:.4g} (mean shape {t["mean_shape_baseline"]:.4g}); mu off-diagonal {100 * mu["off_diagonal_share"]:.1f} % '
+      f'{float(saved["val_relative_error"]):.3f} (epoch {t["weights_epoch"]}); mu off-diagonal {100 * mu["off_diagonal_share"]:.1f} % '
       f'(train\'s short form {100 * short:.1f} %), largest leak {mu["largest_leak"]:.3f} sd '
       f'({mu["largest_leak_from"]} -> {mu["largest_leak_to"]}), smallest corr(mu, zhat) {s["smallest_agreement"]:.3f}')
 PY
