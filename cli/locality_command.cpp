@@ -46,9 +46,11 @@ int locality_study_command(const std::vector<std::string>& args, const std::stri
   const LocalityResult r = run_locality_study(s);
   std::printf("%d test meshes x %d perturbations per region\n", r.summary.meshes, r.summary.perturbations_per_region);
   std::printf("%-16s %14s %12s %s\n", "codes", "off-diagonal", "own change", "largest leak");
-  for (const LocalityCodes& c : r.summary.codes)
-    std::printf("%-16s %13.1f%% %9.3f sd %.3f sd (%s -> %s)\n", c.codes.c_str(), 100 * c.off_diagonal_share, c.mean_own_change,
-                c.largest_leak, c.largest_leak_from.c_str(), c.largest_leak_to.c_str());
+  for (const LocalityCodes& c : r.summary.codes) {
+    std::printf("%-16s %13.1f%% %9.3f sd ", c.codes.c_str(), 100 * c.off_diagonal_share, c.mean_own_change);
+    if (c.largest_leak > 0) std::printf("%.3f sd (%s -> %s)\n", c.largest_leak, c.largest_leak_from.c_str(), c.largest_leak_to.c_str());
+    else std::printf("none\n");
+  }
   if (!r.summary.agreement.empty()) {
     std::printf("corr(mu, zhat) on the test split:");
     for (const RegionAgreement& a : r.summary.agreement) std::printf(" %s %.3f", a.region.c_str(), a.correlation);
