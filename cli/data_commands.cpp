@@ -151,7 +151,13 @@ int transfer_pca_command(const std::vector<std::string>& args, const std::string
        "similarity pose that also removes a scale")
       ("noise-mm", po::value<double>()->default_value(0.5), "the floor of the registration's match cut-offs (mm)")
       ("max-distance-mm", po::value<double>()->default_value(30.0), "matches within this distance are trusted whatever the median distance")
-      ("stiffness", po::value<std::string>()->default_value("50,20,10,5,2"), "non-rigid ICP stiffness schedule (decreasing; normalised frame)");
+      ("stiffness", po::value<std::string>()->default_value("50,20,10,5,2"), "non-rigid ICP stiffness schedule (decreasing; normalised frame)")
+      ("source-landmarks", po::value<std::string>(), "CSV name,vertex (0-based) of landmarks on the source model's mean; with "
+       "--template-landmarks the pose starts from them and non-rigid ICP pulls the template's landmark vertices onto the "
+       "source's (without them the correspondence between landmarks is wherever closest points slide to)")
+      ("template-landmarks", po::value<std::string>(), "CSV name,vertex of the template's landmarks (the same names)")
+      ("landmark-weight", po::value<double>()->default_value(NicpOptions().landmark_weight), "weight of a landmark against one "
+       "vertex's surface match in non-rigid ICP");
   add_threads_option(o, "threads for closest points (0: all cores)");
   add_force_option(o);
   po::variables_map vm;
@@ -171,8 +177,21 @@ int transfer_pca_command(const std::vector<std::string>& args, const std::string
   t.registration.max_distance = vm["max-distance-mm"].as<double>() / mm;
   t.registration.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
   t.registration.threads = threads_option(vm);
+  t.registration.nicp.landmark_weight = vm["landmark-weight"].as<double>();
+  if (!(t.registration.nicp.landmark_weight >= 0)) throw UsageError("--landmark-weight must not be negative");
+  if (vm.count("source-landmarks") != vm.count("template-landmarks")) throw UsageError("--source-landmarks and --template-landmarks go together");
   const PcaModel source = load_pca_model(vm["pca-model"].as<std::string>());
   const Mesh template_mesh = read_mesh(vm["template"].as<std::string>());
+  if (vm.count("source-landmarks")) {
+    const std::string source_file = vm["source-landmarks"].as<std::string>(), template_file = vm["template-landmarks"].as<std::string>();
+    const TemplateLandmarks on_source = read_template_landmarks(source_file, source.mean.vertex_count());
+    const TemplateLandmarks on_template = read_template_landmarks(template_file, template_mesh.vertex_count());
+    try {
+      t.landmarks = pair_model_landmarks(source.mean, on_source, on_template);
+    } catch (const InputError& e) {
+      throw InputError(source_file + " / " + template_file + ": " + e.what());
+    }
+  }
   const PcaTransfer result = transfer_pca_model(source, template_mesh, t);
   write_pca_transfer(vm["out"].as<std::string>(), result, mm, vm["force"].as<bool>());
   const Registration& r = result.registration;

@@ -11,11 +11,18 @@ geometries #0, #1, #7, #8 of the FaceKit README); the mouth socket, teeth, gums,
 occlusion meshes and eyelashes are left out. Quads are split along their first diagonal. Units: centimetres.
 
 Writes OUT_DIR/mean.ply (ASCII), components.npy (100 x 3N, float64, interleaved xyz) and variances.npy, the
-folder `ledvae transfer-pca --source-mm-per-unit 10` reads. Standard library only.
+folder `ledvae transfer-pca --source-mm-per-unit 10` reads, and landmarks.csv (name,vertex: the README's
+Multi-PIE 68 landmark vertices as ibug1 ... ibug68 on mean.ply, for `transfer-pca --source-landmarks`). Standard library only.
 """
 import os
 import struct
 import sys
+
+# The FaceKit README's Multi-PIE 68-point landmark vertices (0-based, the full model's numbering), in iBUG order.
+MULTI_PIE_68 = [1225, 1888, 1052, 367, 1719, 1722, 2199, 1447, 966, 3661, 4390, 3927, 3924, 2608, 3272, 4088, 3443, 268,
+                493, 1914, 2044, 1401, 3615, 4240, 4114, 2734, 2509, 978, 4527, 4942, 4857, 1140, 2075, 1147, 4269, 3360,
+                1507, 1542, 1537, 1528, 1518, 1511, 3742, 3751, 3756, 3721, 3725, 3732, 5708, 5695, 2081, 0, 4275, 6200,
+                6213, 6346, 6461, 5518, 5957, 5841, 5702, 5711, 5533, 6216, 6207, 6470, 5517, 5966]
 
 # Half-open vertex ranges of the kept geometries (ICT-FaceKit README, "Face Model Topology").
 KEPT_RANGES = [(0, 11248), (21451, 24591)]  # face + head and neck; eyeball left + right
@@ -74,6 +81,13 @@ def main():
         for t in triangles:
             f.write("3 %d %d %d\n" % tuple(new_index[v] for v in t))
     os.replace(os.path.join(out, "mean.ply.partial"), os.path.join(out, "mean.ply"))
+    with open(os.path.join(out, "landmarks.csv.partial"), "w") as f:
+        f.write("name,vertex\n")
+        for k, v in enumerate(MULTI_PIE_68):
+            if v not in new_index:
+                sys.exit("landmark ibug%d: vertex %d is not in the kept geometries" % (k + 1, v))
+            f.write("ibug%d,%d\n" % (k + 1, new_index[v]))
+    os.replace(os.path.join(out, "landmarks.csv.partial"), os.path.join(out, "landmarks.csv"))
 
     def components():
         for k, name in enumerate(identities):

@@ -44,7 +44,14 @@ PcaTransfer transfer_pca_model(const PcaModel& source, const Mesh& template_mesh
   target.template_mesh = Mesh{template_mesh.V, template_mesh.F, {}};
   RegistrationOptions registration = o.registration;
   registration.stages = FitStages::NicpOnly;
-  t.registration = register_scan(scaled, target, registration);
+  if (o.landmarks) {
+    LandmarkPairs pairs = *o.landmarks;
+    pairs.scan_points *= o.source_scale;
+    registration.nicp_follows_landmarks = true;
+    t.registration = register_scan(scaled, target, registration, &pairs);
+  } else {
+    t.registration = register_scan(scaled, target, registration);
+  }
 
   const Vertices posed = apply_alignment(t.registration.pose, scaled.V);
   const SurfaceIndex surface(posed, scaled.F);
@@ -55,6 +62,16 @@ PcaTransfer transfer_pca_model(const PcaModel& source, const Mesh& template_mesh
   t.model.variances = source.variances;
   t.model.mean = Mesh{t.registration.registered.V, template_mesh.F, {}};
   return t;
+}
+
+LandmarkPairs pair_model_landmarks(const Mesh& source_mean, const TemplateLandmarks& on_source, const TemplateLandmarks& on_template) {
+  ScanLandmarks points;
+  points.names = on_source.names;
+  points.points.resize(static_cast<Eigen::Index>(on_source.vertices.size()), 3);
+  for (size_t k = 0; k < on_source.vertices.size(); ++k) points.points.row(static_cast<Eigen::Index>(k)) = source_mean.V.row(on_source.vertices[k]);
+  LandmarkPairs pairs = pair_landmarks(on_template, points);
+  check_landmark_pairs(pairs);
+  return pairs;
 }
 
 namespace {

@@ -7,15 +7,21 @@
 // and support.csv.
 #pragma once
 #include <filesystem>
+#include <optional>
 
 #include "analysis/shape/pca_model.h"
 #include "analysis/geometry/registration.h"
+#include "analysis/io/landmarks.h"
 
 namespace ledvae {
 
 struct PcaTransferOptions {
   double source_scale = 1;      // template units per source unit, applied before the registration
   RegistrationOptions registration;  // stages NicpOnly; lengths in template units
+  // Landmarks named on both meshes (scan_points: the source mean's, in source units): the pose starts from
+  // their Procrustes fit and non-rigid ICP pulls the template's landmark vertices onto the source's, so the
+  // carried model corresponds anatomically there instead of wherever closest points slide to.
+  std::optional<LandmarkPairs> landmarks;
 };
 
 struct PcaTransfer {
@@ -27,6 +33,10 @@ struct PcaTransfer {
 // InputError when the scaled source is more than 4 times larger or smaller than the template (wrong
 // units: give source_scale).
 PcaTransfer transfer_pca_model(const PcaModel& source, const Mesh& template_mesh, const PcaTransferOptions& options);
+
+// Landmarks named in both files (CSV name,vertex): the source mean's vertices as the scan side of the
+// pairs. InputError naming the file for a bad row, or when fewer than three names are shared.
+LandmarkPairs pair_model_landmarks(const Mesh& source_mean, const TemplateLandmarks& on_source, const TemplateLandmarks& on_template);
 
 // The vertex displacements of `components` (C x 3N_source) of a mesh whose vertices move by `pose`,
 // interpolated at surface points (one per target vertex): C x 3 N_target.

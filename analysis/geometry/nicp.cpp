@@ -76,6 +76,11 @@ NicpResult nicp(const Mesh& start, const SurfaceIndex& scan, const NicpOptions& 
     return out;
   };
   const double cos_limit = std::cos(o.max_normal_angle_degrees * M_PI / 180.0);
+  if (o.landmark_targets.rows() != static_cast<Eigen::Index>(o.landmark_vertices.size()) ||
+      (o.landmark_targets.rows() > 0 && o.landmark_targets.cols() != 3))
+    throw UsageError("non-rigid ICP: one 3D target per landmark vertex is needed");
+  for (const int vertex : o.landmark_vertices)
+    if (vertex < 0 || vertex >= n) throw UsageError("non-rigid ICP: a landmark vertex is not a vertex of the template");
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver;
   bool analysed = false;
   NicpResult r;
@@ -96,6 +101,13 @@ NicpResult nicp(const Mesh& start, const SurfaceIndex& scan, const NicpOptions& 
         weight2[i] = trusted ? 1.0 : o.unsupported_weight * o.unsupported_weight;
         const Eigen::Vector4d hv(v(i, 0), v(i, 1), v(i, 2), 1.0);
         rhs.block<4, 3>(4 * i, 0) = weight2[i] * hv * target;
+      }
+      const double beta2 = o.landmark_weight * o.landmark_weight;
+      for (size_t k = 0; k < o.landmark_vertices.size(); ++k) {
+        const int i = o.landmark_vertices[k];
+        const Eigen::Vector4d hv(v(i, 0), v(i, 1), v(i, 2), 1.0);
+        weight2[i] += beta2;  // the block of vertex i is weight2 [v_i 1]^T [v_i 1]: both terms share it
+        rhs.block<4, 3>(4 * i, 0) += beta2 * hv * ((o.landmark_targets.row(static_cast<Eigen::Index>(k)) - centre) / unit);
       }
       const Eigen::SparseMatrix<double> N = system(alpha, weight2);
       if (!analysed) {

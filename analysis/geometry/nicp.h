@@ -1,7 +1,8 @@
 // Optimal-step non-rigid ICP (Amberg, Romdhani and Vetter, CVPR 2007): every template vertex i gets
 // an affine map X_i (4 x 3) minimising  alpha^2 ||(M (x) G) X||^2 + ||W (D X - U)||^2  for a decreasing
 // stiffness alpha, where M is the edge-vertex incidence, G = diag(1, 1, 1, gamma), D holds the start
-// positions [v_i 1] and U the closest scan points. The template's topology is kept. Vertices without a
+// positions [v_i 1] and U the closest scan points; with landmarks, also beta^2 ||D_L X - U_L||^2 (the
+// paper's landmark term: named template vertices pulled onto given points). The template's topology is kept. Vertices without a
 // trustworthy match (on the scan's boundary, beyond the robust cut-off, normals disagreeing) are held
 // to their start position with a weak weight, so where the scan has a hole the start (the prior) stays.
 #pragma once
@@ -23,6 +24,11 @@ struct NicpOptions {
   double reject_factor = 3.0;       // matches beyond reject_factor x the median distance are unused
   double min_cutoff = 0;            // a floor for that cut-off, in mesh units
   double max_normal_angle_degrees = 60;
+  // Landmarks: template vertices (rows of the start mesh) and the points they must reach (the scan's
+  // frame). Each adds beta^2 ||[v_i 1] X_i - u||^2, beta = landmark_weight times a trusted match's weight.
+  std::vector<int> landmark_vertices;
+  Vertices landmark_targets;
+  double landmark_weight = 10;
   int threads = 1;
 };
 

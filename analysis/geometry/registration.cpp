@@ -74,6 +74,13 @@ Eigen::MatrixXd generator_jacobian(const Generator& g, const Eigen::RowVectorXd&
   return J;
 }
 
+double prior_weight_at(const RegistrationOptions& o, int iteration) {
+  if (!(o.prior_weight_start > o.prior_weight) || o.prior_weight <= 0) return o.prior_weight;
+  const double half = std::max(1, o.prior_iterations / 2);
+  const double t = std::min(1.0, iteration / half);
+  return o.prior_weight_start * std::pow(o.prior_weight / o.prior_weight_start, t);
+}
+
 struct FitState {
   Eigen::RowVectorXd z;
   Alignment pose;
@@ -81,40 +88,48 @@ struct FitState {
 
 // Gauss-Newton on  (mean r_t^2 + mean r_s^2) / (2 noise^2) + lambda ||z||^2  with point-to-plane
 // residuals both ways (template vertex -> scan surface, scan point -> template surface), each match
-// trusted only off the other surface's boundary, within a robust cut-off and with agreeing normals;
-// between steps the pose is refitted onto G(z).
+// trusted only off the other surface's boundary, within a robust cut-off and with agreeing normals.
+// The pose is a variable of the same step (a small rotation and translation of the scan about its
+// centroid, and a scale with fit_scale), not refitted between steps: a shape space learned from meshes
+// in their own frame holds near-rigid modes, and a pose refitted alone trades them for a rigid motion,
+// which slides the vertices along the surface (measured on a real face model's population).
 FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& normals, const RegistrationModel& model,
                    FitState state, const RegistrationOptions& o, const std::vector<bool>& used_faces) {
   const std::vector<bool>& trusted = o.trusted_vertices;
   const Faces& F = model.template_mesh.F;
   const double cos_limit = std::cos(o.nicp.max_normal_angle_degrees * M_PI / 180.0);
   const double scale2 = 1.0 / (2.0 * o.noise * o.noise);
-  IcpOptions refit;
-  refit.with_scale = o.fit_scale && used_faces.empty();  // on part of the template the size is the search's (above)
-  refit.iterations = 5;
-  refit.min_cutoff = o.max_distance;
-  refit.threads = o.threads;
-  refit.used_faces = used_faces;
+  const bool with_scale = o.fit_scale && used_faces.empty();  // on part of the template the size is the search's (above)
+  const Eigen::Index L = state.z.size(), P = with_scale ? 7 : 6, n_params = L + P;
   Eigen::MatrixXd J;
   for (int iteration = 0; iteration < o.prior_iterations; ++iteration) {
     const Vertices Y = model.generator(state.z).front();
     // The generator is close to linear in z (its linear read-out path dominates), so its Jacobian
     // changes slowly; recomputing it costs 2L decodes.
     if (iteration % std::max(1, o.jacobian_every) == 0) J = generator_jacobian(model.generator, state.z, o.jacobian_step);
-    const Eigen::Index L = state.z.size();
     const PosedScan posed = pose_scan(scan, points, normals, state.pose);
-    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(L, L);
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(L);
+    const Eigen::RowVector3d centre = posed.points.colwise().mean();
+    const double spread = std::max(vertex_spread(posed.points), 1e-12);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(n_params, n_params);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(n_params);
     auto add_term = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& r) {
       if (r.size() == 0) return;
       const double w = scale2 / static_cast<double>(r.size());
       H += w * A.transpose() * A;
       g += w * A.transpose() * r;
     };
+    // The pose columns of a residual n . (template side - scan side) at scan point p: the scan moves by
+    // omega x q + t (+ sigma q), q = (p - centre) / spread, so the residual changes by -n . that.
+    auto pose_columns = [&](const Eigen::RowVector3d& n, const Eigen::RowVector3d& p, auto&& a) {
+      const Eigen::RowVector3d q = (p - centre) / spread;
+      a.segment(L, 3) = -q.cross(n);
+      a.segment(L + 3, 3) = -n;
+      if (with_scale) a(L + 6) = -n.dot(q);
+    };
     // One direction's point-to-plane term: per used match (a vertex or a scan point) its residual and
     // its row of the Jacobian, filled by `match`.
     auto add_matches = [&](const std::vector<Eigen::Index>& used, const auto& match) {
-      Eigen::MatrixXd A(static_cast<Eigen::Index>(used.size()), L);
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(used.size()), n_params);
       Eigen::VectorXd r(A.rows());
       for (Eigen::Index k = 0; k < A.rows(); ++k) match(used[static_cast<size_t>(k)], r[k], A.row(k));
       add_term(A, r);
@@ -131,7 +146,8 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
       add_matches(used, [&](Eigen::Index i, double& r, auto&& a) {
         const SurfacePoint& h = hits[static_cast<size_t>(i)];
         r = h.normal.dot(Y.row(i) - h.point);
-        a = h.normal * J.middleRows(3 * i, 3);
+        a.head(L) = h.normal * J.middleRows(3 * i, 3);
+        pose_columns(h.normal, h.point, a);
       });
     }
     {  // scan point -> template surface
@@ -148,17 +164,25 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
         r = h.normal.dot(h.point - posed.points.row(p));
         Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(3, L);
         for (int c = 0; c < 3; ++c) rows += h.barycentric[c] * J.middleRows(3 * F(h.face, c), 3);
-        a = h.normal * rows;
+        a.head(L) = h.normal * rows;
+        pose_columns(h.normal, posed.points.row(p), a);
       });
     }
-    H.diagonal().array() += o.prior_weight;
-    g += o.prior_weight * state.z.transpose();
+    const double lambda = prior_weight_at(o, iteration);
+    H.diagonal().head(L).array() += lambda;
+    g.head(L) += lambda * state.z.transpose();
+    // A trace of damping keeps the pose block solvable when the scan cannot fix a direction (a sphere).
+    H.diagonal().tail(P).array() += 1e-9 * std::max(1.0, H.diagonal().tail(P).maxCoeff());
     const Eigen::VectorXd step = -H.ldlt().solve(g);
-    state.z += step.transpose();
-    const Vertices fitted = model.generator(state.z).front();
-    const SurfaceIndex fitted_surface(fitted, F);
-    state.pose = icp(points, normals, fitted_surface, state.pose, refit).transform;
-    if (step.norm() < 1e-2) break;
+    state.z += step.head(L).transpose();
+    Alignment move;
+    const Eigen::Vector3d omega = step.segment(L, 3) / spread;
+    if (omega.norm() > 0) move.rotation = Eigen::AngleAxisd(omega.norm(), omega.normalized()).toRotationMatrix();
+    move.scale = with_scale ? 1 + step(L + 6) / spread : 1.0;
+    move.translation = centre - move.scale * centre * move.rotation.transpose() + step.segment(L + 3, 3).transpose();
+    state.pose = compose(move, state.pose);
+    const bool pose_settled = omega.norm() < 1e-5 && step.segment(L + 3, 3).norm() < 1e-5 * spread;
+    if (step.head(L).norm() < 1e-2 && pose_settled && lambda == o.prior_weight) break;
   }
   return state;
 }
@@ -304,6 +328,10 @@ Registration register_scan(const Mesh& raw_scan, const RegistrationModel& model,
     NicpOptions nicp = o.nicp;
     nicp.min_cutoff = std::max(nicp.min_cutoff, o.max_distance);
     nicp.threads = o.threads;
+    if (landmarks && o.nicp_follows_landmarks) {
+      nicp.landmark_vertices = landmarks->template_vertices;
+      nicp.landmark_targets = apply_alignment(r.pose, landmarks->scan_points);
+    }
     fitted.V = ledvae::nicp(fitted, posed_scan, nicp).V;
   } else if (o.stages == FitStages::PriorThenNormal) {
     NormalRefinementOptions normal = o.normal;

@@ -46,6 +46,10 @@ struct RegistrationOptions {
                                  // distance (the cut-off is max(3 x median, this)); holes and crops are
                                  // rejected by the boundary test, not by distance
   double prior_weight = 1e-3;    // lambda in  mean r^2 / noise^2 + lambda ||z||^2
+  // Coarse to fine: lambda starts at prior_weight_start and falls geometrically to prior_weight over the
+  // first half of the iterations (0: constant), so the pose and the large modes settle before the small
+  // ones can bend the shape into a wrong correspondence.
+  double prior_weight_start = 0;
   int prior_iterations = 20;
   int jacobian_every = 5;        // the generator's Jacobian is recomputed every this many steps
   double jacobian_step = 0.25;   // central differences of the generator, code units
@@ -60,6 +64,9 @@ struct RegistrationOptions {
   std::vector<bool> trusted_vertices;
   bool features = false;
   FeatureRefinementOptions feature;
+  // With landmarks, non-rigid ICP also pulls the template's landmark vertices onto them (Amberg et al.'s
+  // landmark term; transfer-pca carries a model with its landmarks this way). Off: landmarks only start the pose.
+  bool nicp_follows_landmarks = false;
   int threads = 1;
 };
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "analysis/core/errors.h"
 #include "analysis/synthetic/phantom.h"
 
 namespace ledvae {
@@ -50,6 +51,40 @@ TEST(Nicp, WhereTheScanHasAHoleTheStartPositionIsKeptAndFlagged) {
   EXPECT_FALSE(r.supported[static_cast<size_t>(tip)]);
   // Nothing pulls the unsupported nose: it stays where it started (the prior's position).
   EXPECT_LT((r.V - head.V).rowwise().norm().maxCoeff(), 1e-3);
+}
+
+TEST(Nicp, ALandmarkPullsItsVertexAlongTheSurfaceWhichClosestPointsAloneNeverDo) {
+  // The scan is the start surface itself, so every closest point holds its vertex in place; only the
+  // landmark term can move a vertex, and it moves it along the surface onto another vertex's position.
+  const Mesh head = make_phantom(2000).mesh;
+  const SurfaceIndex surface(head.V, head.F);
+  Eigen::Index tip;
+  head.V.col(2).maxCoeff(&tip);
+  Eigen::Index target = 0;
+  double best = 1e9;
+  for (Eigen::Index i = 0; i < head.V.rows(); ++i) {  // the vertex nearest 0.12 units from the tip
+    const double off = std::abs((head.V.row(i) - head.V.row(tip)).norm() - 0.12);
+    if (off < best) best = off, target = i;
+  }
+  NicpOptions o;
+  const NicpResult still = nicp(Mesh{head.V, head.F, {}}, surface, o);
+  EXPECT_LT((still.V.row(tip) - head.V.row(tip)).norm(), 1e-3);
+  o.landmark_vertices = {static_cast<int>(tip)};
+  o.landmark_targets = head.V.row(target);
+  const NicpResult pulled = nicp(Mesh{head.V, head.F, {}}, surface, o);
+  const double moved_off = (pulled.V.row(tip) - head.V.row(target)).norm();
+  EXPECT_LT(moved_off, 0.25 * 0.12) << "the landmark vertex ends " << moved_off << " from its target";
+  // The surface term keeps the mesh on the surface (the surface does not resist a slide along itself,
+  // so the whole smooth head follows the landmark some way: the landmark term is what fixes the slide).
+  std::vector<double> distances(pulled.distance.data(), pulled.distance.data() + pulled.distance.size());
+  std::sort(distances.begin(), distances.end());
+  EXPECT_LT(distances[distances.size() / 2], 1e-3);
+  EXPECT_THROW(
+      {
+        o.landmark_targets.resize(0, 3);
+        nicp(Mesh{head.V, head.F, {}}, surface, o);
+      },
+      UsageError);
 }
 
 }  // namespace
