@@ -7,7 +7,7 @@
 #   shape     the method's shape model: template and regions, datasets and the coordinate cache,
 #             local eigenprojections, PCA models, the model directory format
 #   synthetic the phantom head and synthetic populations with known factors
-add_library(led_core core/files.cpp core/progress.cpp core/random.cpp core/hash.cpp core/process_group.cpp)
+add_library(led_core core/files.cpp core/interruption.cpp core/progress.cpp core/random.cpp core/hash.cpp core/process_group.cpp)
 target_include_directories(led_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(led_core PUBLIC Threads::Threads PRIVATE PkgConfig::Nettle)
 # `mpirun -n R ledvae study associate` splits the variants across ranks; a plain run never starts MPI.

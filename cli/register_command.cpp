@@ -40,9 +40,11 @@ po::options_description register_option_table() {
       ("max-distance-mm", po::value<double>()->default_value(30.0), "scan matches within this distance are trusted whatever the median distance; "
        "farther ones only within 3 x the median (holes and crops are rejected by the boundary test, not by distance)")
       ("prior-weight", po::value<double>()->default_value(1e-3), "lambda of the prior fit's  mean r^2 / (2 noise^2) + lambda |z|^2 (z in code sd)")
-      ("prior-weight-start", po::value<double>()->default_value(RegistrationOptions().prior_weight_start), "lambda at the first "
-       "Gauss-Newton step, falling geometrically to --prior-weight over the first half of the steps (coarse to fine: the "
-       "pose and the large modes settle first); 0: constant")
+      ("robust-fit", po::value<std::string>()->default_value("off"), "on: the prior fit weighs each match by a Cauchy "
+       "function of its residual (scale 1.5 x the median, at least 3 x --noise-mm), so hair, a collar or anatomy the model "
+       "lacks pull as little as noise; for real scans with such parts, with --fit-regions (measured: the two real captures' "
+       "landmarks 0.1-1.1 mm closer); off: every trusted match counts fully (better on clean scans: 0.31 against 0.71 mm "
+       "on camera-like scans of the training population)")
       ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
       ("fit-regions", po::value<std::string>(), "comma-separated regions of the model whose vertices the pose and the prior fit "
        "match (default: all): the anatomy the scans show as it is, e.g. a face model's face regions when the scans have hair "
@@ -95,7 +97,7 @@ RegisterOptions register_options(const po::variables_map& vm) {
   r.max_distance_mm = vm["max-distance-mm"].as<double>();
   r.fit.prior_weight = vm["prior-weight"].as<double>();
   r.fit.prior_iterations = vm["prior-iterations"].as<int>();
-  r.fit.prior_weight_start = vm["prior-weight-start"].as<double>();
+  r.fit.robust_prior_fit = choice_option(vm, "robust-fit", {"on", "off"}) == "on";
   r.fit.nicp.stiffness = parse_double_list(vm["stiffness"].as<std::string>(), "--stiffness");
   if (vm.count("fit-regions")) {
     r.fit_regions = parse_name_list(vm["fit-regions"].as<std::string>());

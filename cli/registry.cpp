@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "analysis/core/errors.h"
+#include "analysis/core/interruption.h"
 #include "analysis/core/progress.h"
 #include "analysis/core/version.h"
 #include "cli/commands.h"
@@ -64,7 +65,8 @@ void print_usage(std::ostream& out, const std::string& group) {
   if (group.empty())
     out << "\n`ledvae <command> --help` documents every option of a command and its default.\n"
            "global options: --help, --version, --quiet (no progress output)\n"
-           "exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data, 4 training diverged\n";
+           "exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data, 4 training diverged,\n"
+           "128 + signal when stopped by SIGINT (130) or SIGTERM (143): what was being written is left out, train keeps a checkpoint\n";
 }
 
 const CommandEntry* find_command(const std::string& group, const std::string& name) {
@@ -90,6 +92,10 @@ int run_guarded(const std::string& name, CommandFunction run, const std::vector<
   } catch (const DivergedError& e) {
     std::cerr << "ledvae " << name << ": diverged: " << e.what() << "\n";
     return report_error(kExitDiverged);
+  } catch (const Interrupted& e) {
+    // The shell's convention for a process ended by a signal; what it wrote is complete or absent.
+    std::cerr << "ledvae " << name << ": " << e.what() << "\n";
+    return report_error(128 + e.signal());
   } catch (const std::exception& e) {
     std::cerr << "ledvae " << name << ": internal error: " << e.what() << "\n";
     return report_error(kExitInternal);
@@ -103,6 +109,7 @@ int run_cli(int argc, char** argv) {
   // writers report as exit 3 naming the file and leaving nothing half-written; by default the kernel's
   // SIGXFSZ would kill the process mid-write instead.
   std::signal(SIGXFSZ, SIG_IGN);
+  install_interrupt_handlers();
   std::vector<std::string> args(argv + 1, argv + argc);
   std::string command_line = "ledvae";
   for (const auto& a : args) command_line += " " + a;

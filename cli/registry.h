@@ -2,7 +2,7 @@
 // subcommands, each a name, a one-line summary and a thin function (arguments -> exit code) that maps
 // the options onto a workflow's or study's options struct, runs it and prints. One usage printer
 // serves both levels. Exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data,
-// 4 training diverged.
+// 4 training diverged, 128 + signal after SIGINT or SIGTERM (analysis/core/interruption.h).
 #pragma once
 #include <string>
 #include <vector>

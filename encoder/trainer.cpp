@@ -6,12 +6,14 @@
 
 #include <chrono>
 #include <cstdio>
+#include <sstream>
 
 #include "analysis/geometry/graph.h"
 #include "analysis/shape/coordinate_cache.h"
 #include "analysis/io/csv.h"
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
+#include "analysis/core/interruption.h"
 #include "analysis/shape/model_directory.h"
 #include "analysis/core/progress.h"
 #include "analysis/core/random.h"
@@ -66,7 +68,12 @@ class TrainingRun {
     int epoch = report.first_epoch - 1;
     while (epoch < o_.epochs) {
       ++epoch;
-      const EpochLog row = run_epoch(epoch);
+      EpochLog row;
+      try {
+        row = run_epoch(epoch);
+      } catch (const Interrupted& stop) {
+        throw Interrupted(stop.signal(), interrupted_message(stop.signal(), epoch, log));
+      }
       log.push_back(row);
       report.epochs.push_back(row);
       write_train_log(dir_.train_log_file(), log);
@@ -84,6 +91,9 @@ class TrainingRun {
       if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
         save_checkpoint(dir_.root(), net_, *optimisers_.main, optimisers_.critic.get(), config_.hyperparameters, epoch, log, best_);
         last_checkpoint_ = epoch;
+        completed_ = {};
+      } else {
+        keep_completed_epoch(epoch);
       }
       if (last) break;
     }
@@ -92,6 +102,55 @@ class TrainingRun {
   }
 
  private:
+  // The state at the end of the last epoch that no checkpoint holds (weights and optimiser moments, in
+  // memory: a copy of the network's size), so that a run interrupted in the next epoch can save it.
+  struct CompletedEpoch {
+    int epoch = 0;
+    WeightSnapshot weights;
+    std::string optimiser, critic_optimiser;
+  };
+
+  static std::string serialised(const torch::optim::Optimizer& optimiser) {
+    torch::serialize::OutputArchive archive;
+    optimiser.save(archive);
+    std::ostringstream bytes;
+    archive.save_to(bytes);
+    return bytes.str();
+  }
+
+  static void load_serialised(torch::optim::Optimizer& optimiser, const std::string& bytes) {
+    std::istringstream in(bytes);
+    torch::serialize::InputArchive archive;
+    archive.load_from(in);
+    optimiser.load(archive);
+  }
+
+  void keep_completed_epoch(int epoch) {
+    completed_.epoch = epoch;
+    completed_.weights = snapshot_weights(*net_);
+    completed_.optimiser = serialised(*optimisers_.main);
+    if (optimisers_.critic) completed_.critic_optimiser = serialised(*optimisers_.critic);
+  }
+
+  // Interrupted in `epoch`: the epoch's partial steps are dropped, the last completed epoch is saved as the
+  // checkpoint when none holds it yet, and the message says what `--resume` will continue from.
+  std::string interrupted_message(int signal, int epoch, const std::vector<EpochLog>& log) {
+    if (completed_.epoch > last_checkpoint_) {
+      restore_weights(*net_, completed_.weights);
+      load_serialised(*optimisers_.main, completed_.optimiser);
+      if (optimisers_.critic) load_serialised(*optimisers_.critic, completed_.critic_optimiser);
+      save_checkpoint(dir_.root(), net_, *optimisers_.main, optimisers_.critic.get(), config_.hyperparameters, completed_.epoch, log, best_);
+      last_checkpoint_ = completed_.epoch;
+    }
+    std::string text = "interrupted by " + signal_name(signal) + " in epoch " + std::to_string(epoch) + "; ";
+    if (last_checkpoint_ > 0)
+      text += "the checkpoint holds epoch " + std::to_string(last_checkpoint_) + ": `ledvae train --model " + dir_.root().string() +
+              " --resume` continues from epoch " + std::to_string(last_checkpoint_ + 1) + " (network.pt is untouched)";
+    else
+      text += "no epoch was complete, so nothing was kept: the next run starts from the beginning (network.pt is untouched)";
+    return text;
+  }
+
   // The last epoch run: which weights network.pt gets, model.json, and what the user should know.
   void finish(TrainReport& report, const std::vector<EpochLog>& log, int epoch, std::chrono::steady_clock::time_point start) {
     report.last_epoch = epoch;
@@ -256,6 +315,7 @@ class TrainingRun {
     net_->train();
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
     for (int it = 0; it < iterations; ++it) {
+      throw_if_interrupted();
       torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
       if (o_.region_mixing > 0) x = mix_regions(x, epoch, it);
       std::optional<SwappedRegion> swapped;
@@ -295,6 +355,7 @@ class TrainingRun {
     net_->train();
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
     for (int it = 0; it < iterations; ++it) {
+      throw_if_interrupted();
       const torch::Tensor real = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
       const torch::Tensor z = iteration_noise(o_.seed, epoch, it, {batch, config_.shape.latent}).to(device_);
       const long long global = static_cast<long long>(epoch - 1) * iterations + it;
@@ -452,6 +513,7 @@ class TrainingRun {
   std::vector<torch::Tensor> swap_regions_;  // SD-VAE: each region's vertices (int64)
 
   int last_checkpoint_ = 0;
+  CompletedEpoch completed_;
 };
 
 }  // namespace

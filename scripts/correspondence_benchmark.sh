@@ -11,8 +11,15 @@
 #     only: the template vertices the ICT model supports (support.csv) in the face regions, since the ICT model's
 #     scalp, ears and neck are not a face's;
 #   - the real captures of ../shared/data/scans (james: 68 annotated iBUG landmarks; MeshMonk's demo face: 5), in mm.
-# Each foreign scan is registered with a similarity pose (the population has one size) in three ways: every
-# region fitted; only the face regions fitted (--fit-regions); and with the feature refinement (--features on).
+# Each foreign scan is registered with a similarity pose (the population has one size) in four ways: every
+# region fitted; only the face regions fitted (--fit-regions); with the feature refinement (--features on); and
+# with the robust prior fit (--robust-fit on).
+# Then two models of real statistics:
+#   - a face-only template in mm (FLAME's face regions, 1,995 vertices, open border: scripts/face_template.py) with
+#     the ICT population carried onto it, a default model trained on it, and eight of its test faces made
+#     camera-like (25,000 vertices, 0.1 mm noise, an 8 mm hole, 8 % cropped, turned up to 15 degrees, moved 22 mm);
+#   - the ICT population on the FLAME template at its real size (4000 mm per unit), a default model trained on
+#     it, and the two real captures registered into it with their own size (--scale keep).
 # Reported: correspondence error (after a rigid fit, on the known vertices), landmark error after a rigid fit
 # against the mean shape's (fitted to the landmarks with a size of its own), per iBUG group, surface distance,
 # seconds. Figures: error_<case>.png (mean correspondence error over the template), overlay_<scan>.png (the
@@ -108,8 +115,9 @@ $ledvae register --model model --scans scans_synth --truth truth_synth --out reg
 printf "| synth (same population) | default | – | – | – | – | – |"; columns reg_synth/registration.csv
 "${display[@]}" $ledvae render --mesh "$T" --field reg_synth/correspondence_error.csv:mean_error_mm --colour-map sequential --max 6 \
   --title "error (mm)" --camera front --out error_synth.png >/dev/null 2>&1 || true
-fits=("all regions|" "face regions|--fit-regions $face" "face regions + features|--fit-regions $face --features on")
-for k in 0 1 2; do
+fits=("all regions|" "face regions|--fit-regions $face" "face regions + features|--fit-regions $face --features on"
+      "face regions + robust|--fit-regions $face --robust-fit on")
+for k in 0 1 2 3; do
   label=${fits[$k]%%|*}; read -r -a options <<< "${fits[$k]#*|}"
   out=reg_ict_$k
   $ledvae register --model model --scans scans_ict --scale fit --truth truth_ict --truth-vertices ict_face.csv \
@@ -125,5 +133,49 @@ for k in 0 1 2; do
     printf "| %s (real) | %s |" "$scan" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
     "${display[@]}" $ledvae render --mesh "$out/${scan}_scan.ply" --overlay "$out/$scan.ply" --camera front \
       --out "overlay_${scan}_$k.png" >/dev/null 2>&1 || true
+  done
+done
+
+# A real face model's population on a face-only template in millimetres, registered by a model trained on it.
+mkdir -p face
+[[ -f face/face.ply ]] || python3 "$root/scripts/face_template.py" "$T" face/face.ply 6000 >/dev/null
+[[ -d face/pca ]] || $ledvae transfer-pca --pca-model ict/ict_pca --template face/face.ply --mm-per-unit 1 --source-mm-per-unit 10 \
+  --source-landmarks ict/ict_pca/landmarks.csv --template-landmarks face/face.landmarks.csv --out face/pca --force >/dev/null
+[[ -d face/samples ]] || $ledvae sample --pca-model face/pca --subjects 600 --seed 11 --out face/samples --force >/dev/null
+if [[ ! -f face/model/network.pt ]]; then
+  $ledvae prepare --template face/face.ply --palette face/face.regions.csv --data face/samples --out face/model --mm-per-unit 1 --force >/dev/null 2>&1
+  $ledvae train --model face/model --max-minutes "$minutes" --threads 2 >/dev/null 2>&1
+fi
+if [[ ! -d face/scans ]]; then
+  mkdir -p face/scans face/truth
+  i=0
+  for s in $(grep ',test$' face/model/split.csv | head -8 | cut -d, -f1); do
+    cp "face/samples/$s.ply" face/truth/
+    turn=$(( (i % 4) * 5 ))
+    $ledvae simulate-scan --mesh "face/truth/$s.ply" --out "face/scans/$s.${exts[$((i % 3))]}" --vertices 25000 --noise 0.1 --holes 1 \
+      --hole-radius 8 --crop 0.08 --rotate $((15 - turn)),$((turn - 10)),5 --translate 20,-10,5 --seed $((i + 1)) >/dev/null
+    i=$((i + 1))
+  done
+fi
+$ledvae register --model face/model --scans face/scans --truth face/truth --out reg_face --threads 2 --force >/dev/null 2>&1
+printf "| ICT on a face-only mm template (same population) | default | – | – | – | – | – |"; columns reg_face/registration.csv
+
+# The real captures registered into a model of real statistics at real size.
+if [[ ! -f ict_model/network.pt ]]; then
+  $ledvae prepare --template "$T" --palette "$P" --include-contours --data ict/samples --out ict_model --mm-per-unit 4000 \
+    --template-landmarks "$landmarks" --force >/dev/null 2>&1
+  $ledvae train --model ict_model --max-minutes "$minutes" --threads 2 >/dev/null 2>&1
+fi
+fits=("ICT model, face regions|--fit-regions $face" "ICT model, face regions + robust|--fit-regions $face --robust-fit on")
+for k in 0 1; do
+  label=${fits[$k]%%|*}; read -r -a options <<< "${fits[$k]#*|}"
+  for scan in james meshmonk; do
+    lm=meshmonk_landmarks.csv; [[ $scan == james ]] && lm=$scans_dir/james.ljson
+    out=reg_ict_model_${scan}_$k
+    $ledvae register --model ict_model --scans "real/$scan" --scan-mm-per-unit 1 --evaluate-landmarks "$lm" --posed-scans \
+      --out "$out" --threads 2 "${options[@]}" --force >/dev/null 2>&1
+    printf "| %s (real) | %s |" "$scan" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
+    "${display[@]}" $ledvae render --mesh "$out/${scan}_scan.ply" --overlay "$out/$scan.ply" --camera front \
+      --out "overlay_ict_model_${scan}_$k.png" >/dev/null 2>&1 || true
   done
 done

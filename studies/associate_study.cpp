@@ -1,4 +1,5 @@
 #include "studies/associate_study.h"
+#include "analysis/core/interruption.h"
 
 #include <algorithm>
 #include <cmath>
@@ -237,6 +238,7 @@ void read_and_test(const Study& s, GenotypeSource& source, const ProcessGroup& g
   std::unique_ptr<ProgressBar> bar;
   if (group.rank() == 0) bar = std::make_unique<ProgressBar>("variants", -1);
   while (source.next_block(static_cast<size_t>(s.o.block), block)) {
+    throw_if_interrupted("after " + std::to_string(start) + " variants; no summary statistics were kept");
     const int owner = static_cast<int>(index % group.size());
     if (owner == group.rank()) {
       BlockOutput out = compute_block(s, filter, block, start);

@@ -1,6 +1,7 @@
 #include "test_support.h"
 
 #include "analysis/core/errors.h"
+#include "analysis/core/files.h"
 
 #include <spawn.h>
 #include <sys/wait.h>
@@ -53,20 +54,47 @@ CommandResult run_ledvae(const std::string& arguments, const std::string& env_pr
   return result;
 }
 
-bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s) {
+SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, int signal, double timeout_s) {
   std::vector<std::string> all = {LEDVAE_BINARY, "--quiet"};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
+  char log_name[] = "/tmp/ledvae-signalled-XXXXXX";
+  const int log = ::mkstemp(log_name);
+  SignalledRun run;
+  if (log < 0) return run;
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_adddup2(&files, log, 1);
+  posix_spawn_file_actions_adddup2(&files, log, 2);
   pid_t pid = 0;
-  if (posix_spawn(&pid, LEDVAE_BINARY, nullptr, nullptr, argv.data(), environ) != 0) return false;
-  bool held = false;
-  for (int i = 0; i < static_cast<int>(timeout_s * 500) && !(held = ready()); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  ::kill(pid, SIGKILL);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  return held;
+  const bool started = posix_spawn(&pid, LEDVAE_BINARY, &files, nullptr, argv.data(), environ) == 0;
+  posix_spawn_file_actions_destroy(&files);
+  if (started) {
+    for (int i = 0; i < static_cast<int>(timeout_s * 500) && !(run.ready = ready()); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    ::kill(pid, signal);
+    int status = 0;
+    bool ended = false;
+    for (int i = 0; i < static_cast<int>(timeout_s * 500) && !ended; ++i) {
+      ended = ::waitpid(pid, &status, WNOHANG) == pid;
+      if (!ended) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (!ended) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+    }
+    run.exit_code = ended && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  ::close(log);
+  run.output = read_file_bytes(log_name);
+  std::filesystem::remove(log_name);
+  return run;
+}
+
+bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s) {
+  return signal_ledvae_when(args, ready, SIGKILL, timeout_s).ready;
 }
 
 void write_text(const std::filesystem::path& path, const std::string& text) {

@@ -42,7 +42,16 @@ CommandResult run_ledvae(const std::string& arguments, const std::string& env_pr
 void write_text(const std::filesystem::path& path, const std::string& text);
 
 // Starts `ledvae --quiet <args...>` in the background, waits until `ready()` holds (polled every 2 ms,
-// at most `timeout_s`), then kills it with SIGKILL and reaps it. Returns whether `ready()` held first.
+// at most `timeout_s`), then sends it `signal` and waits for it to end (at most `timeout_s` more, then
+// SIGKILL). `ready`: whether ready() held before the signal; exit_code: the exit status, or -1 when the
+// signal ended the process; output: its stdout and stderr.
+struct SignalledRun {
+  bool ready = false;
+  int exit_code = -1;
+  std::string output;
+};
+SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, int signal, double timeout_s = 60);
+// The same with SIGKILL (kill -9); returns whether `ready()` held first.
 bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s = 60);
 
 // A decoded PNG (through VTK's reader): RGB(A) bytes, rows from the top of the image.

@@ -1,4 +1,5 @@
 #include "workflows/encode.h"
+#include "analysis/core/interruption.h"
 
 #include <chrono>
 #include <cstdio>
@@ -106,6 +107,8 @@ ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model,
   ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
   for (size_t i = 0; i < o.scans.entries.size(); ++i) {
     const DatasetEntry& e = o.scans.entries[i];
+    throw_if_interrupted("while registering scan " + std::to_string(i + 1) + " of " + std::to_string(o.scans.entries.size()) +
+                         "; no codes were written");
     try {
       ScanRegistrar::Result registered = registrar.register_file(e.file);
       check_mesh_against_template(registered.fit.registered, model.template_mesh().vertex_count(), e.file.string());

@@ -1,4 +1,5 @@
 #include "workflows/register.h"
+#include "analysis/core/interruption.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -337,6 +338,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
   for (const DatasetEntry& e : o.scans.entries) {
     const auto scan_start = std::chrono::steady_clock::now();
     try {
+      throw_if_interrupted();
       const ScanLandmarks* own_landmarks = landmarks_of(e);
       const ScanRegistrar::Result registered = registrar.register_file(e.file, own_landmarks);
       const Registration& r = registered.fit;
@@ -397,6 +399,10 @@ RegisterReport register_scans(const RegisterOptions& o) {
       if (!o.skip_bad) throw;
       rejected.emplace_back(&e, error.what());
       std::fprintf(stderr, "register: rejected %s\n", error.what());
+    } catch (const Interrupted& stop) {
+      throw Interrupted(stop.signal(), "interrupted by " + signal_name(stop.signal()) + " at scan " +
+                                           std::to_string(rows.size() + rejected.size() + 1) + " of " + std::to_string(o.scans.entries.size()) +
+                                           " (" + e.relative + "); nothing was written to " + o.out.string());
     }
     progress.advance();
   }

@@ -1,4 +1,5 @@
 #include "analysis/geometry/registration.h"
+#include "analysis/core/interruption.h"
 
 #include <Eigen/Geometry>
 #include <Eigen/Cholesky>
@@ -74,13 +75,6 @@ Eigen::MatrixXd generator_jacobian(const Generator& g, const Eigen::RowVectorXd&
   return J;
 }
 
-double prior_weight_at(const RegistrationOptions& o, int iteration) {
-  if (!(o.prior_weight_start > o.prior_weight) || o.prior_weight <= 0) return o.prior_weight;
-  const double half = std::max(1, o.prior_iterations / 2);
-  const double t = std::min(1.0, iteration / half);
-  return o.prior_weight_start * std::pow(o.prior_weight / o.prior_weight_start, t);
-}
-
 struct FitState {
   Eigen::RowVectorXd z;
   Alignment pose;
@@ -103,6 +97,7 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
   const Eigen::Index L = state.z.size(), P = with_scale ? 7 : 6, n_params = L + P;
   Eigen::MatrixXd J;
   for (int iteration = 0; iteration < o.prior_iterations; ++iteration) {
+    throw_if_interrupted("while fitting the prior to a scan");
     const Vertices Y = model.generator(state.z).front();
     // The generator is close to linear in z (its linear read-out path dominates), so its Jacobian
     // changes slowly; recomputing it costs 2L decodes.
@@ -132,6 +127,19 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
       Eigen::MatrixXd A = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(used.size()), n_params);
       Eigen::VectorXd r(A.rows());
       for (Eigen::Index k = 0; k < A.rows(); ++k) match(used[static_cast<size_t>(k)], r[k], A.row(k));
+      if (o.robust_prior_fit && r.size() > 0) {
+        // Cauchy weights (iteratively reweighted least squares) on a scale of 1.5 times the median |r|
+        // (at least 3 noise levels): hair, a collar or anatomy the template lacks pull as little as noise.
+        std::vector<double> magnitudes(static_cast<size_t>(r.size()));
+        for (Eigen::Index k = 0; k < r.size(); ++k) magnitudes[static_cast<size_t>(k)] = std::abs(r[k]);
+        std::nth_element(magnitudes.begin(), magnitudes.begin() + static_cast<std::ptrdiff_t>(magnitudes.size() / 2), magnitudes.end());
+        const double c = std::max(3 * o.noise, 1.5 * magnitudes[magnitudes.size() / 2]);
+        for (Eigen::Index k = 0; k < r.size(); ++k) {
+          const double w = 1.0 / std::sqrt(1.0 + (r[k] / c) * (r[k] / c));
+          r[k] *= w;
+          A.row(k) *= w;
+        }
+      }
       add_term(A, r);
     };
     {  // template vertex -> scan surface
@@ -168,9 +176,8 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
         pose_columns(h.normal, posed.points.row(p), a);
       });
     }
-    const double lambda = prior_weight_at(o, iteration);
-    H.diagonal().head(L).array() += lambda;
-    g.head(L) += lambda * state.z.transpose();
+    H.diagonal().head(L).array() += o.prior_weight;
+    g.head(L) += o.prior_weight * state.z.transpose();
     // A trace of damping keeps the pose block solvable when the scan cannot fix a direction (a sphere).
     H.diagonal().tail(P).array() += 1e-9 * std::max(1.0, H.diagonal().tail(P).maxCoeff());
     const Eigen::VectorXd step = -H.ldlt().solve(g);
@@ -182,7 +189,7 @@ FitState fit_prior(const Mesh& scan, const Vertices& points, const Vertices& nor
     move.translation = centre - move.scale * centre * move.rotation.transpose() + step.segment(L + 3, 3).transpose();
     state.pose = compose(move, state.pose);
     const bool pose_settled = omega.norm() < 1e-5 && step.segment(L + 3, 3).norm() < 1e-5 * spread;
-    if (step.head(L).norm() < 1e-2 && pose_settled && lambda == o.prior_weight) break;
+    if (step.head(L).norm() < 1e-2 && pose_settled) break;
   }
   return state;
 }

@@ -46,10 +46,9 @@ struct RegistrationOptions {
                                  // distance (the cut-off is max(3 x median, this)); holes and crops are
                                  // rejected by the boundary test, not by distance
   double prior_weight = 1e-3;    // lambda in  mean r^2 / noise^2 + lambda ||z||^2
-  // Coarse to fine: lambda starts at prior_weight_start and falls geometrically to prior_weight over the
-  // first half of the iterations (0: constant), so the pose and the large modes settle before the small
-  // ones can bend the shape into a wrong correspondence.
-  double prior_weight_start = 0;
+  // Cauchy-weighted residuals in the prior fit (iteratively reweighted): for scans with hair, clothing or
+  // anatomy the template lacks; on clean scans it costs accuracy (README, measured), hence off.
+  bool robust_prior_fit = false;
   int prior_iterations = 20;
   int jacobian_every = 5;        // the generator's Jacobian is recomputed every this many steps
   double jacobian_step = 0.25;   // central differences of the generator, code units

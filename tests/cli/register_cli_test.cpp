@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <csignal>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -164,6 +166,33 @@ TEST_F(RegisterCli, LandmarksFromPrepareOrTheCommandLinePoseAnUpsideDownScan) {
                        (dir / "pop" / "meshes").string() + " --out " + (dir / "model2").string() + " --template-landmarks " +
                        (dir / "bad_template.csv").string()).exit_code, 3);
   EXPECT_FALSE(fs::exists(dir / "model2"));
+}
+
+TEST_F(RegisterCli, SigintStopsTheRunWithExit130AndWritesNothing) {
+  ASSERT_EQ(simulate("s00.stl", "").exit_code, 0);
+  for (int k = 1; k < 12; ++k) fs::copy_file(dir / "scans" / "s00.stl", dir / "scans" / ("s" + std::to_string(100 + k).substr(1) + ".stl"));
+  auto staged = [&] {
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      if (e.path().filename().string().rfind(".reg.partial-", 0) == 0) return true;
+    return false;
+  };
+  const testing::SignalledRun run = testing::signal_ledvae_when(
+      {"register", "--model", (dir / "model").string(), "--scans", (dir / "scans").string(), "--out", (dir / "reg").string(), "--fit",
+       "nicp", "--threads", "2"},
+      staged, SIGINT, 60);
+  ASSERT_TRUE(run.ready) << run.output;
+  EXPECT_EQ(run.exit_code, 128 + SIGINT) << run.output;
+  EXPECT_NE(run.output.find("interrupted by SIGINT at scan "), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find(" of 12 (s"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("nothing was written to " + (dir / "reg").string()), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(dir / "reg"));
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name.find(".partial-") == std::string::npos && name.find(".lock") == std::string::npos) << name;
+  }
+  // The next run starts clean.
+  const CommandResult again = register_scans("");
+  EXPECT_EQ(again.exit_code, 0) << again.output;
 }
 
 TEST_F(RegisterCli, BadOptionValuesExitWithTwo) {

@@ -2,10 +2,12 @@
 // the schedule, divergence, the time budget, early stopping, one training per model directory.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
+#include <nlohmann/json.hpp>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <csignal>
+#include <fstream>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <thread>
@@ -279,6 +281,49 @@ TEST_F(TinyModel, ResumeAfterKillNineReachesTheUninterruptedState) {
           << entry.path();
     }
   const auto a = TrainedModel::load(straight), b = TrainedModel::load(killed);
+  const std::vector<Vertices> meshes = {read_mesh(mesh(7)).V, read_mesh(mesh(8)).V};
+  EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST_F(TinyModel, SigtermSavesTheLastCompletedEpochAndResumeReachesTheUninterruptedState) {
+  // Checkpoints only at the end (--checkpoint-every 100): the interrupted run has none on disk when the
+  // signal comes, so what --resume finds is the epoch the trainer kept in memory and saved on the way out.
+  const fs::path interrupted = fresh_copy("t_interrupted"), straight = fresh_copy("t_straight");
+  fs::remove(interrupted / "train_log.csv");  // the copy's own training's log: count this run's epochs only
+  const std::string network_before = read_file_bytes(interrupted / "network.pt");
+  const std::vector<std::string> args = {"train", "--model", interrupted.string(), "--epochs", "40", "--batch-size", "4",
+                                         "--checkpoint-every", "100", "--threads", "2"};
+  auto epochs_logged = [&] {
+    std::ifstream log(interrupted / "train_log.csv");
+    int lines = 0;
+    for (std::string line; std::getline(log, line);) ++lines;
+    return lines - 1;
+  };
+  const testing::SignalledRun run = testing::signal_ledvae_when(args, [&] { return epochs_logged() >= 2; }, SIGTERM, 60);
+  ASSERT_TRUE(run.ready) << run.output;
+  EXPECT_EQ(run.exit_code, 128 + SIGTERM) << run.output;
+  const int completed = epochs_logged();
+  ASSERT_GE(completed, 2);
+  ASSERT_LT(completed, 40) << "the run finished before the signal";
+  EXPECT_NE(run.output.find("interrupted by SIGTERM in epoch " + std::to_string(completed + 1) + "; the checkpoint holds epoch " +
+                            std::to_string(completed)),
+            std::string::npos)
+      << run.output;
+  EXPECT_NE(run.output.find("--resume` continues from epoch " + std::to_string(completed + 1)), std::string::npos) << run.output;
+  EXPECT_EQ(read_file_bytes(interrupted / "network.pt"), network_before) << "an interrupted run writes no network";
+  const auto state = nlohmann::json::parse(read_file_bytes(interrupted / "checkpoint" / "state.json"));
+  EXPECT_EQ(state["epoch"].get<int>(), completed);
+  for (const auto& entry : fs::directory_iterator(interrupted)) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name.find(".tmp-") == std::string::npos && name.find(".partial-") == std::string::npos && name.find(".lock") == std::string::npos)
+        << entry.path();
+  }
+  // Resumed to one epoch more, it ends where an uninterrupted run of that length ends.
+  const std::string more = " --epochs " + std::to_string(completed + 1) + " --checkpoint-every 100 --threads 2";
+  const auto resumed = run_ledvae("train --model " + interrupted.string() + more + " --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  ASSERT_EQ(run_ledvae("train --model " + straight.string() + more + " --batch-size 4").exit_code, 0);
+  const auto a = TrainedModel::load(straight), b = TrainedModel::load(interrupted);
   const std::vector<Vertices> meshes = {read_mesh(mesh(7)).V, read_mesh(mesh(8)).V};
   EXPECT_LT((a->encode(meshes) - b->encode(meshes)).cwiseAbs().maxCoeff(), 1e-6);
 }

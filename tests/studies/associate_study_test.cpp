@@ -5,6 +5,8 @@
 // exit 3, nothing written.
 #include <gtest/gtest.h>
 
+#include <csignal>
+
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
 #include <cstdlib>
@@ -265,6 +267,30 @@ TEST(AssociateStudy, MpirunWritesWhatOneProcessWrites) {
   EXPECT_EQ(a["processes"], 1);
   EXPECT_EQ(b["processes"], 2);
   for (const char* key : {"per_test", "leads", "top", "variants", "join", "significant_bonferroni"}) EXPECT_EQ(a[key], b[key]) << key;
+}
+
+TEST(AssociateStudy, SigtermStopsTheStudyWithExit143AndNoPartialSummaryStatistics) {
+  ScratchDir dir;
+  shell("cd " + dir.path().string() + " && plink2 --dummy 300 400000 0.02 0.0 acgt scalar-pheno --seed 5 --make-bed --out d");
+  write_region_codes(dir, false);
+  auto staged = [&] {
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      if (e.path().filename().string().rfind(".out.partial-", 0) == 0) return true;
+    return false;
+  };
+  const testing::SignalledRun run = testing::signal_ledvae_when(
+      {"study", "associate", "--genotypes", (dir / "d").string(), "--codes", (dir / "regions.csv").string(), "--block", "256",
+       "--threads", "1", "--out", (dir / "out").string()},
+      staged, SIGTERM, 120);
+  ASSERT_TRUE(run.ready) << run.output;
+  EXPECT_EQ(run.exit_code, 128 + SIGTERM) << run.output;
+  EXPECT_NE(run.output.find("interrupted by SIGTERM after "), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("variants; no summary statistics were kept"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name.find(".partial-") == std::string::npos && name.find(".lock") == std::string::npos) << name;
+  }
 }
 
 TEST(AssociateStudy, BadInputIsOneLineExitThreeAndNothingWritten) {
