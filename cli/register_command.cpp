@@ -43,14 +43,14 @@ po::options_description register_option_table() {
       ("robust-fit", po::value<std::string>()->default_value("off"), "on: the prior fit weighs each match by a Cauchy "
        "function of its residual (scale 1.5 x the median, at least 3 x --noise-mm), so hair, a collar or anatomy the model "
        "lacks pull as little as noise; for real scans with such parts, with --fit-regions (measured: the two real captures' "
-       "landmarks 0.1-1.1 mm closer); off: every trusted match counts fully (better on clean scans: 0.31 against 0.71 mm "
+       "landmarks 0.1-1.0 mm closer); off: every trusted match counts fully (better on clean scans: 0.32 against 0.70 mm "
        "on camera-like scans of the training population)")
-      ("prior-iterations", po::value<int>()->default_value(20), "Gauss-Newton steps of the prior fit")
+      ("prior-iterations", po::value<int>()->default_value(RegistrationOptions().prior_iterations), "Gauss-Newton steps of the prior fit (each moves the code and the pose together)")
       ("fit-regions", po::value<std::string>(), "comma-separated regions of the model whose vertices the pose and the prior fit "
        "match (default: all): the anatomy the scans show as it is, e.g. a face model's face regions when the scans have hair "
        "over the scalp, a collar at the neck or ears cut off; every vertex is still refined onto the scan. Only for such "
-       "scans: on a clean scan it costs accuracy (measured on a 57,000-vertex scan of the training population: 0.26 -> "
-       "1.95 mm on the face), since the other regions' codes are then held by the prior alone")
+       "scans: on a clean scan it costs accuracy (measured on a 64,000-vertex scan of the training population: 0.16 -> "
+       "0.24 mm on the face), since the other regions' codes are then held by the prior alone")
       ("features", po::value<std::string>()->default_value("off"),
        "on: after the prior fit, move the correspondence along the surface towards scan points of matching local shape "
        "(the heights above the local surface at --feature-radii-mm), as a smooth field; for scans whose shape the model's "

@@ -159,6 +159,8 @@ if [[ ! -d face/scans ]]; then
 fi
 $ledvae register --model face/model --scans face/scans --truth face/truth --out reg_face --threads 2 --force >/dev/null 2>&1
 printf "| ICT on a face-only mm template (same population) | default | – | – | – | – | – |"; columns reg_face/registration.csv
+"${display[@]}" $ledvae render --mesh face/face.ply --field reg_face/correspondence_error.csv:mean_error_mm --colour-map sequential --max 3 \
+  --title "error (mm)" --camera front --out error_face.png >/dev/null 2>&1 || true
 
 # The real captures registered into a model of real statistics at real size.
 if [[ ! -f ict_model/network.pt ]]; then

@@ -49,7 +49,7 @@ struct RegistrationOptions {
   // Cauchy-weighted residuals in the prior fit (iteratively reweighted): for scans with hair, clothing or
   // anatomy the template lacks; on clean scans it costs accuracy (README, measured), hence off.
   bool robust_prior_fit = false;
-  int prior_iterations = 20;
+  int prior_iterations = 30;  // from a pose search 5-7 mm off, 20 steps left a face-regions fit half-way (4.7 mm; 0.24 at 30)
   int jacobian_every = 5;        // the generator's Jacobian is recomputed every this many steps
   double jacobian_step = 0.25;   // central differences of the generator, code units
   int scan_points = 6000;        // scan vertices used for the pose and the scan -> template term
