@@ -109,6 +109,20 @@ columns() {  # registration.csv -> correspondence mean (worst) | surface median 
           printf " %.3f | %.1f |\n", med / n, sec / n }' "$1"
 }
 
+register_real() {  # MODEL LABEL TAG [register options]: both real captures in mm, a row and an overlay figure each
+  local model=$1 label=$2 tag=$3 scan lm out
+  shift 3
+  for scan in james meshmonk; do
+    lm=meshmonk_landmarks.csv; [[ $scan == james ]] && lm=$scans_dir/james.ljson
+    out=reg_${scan}_$tag
+    $ledvae register --model "$model" --scans "real/$scan" --scan-mm-per-unit 1 --evaluate-landmarks "$lm" --posed-scans \
+      --out "$out" --threads 2 "$@" --force >/dev/null 2>&1
+    printf "| %s (real) | %s |" "$scan" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
+    "${display[@]}" $ledvae render --mesh "$out/${scan}_scan.ply" --overlay "$out/$scan.ply" --camera front \
+      --out "overlay_${scan}_$tag.png" >/dev/null 2>&1 || true
+  done
+}
+
 echo "| scans | fit | landmark error mm, registered / mean shape: all | brows | eyes | nose | mouth | correspondence mm (worst) | surface median mm | s per scan |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
 $ledvae register --model model --scans scans_synth --truth truth_synth --out reg_synth --threads 2 --force >/dev/null 2>&1
@@ -125,15 +139,7 @@ for k in 0 1 2 3; do
   printf "| ICT (another population) | %s |" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
   "${display[@]}" $ledvae render --mesh "$T" --field "$out/correspondence_error.csv:mean_error_mm" --colour-map sequential --max 6 \
     --title "error (mm)" --camera front --out "error_ict_$k.png" >/dev/null 2>&1 || true
-  for scan in james meshmonk; do
-    lm=meshmonk_landmarks.csv; [[ $scan == james ]] && lm=$scans_dir/james.ljson
-    out=reg_${scan}_$k
-    $ledvae register --model model --scans "real/$scan" --scan-mm-per-unit 1 --scale fit --evaluate-landmarks "$lm" --posed-scans \
-      --out "$out" --threads 2 "${options[@]}" --force >/dev/null 2>&1
-    printf "| %s (real) | %s |" "$scan" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
-    "${display[@]}" $ledvae render --mesh "$out/${scan}_scan.ply" --overlay "$out/$scan.ply" --camera front \
-      --out "overlay_${scan}_$k.png" >/dev/null 2>&1 || true
-  done
+  register_real model "$label" "$k" --scale fit "${options[@]}"
 done
 
 # A real face model's population on a face-only template in millimetres, registered by a model trained on it.
@@ -171,13 +177,5 @@ fi
 fits=("ICT model, face regions|--fit-regions $face" "ICT model, face regions + robust|--fit-regions $face --robust-fit on")
 for k in 0 1; do
   label=${fits[$k]%%|*}; read -r -a options <<< "${fits[$k]#*|}"
-  for scan in james meshmonk; do
-    lm=meshmonk_landmarks.csv; [[ $scan == james ]] && lm=$scans_dir/james.ljson
-    out=reg_ict_model_${scan}_$k
-    $ledvae register --model ict_model --scans "real/$scan" --scan-mm-per-unit 1 --evaluate-landmarks "$lm" --posed-scans \
-      --out "$out" --threads 2 "${options[@]}" --force >/dev/null 2>&1
-    printf "| %s (real) | %s |" "$scan" "$label"; groups "$out/landmark_errors.csv"; columns "$out/registration.csv"
-    "${display[@]}" $ledvae render --mesh "$out/${scan}_scan.ply" --overlay "$out/$scan.ply" --camera front \
-      --out "overlay_ict_model_${scan}_$k.png" >/dev/null 2>&1 || true
-  done
+  register_real ict_model "$label" "ict_model_$k" "${options[@]}"
 done
