@@ -24,10 +24,6 @@ void install_interrupt_handlers() {
   std::signal(SIGTERM, record_signal);
 }
 
-int pending_interrupt() { return pending; }
-
-void clear_interrupt() { pending = 0; }
-
 std::string signal_name(int signal) {
   if (signal == SIGINT) return "SIGINT";
   if (signal == SIGTERM) return "SIGTERM";

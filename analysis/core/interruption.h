@@ -19,13 +19,9 @@ class Interrupted : public std::runtime_error {
 
 // Installs the handlers for SIGINT and SIGTERM (the CLI does; a library caller may).
 void install_interrupt_handlers();
-// The signal received and not yet acted on (0: none).
-int pending_interrupt();
 // "SIGINT", "SIGTERM", or "signal N".
 std::string signal_name(int signal);
 // Throws Interrupted ("interrupted by SIGTERM" + where) when a signal is pending. Main thread only.
 void throw_if_interrupted(const std::string& where = "");
-// Forgets a pending signal (tests, and a caller that handled it).
-void clear_interrupt();
 
 }  // namespace ledvae

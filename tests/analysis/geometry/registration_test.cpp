@@ -65,11 +65,22 @@ LinearModel linear_phantom_model(double rigid_mix = 0) {
 
 double mean_vertex_distance(const Vertices& a, const Vertices& b) { return (a - b).rowwise().norm().mean(); }
 
+// As register --truth measures it: the mean vertex distance after a rigid fit onto the truth.
+double rigid_fit_error(const Vertices& fitted, const Vertices& truth) {
+  return mean_vertex_distance(apply_alignment(procrustes(fitted, truth, false), fitted), truth);
+}
+
+// A code drawn from the model's prior, N(0, I).
+Eigen::RowVectorXd random_code(const LinearModel& m, Rng& rng) {
+  Eigen::RowVectorXd code(m.model.latent_size);
+  for (Eigen::Index j = 0; j < code.size(); ++j) code[j] = rng.normal();
+  return code;
+}
+
 TEST(RegisterScan, AReMeshedMovedScanWithHolesRecoversTheTrueCodeAndVertices) {
   const LinearModel m = linear_phantom_model();
   Rng rng(3);
-  Eigen::RowVectorXd truth_code(m.model.latent_size);
-  for (Eigen::Index j = 0; j < truth_code.size(); ++j) truth_code[j] = rng.normal();
+  const Eigen::RowVectorXd truth_code = random_code(m, rng);
   const Vertices truth = m.model.generator(truth_code).front();
   const double spread = mean_vertex_distance(truth, m.mean);
   ScanSimulation s;
@@ -122,8 +133,7 @@ TEST(RegisterScan, NearRigidModesInTheShapeSpaceDoNotSlideTheVertices) {
     o.max_distance = 0.1;
     o.stages = FitStages::PriorOnly;  // the prior's correspondence alone, no refinement after it
     const Registration r = register_scan(scan.scan, m.model, o);
-    // Measured as register --truth does: after a rigid fit onto the truth.
-    errors.push_back(mean_vertex_distance(apply_alignment(procrustes(r.registered.V, truth, false), r.registered.V), truth));
+    errors.push_back(rigid_fit_error(r.registered.V, truth));
   }
   // One of the four draws' pose search ends in another basin of the near-symmetric phantom (a rigid
   // residual 3 to 5 times the others', the same before and after the change): the three best are judged.
@@ -136,8 +146,7 @@ TEST(RegisterScan, ARobustFitLetsHairOverTheScalpPullLess) {
   // the shape space cannot make. Judged on the vertices below it, after a rigid fit onto the truth there.
   const LinearModel m = linear_phantom_model();
   Rng rng(8);
-  Eigen::RowVectorXd truth_code(m.model.latent_size);
-  for (Eigen::Index j = 0; j < truth_code.size(); ++j) truth_code[j] = rng.normal();
+  const Eigen::RowVectorXd truth_code = random_code(m, rng);
   const Vertices truth = m.model.generator(truth_code).front();
   const double top = truth.col(1).minCoeff() + 0.67 * (truth.col(1).maxCoeff() - truth.col(1).minCoeff());
   Vertices haired = truth;
@@ -155,8 +164,7 @@ TEST(RegisterScan, ARobustFitLetsHairOverTheScalpPullLess) {
   o.max_distance = 0.1;
   o.stages = FitStages::PriorOnly;
   auto face_error = [&](const Registration& r) {
-    const Vertices fitted = r.registered.V(face, Eigen::all), known = truth(face, Eigen::all);
-    return mean_vertex_distance(apply_alignment(procrustes(fitted, known, false), fitted), known);
+    return rigid_fit_error(r.registered.V(face, Eigen::all), truth(face, Eigen::all));
   };
   const double plain = face_error(register_scan(scan.scan, m.model, o));
   o.robust_prior_fit = true;
@@ -218,8 +226,7 @@ TemplateLandmarks extreme_landmarks(const Vertices& V) {
 TEST(RegisterScan, LandmarksFixAnUpsideDownScansPoseAndEndOnTheirVertices) {
   const LinearModel m = linear_phantom_model();
   Rng rng(4);
-  Eigen::RowVectorXd truth_code(m.model.latent_size);
-  for (Eigen::Index j = 0; j < truth_code.size(); ++j) truth_code[j] = rng.normal();
+  const Eigen::RowVectorXd truth_code = random_code(m, rng);
   const Mesh truth{m.model.generator(truth_code).front(), m.model.template_mesh.F, {}};
   const double spread = mean_vertex_distance(truth.V, m.mean);
   ScanSimulation s;
