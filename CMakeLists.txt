@@ -13,6 +13,9 @@ endif()
 option(LEDVAE_BUILD_TESTS "Build the GoogleTest suites" ON)
 # scripts/fuzz.sh: with clang, only the analysis libraries (instrumented) and the libFuzzer targets of tests/fuzz.
 option(LEDVAE_FUZZERS "Build the libFuzzer targets (clang) instead of the application" OFF)
+# The sanitized CI subset (scripts/sanitize.sh --subset, run by .ci/run): the analysis libraries and their
+# tests (readers, geometry and registration, genetics, statistics, the fuzz corpus), without LibTorch.
+option(LEDVAE_ANALYSIS_ONLY "Build only the analysis libraries and their tests" OFF)
 if(LEDVAE_FUZZERS)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
@@ -27,7 +30,7 @@ find_package(VTK 9 REQUIRED COMPONENTS
   CommonCore CommonDataModel IOLegacy IOXML IOImage
   RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType InteractionStyle InteractionWidgets
   ChartsCore ViewsContext2D RenderingContext2D RenderingContextOpenGL2)
-if(NOT LEDVAE_FUZZERS)
+if(NOT LEDVAE_FUZZERS AND NOT LEDVAE_ANALYSIS_ONLY)
   find_package(Torch REQUIRED)
 endif()
 find_package(CGAL REQUIRED)
@@ -42,6 +45,11 @@ set(LEDVAE_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with th
 add_subdirectory(analysis)
 if(LEDVAE_FUZZERS)
   add_subdirectory(tests/fuzz)
+  return()
+endif()
+if(LEDVAE_ANALYSIS_ONLY)
+  enable_testing()
+  add_subdirectory(tests)
   return()
 endif()
 add_subdirectory(encoder)

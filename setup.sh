@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One command from a fresh Debian 12 machine to a result:
 #   ./setup.sh demo   installs what is missing, builds (Release) and runs `ledvae demo`
-#   ./setup.sh test   installs what is missing, builds (Release) and runs the test suite
+#   ./setup.sh test   installs what is missing, builds (Release) and runs the test suite, then the sanitized
+#                     subset (scripts/sanitize.sh --subset; LEDVAE_SANITIZED_SUBSET=0 skips it)
 #   ./setup.sh build  only installs and builds (also the Python module: PYTHONPATH=build/python python3 -c "import ledvae")
 #   ./setup.sh fuzz [MINUTES] [TARGET...]   also installs clang-14 and libFuzzer, then runs scripts/fuzz.sh
 #   ./setup.sh sanitize [CTEST ARGS]        builds with AddressSanitizer + UBSan (build-asan) and runs the tests
@@ -61,7 +62,10 @@ run_with_display() {
 
 case "$action" in
   demo) run_with_display "$build_dir/cli/ledvae" demo "$@" ;;
-  test) cd "$build_dir" && run_with_display ctest --output-on-failure -j "$jobs" "$@" ;;
+  # Then the analysis layers again under ASan + UBSan (scripts/sanitize.sh --subset), so that no reader,
+  # registration or statistics change lands unsanitized; LEDVAE_SANITIZED_SUBSET=0 leaves it out.
+  test) (cd "$build_dir" && run_with_display ctest --output-on-failure -j "$jobs" "$@")
+        if [[ "${LEDVAE_SANITIZED_SUBSET:-1}" != 0 ]]; then "$here/scripts/sanitize.sh" --subset; fi ;;
   build) ;;
   *) echo "usage: ./setup.sh demo|test|build|fuzz|sanitize" >&2; exit 2 ;;
 esac

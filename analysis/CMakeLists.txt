@@ -1,5 +1,5 @@
 # The analysis layers, lowest first; each library links only the ones above it in this file.
-#   core      errors, atomic files and staged folders, threads, progress, random streams, hashes
+#   core      errors, atomic files and staged folders, threads, progress, random streams, hashes, memory limits
 #   geometry  mesh value type, graphs, Laplacians and eigenbases, normals, alignment, hierarchy, spirals
 #   io        CSV, NPY, mesh readers and writers (PLY, OBJ, VTK, VTP), codes, genotypes (PLINK, VCF/BCF through
 #             htslib, dosage CSV) and GWAS summary statistics
@@ -7,7 +7,7 @@
 #   shape     the method's shape model: template and regions, datasets and the coordinate cache,
 #             local eigenprojections, PCA models, the model directory format
 #   synthetic the phantom head and synthetic populations with known factors
-add_library(led_core core/files.cpp core/interruption.cpp core/progress.cpp core/random.cpp core/hash.cpp core/process_group.cpp)
+add_library(led_core core/files.cpp core/interruption.cpp core/memory.cpp core/progress.cpp core/random.cpp core/hash.cpp core/process_group.cpp)
 target_include_directories(led_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(led_core PUBLIC Threads::Threads PRIVATE PkgConfig::Nettle)
 # `mpirun -n R ledvae study associate` splits the variants across ranks; a plain run never starts MPI.

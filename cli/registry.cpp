@@ -7,6 +7,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/core/interruption.h"
+#include "analysis/core/memory.h"
 #include "analysis/core/progress.h"
 #include "analysis/core/version.h"
 #include "cli/commands.h"
@@ -65,7 +66,7 @@ void print_usage(std::ostream& out, const std::string& group) {
   if (group.empty())
     out << "\n`ledvae <command> --help` documents every option of a command and its default.\n"
            "global options: --help, --version, --quiet (no progress output)\n"
-           "exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data, 4 training diverged,\n"
+           "exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data, 4 training diverged, 5 out of memory,\n"
            "128 + signal when stopped by SIGINT (130) or SIGTERM (143): what was being written is left out, train keeps a checkpoint\n";
 }
 
@@ -95,8 +96,15 @@ int run_guarded(const std::string& name, CommandFunction run, const std::vector<
   } catch (const Interrupted& e) {
     // The shell's convention for a process ended by a signal; what it wrote is complete or absent.
     std::cerr << "ledvae " << name << ": " << e.what() << "\n";
+    if (ProcessGroup::in_distributed_job() && e.signal() == SIGTERM)
+      std::cerr << "ledvae " << name << ": (mpirun stops every rank with SIGTERM when one of them fails; its message says which)\n";
     return report_error(128 + e.signal());
   } catch (const std::exception& e) {
+    std::uint64_t requested = 0;
+    if (is_allocation_failure(e.what(), &requested)) {  // std::bad_alloc, or LibTorch's allocator with its stack trace
+      std::cerr << "ledvae " << name << ": " << out_of_memory_message(requested) << "\n";
+      return report_error(kExitOutOfMemory);
+    }
     std::cerr << "ledvae " << name << ": internal error: " << e.what() << "\n";
     return report_error(kExitInternal);
   }

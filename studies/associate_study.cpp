@@ -238,14 +238,15 @@ void read_and_test(const Study& s, GenotypeSource& source, const ProcessGroup& g
   std::unique_ptr<ProgressBar> bar;
   if (group.rank() == 0) bar = std::make_unique<ProgressBar>("variants", -1);
   while (source.next_block(static_cast<size_t>(s.o.block), block)) {
-    throw_if_interrupted("after " + std::to_string(start) + " variants; no summary statistics were kept");
+    const std::string if_stopped = "after " + std::to_string(start) + " variants; no summary statistics were kept";
+    throw_if_interrupted(if_stopped);
     const int owner = static_cast<int>(index % group.size());
     if (owner == group.rank()) {
       BlockOutput out = compute_block(s, filter, block, start);
       if (group.rank() == 0) absorb(*gathered, std::move(out), genome_wide, bonferroni_candidate);
-      else group.send(0, serialise_block(out));
+      else group.send(0, serialise_block(out), ", " + if_stopped);
     } else if (group.rank() == 0) {
-      absorb(*gathered, deserialise_block(group.receive(owner)), genome_wide, bonferroni_candidate);
+      absorb(*gathered, deserialise_block(group.receive(owner, ", " + if_stopped)), genome_wide, bonferroni_candidate);
     }
     if (bar) bar->advance(static_cast<long long>(block.variants.size()));
     ++index;

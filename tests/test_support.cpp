@@ -4,6 +4,7 @@
 #include "analysis/core/files.h"
 
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,6 +15,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 #include <vtkImageData.h>
 #include <vtkPNGReader.h>
@@ -54,9 +56,9 @@ CommandResult run_ledvae(const std::string& arguments, const std::string& env_pr
   return result;
 }
 
-SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, int signal, double timeout_s) {
-  std::vector<std::string> all = {LEDVAE_BINARY, "--quiet"};
-  all.insert(all.end(), args.begin(), args.end());
+SignalledRun signal_when(const std::vector<std::string>& command, const std::function<bool()>& ready, int signal,
+                         const std::function<pid_t(pid_t started)>& whom, double timeout_s) {
+  std::vector<std::string> all = command;
   std::vector<char*> argv;
   for (auto& a : all) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -69,12 +71,16 @@ SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std:
   posix_spawn_file_actions_adddup2(&files, log, 1);
   posix_spawn_file_actions_adddup2(&files, log, 2);
   pid_t pid = 0;
-  const bool started = posix_spawn(&pid, LEDVAE_BINARY, &files, nullptr, argv.data(), environ) == 0;
+  const bool started = posix_spawnp(&pid, all[0].c_str(), &files, nullptr, argv.data(), environ) == 0;
   posix_spawn_file_actions_destroy(&files);
   if (started) {
-    for (int i = 0; i < static_cast<int>(timeout_s * 500) && !(run.ready = ready()); ++i)
+    pid_t target = 0;
+    for (int i = 0; i < static_cast<int>(timeout_s * 500); ++i) {
+      target = whom ? whom(pid) : pid;
+      if ((run.ready = target > 0 && ready())) break;
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    ::kill(pid, signal);
+    }
+    if (target > 0) ::kill(target, signal);
     int status = 0;
     bool ended = false;
     for (int i = 0; i < static_cast<int>(timeout_s * 500) && !ended; ++i) {
@@ -91,6 +97,62 @@ SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std:
   run.output = read_file_bytes(log_name);
   std::filesystem::remove(log_name);
   return run;
+}
+
+MeasuredRun run_ledvae_measured(const std::vector<std::string>& args) {
+  std::vector<std::string> all = {LEDVAE_BINARY, "--quiet"};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  char log_name[] = "/tmp/ledvae-measured-XXXXXX";
+  const int log = ::mkstemp(log_name);
+  MeasuredRun run;
+  if (log < 0) return run;
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_adddup2(&files, log, 1);
+  posix_spawn_file_actions_adddup2(&files, log, 2);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, LEDVAE_BINARY, &files, nullptr, argv.data(), environ) == 0) {
+    int status = 0;
+    rusage usage{};
+    if (::wait4(pid, &status, 0, &usage) == pid) {
+      run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      run.peak_rss_kib = usage.ru_maxrss;
+    }
+  }
+  posix_spawn_file_actions_destroy(&files);
+  ::close(log);
+  run.output = read_file_bytes(log_name);
+  std::filesystem::remove(log_name);
+  return run;
+}
+
+SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, int signal, double timeout_s) {
+  std::vector<std::string> command = {LEDVAE_BINARY, "--quiet"};
+  command.insert(command.end(), args.begin(), args.end());
+  return signal_when(command, ready, signal, nullptr, timeout_s);
+}
+
+pid_t child_with_environment(pid_t parent, const std::string& variable) {
+  for (const auto& entry : std::filesystem::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream stat(entry.path() / "stat");
+    std::string line;
+    if (!std::getline(stat, line) || line.rfind(')') == std::string::npos) continue;
+    std::istringstream after_name(line.substr(line.rfind(')') + 2));
+    char state = 0;
+    long ppid = 0;
+    after_name >> state >> ppid;
+    if (ppid != parent) continue;
+    std::ifstream environment(entry.path() / "environ", std::ios::binary);
+    std::string item;
+    while (std::getline(environment, item, '\0'))
+      if (item == variable) return static_cast<pid_t>(std::stol(name));
+  }
+  return 0;
 }
 
 bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s) {

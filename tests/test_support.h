@@ -3,6 +3,8 @@
 #pragma once
 #include <gtest/gtest.h>
 
+#include <sys/types.h>
+
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -36,8 +38,18 @@ struct CommandResult {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
+// Whether this build has the ledvae binary (not the analysis-only build of the sanitized CI subset).
+inline bool ledvae_binary_built() { return LEDVAE_BINARY[0] != '\0'; }
 // env_prefix goes before the binary, e.g. "env -u DISPLAY".
 CommandResult run_ledvae(const std::string& arguments, const std::string& env_prefix = "");
+
+// `ledvae --quiet <args...>` with its peak resident memory (wait4's ru_maxrss).
+struct MeasuredRun {
+  int exit_code = -1;
+  std::string output;
+  long peak_rss_kib = 0;
+};
+MeasuredRun run_ledvae_measured(const std::vector<std::string>& args);
 
 void write_text(const std::filesystem::path& path, const std::string& text);
 
@@ -53,6 +65,12 @@ struct SignalledRun {
 SignalledRun signal_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, int signal, double timeout_s = 60);
 // The same with SIGKILL (kill -9); returns whether `ready()` held first.
 bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s = 60);
+// The same for any command (argv[0] looked up in PATH), sending the signal to the process `whom(started)`
+// names once it is non-zero (the started process itself when `whom` is empty).
+SignalledRun signal_when(const std::vector<std::string>& command, const std::function<bool()>& ready, int signal,
+                         const std::function<pid_t(pid_t started)>& whom, double timeout_s = 60);
+// A child of `parent` whose environment holds `variable` ("NAME=value"), or 0: e.g. one rank of mpirun.
+pid_t child_with_environment(pid_t parent, const std::string& variable);
 
 // A decoded PNG (through VTK's reader): RGB(A) bytes, rows from the top of the image.
 struct PngImage {

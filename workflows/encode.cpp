@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <optional>
 
 #include "analysis/geometry/alignment.h"
 #include "workflows/loaded_model.h"
@@ -88,6 +89,10 @@ EncodedMeshes encode_meshes(const LoadedModel& loaded, const ScreeningReference&
 
 namespace {
 
+// Scans are read, encoded and screened this many at a time, so that memory stays flat however many
+// there are: holding them all, 10,000 FLAME meshes took 1.4 GB (a biobank's 100,000 would take 12 GB).
+constexpr size_t kEncodeChunk = 256;
+
 struct ReadScans {
   std::vector<Vertices> meshes;  // aligned as asked
   std::vector<double> raw_sizes;
@@ -95,26 +100,38 @@ struct ReadScans {
   std::vector<std::pair<size_t, std::string>> rejected;
 };
 
-// Raw scans registered into the model's correspondence and frame (no further alignment).
-ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model, const LoadedModel& loaded, EncodeReport& report) {
+RegisterOptions registration_options(const EncodeOptions& o, const LoadedModel& loaded) {
   RegisterOptions ro = *o.registration;
   ro.model_dir = o.model_dir;
   ro.threads = o.threads;
   ro.device = o.device;
   if (!loaded.trained()) ro.fit.stages = FitStages::NicpOnly;  // a prepared model has no generator: free-form registration
-  const ScanRegistrar registrar(ro, loaded);
+  return ro;
+}
+
+// Entries [begin, end) of the scans: registered into the model's correspondence and frame when a
+// registrar is given (no further alignment), else read and aligned as asked.
+ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, const ScanRegistrar* registrar, size_t begin, size_t end,
+                     ProgressBar& progress, EncodeReport& report) {
   ReadScans r;
-  ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
-  for (size_t i = 0; i < o.scans.entries.size(); ++i) {
+  for (size_t i = begin; i < end; ++i) {
     const DatasetEntry& e = o.scans.entries[i];
-    throw_if_interrupted("while registering scan " + std::to_string(i + 1) + " of " + std::to_string(o.scans.entries.size()) +
-                         "; no codes were written");
+    throw_if_interrupted("while " + std::string(registrar ? "registering" : "reading") + " scan " + std::to_string(i + 1) + " of " +
+                         std::to_string(o.scans.entries.size()) + "; no codes were written");
     try {
-      ScanRegistrar::Result registered = registrar.register_file(e.file);
-      check_mesh_against_template(registered.fit.registered, model.template_mesh().vertex_count(), e.file.string());
-      report.registration_warnings += !registered.warnings.empty();
-      r.raw_sizes.push_back(vertex_spread(registered.fit.registered.V));  // units were checked by the registration
-      r.meshes.push_back(std::move(registered.fit.registered.V));
+      if (registrar) {
+        ScanRegistrar::Result registered = registrar->register_file(e.file);
+        check_mesh_against_template(registered.fit.registered, model.template_mesh().vertex_count(), e.file.string());
+        report.registration_warnings += !registered.warnings.empty();
+        r.raw_sizes.push_back(vertex_spread(registered.fit.registered.V));  // units were checked by the registration
+        r.meshes.push_back(std::move(registered.fit.registered.V));
+      } else {
+        AlignedScan scan = read_aligned_scan(model, e.file, *o.align);
+        report.mean_residual_before += scan.alignment.rms_before;
+        report.mean_residual_after += scan.alignment.rms_after;
+        r.meshes.push_back(std::move(scan.mesh.V));
+        r.raw_sizes.push_back(scan.raw_size);
+      }
       r.kept.push_back(i);
     } catch (const InputError& error) {
       if (!o.skip_bad) throw;
@@ -122,37 +139,13 @@ ReadScans read_registered_scans(const EncodeOptions& o, const ShapeCoder& model,
     }
     progress.advance();
   }
-  progress.finish();
-  if (r.meshes.empty()) throw InputError("no scan could be encoded (" + std::to_string(r.rejected.size()) + " rejected)");
-  return r;
-}
-
-ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, const LoadedModel& loaded, EncodeReport& report) {
-  if (o.registration) return read_registered_scans(o, model, loaded, report);
-  ReadScans r;
-  for (size_t i = 0; i < o.scans.entries.size(); ++i) {
-    const DatasetEntry& e = o.scans.entries[i];
-    try {
-      AlignedScan scan = read_aligned_scan(model, e.file, *o.align);
-      report.mean_residual_before += scan.alignment.rms_before;
-      report.mean_residual_after += scan.alignment.rms_after;
-      r.meshes.push_back(std::move(scan.mesh.V));
-      r.raw_sizes.push_back(scan.raw_size);
-      r.kept.push_back(i);
-    } catch (const InputError& error) {
-      if (!o.skip_bad) throw;
-      r.rejected.emplace_back(i, error.what());
-    }
-  }
-  if (r.meshes.empty()) throw InputError("no scan could be encoded (" + std::to_string(r.rejected.size()) + " rejected)");
   return r;
 }
 
 // Screens every encoded scan; outliers are refused (InputError), rejected with --skip-bad, or kept
 // and marked with --allow-outliers. Returns the rows of `scans.meshes` to keep.
-std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder& model, ReadScans& scans, const Eigen::MatrixXd& mu,
+std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ScreeningReference& reference, ReadScans& scans, const Eigen::MatrixXd& mu,
                                        Codes& codes, EncodeReport& report) {
-  const ScreeningReference reference = screening_reference(model, o.model_dir);
   std::vector<Eigen::Index> rows;
   for (size_t k = 0; k < scans.kept.size(); ++k) {
     const Eigen::Index row = static_cast<Eigen::Index>(k);
@@ -171,8 +164,19 @@ std::vector<Eigen::Index> screen_codes(const EncodeOptions& o, const ShapeCoder&
     codes.files.push_back(e.relative);
     codes.screening.push_back(screening_note(s, o.allow_outliers));
   }
-  if (rows.empty()) throw InputError("no scan could be encoded (" + std::to_string(scans.rejected.size()) + " rejected)");
   return rows;
+}
+
+Eigen::MatrixXd stacked_rows(const std::vector<Eigen::MatrixXd>& parts) {
+  Eigen::Index rows = 0;
+  for (const Eigen::MatrixXd& p : parts) rows += p.rows();
+  Eigen::MatrixXd all(rows, parts.empty() ? 0 : parts.front().cols());
+  Eigen::Index at = 0;
+  for (const Eigen::MatrixXd& p : parts) {
+    all.middleRows(at, p.rows()) = p;
+    at += p.rows();
+  }
+  return all;
 }
 
 }  // namespace
@@ -194,28 +198,46 @@ EncodeReport encode_scans(const EncodeOptions& options) {
   EncodeReport report;
   report.align = *o.align;
   report.fitted_codes = model.fits_codes();
-  ReadScans scans = read_scans(o, model, loaded, report);
-  Eigen::MatrixXd sigma;
-  const Eigen::MatrixXd mu = model.encode(scans.meshes, o.with_sigma ? &sigma : nullptr);
   Codes codes;
   codes.regions = model.region_names();
   codes.kappa = model.kappa();
   codes.kind = o.codes;
-  const std::vector<Eigen::Index> rows = screen_codes(o, model, scans, mu, codes, report);
-  codes.mu = mu(rows, Eigen::all);
-  if (o.with_sigma) codes.sigma = sigma(rows, Eigen::all);
+  std::optional<ScanRegistrar> registrar;
+  if (o.registration) registrar.emplace(registration_options(o, loaded), loaded);
+  const ScreeningReference reference = screening_reference(model, o.model_dir);
+  std::vector<Eigen::MatrixXd> mu_parts, sigma_parts;
+  std::vector<std::pair<size_t, std::string>> rejected;
+  size_t read = 0;
+  const size_t count = o.scans.entries.size();
+  ProgressBar progress(o.registration ? "register" : "encode", static_cast<long long>(count));
+  for (size_t begin = 0; begin < count; begin += kEncodeChunk) {
+    ReadScans scans = read_scans(o, model, registrar ? &*registrar : nullptr, begin, std::min(count, begin + kEncodeChunk), progress, report);
+    read += scans.kept.size();
+    if (!scans.meshes.empty()) {
+      Eigen::MatrixXd sigma;
+      const Eigen::MatrixXd mu = model.encode(scans.meshes, o.with_sigma ? &sigma : nullptr);
+      const std::vector<Eigen::Index> rows = screen_codes(o, reference, scans, mu, codes, report);
+      mu_parts.push_back(mu(rows, Eigen::all));
+      if (o.with_sigma) sigma_parts.push_back(sigma(rows, Eigen::all));
+    }
+    rejected.insert(rejected.end(), scans.rejected.begin(), scans.rejected.end());
+  }
+  progress.finish();
+  if (codes.subjects.empty()) throw InputError("no scan could be encoded (" + std::to_string(rejected.size()) + " rejected)");
+  codes.mu = stacked_rows(mu_parts);
+  if (o.with_sigma) codes.sigma = stacked_rows(sigma_parts);
   write_codes_csv(o.out, codes);
-  if (!scans.rejected.empty())
+  if (!rejected.empty())
     write_file_atomically(o.out.parent_path() / "rejected.csv", [&](std::ostream& f) {
       f << "subject,file,reason\n";
-      for (const auto& [i, why] : scans.rejected)
+      for (const auto& [i, why] : rejected)
         f << csv_escape(o.scans.entries[i].subject) << ',' << csv_escape(o.scans.entries[i].relative) << ',' << csv_escape(why) << '\n';
     });
-  report.encoded = static_cast<int>(rows.size());
-  report.rejected = static_cast<int>(scans.rejected.size());
-  if (o.align != AlignMode::None) {
-    report.mean_residual_before /= static_cast<double>(scans.kept.size());
-    report.mean_residual_after /= static_cast<double>(scans.kept.size());
+  report.encoded = static_cast<int>(codes.subjects.size());
+  report.rejected = static_cast<int>(rejected.size());
+  if (o.align != AlignMode::None && read > 0) {
+    report.mean_residual_before /= static_cast<double>(read);
+    report.mean_residual_after /= static_cast<double>(read);
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;

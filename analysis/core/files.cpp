@@ -30,6 +30,15 @@ std::string read_file_bytes(const fs::path& path) {
 }
 
 namespace {
+// A folder we may not write in (read-only file system, no permission, disk quota): said of the folder,
+// which is what the user must change, not of our temporary's name.
+bool folder_refuses_writes(int error) { return error == EROFS || error == EACCES || error == EPERM || error == EDQUOT || error == ENOSPC; }
+
+[[noreturn]] void throw_unwritable(const fs::path& folder, int error) {
+  throw InputError((folder.empty() ? fs::path(".") : folder).string() + ": cannot write in this folder (" + std::strerror(error) +
+                   "); choose an output location you can write to");
+}
+
 fs::path temporary_sibling(const fs::path& path, const char* tag) {
   static std::atomic<unsigned> counter{0};
   return path.parent_path() /
@@ -52,8 +61,12 @@ void replace_file_atomically(const fs::path& path, const std::function<void(cons
 
 void write_file_atomically(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   replace_file_atomically(path, [&](const fs::path& tmp) {
+    errno = 0;
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path.string() + ": cannot open file for writing");
+    if (!out) {
+      if (folder_refuses_writes(errno)) throw_unwritable(path.parent_path(), errno);
+      throw InputError(path.string() + ": cannot open file for writing" + (errno ? std::string(" (") + std::strerror(errno) + ")" : ""));
+    }
     errno = 0;
     write(out);
     out.flush();
@@ -78,11 +91,16 @@ long temporary_owner(const std::string& file, const std::string& name, const std
 
 DestinationLock::DestinationLock(const fs::path& destination) {
   const fs::path parent = destination.parent_path().empty() ? fs::path(".") : destination.parent_path();
-  fs::create_directories(parent);
+  std::error_code created;
+  fs::create_directories(parent, created);
+  if (created) throw_unwritable(parent, created.value());
   file_ = parent / ("." + destination.filename().string() + ".lock");
   for (int attempt = 0; attempt < 100; ++attempt) {
     fd_ = ::open(file_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw InputError(file_.string() + ": cannot create the lock file (" + std::strerror(errno) + ")");
+    if (fd_ < 0) {
+      if (folder_refuses_writes(errno)) throw_unwritable(parent, errno);
+      throw InputError(file_.string() + ": cannot create the lock file (" + std::strerror(errno) + ")");
+    }
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       char owner[32] = {0};
       const ssize_t n = ::pread(fd_, owner, sizeof owner - 1, 0);

@@ -1,6 +1,7 @@
 // The processes of one run: the ranks of an mpirun job when the program was started by mpirun and
 // built with MPI (LEDVAE_MPI), otherwise this process alone, without touching MPI at all. Messages are
-// byte strings between two ranks, in order.
+// byte strings between two ranks, in order; a wait for one ends with Interrupted on SIGINT or SIGTERM
+// (`where` is added to its message).
 #pragma once
 #include <string>
 
@@ -13,12 +14,14 @@ class ProcessGroup {
   static ProcessGroup& world();
   // After an error on one rank: ends every rank of a running MPI job with `exit_code` (no-op otherwise).
   static void abort_if_distributed(int exit_code);
+  // Whether this process is one rank of an mpirun job of several.
+  static bool in_distributed_job();
 
   int rank() const { return rank_; }
   int size() const { return size_; }
   bool distributed() const { return size_ > 1; }
-  void send(int to, const std::string& bytes) const;
-  std::string receive(int from) const;
+  void send(int to, const std::string& bytes, const std::string& where = "") const;
+  std::string receive(int from, const std::string& where = "") const;
 
   ProcessGroup(const ProcessGroup&) = delete;
   ProcessGroup& operator=(const ProcessGroup&) = delete;

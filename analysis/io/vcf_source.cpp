@@ -43,7 +43,12 @@ VcfSource::VcfSource(const std::filesystem::path& file) : file_(file.string()), 
   h_->file = hts_open(file_.c_str(), "r");
   if (!h_->file) throw InputError(file_ + ": cannot open as VCF or BCF");
   const htsFormat* f = hts_get_format(h_->file);
-  if (f->format != vcf && f->format != bcf) throw InputError(file_ + ": neither VCF nor BCF (htslib reads it as " + hts_format_description(f) + ")");
+  if (f->format != vcf && f->format != bcf) {
+    char* description = hts_format_description(f);  // malloc'd by htslib: the caller frees it (found by fuzzing: a leak per refusal)
+    const std::string read_as = description ? description : "an unknown format";
+    std::free(description);
+    throw InputError(file_ + ": neither VCF nor BCF (htslib reads it as " + read_as + ")");
+  }
   h_->header = bcf_hdr_read(h_->file);
   if (!h_->header) throw InputError(file_ + ": the VCF header cannot be parsed");
   const int n = bcf_hdr_nsamples(h_->header);

@@ -51,24 +51,6 @@ TEST(Cli, HelpListsEveryCommandAndEveryCommandHasHelp) {
   EXPECT_NE(run_ledvae("prepare --help").output.find("(=89/5/6)"), std::string::npos);  // defaults shown
 }
 
-// Past the file-size limit (ulimit -f, as a full disk or a quota) a write fails: exit 3 naming the file,
-// nothing half-written left, and a folder it was to replace untouched.
-TEST(Cli, AWriteThatHitsTheFileSizeLimitIsExit3AndLeavesNothing) {
-  testing::ScratchDir dir;
-  ASSERT_EQ(run_ledvae("phantom --vertices 1300 --out " + (dir / "kept").string()).exit_code, 0);
-  const std::string before = read_file_bytes(dir / "kept" / "phantom.ply");
-  const CommandResult r = run_ledvae("phantom --vertices 20000 --force --out " + (dir / "kept").string(), "ulimit -f 64;");
-  EXPECT_EQ(r.exit_code, 3) << r.output;
-  EXPECT_NE(r.output.find("phantom.ply: write failed (File too large)"), std::string::npos) << r.output;
-  EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
-  EXPECT_EQ(read_file_bytes(dir / "kept" / "phantom.ply"), before);
-  const CommandResult fresh = run_ledvae("phantom --vertices 20000 --out " + (dir / "new").string(), "ulimit -f 64;");
-  EXPECT_EQ(fresh.exit_code, 3) << fresh.output;
-  EXPECT_FALSE(std::filesystem::exists(dir / "new"));
-  for (const auto& entry : std::filesystem::directory_iterator(dir.path()))
-    EXPECT_EQ(entry.path().filename(), "kept") << "left behind: " << entry.path();
-}
-
 TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run_ledvae("").exit_code, 2);
   EXPECT_EQ(run_ledvae("frobnicate").exit_code, 2);

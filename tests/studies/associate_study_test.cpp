@@ -293,6 +293,37 @@ TEST(AssociateStudy, SigtermStopsTheStudyWithExit143AndNoPartialSummaryStatistic
   }
 }
 
+// A rank of an mpirun job killed (kill -9, as the out-of-memory killer or a lost node would): mpirun ends
+// the others with SIGTERM; process 0, which holds the staged summary statistics, stops waiting for the
+// dead rank's block, removes them and says so. The job fails, nothing is left, and a rerun writes it all.
+TEST(AssociateStudy, MpirunWithOneRankKilledStopsWithAClearErrorAndLeavesNoSummaryStatistics) {
+  ScratchDir dir;
+  shell("cd " + dir.path().string() + " && plink2 --dummy 300 1000000 0.02 0.0 acgt scalar-pheno --seed 5 --make-bed --out d");
+  write_region_codes(dir, false);
+  auto staged = [&] {
+    for (const auto& e : fs::directory_iterator(dir.path()))
+      if (e.path().filename().string().rfind(".out.partial-", 0) == 0) return true;
+    return false;
+  };
+  const std::vector<std::string> command = {"mpirun", "--allow-run-as-root", "--oversubscribe", "-n", "2", LEDVAE_BINARY, "--quiet",
+                                            "study", "associate", "--genotypes", (dir / "d").string(), "--codes", (dir / "regions.csv").string(),
+                                            "--block", "256", "--threads", "1", "--out", (dir / "out").string()};
+  const testing::SignalledRun run = testing::signal_when(
+      command, staged, SIGKILL, [](pid_t mpirun) { return testing::child_with_environment(mpirun, "OMPI_COMM_WORLD_RANK=1"); }, 120);
+  ASSERT_TRUE(run.ready) << run.output;
+  EXPECT_NE(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("exited on signal 9"), std::string::npos) << run.output;  // mpirun names the rank that died
+  EXPECT_NE(run.output.find("ledvae study associate: interrupted by SIGTERM "), std::string::npos) << run.output;  // mostly "while waiting for rank 1"
+  EXPECT_NE(run.output.find("mpirun stops every rank with SIGTERM when one of them fails"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("variants; no summary statistics were kept"), std::string::npos) << run.output;
+  EXPECT_EQ(run.output.find("internal error"), std::string::npos) << run.output;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    const std::string name = e.path().filename().string();
+    EXPECT_TRUE(name.find(".partial-") == std::string::npos && name.find(".lock") == std::string::npos) << name;
+  }
+}
+
 TEST(AssociateStudy, BadInputIsOneLineExitThreeAndNothingWritten) {
   ScratchDir dir;
   write_dummy_cohort(dir);

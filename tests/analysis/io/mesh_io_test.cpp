@@ -129,6 +129,7 @@ TEST(PlyReader, RefusesCountsTheFileCannotHold) {
               std::string::npos)
         << e.what();
   }
+  if (!testing::ledvae_binary_built()) return;
   const auto r = testing::run_ledvae("render --mesh " + (dir / "huge.ply").string() + " --out " + (dir / "x.png").string());
   EXPECT_EQ(r.exit_code, 3) << r.output;
 }
@@ -184,6 +185,7 @@ TEST(VtkReader, RefusesCountsTheFileCannotHold) {
                 std::string::npos)
           << e.what();
     }
+    if (!testing::ledvae_binary_built()) continue;
     const auto r = testing::run_ledvae("render --mesh " + (dir / name).string() + " --out " + (dir / "x.png").string());
     EXPECT_EQ(r.exit_code, 3) << r.output;
   }
