@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The test suite built with AddressSanitizer + UndefinedBehaviorSanitizer (GCC).
+# The test suite built with AddressSanitizer + UndefinedBehaviorSanitizer (GCC; the subset with clang-14).
 #   scripts/sanitize.sh [CTEST ARGS...]            the whole suite, in build-asan/ (e.g. -R 'Ply|Npy' for a part)
 #   scripts/sanitize.sh --subset [CTEST ARGS...]   the analysis layers' tests only (readers, geometry and
 #                                                  registration, genetics, statistics, the fuzz corpus), in
@@ -20,7 +20,9 @@ flags="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recove
 link="-fsanitize=address,undefined"
 if ((subset)); then
   build=${LEDVAE_ASAN_SUBSET_BUILD:-$root/build-asan-subset}
-  # -O1 -g1: a third faster to compile than -O2 -g, and line numbers in every report.
+  # clang-14 at -O1 -g1: the instrumented analysis layers build in a few minutes (GCC's ASan build of the same
+  # took over half an hour on 2 cores), with line numbers in every report.
+  export CC=clang-14 CXX=clang++-14
   options=(-DLEDVAE_ANALYSIS_ONLY=ON -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG")
   leaks="detect_leaks=1"
   export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"

@@ -190,6 +190,10 @@ std::string headline(const nlohmann::json& s, StudyKind study) {
     case StudyKind::Interpolate:
     case StudyKind::Swap: return headline(s.get<LatentPairSummary>());
     case StudyKind::Manipulate: return headline(s.get<ManipulationSummary>());
+    case StudyKind::Normative:
+      return "normative model of " + std::to_string(s.at("blocks").size()) + " blocks over " + html_escape(s.at("age").get<std::string>()) + " " +
+             number(s.at("age_min").get<double>()) + "–" + number(s.at("age_max").get<double>()) + " from " +
+             std::to_string(s.at("reference_n").get<std::size_t>()) + " reference subjects";
   }
   return "results";
 }

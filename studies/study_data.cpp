@@ -14,8 +14,6 @@
 
 namespace ledvae {
 
-namespace {
-
 bool is_number(const std::string& cell) {
   if (cell.empty()) return false;
   char* end = nullptr;
@@ -23,6 +21,8 @@ bool is_number(const std::string& cell) {
   while (end && (*end == ' ' || *end == '\t')) ++end;
   return end != cell.c_str() && *end == '\0' && std::isfinite(v);
 }
+
+namespace {
 
 bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;

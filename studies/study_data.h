@@ -58,6 +58,7 @@ CovariateDesign covariate_design(const CsvTable& subjects, const std::vector<siz
 void require_no_constant_columns(const NumericTable& table);
 
 bool is_missing_cell(const std::string& cell);  // empty, NA, NaN or nan
+bool is_number(const std::string& cell);        // a finite number (trailing blanks allowed)
 std::string format_number(double value);  // %.10g; NaN -> NA
 void write_csv_table(const std::filesystem::path& path, const std::vector<std::string>& header,
                      const std::vector<std::vector<std::string>>& rows);

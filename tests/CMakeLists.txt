@@ -4,6 +4,7 @@ include(GoogleTest)
 file(GLOB LEDVAE_FUZZ_TARGETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*_fuzzer.cpp)
 if(LEDVAE_ANALYSIS_ONLY)  # the analysis layers' own tests, without the application (no ledvae binary to run)
   file(GLOB LEDVAE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*/*_test.cpp)
+  list(FILTER LEDVAE_TEST_SOURCES EXCLUDE REGEX "model_directory_test")  # writes its model directories with workflows/prepare
   add_executable(ledvae_tests ${LEDVAE_TEST_SOURCES} fuzz/corpus_replay_test.cpp ${LEDVAE_FUZZ_TARGETS} fuzz/fuzz_input.cpp test_support.cpp)
   target_link_libraries(ledvae_tests PRIVATE led_shape led_stats led_synthetic GTest::gtest GTest::gtest_main VTK::IOImage VTK::CommonDataModel)
   target_compile_definitions(ledvae_tests PRIVATE LEDVAE_BINARY="")

@@ -46,7 +46,7 @@ TEST(Cli, HelpListsEveryCommandAndEveryCommandHasHelp) {
       EXPECT_NE(sub.output.find("--help"), std::string::npos) << name;
     }
   }
-  EXPECT_EQ(kinds, 11);  // eigenprojections, normality, signed-distance, locality, compare, associate, profile, traversals,
+  EXPECT_EQ(kinds, 12);  // eigenprojections, normality, signed-distance, locality, compare, associate, profile, normative, traversals,
                          // interpolate, swap, manipulate
   EXPECT_NE(run_ledvae("prepare --help").output.find("(=89/5/6)"), std::string::npos);  // defaults shown
 }

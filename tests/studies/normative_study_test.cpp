@@ -1,0 +1,134 @@
+// `study normative`: the model file written and read back gives the same deviations, the CLI fits every
+// region and all latents, a planted regional growth anomaly stands out in its region only, and bad
+// requests are refused naming what is wrong.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "analysis/core/errors.h"
+#include "analysis/core/files.h"
+#include "analysis/core/random.h"
+#include "analysis/io/csv.h"
+#include "studies/normative_study.h"
+#include "test_support.h"
+
+namespace ledvae {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::run_ledvae;
+using testing::ScratchDir;
+
+// Three regions (nose 3 latents, jaw 2, ears 2) growing with age, sex shifting the jaw, the spread
+// growing with age; ages 0..18.
+void write_cohort(const ScratchDir& dir, int n, std::uint64_t seed) {
+  Rng rng(seed);
+  std::ofstream codes(dir / "codes.csv"), subjects(dir / "subjects.csv");
+  codes << "subject,nose_1,nose_2,nose_3,jaw_1,jaw_2,ears_1,ears_2\n";
+  subjects << "subject,age,sex\n";
+  for (int i = 0; i < n; ++i) {
+    const double age = 18 * rng.uniform();
+    const bool male = rng.uniform() < 0.5;
+    const double sd = 0.2 * (1 + age / 9);
+    subjects << "s" << i << ',' << age << ',' << (male ? "M" : "F") << '\n';
+    codes << "s" << i;
+    const double mean[7] = {std::sqrt(age), 0.1 * age, 0, 0.3 * age + (male ? 0.5 : 0), std::log1p(age), 0.05 * age, -0.02 * age};
+    for (double m : mean) codes << ',' << m + sd * rng.normal();
+    codes << '\n';
+  }
+}
+
+// `study normative` of the cohort in `dir` with sex as a covariate, into dir/normative.
+StudyResult<NormativeSummary> fit_with_sex(const ScratchDir& dir) {
+  NormativeOptions o;
+  o.reference = dir / "codes.csv";
+  o.reference_subjects = dir / "subjects.csv";
+  o.covariates = {"sex"};
+  o.out = dir / "normative";
+  return run_normative(o);
+}
+
+TEST(NormativeStudy, TheModelFileReadBackGivesTheSameDeviations) {
+  ScratchDir dir;
+  write_cohort(dir, 800, 1);
+  const StudyResult<NormativeSummary> r = fit_with_sex(dir);
+  ASSERT_EQ(r.summary.blocks.size(), 4u);  // nose, jaw, ears, all
+  EXPECT_EQ(r.summary.blocks[3].name, "all");
+  EXPECT_EQ(r.summary.blocks[3].latents, 7);
+  EXPECT_GT(r.summary.blocks[0].spread_ratio, 1.8);  // the spread triples over the ages
+  const NormativeFile file = read_normative_file(dir / "normative" / "normative.json");
+  EXPECT_EQ(file.design, std::vector<std::string>({"sex=M"}));
+  EXPECT_EQ(file.levels.at("sex"), std::vector<std::string>({"F", "M"}));
+  EXPECT_EQ(file.age, "age");
+  ASSERT_EQ(file.regions.size(), 3u);
+  EXPECT_EQ(file.regions[1].latents, std::vector<std::string>({"jaw_1", "jaw_2"}));
+  const Eigen::RowVectorXd male = normative_design_row(file, {{"sex", "M"}});
+  EXPECT_EQ(male(0), 1);
+  // The same as the model fitted in memory, to the last digits JSON keeps.
+  NormativeFitOptions fit;
+  const CsvTable subjects = read_csv(dir / "subjects.csv");
+  Eigen::VectorXd age(800);
+  Eigen::MatrixXd sex(800, 1), jaw(800, 2);
+  const CsvTable codes = read_csv(dir / "codes.csv");
+  for (size_t i = 0; i < 800; ++i) {
+    age(static_cast<Eigen::Index>(i)) = subjects.number(i, 1);
+    sex(static_cast<Eigen::Index>(i), 0) = subjects.rows[i][2] == "M";
+    jaw.row(static_cast<Eigen::Index>(i)) << codes.number(i, 4), codes.number(i, 5);
+  }
+  const NormativeModel direct = NormativeModel::fit(age, sex, jaw, fit);
+  const NormativeDeviation a = direct.deviation(4.25, male, Eigen::Vector2d(1.8, 1.7));
+  const NormativeDeviation b = file.regions[1].model.deviation(4.25, male, Eigen::Vector2d(1.8, 1.7));
+  EXPECT_NEAR(a.p_value, b.p_value, 1e-12 * std::max(1.0, a.p_value));
+  EXPECT_NEAR(a.t2, b.t2, 1e-10 * a.t2);
+  // A boy of 4 years 3 months whose jaw is 4 of its age's sd above the norm in its first latent and the
+  // rest at the norm: the jaw stands out, the nose does not.
+  const double sd = 0.2 * (1 + 4.25 / 9);
+  const NormativeDeviation planted = file.regions[1].model.deviation(4.25, male, Eigen::Vector2d(0.3 * 4.25 + 0.5 + 4 * sd, std::log1p(4.25)));
+  EXPECT_LT(planted.p_value, 0.01) << planted.p_value;
+  EXPECT_GT(planted.t(0), 3);
+  const NormativeDeviation nose = file.regions[0].model.deviation(4.25, male, Eigen::Vector3d(std::sqrt(4.25), 0.425, 0));
+  EXPECT_GT(nose.p_value, 0.3);
+}
+
+TEST(NormativeStudy, TheCommandFitsEveryRegionAndRefusesWhatItCannotFit) {
+  ScratchDir dir;
+  write_cohort(dir, 400, 2);
+  const std::string args = "study normative --reference " + (dir / "codes.csv").string() + " --reference-subjects " + (dir / "subjects.csv").string();
+  const auto ok = run_ledvae(args + " --covariates sex --out " + (dir / "n").string());
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("normative model from 400 reference subjects"), std::string::npos) << ok.output;
+  for (const char* f : {"normative.json", "fit.csv", "bands.csv", "summary.json"}) EXPECT_TRUE(fs::exists(dir / "n" / f)) << f;
+  const CsvTable bands = read_csv(dir / "n" / "bands.csv");
+  EXPECT_EQ(bands.rows.size(), 41u * 7u);  // 41 ages x 7 latents of the three regions
+  const auto summary = nlohmann::json::parse(read_file_bytes(dir / "n" / "summary.json"));
+  EXPECT_EQ(summary["study"], "normative");
+
+  const auto no_age = run_ledvae(args + " --age months --out " + (dir / "m").string());
+  EXPECT_EQ(no_age.exit_code, 3) << no_age.output;
+  EXPECT_NE(no_age.output.find("months"), std::string::npos) << no_age.output;
+  EXPECT_FALSE(fs::exists(dir / "m"));
+  const auto bad_df = run_ledvae(args + " --max-age-df 0 --out " + (dir / "d").string());
+  EXPECT_EQ(bad_df.exit_code, 2) << bad_df.output;
+  write_cohort(dir, 4, 3);  // too few for three latents and a line in age
+  const auto few = run_ledvae(args + " --out " + (dir / "f").string());
+  EXPECT_EQ(few.exit_code, 3) << few.output;
+  EXPECT_NE(few.output.find("reference subjects cannot carry"), std::string::npos) << few.output;
+}
+
+TEST(NormativeStudy, ALevelTheReferenceNeverHadIsRefused) {
+  ScratchDir dir;
+  write_cohort(dir, 300, 4);
+  fit_with_sex(dir);
+  const NormativeFile file = read_normative_file(dir / "normative" / "normative.json");
+  const std::string message = testing::input_error_of([&] { normative_design_row(file, {{"sex", "X"}}); });
+  EXPECT_NE(message.find("the reference has no subject with 'X' (its levels: F, M)"), std::string::npos) << message;
+  EXPECT_NE(testing::input_error_of([&] { normative_design_row(file, {}); }).find("--covariate sex=VALUE"), std::string::npos);
+  testing::write_text(dir / "broken.json", R"({"format": "ledvae normative model", "version": 1})");
+  EXPECT_NE(testing::input_error_of([&] { read_normative_file(dir / "broken.json"); }).find("broken.json: not a readable normative model"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace ledvae
