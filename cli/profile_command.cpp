@@ -26,8 +26,10 @@ std::vector<MatchRule> parse_match(const std::string& text) {
 
 void print_profile(const ProfileResult& result) {
   const ProfileSummary& s = result.summary;
-  std::printf("%s against %zu reference subjects%s\n", s.subject.c_str(), s.reference_n,
-              s.match.empty() ? "" : (" (" + s.match + ")").c_str());
+  if (s.age)
+    std::printf("%s at age %g against the normative model of %zu reference subjects\n", s.subject.c_str(), *s.age, s.reference_n);
+  else
+    std::printf("%s against %zu reference subjects%s\n", s.subject.c_str(), s.reference_n, s.match.empty() ? "" : (" (" + s.match + ")").c_str());
   std::printf("%-14s %12s %12s %10s  %s\n", "region", "Mahalanobis", "percentile", "Holm p", "flag");
   for (const ProfileRegionResult& r : result.regions)
     std::printf("%-14s %12.2f %12.1f %10.3g  %s%s%s\n", r.region.c_str(), r.mahalanobis, r.percentile, r.holm_p, r.flag.c_str(),
@@ -49,7 +51,13 @@ po::options_description profile_option_table() {
   po::options_description o("options");
   o.add_options()
       ("model", po::value<std::string>()->required(), "trained model directory")
-      ("reference", po::value<std::string>()->required(), "codes CSV of the reference cohort (ledvae encode)")
+      ("reference", po::value<std::string>(), "codes CSV of the reference cohort (ledvae encode); or --normative")
+      ("normative", po::value<std::string>(), "instead of --reference: a normative model (`study normative`'s normative.json); each region "
+       "is compared with its norm at the subject's --age and --covariate values (exact predictive percentile; ages outside the "
+       "model's range are refused)")
+      ("age", po::value<double>(), "with --normative: the subject's age, in the unit of the model's age column")
+      ("covariate", po::value<std::vector<std::string>>()->composing(), "with --normative: NAME=VALUE of a covariate the model has "
+       "(e.g. sex=M); repeat for each")
       ("reference-subjects", po::value<std::string>(), "subjects CSV of the reference cohort, for --match")
       ("match", po::value<std::string>()->default_value(""), "restrict the reference to subjects sharing these values: column=value, or a bare column for the --subject's own value in --reference-subjects (e.g. sex,age_band)")
       ("scan", po::value<std::string>()->required(), "the subject's mesh, in the model's template correspondence")
@@ -73,7 +81,15 @@ po::options_description profile_option_table() {
 ProfileOptions profile_options(const po::variables_map& vm, const std::string& command_line) {
   ProfileOptions p;
   p.model_dir = vm["model"].as<std::string>();
-  p.reference = vm["reference"].as<std::string>();
+  if (vm.count("reference")) p.reference = vm["reference"].as<std::string>();
+  if (vm.count("normative")) p.normative = vm["normative"].as<std::string>();
+  if (vm.count("age")) p.age = vm["age"].as<double>();
+  if (vm.count("covariate"))
+    for (const std::string& item : vm["covariate"].as<std::vector<std::string>>()) {
+      const size_t eq = item.find('=');
+      if (eq == 0 || eq == std::string::npos || eq + 1 == item.size()) throw UsageError("--covariate '" + item + "': expected NAME=VALUE");
+      p.covariates[item.substr(0, eq)] = item.substr(eq + 1);
+    }
   if (vm.count("reference-subjects")) p.reference_subjects = vm["reference-subjects"].as<std::string>();
   p.match = parse_match(vm["match"].as<std::string>());
   p.scan = vm["scan"].as<std::string>();
@@ -93,8 +109,9 @@ ProfileOptions profile_options(const po::variables_map& vm, const std::string& c
 int profile_study_command(const std::vector<std::string>& args, const std::string& command_line) {
   po::options_description o = profile_option_table();
   po::variables_map vm;
-  if (!parse_options("study profile", "--model MODEL_DIR --reference codes.csv --scan FILE [--reference-subjects CSV --match sex=F] [--align rigid]",
-                     "Per region: the Mahalanobis distance of the subject's code from the reference cohort, its chi^2(kappa)\n"
+  if (!parse_options("study profile", "--model MODEL_DIR (--reference codes.csv | --normative normative.json --age A [--covariate sex=M]) --scan FILE [...]",
+                     "Per region: the Mahalanobis distance of the subject's code from the reference cohort (or, with\n"
+                     "--normative, from its norm at the subject's age and covariates), its chi^2(kappa)\n"
                      "percentile (and the exact F-based one for a new draw), per-latent z-scores, flags above the 95th and\n"
                      "99th percentile; the per-vertex displacement of the scan from the decoded reference mean (in mm when\n"
                      "the model knows its unit, else in model units; summary.json says which).",

@@ -1,6 +1,8 @@
 #include "studies/profile_study.h"
 
+#include <boost/math/distributions/chi_squared.hpp>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 
@@ -15,6 +17,7 @@
 #include "encoder/trained_model.h"
 #include "studies/effect_maps.h"
 #include "studies/json_fields.h"
+#include "studies/normative_study.h"
 #include "studies/study_data.h"
 #include "workflows/encode.h"
 #include "workflows/loaded_model.h"
@@ -84,6 +87,8 @@ void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j["max_abs_displacement"] = s.max_abs_displacement;
   j["unreliable_registration"] = s.unreliable_registration;
   j["multiplicity"] = "holm across regions, familywise 5 %";
+  j["normative"] = s.normative;
+  j["age"] = s.age ? nlohmann::json(*s.age) : nlohmann::json();
 }
 
 void from_json(const nlohmann::json& j, ProfileSummary& s) {
@@ -94,6 +99,8 @@ void from_json(const nlohmann::json& j, ProfileSummary& s) {
   s.mm_per_unit = j.value("mm_per_unit", 1.0);
   s.max_abs_displacement = j.value("max_abs_displacement", 0.0);
   s.unreliable_registration = j.value("unreliable_registration", std::vector<std::string>());
+  s.normative = j.value("normative", "");
+  if (j.contains("age") && !j.at("age").is_null()) s.age = j.at("age").get<double>();
 }
 
 namespace {
@@ -103,6 +110,10 @@ void check_options(const ProfileOptions& o) {
   for (const MatchRule& r : o.match)
     if (r.column.empty()) throw UsageError("--match '=" + r.value + "': expected column or column=value");
   if (!o.match.empty() && o.reference_subjects.empty()) throw UsageError("--match needs --reference-subjects");
+  if (o.normative.empty() == o.reference.empty()) throw UsageError("give the reference as --reference codes.csv or as --normative normative.json (one of the two)");
+  if (!o.normative.empty() && !o.match.empty()) throw UsageError("--match restricts a --reference; a --normative model takes the subject's --age and --covariate values instead");
+  if (!o.normative.empty() && !o.age) throw UsageError("--normative needs the subject's --age");
+  if (o.normative.empty() && (o.age || !o.covariates.empty())) throw UsageError("--age and --covariate are for a --normative model");
   if (o.registration && o.align) throw UsageError("--register brings the scan into the model's frame itself; drop --align");
   if (o.registration && !o.registration_regions.empty())
     throw UsageError("--registration-regions is for a scan registered earlier; with --register the study measures the registration itself");
@@ -198,32 +209,54 @@ CodeKind reference_code_kind(const NumericTable& reference) { return reference.c
 
 std::string percentile_flag(double percentile) { return percentile > 99 ? "above_99th" : percentile > 95 ? "above_95th" : ""; }
 
-// Per region: the code's deviation from the reference cohort's codes of that region's latent slice.
-std::vector<ProfileRegionResult> region_deviations(const TrainedModel& model, const Eigen::MatrixXd& ref_codes,
-                                                   const Eigen::RowVectorXd& code, const std::string& reference_file) {
+// One region's code against its reference: a cohort's codes, or a normative model at the subject's age.
+struct RegionDeviation {
+  double d2 = 0, percentile = 0, chi2_percentile = 0, p = 1;
+  Eigen::VectorXd mean, sd, z;  // the reference's (or the norm's) mean and sd per latent, the subject's z (t) per latent
+};
+using RegionDeviationFunction = std::function<RegionDeviation(size_t region, const Eigen::VectorXd& code)>;
+
+RegionDeviationFunction cohort_deviations(const TrainedModel& model, const Eigen::MatrixXd& ref_codes, const std::string& reference_file) {
+  auto cohorts = std::make_shared<std::vector<ReferenceCohort>>();
+  for (size_t r = 0; r < model.region_names().size(); ++r) {
+    try {
+      cohorts->emplace_back(ref_codes.middleCols(static_cast<Eigen::Index>(r) * model.kappa(), model.kappa()));
+    } catch (const InputError& e) {
+      throw InputError(reference_file + ", region '" + model.region_names()[r] + "': " + e.what());
+    }
+  }
+  return [cohorts](size_t region, const Eigen::VectorXd& code) {
+    const ReferenceCohort& c = (*cohorts)[region];
+    const ReferenceCohort::Deviation d = c.deviation(code);
+    return RegionDeviation{d.d2, d.f_percentile, d.chi2_percentile, d.p_value, c.mean(), c.sd(), d.z};
+  };
+}
+
+double chi2_percentile(double d2, double k) { return 100 * boost::math::cdf(boost::math::chi_squared_distribution<double>(k), d2); }
+
+RegionDeviation from_normative(const NormativeModel& m, double age, const Eigen::RowVectorXd& covariates, const Eigen::VectorXd& code) {
+  const NormativeDeviation d = m.deviation(age, covariates, code);
+  return RegionDeviation{d.t2, d.f_percentile, chi2_percentile(d.t2, static_cast<double>(code.size())), d.p_value, d.expected,
+                         m.band(age, covariates).sd, d.t};
+}
+
+// Per region: the code's deviation from its reference, Holm across the regions.
+std::vector<ProfileRegionResult> region_deviations(const TrainedModel& model, const Eigen::RowVectorXd& code, const RegionDeviationFunction& deviation) {
   const int kappa = model.kappa();
   std::vector<ProfileRegionResult> regions;
   for (size_t r = 0; r < model.region_names().size(); ++r) {
-    const std::string& name = model.region_names()[r];
-    const Eigen::Index first = static_cast<Eigen::Index>(r) * kappa;
-    std::unique_ptr<ReferenceCohort> cohort;
-    try {
-      cohort = std::make_unique<ReferenceCohort>(ref_codes.middleCols(first, kappa));
-    } catch (const InputError& e) {
-      throw InputError(reference_file + ", region '" + name + "': " + e.what());
-    }
     ProfileRegionResult x;
-    x.region = name;
-    x.code = code.segment(first, kappa).transpose();
-    const ReferenceCohort::Deviation d = cohort->deviation(x.code);
-    x.mahalanobis = d.distance;
+    x.region = model.region_names()[r];
+    x.code = code.segment(static_cast<Eigen::Index>(r) * kappa, kappa).transpose();
+    const RegionDeviation d = deviation(r, x.code);
     x.d2 = d.d2;
+    x.mahalanobis = std::sqrt(d.d2);
     x.chi2_percentile = d.chi2_percentile;
-    x.percentile = d.f_percentile;
-    x.p = d.p_value;
+    x.percentile = d.percentile;
+    x.p = d.p;
     x.flag = percentile_flag(x.percentile);
-    x.reference_mean = cohort->mean();
-    x.reference_sd = cohort->sd();
+    x.reference_mean = d.mean;
+    x.reference_sd = d.sd;
     x.z = d.z;
     regions.push_back(x);
   }
@@ -235,6 +268,18 @@ std::vector<ProfileRegionResult> region_deviations(const TrainedModel& model, co
     regions[r].deviates = flags.deviates[r];
   }
   return regions;
+}
+
+// The normative file's regions must be the model's, in order, with its latents.
+void check_normative_against_model(const NormativeFile& n, const TrainedModel& model, const std::filesystem::path& file) {
+  if (n.regions.size() != model.region_names().size())
+    throw InputError(file.string() + ": a normative model of " + std::to_string(n.regions.size()) + " regions; the model has " +
+                     std::to_string(model.region_names().size()));
+  for (size_t r = 0; r < n.regions.size(); ++r)
+    if (n.regions[r].name != model.region_names()[r] || n.regions[r].model.latents() != model.kappa())
+      throw InputError(file.string() + ": its region " + std::to_string(r + 1) + " is '" + n.regions[r].name + "' with " +
+                       std::to_string(n.regions[r].model.latents()) + " latents; the model's is '" + model.region_names()[r] + "' with " +
+                       std::to_string(model.kappa()) + " (fit it on codes of this model)");
 }
 
 ProfileOmnibus omnibus_deviation(const Eigen::MatrixXd& ref_codes, const Eigen::RowVectorXd& code) {
@@ -275,11 +320,12 @@ struct ProfileFields {
   Eigen::VectorXd scan_displacement; // per vertex: the scan's normal displacement from the decoded reference mean
 };
 
-// displacement.ply/.csv: the scan and its decoded code against the decoded reference-mean code.
-ProfileFields write_displacement(const StudyOutput& out, const TrainedModel& model, const Mesh& scan, const Eigen::MatrixXd& ref_codes,
+// displacement.ply/.csv: the scan and its decoded code against the decoded reference-mean code (a cohort's
+// mean, or the normative mean at the subject's age).
+ProfileFields write_displacement(const StudyOutput& out, const TrainedModel& model, const Mesh& scan, const Eigen::RowVectorXd& reference_code,
                                  const Eigen::RowVectorXd& code, const std::vector<ProfileRegionResult>& regions, double mm_per_unit) {
   Eigen::MatrixXd decode(2, code.size());
-  decode.row(0) = ref_codes.colwise().mean();
+  decode.row(0) = reference_code;
   decode.row(1) = code;
   const std::vector<Vertices> decoded = model.generate(decode);
   const Mesh& tmpl = model.template_mesh();
@@ -343,17 +389,58 @@ AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const Loa
   return AlignedScan{registered, Alignment(), vertex_spread(registered.V)};
 }
 
-ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, const std::string& subject_id, const std::string& reference_file,
-                            const ReferenceSelection& selection, const Alignment& alignment, const DistanceUnit& unit,
-                            const std::vector<ProfileRegionResult>& regions) {
+// What a profile compares the subject with: the reference cohort's codes, or a normative model.
+struct ProfileReference {
+  std::string file;         // the codes CSV (of the normative model's cohort)
+  std::size_t n = 0;
+  std::string match;
+  CodeKind kind = CodeKind::Mu;
+  Eigen::MatrixXd codes;    // the cohort's (empty with a normative model)
+  std::optional<NormativeFile> normative;
+  Eigen::RowVectorXd covariates;  // the subject's design row for the normative model
+};
+
+ProfileReference load_reference(const ProfileOptions& o, const TrainedModel& model, const std::string& subject_id) {
+  ProfileReference r;
+  if (!o.normative.empty()) {
+    r.normative = read_normative_file(o.normative);
+    check_normative_against_model(*r.normative, model, o.normative);
+    r.file = r.normative->reference;
+    r.n = r.normative->reference_n;
+    r.kind = r.normative->code_kind.value_or(CodeKind::Mu);
+    try {
+      r.covariates = normative_design_row(*r.normative, o.covariates);
+    } catch (const InputError& e) {
+      throw InputError(o.normative.string() + ": " + e.what());
+    }
+    return r;
+  }
+  const NumericTable reference = read_numeric_table(o.reference, {}, true);
+  const std::vector<int> latent_cols = model_latent_columns(model, reference);
+  const ReferenceSelection selection = select_reference(o, reference, subject_id);
+  require_enough_reference(selection, reference.file, model.kappa());
+  r.file = reference.file;
+  r.n = selection.members.size();
+  r.match = selection.match;
+  r.kind = reference_code_kind(reference);
+  r.codes = reference_codes(reference, selection.members, latent_cols);
+  return r;
+}
+
+ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, const std::string& subject_id, const ProfileReference& reference,
+                            const Alignment& alignment, const DistanceUnit& unit, const std::vector<ProfileRegionResult>& regions) {
   ProfileSummary s;
   s.header = out.header();
   s.model = fs::absolute(o.model_dir).lexically_normal().string();
   s.subject = subject_id;
   s.scan = o.scan.string();
-  s.reference = reference_file;
-  s.reference_n = selection.members.size();
-  s.match = selection.match;
+  s.reference = reference.file;
+  s.reference_n = reference.n;
+  s.match = reference.match;
+  if (reference.normative) {
+    s.normative = fs::absolute(o.normative).lexically_normal().string();
+    s.age = o.age;
+  }
   s.unit = unit.name;
   s.mm_per_unit = unit.mm_per_unit;
   s.alignment = {align_mode_name(*o.align), alignment.rms_before * unit.mm_per_unit, alignment.rms_after * unit.mm_per_unit};
@@ -367,6 +454,18 @@ ProfileSummary make_summary(const StudyOutput& out, const ProfileOptions& o, con
   return s;
 }
 
+ProfileOmnibus normative_omnibus(const ProfileReference& r, double age, const Eigen::RowVectorXd& code) {
+  ProfileOmnibus o;
+  o.latents = static_cast<int>(code.size());
+  if (!r.normative->all) {
+    o.note = "the normative model has no model of all latents at once";
+    return o;
+  }
+  const NormativeDeviation d = r.normative->all->model.deviation(age, r.covariates, code.transpose());
+  return {o.latents, true, std::sqrt(d.t2), d.f_percentile, d.p_value, chi2_percentile(d.t2, static_cast<double>(code.size())),
+          "all latents against the normative model at the subject's age, exact F"};
+}
+
 }  // namespace
 
 // The progress lines are left to the caller: the study prints nothing while it works.
@@ -377,16 +476,12 @@ ProfileResult run_profile(const ProfileOptions& options) {
   ProfileOptions o = options;
   o.align = o.registration ? AlignMode::None : resolve_alignment(options.align, loaded.manifest());
   const std::shared_ptr<const TrainedModel> model = loaded.network();
-  const NumericTable reference = read_numeric_table(o.reference, {}, true);
-  const std::vector<int> latent_cols = model_latent_columns(*model, reference);
   const std::string subject_id = o.subject.empty() ? o.scan.stem().string() : o.subject;
-  const ReferenceSelection selection = select_reference(o, reference, subject_id);
-  require_enough_reference(selection, reference.file, model->kappa());
+  const ProfileReference reference = load_reference(o, *model, subject_id);
 
   // The scan is encoded into the kind of codes the reference holds (code_kind; older files: mu).
-  const CodeKind kind = reference_code_kind(reference);
-  out.set_code_kind(kind);
-  const ShapeCoder& coder = loaded.coder(kind);
+  out.set_code_kind(reference.kind);
+  const ShapeCoder& coder = loaded.coder(reference.kind);
   ScanReliability reliability = recorded_reliability(o, subject_id);
   const AlignedScan scan = o.registration ? registered_scan(out, o, loaded, reliability) : read_aligned_scan(coder, o.scan, *o.align);
   const Eigen::RowVectorXd code = coder.encode({scan.mesh.V}).row(0);
@@ -394,17 +489,33 @@ ProfileResult run_profile(const ProfileOptions& options) {
                                           o.align == AlignMode::Similarity, code);
   if (screening.verdict == ScreeningVerdict::Outlier && !o.allow_outliers)
     throw InputError(o.scan.string() + ": refused as out of distribution: " + screening.reason + " (--allow-outliers profiles it anyway)");
-  const Eigen::MatrixXd ref_codes = reference_codes(reference, selection.members, latent_cols);
   ProfileResult result;
-  result.regions = region_deviations(*model, ref_codes, code, reference.file);
+  if (reference.normative) {
+    const double age = *o.age;
+    try {
+      result.regions = region_deviations(*model, code, [&](size_t r, const Eigen::VectorXd& c) {
+        return from_normative(reference.normative->regions[r].model, age, reference.covariates, c);
+      });
+    } catch (const InputError& e) {
+      throw InputError(o.normative.string() + ": " + e.what());
+    }
+  } else {
+    result.regions = region_deviations(*model, code, cohort_deviations(*model, reference.codes, reference.file));
+  }
   mark_registration(result.regions, reliability);
-  write_tables(out, result.regions, selection.members.size());
+  write_tables(out, result.regions, reference.n);
+  Eigen::RowVectorXd reference_code(code.size());
+  if (reference.normative)
+    for (size_t r = 0; r < result.regions.size(); ++r)
+      reference_code.segment(static_cast<Eigen::Index>(r) * model->kappa(), model->kappa()) = result.regions[r].reference_mean.transpose();
+  else
+    reference_code = reference.codes.colwise().mean();
   const DistanceUnit unit = distance_unit(o.mm_per_unit, loaded.manifest(), o.model_dir.string());
-  const ProfileFields fields = write_displacement(out, *model, scan.mesh, ref_codes, code, result.regions, unit.mm_per_unit);
+  const ProfileFields fields = write_displacement(out, *model, scan.mesh, reference_code, code, result.regions, unit.mm_per_unit);
   render_figures(out, fields, unit);
-  result.summary = make_summary(out, o, subject_id, reference.file, selection, scan.alignment, unit, result.regions);
+  result.summary = make_summary(out, o, subject_id, reference, scan.alignment, unit, result.regions);
   result.summary.max_abs_displacement = fields.scan_displacement.cwiseAbs().maxCoeff();
-  result.summary.omnibus = omnibus_deviation(ref_codes, code);
+  result.summary.omnibus = reference.normative ? normative_omnibus(reference, *o.age, code) : omnibus_deviation(reference.codes, code);
   result.summary.screening = screening_note(screening, o.allow_outliers);
   out.commit(result.summary);
   result.folder = out.destination();

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <cstddef>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -31,7 +32,12 @@ struct MatchRule {
 
 struct ProfileOptions {
   std::filesystem::path model_dir;
-  std::filesystem::path reference;           // codes CSV of the reference cohort (ledvae encode)
+  std::filesystem::path reference;           // codes CSV of the reference cohort (ledvae encode); or, instead:
+  // a normative model (`study normative`'s normative.json): each region against its norm at the subject's
+  // age and covariates (its name -> value), no reference codes needed
+  std::filesystem::path normative;
+  std::optional<double> age;
+  std::map<std::string, std::string> covariates;
   std::filesystem::path reference_subjects;  // subjects CSV of the reference cohort; needed by `match`
   std::vector<MatchRule> match;              // all must hold
   std::filesystem::path scan;                // the subject's mesh, in the model's template correspondence
@@ -90,6 +96,8 @@ struct ProfileSummary {
   std::string subject, scan, reference;
   std::size_t reference_n = 0;
   std::string match;      // the applied rules, "column=value,..."; empty without rules
+  std::string normative;  // the normative model file when the profile used one (reference is then its cohort's codes file)
+  std::optional<double> age;  // the subject's age, with a normative model
   std::string unit = "units";  // of the displacement files, the figure and the alignment RMS: "mm" when known
   double mm_per_unit = 1;
   double max_abs_displacement = 0;  // of the scan from the decoded reference mean, along the normals

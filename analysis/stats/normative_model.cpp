@@ -5,6 +5,7 @@
 #include <boost/math/distributions/fisher_f.hpp>
 #include <boost/math/distributions/students_t.hpp>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -14,6 +15,12 @@
 namespace ledvae {
 
 namespace {
+
+std::string short_text(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", v);
+  return text;
+}
 
 Eigen::MatrixXd design(const NaturalSpline& spline, const Eigen::VectorXd& age, const Eigen::MatrixXd& covariates) {
   Eigen::MatrixXd x(age.size(), spline.size() + covariates.cols());
@@ -157,8 +164,8 @@ Eigen::RowVectorXd NormativeModel::design_row(double age, const Eigen::RowVector
   if (covariates.size() != p_.covariates)
     throw InputError("normative model: " + std::to_string(covariates.size()) + " covariates given, the model has " + std::to_string(p_.covariates));
   if (!(age >= age_min() && age <= age_max()))
-    throw InputError("age " + std::to_string(age) + " lies outside the reference's range " + std::to_string(age_min()) + " to " +
-                     std::to_string(age_max()) + "; the normative model does not extrapolate");
+    throw InputError("age " + short_text(age) + " lies outside the reference's range " + short_text(age_min()) + " to " +
+                     short_text(age_max()) + "; the normative model does not extrapolate");
   Eigen::RowVectorXd row(mean_spline_.size() + p_.covariates);
   row.head(mean_spline_.size()) = mean_spline_.basis(age);
   if (p_.covariates > 0) row.tail(p_.covariates) = covariates;

@@ -130,5 +130,60 @@ TEST(NormativeStudy, ALevelTheReferenceNeverHadIsRefused) {
             std::string::npos);
 }
 
+// `study profile --normative`: a subject's regions against their norms at its age (the model's own
+// deviation of the same code, to the digits the table keeps), the refusals of a missing age, an age outside
+// the reference and a missing covariate; the normative file must describe the profiled model's regions.
+TEST(NormativeStudy, ProfileAgainstTheNormativeModelAtTheSubjectsAge) {
+  ScratchDir dir;
+  ASSERT_EQ(run_ledvae("phantom --vertices 3000 --out " + (dir / "ph").string()).exit_code, 0);
+  const std::string tmpl = " --template " + (dir / "ph" / "phantom.ply").string() + " --palette " + (dir / "ph" / "palette.csv").string();
+  ASSERT_EQ(run_ledvae("synth" + tmpl + " --subjects 160 --seed 5 --factors-per-region 2 --out " + (dir / "pop").string()).exit_code, 0);
+  ASSERT_EQ(run_ledvae("prepare --kappa 3" + tmpl + " --data " + (dir / "pop" / "meshes").string() + " --out " + (dir / "model").string()).exit_code, 0);
+  ASSERT_EQ(run_ledvae("train --arch pca --model " + (dir / "model").string()).exit_code, 0);
+  const auto encoded = run_ledvae("encode --model " + (dir / "model").string() + " --scans " + (dir / "pop" / "meshes").string() + " --out " +
+                                  (dir / "codes.csv").string());
+  ASSERT_EQ(encoded.exit_code, 0) << encoded.output;
+  const CsvTable codes = read_csv(dir / "codes.csv");
+  Rng rng(8);
+  {
+    std::ofstream subjects(dir / "subjects.csv");
+    subjects << "subject,age,sex\n";
+    for (const auto& row : codes.rows) subjects << row[0] << ',' << 18 * rng.uniform() << ',' << (rng.uniform() < 0.5 ? "F" : "M") << '\n';
+  }
+  const std::string subject = codes.rows[7][0];
+  // The profiled subject is in the reference here; the comparison below is of the same code either way.
+  ASSERT_EQ(run_ledvae("study normative --reference " + (dir / "codes.csv").string() + " --reference-subjects " + (dir / "subjects.csv").string() +
+                       " --covariates sex --out " + (dir / "normative").string()).exit_code, 0);
+  const std::string profile = "study profile --model " + (dir / "model").string() + " --normative " + (dir / "normative" / "normative.json").string() +
+                              " --scan " + (dir / "pop" / "meshes" / (subject + ".ply")).string();
+  const auto r = run_ledvae(profile + " --age 6.5 --covariate sex=F --out " + (dir / "profile").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("at age 6.5 against the normative model of 160 reference subjects"), std::string::npos) << r.output;
+  const NormativeFile file = read_normative_file(dir / "normative" / "normative.json");
+  const CsvTable results = read_csv(dir / "profile" / "results.csv");
+  ASSERT_EQ(results.rows.size(), file.regions.size());
+  const Eigen::RowVectorXd female = normative_design_row(file, {{"sex", "F"}});
+  for (size_t k = 0; k < file.regions.size(); ++k) {
+    Eigen::VectorXd code(3);
+    for (int j = 0; j < 3; ++j) code(j) = codes.number(7, codes.column(file.regions[k].latents[static_cast<size_t>(j)]));
+    const NormativeDeviation d = file.regions[k].model.deviation(6.5, female, code);
+    EXPECT_EQ(results.rows[k][0], file.regions[k].name);
+    EXPECT_NEAR(results.number(k, results.column("percentile")), d.f_percentile, 1e-4 * std::max(1.0, d.f_percentile)) << file.regions[k].name;
+  }
+  const auto summary = nlohmann::json::parse(read_file_bytes(dir / "profile" / "summary.json"));
+  EXPECT_EQ(summary["age"], 6.5);
+  EXPECT_NE(summary["normative"].get<std::string>().find("normative.json"), std::string::npos);
+  EXPECT_EQ(summary["omnibus"]["latents"], 36);
+  for (const auto& [args, message] : {std::pair<std::string, std::string>{" --covariate sex=F", "--normative needs the subject's --age"},
+                                      {" --age 30 --covariate sex=F", "lies outside the reference's range"},
+                                      {" --age 5", "needs the subject's 'sex' (--covariate sex=VALUE)"},
+                                      {" --age 5 --covariate sex=X", "the reference has no subject with 'X'"}}) {
+    const auto refused = run_ledvae(profile + args + " --out " + (dir / "refused").string());
+    EXPECT_NE(refused.exit_code, 0) << args;
+    EXPECT_NE(refused.output.find(message), std::string::npos) << args << "\n" << refused.output;
+    EXPECT_FALSE(fs::exists(dir / "refused")) << args;
+  }
+}
+
 }  // namespace
 }  // namespace ledvae

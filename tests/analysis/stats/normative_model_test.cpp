@@ -4,6 +4,8 @@
 // degrees of freedom follow the data, and it refuses ages the reference does not cover.
 #include <gtest/gtest.h>
 
+#include <boost/math/distributions/fisher_f.hpp>
+#include <boost/math/distributions/non_central_f.hpp>
 #include <cmath>
 #include <string>
 
@@ -105,6 +107,53 @@ TEST(NormativeModel, FlagsAtTheNominalRateAtEveryAgeDecileWhereAnAgeBandDoesNot)
     EXPECT_NEAR(rate, 0.05, 3.5 * std::sqrt(0.05 * 0.95 / per_decile)) << "age decile " << decile << ": " << rate;
     if (decile == 0) EXPECT_GT(band_flagged / 200.0, 0.15) << "the two-year band at its lower edge: " << band_flagged / 200.0;
   }
+}
+
+// A growth anomaly planted in one of four regions (its first latent 1.5 sd from the norm at the child's
+// age): with Holm across the regions at 5 %, that region is flagged at the rate the non-central F predicts
+// (non-centrality 1.5^2 / (1 + h0), the level alpha / 4 when it is the smallest p), and the other three
+// together at most at the familywise 5 %.
+TEST(NormativeModel, APlantedRegionalAnomalyIsFlaggedAtThePredictedPowerAndNoOtherRegionIs) {
+  Rng rng(21);
+  const int regions = 4, n = 2000;
+  Eigen::VectorXd age(n);
+  Eigen::MatrixXd none(n, 0);
+  std::vector<Eigen::MatrixXd> codes(regions, Eigen::MatrixXd(n, 3));
+  auto mean = [](int region, double a) { return Eigen::Vector3d(std::sqrt(a) + region, 0.2 * a, -0.1 * a * region); };
+  auto sd = [](double a) { return 0.5 * (1 + a / 18); };
+  for (int i = 0; i < n; ++i) {
+    age(i) = 18 * rng.uniform();
+    for (int r = 0; r < regions; ++r)
+      codes[static_cast<size_t>(r)].row(i) = (mean(r, age(i)) + sd(age(i)) * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal())).transpose();
+  }
+  std::vector<NormativeModel> models;
+  for (int r = 0; r < regions; ++r) models.push_back(NormativeModel::fit(age, none, codes[static_cast<size_t>(r)]));
+  const int subjects = 3000;
+  int planted_flagged = 0, other_flagged = 0;
+  double predicted = 0;
+  for (int s = 0; s < subjects; ++s) {
+    const double a = 1 + 16 * rng.uniform();
+    Eigen::VectorXd p(regions);
+    for (int r = 0; r < regions; ++r) {
+      Eigen::Vector3d y = mean(r, a) + sd(a) * Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal());
+      if (r == 0) y(0) += 1.5 * sd(a);
+      p(r) = models[static_cast<size_t>(r)].deviation(a, Eigen::RowVectorXd(0), y).p_value;
+    }
+    const RegionFlags flags = flag_deviating_regions(p);
+    planted_flagged += flags.deviates[0];
+    for (int r = 1; r < regions; ++r) other_flagged += flags.deviates[static_cast<size_t>(r)];
+    const double nu = models[0].error_df(), df2 = nu - 3 + 1;
+    const double critical = boost::math::quantile(boost::math::complement(boost::math::fisher_f_distribution<double>(3, df2), 0.05 / regions));
+    // The band's sd^2 is S_00 g (1 + h0): the shift of 1.5 sd is 1.5 / sqrt(1 + h0) predictive sd.
+    const double one_plus_h0 = std::pow(models[0].band(a, Eigen::RowVectorXd(0)).sd(0), 2) /
+                               (models[0].parameters().residual_covariance(0, 0) * models[0].spread(a));
+    const boost::math::non_central_f_distribution<double> shifted(3, df2, 1.5 * 1.5 / one_plus_h0);
+    predicted += boost::math::cdf(boost::math::complement(shifted, critical));
+  }
+  predicted /= subjects;
+  const double rate = static_cast<double>(planted_flagged) / subjects;
+  EXPECT_NEAR(rate, predicted, 3.5 * std::sqrt(predicted * (1 - predicted) / subjects)) << "measured " << rate << ", predicted " << predicted;
+  EXPECT_LE(static_cast<double>(other_flagged) / subjects, 0.05 + 3 * std::sqrt(0.05 * 0.95 / subjects)) << other_flagged;
 }
 
 TEST(NormativeModel, CrossValidationChoosesTheCurvatureTheDataHave) {
