@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# Issue 35's long runs: encode and register of many scans in one process, with each run's peak resident
+# memory (getrusage of the child) and time, to show that memory does not grow with the number of scans.
+#   scripts/long_runs.sh [ENCODE_SCANS] [REGISTER_SCANS] [WORK_DIR]   (defaults 10000, 1000, /tmp/ledvae-long-runs)
+# Encode: FLAME meshes (5,023 vertices; 30 synthetic heads hard-linked to the count) into a PCA model of
+# the FLAME template, with 1/10 of the count as the comparison. Register: raw scans of the 1,352-vertex
+# phantom (40 distinct simulated scans, re-meshed to about 1,850 vertices, noise and two holes,
+# hard-linked) into its PCA model, and 1/10 of the count. About 20 minutes for 1,000 registrations on 2 cores.
+set -euo pipefail
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+encode_n=${1:-10000}
+register_n=${2:-1000}
+work=${3:-/tmp/ledvae-long-runs}
+mkdir -p "$work" && cd "$work"
+T="$templates/head_flame5023.ply" P="$templates/head_flame5023.regions.csv"
+[[ -f "$T" ]] || { echo "needs $T (../shared beside the checkout)" >&2; exit 1; }
+
+# Runs ledvae with the arguments; prints "<label>: <seconds> s, peak RSS <MB> MB".
+measured() {
+  local label=$1; shift
+  python3 - "$label" "$ledvae" "$@" <<'PY'
+import resource, subprocess, sys, time
+label, command = sys.argv[1], sys.argv[2:]
+start = time.time()
+subprocess.run([command[0], "--quiet"] + command[1:], check=True, stdout=subprocess.DEVNULL)
+peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+print(f"{label}: {time.time() - start:.1f} s, peak RSS {peak:.0f} MB")
+PY
+}
+
+# hard_links SOURCE_DIR COUNT DEST: COUNT names in DEST linking the files of SOURCE_DIR in turn.
+hard_links() {
+  local files=("$1"/*) count=$2 dest=$3
+  rm -rf "$dest" && mkdir -p "$dest"
+  for ((i = 0; i < count; i++)); do ln "${files[i % ${#files[@]}]}" "$dest/scan_$(printf %06d "$i").${files[0]##*.}"; done
+}
+
+if [[ ! -d flame/model/linear_model ]]; then
+  $ledvae --quiet synth --template "$T" --palette "$P" --include-contours --subjects 30 --seed 2 --out flame/pop > /dev/null
+  $ledvae --quiet prepare --template "$T" --palette "$P" --include-contours --data flame/pop/meshes --out flame/model > /dev/null 2>&1
+  $ledvae --quiet train --arch pca --model flame/model > /dev/null
+fi
+for n in $((encode_n / 10)) "$encode_n"; do
+  hard_links flame/pop/meshes "$n" "encode_$n"
+  measured "encode of $n FLAME meshes" encode --model flame/model --scans "encode_$n" --out "encode_$n.csv" --threads 1
+done
+
+if [[ ! -d phantom/model/linear_model ]]; then
+  $ledvae --quiet phantom --vertices 1300 --out phantom/ph > /dev/null
+  $ledvae --quiet synth --template phantom/ph/phantom.ply --palette phantom/ph/palette.csv --subjects 60 --seed 3 --factors-per-region 2 \
+    --out phantom/pop > /dev/null
+  $ledvae --quiet prepare --kappa 2 --template phantom/ph/phantom.ply --palette phantom/ph/palette.csv --data phantom/pop/meshes \
+    --out phantom/model > /dev/null 2>&1
+  $ledvae --quiet train --arch pca --model phantom/model > /dev/null
+  mkdir -p phantom/raw
+  for i in $(seq 0 39); do
+    $ledvae --quiet simulate-scan --mesh "phantom/pop/meshes/subject_$(printf %05d "$i").ply" --out "phantom/raw/s$i.ply" --vertices 1500 \
+      --noise 0.001 --rotate "$((i % 7)),$((i % 11)),0" --holes 2 --hole-radius 0.05 --seed "$i" > /dev/null
+  done
+fi
+for n in $((register_n / 10)) "$register_n"; do
+  hard_links phantom/raw "$n" "register_$n"
+  rm -rf "registered_$n"
+  measured "register of $n raw phantom scans" register --model phantom/model --scans "register_$n" --out "registered_$n" --threads 1
+done
