@@ -10,6 +10,7 @@
 #include "analysis/core/files.h"
 #include "analysis/io/csv.h"
 #include "studies/study_data.h"
+#include "viz/charts.h"
 
 namespace ledvae {
 
@@ -148,6 +149,53 @@ Eigen::RowVectorXd normative_design_row(const NormativeFile& model, const std::m
   return row;
 }
 
+std::vector<GrowthChartPanel> growth_chart_panels(const NormativeFile& model, const Eigen::RowVectorXd& covariates,
+                                                  const std::optional<GrowthChartSubject>& subject) {
+  std::vector<GrowthChartPanel> panels;
+  for (size_t r = 0; r < model.regions.size(); ++r) {
+    const NormativeModel& m = model.regions[r].model;
+    int latent = 0;
+    if (subject) {
+      const NormativeDeviation d = m.deviation(subject->age, covariates, subject->codes.at(r));
+      d.t.cwiseAbs().maxCoeff(&latent);
+    }
+    GrowthChartPanel p;
+    p.region = model.regions[r].name;
+    p.latent = model.regions[r].latents[static_cast<size_t>(latent)];
+    const double t975 = boost::math::quantile(boost::math::students_t_distribution<double>(m.error_df()), 0.975);
+    for (int i = 0; i <= 60; ++i) {
+      const double a = m.age_min() + (m.age_max() - m.age_min()) * i / 60.0;
+      const NormativeModel::Band band = m.band(a, covariates);
+      p.age.push_back(a);
+      p.mean.push_back(band.mean(latent));
+      p.lower.push_back(band.mean(latent) - t975 * band.sd(latent));
+      p.upper.push_back(band.mean(latent) + t975 * band.sd(latent));
+    }
+    if (subject) p.subject = std::make_pair(subject->age, subject->codes.at(r)(latent));
+    panels.push_back(std::move(p));
+  }
+  return panels;
+}
+
+void render_growth_charts(const std::vector<GrowthChartPanel>& panels, const std::string& age_name, const fs::path& png) {
+  std::vector<ChartPanel> charts;
+  for (const GrowthChartPanel& p : panels) {
+    ChartPanel c;
+    c.title = p.region + " (" + p.latent + ")";
+    c.series.push_back({"normative mean", p.age, p.mean, Rgb{40, 90, 170}, false, false});
+    c.series.push_back({"2.5 %", p.age, p.lower, Rgb{120, 120, 120}, true, false});
+    c.series.push_back({"97.5 %", p.age, p.upper, Rgb{120, 120, 120}, true, false});
+    if (p.subject) c.series.push_back({"subject", {p.subject->first}, {p.subject->second}, Rgb{200, 30, 30}, false, true});
+    charts.push_back(std::move(c));
+  }
+  ChartOptions o;
+  o.width = 360;
+  o.height = 260;
+  o.x_label = age_name;
+  o.y_label = "code";
+  render_line_chart_grid_png(charts, 4, png, o);
+}
+
 void to_json(json& j, const NormativeSummary& s) {
   json blocks = json::array();
   for (const NormativeSummary::Block& b : s.blocks)
@@ -228,6 +276,10 @@ StudyResult<NormativeSummary> run_normative(const NormativeOptions& o) {
         band_rows.push_back({b->name, b->latents[static_cast<size_t>(k)], format_number(a), format_number(band.mean(k)),
                              format_number(band.mean(k) - t975 * band.sd(k)), format_number(band.mean(k) + t975 * band.sd(k))});
     }
+  }
+  if (out.figures_possible()) {
+    render_growth_charts(growth_chart_panels(model, baseline), o.age, out.folder() / "growth_charts.png");
+    out.add_figure("growth_charts.png");
   }
   out.write_csv("fit.csv", {"block", "latents", "age_df", "spread_df", "error_df", "spread_ratio"}, fit_rows);
   out.write_csv("bands.csv", {"block", "latent", o.age, "mean", "lower_2.5", "upper_97.5"}, band_rows);

@@ -56,6 +56,23 @@ NormativeFile read_normative_file(const std::filesystem::path& file);  // InputE
 // missing one, a level the reference did not have, or a non-number for a numeric covariate.
 Eigen::RowVectorXd normative_design_row(const NormativeFile& model, const std::map<std::string, std::string>& values);
 
+// Growth charts, one panel per region: the normative mean of one latent over the reference's ages at
+// the given covariates, its central 95 % predictive band (dashed), and a subject's point when given. The
+// latent shown is the subject's most deviating one (largest |t|), else the region's first.
+struct GrowthChartSubject {
+  double age = 0;
+  std::vector<Eigen::VectorXd> codes;  // per region, its latents
+};
+struct GrowthChartPanel {
+  std::string region, latent;
+  std::vector<double> age, mean, lower, upper;
+  std::optional<std::pair<double, double>> subject;  // (age, value)
+};
+std::vector<GrowthChartPanel> growth_chart_panels(const NormativeFile& model, const Eigen::RowVectorXd& covariates,
+                                                  const std::optional<GrowthChartSubject>& subject = std::nullopt);
+// growth_charts.png of the panels (needs a display: the caller checks StudyOutput::figures_possible).
+void render_growth_charts(const std::vector<GrowthChartPanel>& panels, const std::string& age_name, const std::filesystem::path& png);
+
 struct NormativeSummary {
   StudyHeader header;
   std::string reference, reference_subjects, age;

@@ -513,6 +513,13 @@ ProfileResult run_profile(const ProfileOptions& options) {
   const DistanceUnit unit = distance_unit(o.mm_per_unit, loaded.manifest(), o.model_dir.string());
   const ProfileFields fields = write_displacement(out, *model, scan.mesh, reference_code, code, result.regions, unit.mm_per_unit);
   render_figures(out, fields, unit);
+  if (reference.normative && out.figures_possible()) {
+    GrowthChartSubject subject{*o.age, {}};
+    for (const ProfileRegionResult& r : result.regions) subject.codes.push_back(r.code);
+    render_growth_charts(growth_chart_panels(*reference.normative, reference.covariates, subject), reference.normative->age,
+                         out.folder() / "growth_charts.png");
+    out.add_figure("growth_charts.png");
+  }
   result.summary = make_summary(out, o, subject_id, reference, scan.alignment, unit, result.regions);
   result.summary.max_abs_displacement = fields.scan_displacement.cwiseAbs().maxCoeff();
   result.summary.omnibus = reference.normative ? normative_omnibus(reference, *o.age, code) : omnibus_deviation(reference.codes, code);

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -56,24 +57,50 @@ CommandResult run_ledvae(const std::string& arguments, const std::string& env_pr
   return result;
 }
 
-SignalledRun signal_when(const std::vector<std::string>& command, const std::function<bool()>& ready, int signal,
-                         const std::function<pid_t(pid_t started)>& whom, double timeout_s) {
-  std::vector<std::string> all = command;
+namespace {
+
+// `command` started in the background (argv[0] looked up in PATH) with stdout and stderr into a
+// temporary log; pid 0 when it could not be started.
+struct LoggedProcess {
+  pid_t pid = 0;
+  std::string log_name;
+};
+
+LoggedProcess start_logged(std::vector<std::string> command) {
   std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
+  for (auto& a : command) argv.push_back(a.data());
   argv.push_back(nullptr);
-  char log_name[] = "/tmp/ledvae-signalled-XXXXXX";
+  char log_name[] = "/tmp/ledvae-run-XXXXXX";
   const int log = ::mkstemp(log_name);
-  SignalledRun run;
-  if (log < 0) return run;
+  LoggedProcess p;
+  if (log < 0) return p;
+  p.log_name = log_name;
   posix_spawn_file_actions_t files;
   posix_spawn_file_actions_init(&files);
   posix_spawn_file_actions_adddup2(&files, log, 1);
   posix_spawn_file_actions_adddup2(&files, log, 2);
-  pid_t pid = 0;
-  const bool started = posix_spawnp(&pid, all[0].c_str(), &files, nullptr, argv.data(), environ) == 0;
+  if (posix_spawnp(&p.pid, command[0].c_str(), &files, nullptr, argv.data(), environ) != 0) p.pid = 0;
   posix_spawn_file_actions_destroy(&files);
-  if (started) {
+  ::close(log);
+  return p;
+}
+
+// The log's text, and the log removed.
+std::string take_log(const LoggedProcess& p) {
+  if (p.log_name.empty()) return "";
+  std::string text = read_file_bytes(p.log_name);
+  std::filesystem::remove(p.log_name);
+  return text;
+}
+
+}  // namespace
+
+SignalledRun signal_when(const std::vector<std::string>& command, const std::function<bool()>& ready, int signal,
+                         const std::function<pid_t(pid_t started)>& whom, double timeout_s) {
+  const LoggedProcess process = start_logged(command);
+  SignalledRun run;
+  if (process.pid > 0) {
+    const pid_t pid = process.pid;
     pid_t target = 0;
     for (int i = 0; i < static_cast<int>(timeout_s * 500); ++i) {
       target = whom ? whom(pid) : pid;
@@ -93,39 +120,22 @@ SignalledRun signal_when(const std::vector<std::string>& command, const std::fun
     }
     run.exit_code = ended && WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   }
-  ::close(log);
-  run.output = read_file_bytes(log_name);
-  std::filesystem::remove(log_name);
+  run.output = take_log(process);
   return run;
 }
 
 MeasuredRun run_ledvae_measured(const std::vector<std::string>& args) {
-  std::vector<std::string> all = {LEDVAE_BINARY, "--quiet"};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  char log_name[] = "/tmp/ledvae-measured-XXXXXX";
-  const int log = ::mkstemp(log_name);
+  std::vector<std::string> command = {LEDVAE_BINARY, "--quiet"};
+  command.insert(command.end(), args.begin(), args.end());
+  const LoggedProcess process = start_logged(command);
   MeasuredRun run;
-  if (log < 0) return run;
-  posix_spawn_file_actions_t files;
-  posix_spawn_file_actions_init(&files);
-  posix_spawn_file_actions_adddup2(&files, log, 1);
-  posix_spawn_file_actions_adddup2(&files, log, 2);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, LEDVAE_BINARY, &files, nullptr, argv.data(), environ) == 0) {
-    int status = 0;
-    rusage usage{};
-    if (::wait4(pid, &status, 0, &usage) == pid) {
-      run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      run.peak_rss_kib = usage.ru_maxrss;
-    }
+  int status = 0;
+  rusage usage{};
+  if (process.pid > 0 && ::wait4(process.pid, &status, 0, &usage) == process.pid) {
+    run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.peak_rss_kib = usage.ru_maxrss;
   }
-  posix_spawn_file_actions_destroy(&files);
-  ::close(log);
-  run.output = read_file_bytes(log_name);
-  std::filesystem::remove(log_name);
+  run.output = take_log(process);
   return run;
 }
 
@@ -158,6 +168,8 @@ pid_t child_with_environment(pid_t parent, const std::string& variable) {
 bool kill_ledvae_when(const std::vector<std::string>& args, const std::function<bool()>& ready, double timeout_s) {
   return signal_ledvae_when(args, ready, SIGKILL, timeout_s).ready;
 }
+
+int line_count(const std::string& text) { return static_cast<int>(std::count(text.begin(), text.end(), '\n')); }
 
 void write_text(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);

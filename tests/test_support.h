@@ -52,6 +52,7 @@ struct MeasuredRun {
 MeasuredRun run_ledvae_measured(const std::vector<std::string>& args);
 
 void write_text(const std::filesystem::path& path, const std::string& text);
+int line_count(const std::string& text);  // newline characters
 
 // Starts `ledvae --quiet <args...>` in the background, waits until `ready()` holds (polled every 2 ms,
 // at most `timeout_s`), then sends it `signal` and waits for it to end (at most `timeout_s` more, then

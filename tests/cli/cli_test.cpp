@@ -14,14 +14,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::CommandResult;
+using testing::line_count;
 using testing::run_ledvae;
 using testing::ScratchDir;
-
-int line_count(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
 
 bool has_leftovers(const fs::path& dir) {
   for (const auto& e : fs::directory_iterator(dir))

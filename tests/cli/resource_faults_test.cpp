@@ -17,14 +17,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing::CommandResult;
+using testing::line_count;
 using testing::run_ledvae;
 using testing::ScratchDir;
-
-int line_count(const std::string& s) {
-  int n = 0;
-  for (char c : s) n += c == '\n';
-  return n;
-}
 
 // Every entry of `dir`, for before/after comparisons.
 std::vector<std::string> listing(const fs::path& dir) {

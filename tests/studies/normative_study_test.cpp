@@ -13,6 +13,7 @@
 #include "analysis/io/csv.h"
 #include "studies/normative_study.h"
 #include "test_support.h"
+#include "viz/display.h"
 
 namespace ledvae {
 namespace {
@@ -90,6 +91,44 @@ TEST(NormativeStudy, TheModelFileReadBackGivesTheSameDeviations) {
   EXPECT_GT(planted.t(0), 3);
   const NormativeDeviation nose = file.regions[0].model.deviation(4.25, male, Eigen::Vector3d(std::sqrt(4.25), 0.425, 0));
   EXPECT_GT(nose.p_value, 0.3);
+}
+
+// The growth charts' data: per region the normative mean and its 95 % band over the reference's ages at
+// the given covariates; with a subject, its point, in the latent where it deviates most.
+TEST(NormativeStudy, GrowthChartsShowTheBandAndTheSubjectsMostDeviatingLatent) {
+  ScratchDir dir;
+  write_cohort(dir, 500, 6);
+  fit_with_sex(dir);
+  const NormativeFile file = read_normative_file(dir / "normative" / "normative.json");
+  const Eigen::RowVectorXd male = normative_design_row(file, {{"sex", "M"}});
+  const std::vector<GrowthChartPanel> plain = growth_chart_panels(file, male);
+  ASSERT_EQ(plain.size(), 3u);
+  EXPECT_EQ(plain[1].region, "jaw");
+  EXPECT_EQ(plain[1].latent, "jaw_1");
+  EXPECT_FALSE(plain[1].subject);
+  ASSERT_EQ(plain[1].age.size(), 61u);
+  EXPECT_DOUBLE_EQ(plain[1].age.front(), file.age_min);
+  EXPECT_DOUBLE_EQ(plain[1].age.back(), file.age_max);
+  for (size_t i = 0; i < plain[1].age.size(); ++i) {
+    const NormativeModel::Band band = file.regions[1].model.band(plain[1].age[i], male);
+    EXPECT_DOUBLE_EQ(plain[1].mean[i], band.mean(0));
+    EXPECT_NEAR(plain[1].upper[i] - plain[1].mean[i], 1.96 * band.sd(0), 0.01 * band.sd(0));  // t(~495) 97.5 % = 1.965
+    EXPECT_NEAR(plain[1].mean[i] - plain[1].lower[i], plain[1].upper[i] - plain[1].mean[i], 1e-12);
+  }
+  // The jaw's second latent 5 sd above its norm at 9 years: that is the latent shown, with the subject's value.
+  const double sd = 0.2 * (1 + 9.0 / 9);
+  GrowthChartSubject child{9, {Eigen::Vector3d(3, 0.9, 0), Eigen::Vector2d(0.3 * 9 + 0.5, std::log1p(9.0) + 5 * sd), Eigen::Vector2d(0.45, -0.18)}};
+  const std::vector<GrowthChartPanel> with = growth_chart_panels(file, male, child);
+  EXPECT_EQ(with[1].latent, "jaw_2");
+  ASSERT_TRUE(with[1].subject);
+  EXPECT_DOUBLE_EQ(with[1].subject->first, 9);
+  EXPECT_DOUBLE_EQ(with[1].subject->second, std::log1p(9.0) + 5 * sd);
+  if (display_available()) {
+    render_growth_charts(with, "age", dir / "growth.png");
+    const testing::PngImage image = testing::read_png(dir / "growth.png");
+    EXPECT_EQ(image.width, 4 * 360);
+    EXPECT_EQ(image.height, 260);
+  }
 }
 
 TEST(NormativeStudy, TheCommandFitsEveryRegionAndRefusesWhatItCannotFit) {
@@ -171,6 +210,9 @@ TEST(NormativeStudy, ProfileAgainstTheNormativeModelAtTheSubjectsAge) {
     EXPECT_NEAR(results.number(k, results.column("percentile")), d.f_percentile, 1e-4 * std::max(1.0, d.f_percentile)) << file.regions[k].name;
   }
   const auto summary = nlohmann::json::parse(read_file_bytes(dir / "profile" / "summary.json"));
+  if (display_available()) {
+    EXPECT_TRUE(fs::exists(dir / "profile" / "growth_charts.png"));
+  }
   EXPECT_EQ(summary["age"], 6.5);
   EXPECT_NE(summary["normative"].get<std::string>().find("normative.json"), std::string::npos);
   EXPECT_EQ(summary["omnibus"]["latents"], 36);
