@@ -4,7 +4,7 @@
 // age). Results folder: normative.json (the model file, a few kilobytes, that `study profile --normative`
 // loads), fit.csv (per block: the chosen degrees of freedom, the error df, how the spread changes over the
 // ages), bands.csv (the growth chart: per block, latent and age on a grid, the normative mean and its
-// central 95 % predictive band at the covariates' baseline), summary.json.
+// central 95 % predictive band at the covariates' baseline), growth_charts.png (with a display), summary.json.
 #pragma once
 #include <Eigen/Core>
 #include <filesystem>
