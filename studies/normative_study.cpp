@@ -125,6 +125,12 @@ NormativeFile read_normative_file(const fs::path& file) {
 }
 
 Eigen::RowVectorXd normative_design_row(const NormativeFile& model, const std::map<std::string, std::string>& values) {
+  for (const auto& [name, value] : values)
+    if (std::find(model.covariates.begin(), model.covariates.end(), name) == model.covariates.end()) {
+      std::string known;
+      for (const std::string& c : model.covariates) known += (known.empty() ? "" : ", ") + c;
+      throw InputError("the normative model has no covariate '" + name + "' (its covariates: " + (known.empty() ? "none" : known) + ")");
+    }
   for (const std::string& c : model.covariates) {
     if (!values.count(c)) throw InputError("the normative model needs the subject's '" + c + "' (--covariate " + c + "=VALUE)");
     const auto levels = model.levels.find(c);

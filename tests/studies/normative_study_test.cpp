@@ -164,6 +164,9 @@ TEST(NormativeStudy, ALevelTheReferenceNeverHadIsRefused) {
   const std::string message = testing::input_error_of([&] { normative_design_row(file, {{"sex", "X"}}); });
   EXPECT_NE(message.find("the reference has no subject with 'X' (its levels: F, M)"), std::string::npos) << message;
   EXPECT_NE(testing::input_error_of([&] { normative_design_row(file, {}); }).find("--covariate sex=VALUE"), std::string::npos);
+  EXPECT_NE(testing::input_error_of([&] { normative_design_row(file, {{"sex", "F"}, {"bmi", "21"}}); })
+                .find("the normative model has no covariate 'bmi' (its covariates: sex)"),
+            std::string::npos);
   testing::write_text(dir / "broken.json", R"({"format": "ledvae normative model", "version": 1})");
   EXPECT_NE(testing::input_error_of([&] { read_normative_file(dir / "broken.json"); }).find("broken.json: not a readable normative model"),
             std::string::npos);
