@@ -32,6 +32,7 @@ LEDVAE_COMMAND(compare_study_command);
 LEDVAE_COMMAND(associate_study_command);
 LEDVAE_COMMAND(profile_study_command);
 LEDVAE_COMMAND(normative_study_command);
+LEDVAE_COMMAND(change_study_command);
 LEDVAE_COMMAND(traversal_study_command);
 LEDVAE_COMMAND(interpolate_study_command);
 LEDVAE_COMMAND(swap_study_command);

@@ -19,6 +19,7 @@
 #include "studies/json_fields.h"
 #include "studies/normative_study.h"
 #include "studies/study_data.h"
+#include "studies/study_scan.h"
 #include "workflows/encode.h"
 #include "workflows/loaded_model.h"
 #include "workflows/register.h"
@@ -89,6 +90,7 @@ void to_json(nlohmann::json& j, const ProfileSummary& s) {
   j["multiplicity"] = "holm across regions, familywise 5 %";
   j["normative"] = s.normative;
   j["age"] = s.age ? nlohmann::json(*s.age) : nlohmann::json();
+  j["registration_fit"] = s.registration_fit ? nlohmann::json(*s.registration_fit) : nlohmann::json();
 }
 
 void from_json(const nlohmann::json& j, ProfileSummary& s) {
@@ -101,6 +103,7 @@ void from_json(const nlohmann::json& j, ProfileSummary& s) {
   s.unreliable_registration = j.value("unreliable_registration", std::vector<std::string>());
   s.normative = j.value("normative", "");
   if (j.contains("age") && !j.at("age").is_null()) s.age = j.at("age").get<double>();
+  if (j.contains("registration_fit") && !j.at("registration_fit").is_null()) s.registration_fit = j.at("registration_fit").get<RegistrationFit>();
 }
 
 namespace {
@@ -117,19 +120,6 @@ void check_options(const ProfileOptions& o) {
   if (o.registration && o.align) throw UsageError("--register brings the scan into the model's frame itself; drop --align");
   if (o.registration && !o.registration_regions.empty())
     throw UsageError("--registration-regions is for a scan registered earlier; with --register the study measures the registration itself");
-}
-
-// Per region: whether the scan's registration can be trusted there (empty: not known).
-using ScanReliability = std::map<std::string, bool>;
-
-ScanReliability recorded_reliability(const ProfileOptions& o, const std::string& subject_id) {
-  if (o.registration_regions.empty()) return {};
-  const RegionReliabilityTable table = read_region_reliability(o.registration_regions);
-  const auto it = table.find(subject_id);
-  if (it == table.end())
-    throw InputError(o.registration_regions.string() + ": no rows for subject '" + subject_id +
-                     "' (the scan's file stem, or --subject)");
-  return it->second;
 }
 
 // An unreliable region is marked and never called deviating.
@@ -355,40 +345,6 @@ void render_figures(StudyOutput& out, const ProfileFields& f, const DistanceUnit
   out.add_figure("displacement.png");
 }
 
-// A raw scan registered into the model's correspondence; its fit is written beside the study's files.
-AlignedScan registered_scan(StudyOutput& out, const ProfileOptions& o, const LoadedModel& model, ScanReliability& reliability) {
-  RegisterOptions ro = *o.registration;
-  if (!ro.mm_per_unit) ro.mm_per_unit = o.mm_per_unit;
-  const ScanRegistrar registrar(ro, model);
-  const ShapeCoder& coder = model.coder(CodeKind::Eigenprojection);
-  const ScanRegistrar::Result r = registrar.register_file(o.scan);
-  for (const RegionReliability& g : registrar.quality(r).regions) reliability[g.region] = g.reliable;
-  const Mesh registered{r.fit.registered.V, coder.template_mesh().F, {}};
-  write_ply(out.folder() / "registered.ply", registered);
-  Eigen::VectorXd supported(r.fit.distance.size()), distance = r.fit.distance * registrar.mm_per_unit();
-  for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.fit.supported[static_cast<size_t>(i)] ? 1 : 0;
-  PlyWriteOptions fit;
-  fit.scalars = {{"fit_distance", distance}, {"supported", supported}};
-  write_ply(out.folder() / "fit.ply", registered, fit);
-  if (out.figures_possible()) {
-    RenderOptions view;
-    view.width = 640;
-    view.height = 560;
-    render_mesh_png(r.scan, out.folder() / "scan.png", view);
-    out.add_figure("scan.png");
-    // Where the scan has holes the nearest scan point is across the hole: those vertices are drawn at the
-    // top of the supported vertices' range rather than stretching the scale.
-    double top = 0;
-    for (Eigen::Index i = 0; i < distance.size(); ++i)
-      if (supported[i] > 0) top = std::max(top, distance[i]);
-    const Eigen::VectorXd shown = distance.cwiseMin(top);
-    view.field = ScalarField{shown, ColourMap::Sequential, 0.0, "distance to the scan (" + registrar.unit() + "; holes at the top)"};
-    render_mesh_png(registered, out.folder() / "fit_distance.png", view);
-    out.add_figure("fit_distance.png");
-  }
-  return AlignedScan{registered, Alignment(), vertex_spread(registered.V)};
-}
-
 // What a profile compares the subject with: the reference cohort's codes, or a normative model.
 struct ProfileReference {
   std::string file;         // the codes CSV (of the normative model's cohort)
@@ -482,8 +438,9 @@ ProfileResult run_profile(const ProfileOptions& options) {
   // The scan is encoded into the kind of codes the reference holds (code_kind; older files: mu).
   out.set_code_kind(reference.kind);
   const ShapeCoder& coder = loaded.coder(reference.kind);
-  ScanReliability reliability = recorded_reliability(o, subject_id);
-  const AlignedScan scan = o.registration ? registered_scan(out, o, loaded, reliability) : read_aligned_scan(coder, o.scan, *o.align);
+  StudyScanRequest request{o.scan, subject_id, o.registration, o.registration_regions, o.mm_per_unit, *o.align, ""};
+  const StudyScan study_scan = read_study_scan(out, request, loaded, coder);
+  const AlignedScan& scan = study_scan.scan;
   const Eigen::RowVectorXd code = coder.encode({scan.mesh.V}).row(0);
   const Screening screening = screen_scan(screening_reference(coder, o.model_dir), scan.raw_size, scan.mesh.V,
                                           o.align == AlignMode::Similarity, code);
@@ -502,7 +459,7 @@ ProfileResult run_profile(const ProfileOptions& options) {
   } else {
     result.regions = region_deviations(*model, code, cohort_deviations(*model, reference.codes, reference.file));
   }
-  mark_registration(result.regions, reliability);
+  mark_registration(result.regions, study_scan.reliability);
   write_tables(out, result.regions, reference.n);
   Eigen::RowVectorXd reference_code(code.size());
   if (reference.normative)
@@ -524,6 +481,7 @@ ProfileResult run_profile(const ProfileOptions& options) {
   result.summary.max_abs_displacement = fields.scan_displacement.cwiseAbs().maxCoeff();
   result.summary.omnibus = reference.normative ? normative_omnibus(reference, *o.age, code) : omnibus_deviation(reference.codes, code);
   result.summary.screening = screening_note(screening, o.allow_outliers);
+  result.summary.registration_fit = study_scan.fit;
   out.commit(result.summary);
   result.folder = out.destination();
   return result;

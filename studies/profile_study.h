@@ -18,6 +18,7 @@
 #include "analysis/core/progress.h"
 #include "analysis/geometry/alignment.h"
 #include "studies/study_output.h"
+#include "studies/study_scan.h"
 #include "encoder/runtime.h"
 
 #include "workflows/register.h"
@@ -108,6 +109,7 @@ struct ProfileSummary {
   std::vector<std::string> unreliable_registration; // region names whose registration cannot be vouched for
   ProfileOmnibus omnibus;
   std::string screening;  // "ok", or the verdict and what was measured
+  std::optional<RegistrationFit> registration_fit;  // when the profile registered a raw scan itself
 };
 void to_json(nlohmann::json& j, const ProfileRegion& r); void from_json(const nlohmann::json& j, ProfileRegion& r);
 void to_json(nlohmann::json& j, const ProfileOmnibus& o); void from_json(const nlohmann::json& j, ProfileOmnibus& o);

@@ -17,6 +17,7 @@
 #include "analysis/shape/model_directory.h"
 #include "studies/report.h"
 #include "studies/associate_study.h"
+#include "studies/change_study.h"
 #include "studies/compare_study.h"
 #include "studies/normality_studies.h"
 #include "studies/profile_study.h"
@@ -137,6 +138,12 @@ std::string headline(const ProfileSummary& s) {
          "; largest displacement from the reference mean " + number(s.max_abs_displacement) + " " + html_escape(s.unit);
 }
 
+std::string headline(const ChangeSummary& s) {
+  return "change between two scans against " + std::to_string(s.retest_n) + " test-retest subjects; changed beyond the noise (Holm across regions, 5 %): " +
+         bold_list(s.changed) + "; largest vertex change " + number(s.max_displacement) + " " + html_escape(s.unit) +
+         (s.unreliable_registration.empty() ? std::string() : "; registration not vouched for in " + bold_list(s.unreliable_registration));
+}
+
 std::string headline(const TraversalSummary& s) {
   std::string h = "mean in-region share of a latent's displacement " + number(s.mean_in_region_share) + " (chance " +
                   number(s.chance_share) + "), its own region moving " + number(s.mean_own_region_distance) + " " + html_escape(s.unit) +
@@ -190,6 +197,7 @@ std::string headline(const nlohmann::json& s, StudyKind study) {
     case StudyKind::Interpolate:
     case StudyKind::Swap: return headline(s.get<LatentPairSummary>());
     case StudyKind::Manipulate: return headline(s.get<ManipulationSummary>());
+    case StudyKind::Change: return headline(s.get<ChangeSummary>());
     case StudyKind::Normative:
       return "normative model of " + std::to_string(s.at("blocks").size()) + " blocks over " + html_escape(s.at("age").get<std::string>()) + " " +
              number(s.at("age_min").get<double>()) + "–" + number(s.at("age_max").get<double>()) + " from " +

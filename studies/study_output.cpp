@@ -32,7 +32,8 @@ constexpr EnumName<StudyKind> kStudyNames[] = {
     {StudyKind::Eigenprojections, "eigenprojections"}, {StudyKind::Normality, "normality"}, {StudyKind::Locality, "locality"},
     {StudyKind::SignedDistance, "signed-distance"},    {StudyKind::Compare, "compare"},     {StudyKind::Associate, "associate"},
     {StudyKind::Profile, "profile"},                   {StudyKind::Traversals, "traversals"}, {StudyKind::Interpolate, "interpolate"},
-    {StudyKind::Swap, "swap"},                         {StudyKind::Manipulate, "manipulate"}, {StudyKind::Normative, "normative"}};
+    {StudyKind::Swap, "swap"},                         {StudyKind::Manipulate, "manipulate"}, {StudyKind::Normative, "normative"},
+    {StudyKind::Change, "change"}};
 
 const char* study_kind_name(StudyKind kind) { return enum_name(kStudyNames, kind); }
 

@@ -23,7 +23,7 @@ void to_json(nlohmann::json& j, const Figures& f); void from_json(const nlohmann
 
 // The studies, by the name their summary.json's "study" and the `study` command use.
 enum class StudyKind {
-  Eigenprojections, Normality, Locality, SignedDistance, Compare, Associate, Profile, Traversals, Interpolate, Swap, Manipulate, Normative
+  Eigenprojections, Normality, Locality, SignedDistance, Compare, Associate, Profile, Traversals, Interpolate, Swap, Manipulate, Normative, Change
 };
 const char* study_kind_name(StudyKind kind);
 // InputError naming the study for a name no study of this program writes.

@@ -20,7 +20,7 @@ target_include_directories(ledvae_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(ledvae_tests PRIVATE LEDVAE_SHARED_DIR="${LEDVAE_SHARED_DIR}" LEDVAE_FUZZ_CORPUS="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus")
 # Suites whose fixture is expensive (a trained model, the phantom pipeline) run as one ctest entry each,
 # so that the fixture is built once per process and shared by its tests; every other test is its own entry.
-set(LEDVAE_SHARED_FIXTURE_SUITES TinyModel StudyPipeline)
+set(LEDVAE_SHARED_FIXTURE_SUITES TinyModel StudyPipeline ChangeStudy)
 list(JOIN LEDVAE_SHARED_FIXTURE_SUITES ".*:" excluded)
 # Per-test limits, scaled for slow builds (scripts/sanitize.sh: ASan + UBSan run the suite several times slower).
 set(LEDVAE_TEST_TIMEOUT_SCALE 1 CACHE STRING "Multiplier of every test's time limit")

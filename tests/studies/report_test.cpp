@@ -87,7 +87,7 @@ std::array<int, 2> png_size(const std::filesystem::path& file) {
 TEST(Report, AStudyNameNoStudyWritesIsRefusedNamingTheSummary) {
   for (StudyKind k : {StudyKind::Eigenprojections, StudyKind::Normality, StudyKind::Locality, StudyKind::SignedDistance, StudyKind::Compare,
                       StudyKind::Associate, StudyKind::Profile, StudyKind::Traversals, StudyKind::Interpolate, StudyKind::Swap,
-                      StudyKind::Manipulate, StudyKind::Normative})
+                      StudyKind::Manipulate, StudyKind::Normative, StudyKind::Change})
     EXPECT_EQ(parse_study_kind(study_kind_name(k)), k) << study_kind_name(k);
   EXPECT_STREQ(study_kind_name(StudyKind::SignedDistance), "signed-distance");
   ScratchDir dir;
