@@ -41,8 +41,8 @@ TEST(Cli, HelpListsEveryCommandAndEveryCommandHasHelp) {
       EXPECT_NE(sub.output.find("--help"), std::string::npos) << name;
     }
   }
-  EXPECT_EQ(kinds, 12);  // eigenprojections, normality, signed-distance, locality, compare, associate, profile, normative, traversals,
-                         // interpolate, swap, manipulate
+  EXPECT_EQ(kinds, 13);  // eigenprojections, normality, signed-distance, locality, compare, associate, profile, normative, change,
+                         // traversals, interpolate, swap, manipulate
   EXPECT_NE(run_ledvae("prepare --help").output.find("(=89/5/6)"), std::string::npos);  // defaults shown
 }
 
@@ -56,6 +56,18 @@ TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_EQ(run_ledvae("prepare --template t.ply --out m --split 50/50/50 --data d").exit_code, 2);
   EXPECT_EQ(run_ledvae("study").exit_code, 2);
   EXPECT_EQ(run_ledvae("study frobnicate").exit_code, 2);
+  // The report: one of the analyst's (--results) and the patient's (--patient); the patient's options only with it.
+  EXPECT_EQ(run_ledvae("report").exit_code, 2);
+  EXPECT_EQ(run_ledvae("report --results a --patient b").exit_code, 2);
+  const CommandResult pdf = run_ledvae("report --results a --pdf a.pdf");
+  EXPECT_EQ(pdf.exit_code, 2);
+  EXPECT_NE(pdf.output.find("--pdf is for the patient report"), std::string::npos) << pdf.output;
+  // study change measures the noise: without a test-retest cohort it is a usage error.
+  const CommandResult change = run_ledvae("study change --model m --before a.ply --after b.ply");
+  EXPECT_EQ(change.exit_code, 2);
+  EXPECT_NE(change.output.find("retest-first"), std::string::npos) << change.output;
+  EXPECT_EQ(run_ledvae("study change --model m --before a.ply --after b.ply --retest-first a.csv --retest-second b.csv "
+                       "--retest-first-regions r.csv").exit_code, 2);
 }
 
 // Malformed values of list, range and pair options are usage errors (2) naming the option, never an
