@@ -81,7 +81,7 @@ po::options_description register_option_table() {
        "registered mesh over it: render --mesh S_scan.ply --overlay S.ply)")
       ("skip-bad", po::bool_switch(), "skip scans that cannot be registered, listing them in rejected.csv");
   add_mm_per_unit_option(o);
-  add_threads_option(o, "threads for closest points and LibTorch (0: all cores)");
+  add_threads_option(o, "threads (0: all cores): that many scans are registered at once, each in its own thread (a single scan uses them for its closest points and LibTorch); the outputs do not depend on the number");
   add_device_option(o);
   add_force_option(o);
   return o;

@@ -344,7 +344,7 @@ constexpr const char* kStyle =
     ".field.on{background:#333;color:#fff}.hint{font-size:11px;color:#666}"
     "img.growth{max-width:100%;border:1px solid #eee}footer{font-size:10px;color:#666;margin-top:1em}"
     "@page{size:A4;margin:11mm}@media print{body{margin:0;max-width:none;font-size:11px}.field,.hint{display:none}"
-    "#view-holder,#view{width:380px}#view{height:345px}img.growth{max-height:230px}}";
+    "#view-holder,#view{width:350px}#view{height:318px}svg.chart{width:330px;height:auto}img.growth{max-height:230px}}";
 
 std::string png_figure(const fs::path& file, const std::string& alt, const std::string& css_class) {
   return "<img class=\"" + css_class + "\" alt=\"" + html_escape(alt) + "\" src=\"data:image/png;base64," + base64_encode(read_file_bytes(file)) + "\">";

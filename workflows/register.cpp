@@ -86,6 +86,8 @@ struct Row {
   std::vector<std::string> landmark_names;
   Eigen::VectorXd registered_landmark_errors, mean_shape_landmark_errors;  // scan units (mm when known)
   std::string warnings;
+  Eigen::VectorXd truth_errors;  // per template vertex (--truth), summed over the scans in order
+  bool flagged = false;          // a poor-fit warning
 };
 
 }  // namespace
@@ -297,9 +299,25 @@ ScanRegistrar::Result ScanRegistrar::register_surface(Mesh scan, const std::stri
   return result;
 }
 
+namespace {
+
+// Scans registered at once: one per thread (--threads, 0 every core), at most one per scan. Each takes the
+// threads left over (at least one) for its own closest-point searches and the generator.
+int scans_at_once(const RegisterOptions& o, size_t scans) {
+  return static_cast<int>(std::max<size_t>(1, std::min<size_t>(static_cast<size_t>(resolve_threads(o.threads)), scans)));
+}
+
+RegisterOptions with_threads_per_scan(RegisterOptions o) {
+  const int threads = resolve_threads(o.threads);
+  o.threads = std::max(1, threads / scans_at_once(o, o.scans.entries.size()));
+  return o;
+}
+
+}  // namespace
+
 RegisterReport register_scans(const RegisterOptions& o) {
   const auto start = std::chrono::steady_clock::now();
-  const ScanRegistrar registrar(o);
+  const ScanRegistrar registrar(with_threads_per_scan(o));
   const double unit = registrar.mm_per_unit();
   RegisterReport report;
   report.unit = registrar.unit();
@@ -334,77 +352,105 @@ RegisterReport register_scans(const RegisterOptions& o) {
   const std::vector<bool> truth_mask =
       o.truth_vertices.empty() ? std::vector<bool>() : read_vertex_mask(o.truth_vertices, static_cast<int>(registrar.mean_shape().rows()));
   std::vector<std::pair<const DatasetEntry*, std::string>> rejected;
-  ProgressBar progress("register", static_cast<long long>(o.scans.entries.size()));
-  for (const DatasetEntry& e : o.scans.entries) {
+  // One scan: registered, measured and its meshes written (each scan its own files, so scans can run at once).
+  const auto register_one = [&](const DatasetEntry& e) {
     const auto scan_start = std::chrono::steady_clock::now();
-    try {
-      throw_if_interrupted();
-      const ScanLandmarks* own_landmarks = landmarks_of(e);
-      const ScanRegistrar::Result registered = registrar.register_file(e.file, own_landmarks);
-      const Registration& r = registered.fit;
-      Row row;
-      if (!landmarks.empty() && !own_landmarks) row.warnings = "no landmarks for this subject: pose searched";
-      row.landmark_distance = r.landmark_distance < 0 ? -1 : r.landmark_distance * unit;
-      row.subject = e.subject;
-      row.file = e.relative;
-      row.quality = registrar.quality(registered);
-      if (const ScanLandmarks* annotated = find_landmarks(evaluation, e)) {
-        LandmarkPairs pairs = registrar.pair_with_template(*annotated);
-        pairs.scan_points = apply_alignment(r.pose, pairs.scan_points * registrar.scan_to_model_units());  // the model's frame and unit
-        try {
-          // In the scan's own size: a similarity pose (--scale fit) scaled the scan by pose.scale.
-          row.registered_landmark_errors = landmark_errors(r.registered.V, pairs) * unit / r.pose.scale;
-          // The baseline at its best: the untouched mean shape fitted to the landmarks with a size of its own
-          // when the pose fitted one, so that it does not depend on the registration.
-          row.mean_shape_landmark_errors = landmark_errors(registrar.mean_shape(), pairs, registrar.fits_scale()) * unit / r.pose.scale;
-        } catch (const InputError& error) {
-          throw InputError(o.evaluate_landmarks.string() + ", " + e.subject + ": " + error.what());
-        }
-        row.landmark_names = pairs.names;
-        row.landmark_error = row.registered_landmark_errors.mean();
-        row.mean_shape_landmark_error = row.mean_shape_landmark_errors.mean();
-      } else if (!evaluation.empty()) {
-        row.warnings += (row.warnings.empty() ? "" : "; ") + std::string("no landmarks to evaluate for this subject");
+    throw_if_interrupted();
+    const ScanLandmarks* own_landmarks = landmarks_of(e);
+    const ScanRegistrar::Result registered = registrar.register_file(e.file, own_landmarks);
+    const Registration& r = registered.fit;
+    Row row;
+    if (!landmarks.empty() && !own_landmarks) row.warnings = "no landmarks for this subject: pose searched";
+    row.landmark_distance = r.landmark_distance < 0 ? -1 : r.landmark_distance * unit;
+    row.subject = e.subject;
+    row.file = e.relative;
+    row.quality = registrar.quality(registered);
+    if (const ScanLandmarks* annotated = find_landmarks(evaluation, e)) {
+      LandmarkPairs pairs = registrar.pair_with_template(*annotated);
+      pairs.scan_points = apply_alignment(r.pose, pairs.scan_points * registrar.scan_to_model_units());  // the model's frame and unit
+      try {
+        // In the scan's own size: a similarity pose (--scale fit) scaled the scan by pose.scale.
+        row.registered_landmark_errors = landmark_errors(r.registered.V, pairs) * unit / r.pose.scale;
+        // The baseline at its best: the untouched mean shape fitted to the landmarks with a size of its own
+        // when the pose fitted one, so that it does not depend on the registration.
+        row.mean_shape_landmark_errors = landmark_errors(registrar.mean_shape(), pairs, registrar.fits_scale()) * unit / r.pose.scale;
+      } catch (const InputError& error) {
+        throw InputError(o.evaluate_landmarks.string() + ", " + e.subject + ": " + error.what());
       }
-      if (!o.truth.empty()) {
-        const Vertices truth = read_mesh(o.truth / (e.subject + ".ply")).V;
-        // The truth keeps the scan's size; a similarity pose (--scale fit) scaled the registered mesh to the model's.
-        const Vertices registered_at_scan_size = r.registered.V / r.pose.scale;
-        const Eigen::VectorXd errors = correspondence_errors(registered_at_scan_size, truth, truth_mask) * unit;
-        if (truth_error_sum.size() == 0) truth_error_sum = truth_error_max = Eigen::VectorXd::Zero(errors.size());
-        truth_error_sum += errors;
-        truth_error_max = truth_error_max.cwiseMax(errors);
-        row.truth_error = masked_mean(errors, truth_mask);
-        std::vector<bool> supported_known = r.supported;
-        for (size_t i = 0; i < truth_mask.size(); ++i) supported_known[i] = supported_known[i] && truth_mask[i];
-        row.supported_truth_error = masked_mean(errors, supported_known);
-        const Eigen::MatrixXd codes =
-            registrar.eigenprojections().encode({r.registered.V, registrar.in_model_frame(truth * r.pose.scale)});
-        row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
-      }
-      const fs::path mesh_file = staged.path() / (e.subject + ".ply");
-      write_ply(mesh_file, r.registered);
-      Mesh fit_mesh = r.registered;
-      PlyWriteOptions fit_options;
-      Eigen::VectorXd supported(r.distance.size());
-      for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.supported[static_cast<size_t>(i)] ? 1 : 0;
-      fit_options.scalars = {{"fit_distance", r.distance * unit}, {"supported", supported}};
-      write_ply(staged.path() / (e.subject + "_fit.ply"), fit_mesh, fit_options);
-      if (o.write_posed_scans) write_ply(staged.path() / (e.subject + "_scan.ply"), registered.scan);
-      row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
-      for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
-      report.flagged += !registered.warnings.empty();
-      rows.push_back(std::move(row));
-    } catch (const InputError& error) {
-      if (!o.skip_bad) throw;
-      rejected.emplace_back(&e, error.what());
-      std::fprintf(stderr, "register: rejected %s\n", error.what());
-    } catch (const Interrupted& stop) {
-      throw Interrupted(stop.signal(), "interrupted by " + signal_name(stop.signal()) + " at scan " +
-                                           std::to_string(rows.size() + rejected.size() + 1) + " of " + std::to_string(o.scans.entries.size()) +
-                                           " (" + e.relative + "); nothing was written to " + o.out.string());
+      row.landmark_names = pairs.names;
+      row.landmark_error = row.registered_landmark_errors.mean();
+      row.mean_shape_landmark_error = row.mean_shape_landmark_errors.mean();
+    } else if (!evaluation.empty()) {
+      row.warnings += (row.warnings.empty() ? "" : "; ") + std::string("no landmarks to evaluate for this subject");
     }
-    progress.advance();
+    if (!o.truth.empty()) {
+      const Vertices truth = read_mesh(o.truth / (e.subject + ".ply")).V;
+      // The truth keeps the scan's size; a similarity pose (--scale fit) scaled the registered mesh to the model's.
+      const Vertices registered_at_scan_size = r.registered.V / r.pose.scale;
+      row.truth_errors = correspondence_errors(registered_at_scan_size, truth, truth_mask) * unit;
+      row.truth_error = masked_mean(row.truth_errors, truth_mask);
+      std::vector<bool> supported_known = r.supported;
+      for (size_t i = 0; i < truth_mask.size(); ++i) supported_known[i] = supported_known[i] && truth_mask[i];
+      row.supported_truth_error = masked_mean(row.truth_errors, supported_known);
+      const Eigen::MatrixXd codes =
+          registrar.eigenprojections().encode({r.registered.V, registrar.in_model_frame(truth * r.pose.scale)});
+      row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
+    }
+    write_ply(staged.path() / (e.subject + ".ply"), r.registered);
+    PlyWriteOptions fit_options;
+    Eigen::VectorXd supported(r.distance.size());
+    for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.supported[static_cast<size_t>(i)] ? 1 : 0;
+    fit_options.scalars = {{"fit_distance", r.distance * unit}, {"supported", supported}};
+    write_ply(staged.path() / (e.subject + "_fit.ply"), r.registered, fit_options);
+    if (o.write_posed_scans) write_ply(staged.path() / (e.subject + "_scan.ply"), registered.scan);
+    row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
+    for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
+    row.flagged = !registered.warnings.empty();
+    return row;
+  };
+  // A batch of scans at once, one per thread; the outcomes are then taken in scan order, so that the files
+  // and tables do not depend on the number of threads.
+  struct Outcome {
+    std::optional<Row> row;
+    std::string rejection;  // an InputError's message
+  };
+  const size_t n = o.scans.entries.size(), at_once = static_cast<size_t>(scans_at_once(o, n));
+  ProgressBar progress("register", static_cast<long long>(n));
+  for (size_t begin = 0; begin < n; begin += at_once) {
+    const size_t count = std::min(at_once, n - begin);
+    std::vector<Outcome> outcomes(count);
+    try {
+      parallel_for(static_cast<long long>(count), static_cast<int>(count), [&](long long k) {
+        try {
+          outcomes[static_cast<size_t>(k)].row = register_one(o.scans.entries[begin + static_cast<size_t>(k)]);
+        } catch (const InputError& error) {
+          if (!o.skip_bad) throw;
+          outcomes[static_cast<size_t>(k)].rejection = error.what();
+        }
+      });
+    } catch (const Interrupted& stop) {
+      throw Interrupted(stop.signal(), "interrupted by " + signal_name(stop.signal()) + " at scan " + std::to_string(begin + 1) + " of " +
+                                           std::to_string(n) + " (" + o.scans.entries[begin].relative + "); nothing was written to " +
+                                           o.out.string());
+    }
+    for (size_t k = 0; k < count; ++k) {
+      Outcome& outcome = outcomes[k];
+      if (!outcome.row) {
+        rejected.emplace_back(&o.scans.entries[begin + k], outcome.rejection);
+        std::fprintf(stderr, "register: rejected %s\n", outcome.rejection.c_str());
+      } else {
+        Row& row = *outcome.row;
+        if (row.truth_errors.size() > 0) {
+          if (truth_error_sum.size() == 0) truth_error_sum = truth_error_max = Eigen::VectorXd::Zero(row.truth_errors.size());
+          truth_error_sum += row.truth_errors;
+          truth_error_max = truth_error_max.cwiseMax(row.truth_errors);
+          row.truth_errors.resize(0);
+        }
+        report.flagged += row.flagged;
+        rows.push_back(std::move(row));
+      }
+      progress.advance();
+    }
   }
   progress.finish();
   if (rows.empty()) throw InputError("no scan could be registered (" + std::to_string(rejected.size()) + " rejected)");

@@ -22,7 +22,9 @@ Dataset list_mesh_folder(const fs::path& folder, bool raw_scans) {
     if (!item.is_regular_file() || !(raw_scans ? is_scan_file(item.path()) : is_mesh_file(item.path()))) continue;
     const std::string name = item.path().filename().string();
     if (!name.empty() && name[0] == '.') continue;  // our own temporary files, editor droppings
-    relative.push_back(fs::relative(item.path(), folder).generic_string());
+    // Lexically: a symbolic link keeps its own name and place (fs::relative would resolve it to where it
+    // points, which can lie outside the folder and make an id like "../store/scan").
+    relative.push_back(item.path().lexically_relative(folder).generic_string());
   }
   std::sort(relative.begin(), relative.end());
   if (relative.empty())
@@ -50,6 +52,10 @@ Dataset read_subjects_csv(const fs::path& csv) {
     e.subject = table.rows[r][subject];
     e.relative = table.rows[r][file];
     if (e.subject.empty()) throw InputError(where + ": empty subject id");
+    // Ids name the files the commands write (register's <subject>.ply): none may lead out of a folder.
+    const fs::path id(e.subject);
+    if (id.is_absolute() || std::any_of(id.begin(), id.end(), [](const fs::path& part) { return part == ".."; }))
+      throw InputError(where + ": subject id '" + e.subject + "' is a path out of the folder (an absolute path or '..'); ids name output files");
     if (e.relative.empty()) throw InputError(where + ": empty file for subject '" + e.subject + "'");
     if (!seen.insert(e.subject).second) throw InputError(where + ": subject '" + e.subject + "' appears twice");
     e.file = fs::path(e.relative).is_absolute() ? fs::path(e.relative) : csv.parent_path() / e.relative;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "analysis/core/files.h"
@@ -63,6 +64,30 @@ TEST_F(RegisterCli, ARawStlScanBecomesATemplateMeshAndTheSameScanGivesTheSameByt
   const std::string first = read_file_bytes(dir / "reg" / "good.ply");
   ASSERT_EQ(register_scans("--force").exit_code, 0);
   EXPECT_EQ(read_file_bytes(dir / "reg" / "good.ply"), first);
+}
+
+// Scans registered at once, one per thread, give the files one thread gives, in the same order, and a
+// bad scan among them is still rejected alone.
+TEST_F(RegisterCli, ScansRegisteredInParallelGiveTheBytesOfOneThread) {
+  for (int i = 0; i < 3; ++i)
+    ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
+                         " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
+                         std::to_string(i + 1)).exit_code, 0);
+  testing::write_text(dir / "scans" / "zz_broken.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");
+  std::map<int, CommandResult> runs;
+  for (const int threads : {1, 3})
+    runs[threads] = run_ledvae("register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --out " +
+                               (dir / ("reg" + std::to_string(threads))).string() + " --fit nicp --skip-bad --threads " + std::to_string(threads));
+  for (const auto& [threads, run] : runs) ASSERT_EQ(run.exit_code, 0) << threads << " threads\n" << run.output;
+  for (const std::string file : {"s0.ply", "s1.ply", "s2.ply", "s0_fit.ply", "s2_fit.ply", "regions.csv", "subjects.csv", "rejected.csv"})
+    EXPECT_EQ(read_file_bytes(dir / "reg1" / file), read_file_bytes(dir / "reg3" / file)) << file;
+  const CsvTable one = read_csv(dir / "reg1" / "registration.csv"), three = read_csv(dir / "reg3" / "registration.csv");
+  ASSERT_EQ(one.rows.size(), 3u);
+  ASSERT_EQ(three.rows.size(), 3u);
+  for (size_t r = 0; r < 3; ++r)
+    for (const std::string column : {"subject", "distance_median_mm", "support_share", "rigid_residual_mm"})
+      EXPECT_EQ(one.rows[r][one.column(column)], three.rows[r][three.column(column)]) << column;
+  EXPECT_EQ(read_csv(dir / "reg3" / "rejected.csv").rows.size(), 1u);
 }
 
 TEST_F(RegisterCli, AScanInTheWrongUnitsOrWithoutFacesIsRefusedAndSkippedWithSkipBad) {

@@ -56,6 +56,32 @@ TEST(Dataset, FolderIsListedRecursivelyAndSortedAsStrings) {
   EXPECT_THROW(list_mesh_folder(dir / "missing"), InputError);
 }
 
+// A folder of links to scans kept elsewhere (a data store): each link is listed under its own name.
+// fs::relative resolved them, giving ids like "../store/a" under which register wrote its meshes out of
+// its output folder, over the scans.
+TEST(Dataset, ALinkedFileIsListedUnderTheLinksOwnName) {
+  ScratchDir dir;
+  std::filesystem::create_directories(dir / "store");
+  std::filesystem::create_directories(dir / "links");
+  testing::write_text(dir / "store" / "a.ply", "x");
+  std::filesystem::create_symlink(dir / "store" / "a.ply", dir / "links" / "visit1.ply");
+  const Dataset d = list_mesh_folder(dir / "links");
+  ASSERT_EQ(d.entries.size(), 1u);
+  EXPECT_EQ(d.entries[0].subject, "visit1");
+  EXPECT_EQ(d.entries[0].relative, "visit1.ply");
+  EXPECT_EQ(d.entries[0].file, dir / "links" / "visit1.ply");
+  // A subjects CSV cannot give ids that lead out of a folder either.
+  testing::write_text(dir / "out.csv", "subject,file\n../../etc/x,store/a.ply\n");
+  try {
+    read_subjects_csv(dir / "out.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("line 2: subject id '../../etc/x' is a path out of the folder"), std::string::npos) << e.what();
+  }
+  testing::write_text(dir / "absolute.csv", "subject,file\n/tmp/x,store/a.ply\n");
+  EXPECT_THROW(read_subjects_csv(dir / "absolute.csv"), InputError);
+}
+
 TEST(Dataset, SubjectsCsvErrorsNameTheLine) {
   ScratchDir dir;
   testing::write_text(dir / "m.ply", "x");
