@@ -9,6 +9,9 @@ std::vector<RegionReliability> region_reliability(const Registration& fit,
                                                   const std::vector<std::pair<std::string, std::vector<int>>>& regions,
                                                   double mm_per_unit, double flag_distance_mm, double flag_support) {
   std::vector<RegionReliability> out;
+  // A fit that register calls poor (its median surface distance above the flag) vouches for no region:
+  // it failed as a whole, typically by sliding, and a region of it can still lie on the scan.
+  const bool poor_fit = fit.distance_median * mm_per_unit > flag_distance_mm;
   for (const auto& [name, vertices] : regions) {
     RegionReliability g;
     g.region = name;
@@ -19,7 +22,7 @@ std::vector<RegionReliability> region_reliability(const Registration& fit,
       if (fit.supported[static_cast<size_t>(v)]) supported[static_cast<size_t>(v)] = true, ++count;
     g.support_share = vertices.empty() ? 0.0 : static_cast<double>(count) / static_cast<double>(vertices.size());
     g.distance_median = count ? masked_quantile(fit.distance, supported, 0.5) * mm_per_unit : 0.0;
-    g.reliable = count > 0 && g.support_share >= flag_support && g.distance_median <= flag_distance_mm;
+    g.reliable = !poor_fit && count > 0 && g.support_share >= flag_support && g.distance_median <= flag_distance_mm;
     out.push_back(g);
   }
   return out;

@@ -13,7 +13,9 @@ namespace ledvae {
 
 // How far a registration can be trusted in one region: the share of its vertices that a scan point
 // supports and their median distance to the scan (mm, or model units); reliable when the share is at least
-// flag_support and the median at most flag_distance_mm (register's --flag-support and --flag-distance-mm).
+// flag_support and the median at most flag_distance_mm (register's --flag-support and --flag-distance-mm),
+// and the whole fit's median distance (fit.distance_median) at most flag_distance_mm too: a fit register
+// calls poor vouches for no region.
 // register writes one row per scan and region to regions.csv.
 struct RegionReliability {
   std::string region;

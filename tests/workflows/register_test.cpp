@@ -28,6 +28,13 @@ TEST(RegionReliability, SupportShareAndMedianDistancePerRegionAgainstTheFlags) {
   EXPECT_FALSE(r[1].reliable);  // too little of it seen
   EXPECT_FALSE(r[2].reliable);  // nothing to vouch for
   EXPECT_FALSE(region_reliability(fit, regions, 10.0, 2.0, 0.6)[0].reliable);  // 3 mm above a 2 mm flag
+  // A poor fit as a whole (its median surface distance 5 mm, above the 4 mm flag) vouches for no region, not
+  // even one lying on the scan (scripts/change_calibration.sh met such fits: whole-fit medians of 1.1 and
+  // 1.6 mm while back, jaw or cranium stayed below the 1 mm flag, the two registered meshes 5 mm apart).
+  fit.distance_median = 0.5;
+  EXPECT_FALSE(region_reliability(fit, regions, 10.0, 4.0, 0.6)[0].reliable);
+  fit.distance_median = 0.39;
+  EXPECT_TRUE(region_reliability(fit, regions, 10.0, 4.0, 0.6)[0].reliable);
 }
 
 // Landmark errors: a rigid motion of the mesh changes nothing; a landmark moved by d along its own
