@@ -4,6 +4,7 @@
 
 #include "analysis/core/errors.h"
 #include "analysis/shape/model_directory.h"
+#include "cli/command_options.h"
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "studies/change_study.h"
@@ -36,6 +37,7 @@ po::options_description change_option_table() {
        "either registration cannot vouch for (too little of it supported by the scan, or too far from it) is marked so and never "
        "called changed (with --register the study measures this itself)")
       ("after-regions", po::value<std::string>(), "register's regions.csv of --after, the same way");
+  add_study_scan_unit_option(o);
   add_mm_per_unit_option(o);
   add_out_option(o, "results/change");
   add_force_option(o);
@@ -81,6 +83,7 @@ int change_study_command(const std::vector<std::string>& args, const std::string
   if (vm.count("subject")) c.subject = vm["subject"].as<std::string>();
   c.align = parse_align_option(vm["align"].as<std::string>());
   if (vm["register"].as<bool>()) c.registration = RegisterOptions();
+  apply_study_scan_unit_option(vm, c.registration);
   if (vm.count("before-regions")) c.before_regions = vm["before-regions"].as<std::string>();
   if (vm.count("after-regions")) c.after_regions = vm["after-regions"].as<std::string>();
   c.mm_per_unit = mm_per_unit_option(vm);

@@ -2,6 +2,7 @@
 // library's options structs: one parse for both, so that a keyword in Python means, defaults and checks
 // what the option does on the command line. The scan sources (--scans, --subjects, files) stay the commands'.
 #pragma once
+#include <optional>
 #include <string>
 
 #include "cli/options.h"
@@ -17,6 +18,10 @@ po::options_description train_option_table();
 TrainOptions train_options(const po::variables_map& vm, const std::string& command_line);  // resolve_train_options applied
 po::options_description register_option_table();
 RegisterOptions register_options(const po::variables_map& vm);  // scans left empty
+// --scan-mm-per-unit of a study's --register (profile, change): the raw scan's unit in mm (a camera's: 1), for a
+// model whose unit is not the scan's; UsageError without --register.
+void add_study_scan_unit_option(po::options_description& o);
+void apply_study_scan_unit_option(const po::variables_map& vm, std::optional<RegisterOptions>& registration);
 po::options_description encode_option_table();
 EncodeOptions encode_options(const po::variables_map& vm);      // scans left empty
 po::options_description compare_option_table();

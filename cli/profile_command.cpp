@@ -70,6 +70,7 @@ po::options_description profile_option_table() {
        "whose registration it marks unreliable (too little of it supported by the scan, or too far from it) is marked so and "
        "never called deviating (with --register the study measures this itself)")
       ("allow-outliers", po::bool_switch(), "profile a scan that looks out of distribution (wrong units, far from every training mesh, codes beyond 10 sd) instead of refusing it");
+  add_study_scan_unit_option(o);
   add_mm_per_unit_option(o);
   add_out_option(o, "results/profile");
   add_force_option(o);
@@ -96,6 +97,7 @@ ProfileOptions profile_options(const po::variables_map& vm, const std::string& c
   if (vm.count("subject")) p.subject = vm["subject"].as<std::string>();
   p.align = parse_align_option(vm["align"].as<std::string>());
   if (vm["register"].as<bool>()) p.registration = RegisterOptions();
+  apply_study_scan_unit_option(vm, p.registration);
   p.mm_per_unit = mm_per_unit_option(vm);
   p.allow_outliers = vm["allow-outliers"].as<bool>();
   if (vm.count("registration-regions")) p.registration_regions = vm["registration-regions"].as<std::string>();

@@ -17,6 +17,17 @@
 
 namespace ledvae {
 
+void add_study_scan_unit_option(po::options_description& o) {
+  o.add_options()("scan-mm-per-unit", po::value<double>(), "with --register: the raw scans' unit in mm (1: a camera's scans in mm; 10: cm; "
+                  "1000: m) for a model that records its unit (default: the scans are in the model's unit already)");
+}
+
+void apply_study_scan_unit_option(const po::variables_map& vm, std::optional<RegisterOptions>& registration) {
+  if (!vm.count("scan-mm-per-unit")) return;
+  if (!registration) throw UsageError("--scan-mm-per-unit is the unit of a raw scan: it needs --register");
+  registration->scan_mm_per_unit = vm["scan-mm-per-unit"].as<double>();
+}
+
 po::options_description register_option_table() {
   po::options_description o("options");
   o.add_options()

@@ -190,7 +190,11 @@ std::string percentile_chart_svg(const ProfileSummary& s) {
 }
 
 std::string headline_html(const ProfileSummary& s) {
-  std::string h;
+  std::string h, caution;
+  // A scan the screening calls an outlier (profiled with --allow-outliers) is said first: what follows may be the scan's fault.
+  if (s.screening.rfind("outlier", 0) == 0)
+    caution = "<span class=\"warn\">This scan lies outside what the model was built from (" + html_escape(s.screening) +
+        "); read what follows with care.</span> ";
   if (s.deviating.empty())
     h = "No region of the face differs from the norm";
   else
@@ -204,7 +208,7 @@ std::string headline_html(const ProfileSummary& s) {
     for (const std::string& p : parts) list += (list.empty() ? "" : "; ") + p;
     h += " (" + list + ")";
   }
-  return h + ".";
+  return caution + h + ".";
 }
 
 std::string registration_html(const ProfileSummary& s) {

@@ -15,6 +15,8 @@
 #include <fstream>
 #include <cstring>
 #include <regex>
+
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "analysis/core/errors.h"
@@ -284,6 +286,20 @@ TEST_F(ChangeStudy, ThePatientReportRendersOfflineItsViewTurnsAndItPrintsOnOneOr
   EXPECT_NE(html.find("THREE.OrbitControls"), std::string::npos);
   EXPECT_NE(html.find("Change since the earlier scan"), std::string::npos);
   EXPECT_NE(html.find(kGrownRegion + "</strong> changed"), std::string::npos);
+  // A scan the screening calls an outlier (profiled with --allow-outliers) says so before the verdict.
+  EXPECT_EQ(html.find("lies outside what the model was built from"), std::string::npos) << profile.summary.screening;
+  {
+    fs::copy(profile.folder, dir() / "outlier_profile", fs::copy_options::recursive);
+    nlohmann::json summary = read_study_summary(dir() / "outlier_profile");
+    summary["screening"] = "outlier (allowed): its code reaches |mu| = 16.21 (the prior is N(0, 1))";
+    testing::write_text(dir() / "outlier_profile" / "summary.json", summary.dump());
+    PatientReportOptions outlier;
+    outlier.profile = dir() / "outlier_profile";
+    outlier.out = dir() / "outlier.html";
+    write_patient_report(outlier);
+    const std::string page = read_file_bytes(outlier.out);
+    EXPECT_LT(page.find("lies outside what the model was built from"), page.find("the norm for this age")) << "the caution comes first";
+  }
   // The PDF: one or two A4 pages.
   const std::string pdf = read_file_bytes(o.pdf);
   ASSERT_EQ(pdf.rfind("%PDF", 0), 0u);
