@@ -30,7 +30,7 @@ pkg_check_modules(HTSlib REQUIRED IMPORTED_TARGET htslib)
 target_link_libraries(led_io PUBLIC led_geometry PRIVATE nlohmann_json::nlohmann_json PkgConfig::HTSlib VTK::CommonCore VTK::CommonDataModel VTK::IOLegacy VTK::IOXML)
 
 add_library(led_stats stats/region_gwas.cpp stats/gwas_summary.cpp stats/canonical_correlation.cpp stats/f_tests.cpp stats/group_tests.cpp
-  stats/disentanglement.cpp stats/generation_metrics.cpp stats/natural_spline.cpp stats/normative_model.cpp stats/retest_noise.cpp stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
+  stats/disentanglement.cpp stats/generation_metrics.cpp stats/natural_spline.cpp stats/normative_model.cpp stats/retest_noise.cpp stats/multivariate_t.cpp stats/mahalanobis.cpp stats/moments.cpp stats/multiplicity.cpp stats/multivariate_normality.cpp stats/normality.cpp)
 target_link_libraries(led_stats PUBLIC led_core led_geometry Eigen3::Eigen)  # generation_metrics.h includes geometry
 
 add_library(led_shape shape/code_agreement.cpp shape/code_locality.cpp shape/coordinate_cache.cpp shape/eigenprojection_codes.cpp shape/dataset.cpp shape/local_eigenprojection.cpp shape/signed_distance.cpp shape/linear_readout.cpp shape/model_directory.cpp

@@ -1,4 +1,5 @@
 // `ledvae study change`: options onto ChangeOptions, run_change, the per-region table on stdout.
+#include <cstdint>
 #include <cstdio>
 #include <iostream>
 
@@ -36,7 +37,11 @@ po::options_description change_option_table() {
       ("before-regions", po::value<std::string>(), "register's regions.csv of --before when it was registered earlier: a region "
        "either registration cannot vouch for (too little of it supported by the scan, or too far from it) is marked so and never "
        "called changed (with --register the study measures this itself)")
-      ("after-regions", po::value<std::string>(), "register's regions.csv of --after, the same way");
+      ("after-regions", po::value<std::string>(), "register's regions.csv of --after, the same way")
+      ("bootstrap", po::value<int>()->default_value(2000), "draws of the parametric bootstrap that calibrates the heavy-tailed "
+       "test (registration noise has a heavier tail than the normal: a scan now and then slides a small region); at least 400, "
+       "or 0 for the normal test alone (exact only when the noise is normal; it calls unchanged faces changed too often otherwise)")
+      ("seed", po::value<std::uint64_t>()->default_value(20261224), "seed of the bootstrap (same seed, same p-values on any number of threads)");
   add_study_scan_unit_option(o);
   add_mm_per_unit_option(o);
   add_out_option(o, "results/change");
@@ -67,7 +72,9 @@ int change_study_command(const std::vector<std::string>& args, const std::string
   if (!parse_options("study change", "--model MODEL_DIR --before A --after B --retest-first codes1.csv --retest-second codes2.csv [--register]",
                      "One subject's change between two scans. Per region: the code change d, its Hotelling T^2 against the\n"
                      "covariance S of a test-retest cohort's no-change differences (T^2 = d' S^-1 d, exact F with the cohort's\n"
-                     "size n: T^2 (n - k + 1) / (k n) ~ F(k, n - k + 1) for k latents), Holm across regions at 5 %; per latent\n"
+                     "size n: T^2 (n - k + 1) / (k n) ~ F(k, n - k + 1) for k latents) and a multivariate t fitted to those\n"
+                     "differences, its tail calibrated by a parametric bootstrap (--bootstrap); p is the larger of the two,\n"
+                     "Holm across regions at 5 %; per latent\n"
                      "the change and its no-change 95 % interval; the displacement between the two meshes (mm when the model\n"
                      "knows its unit) after a rigid fit of the later onto the earlier.",
                      o, args, vm))
@@ -89,6 +96,8 @@ int change_study_command(const std::vector<std::string>& args, const std::string
   c.mm_per_unit = mm_per_unit_option(vm);
   c.out = vm["out"].as<std::string>();
   c.force = vm["force"].as<bool>();
+  c.bootstrap = vm["bootstrap"].as<int>();
+  c.seed = vm["seed"].as<std::uint64_t>();
   set_runtime_options(vm, c);
   c.command_line = command_line;
   print_change(run_change(c));

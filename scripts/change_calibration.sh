@@ -8,8 +8,8 @@
 # 0.2 mm noise along the normals, two holes, its own pose), registered by `study change --register` (and by
 # `register` for the test-retest cohort, whose regions.csv says per region which pairs measure the noise).
 # The patients are the subjects after the test-retest ones; half of them (the cases of `synth --shift
-# forehead:1:2`) have their forehead's first factor 2 sd larger in the second scan. About 15 minutes on 2
-# cores for the defaults.
+# forehead:1:2`) have their forehead's first factor 2 sd larger in the second scan. Prints the rates by the
+# study's p and by its normal test alone. About 20 minutes on 2 cores for the defaults.
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 retest_n=${1:-60}
@@ -52,18 +52,30 @@ for i in $(seq $((80 + retest_n)) $((total - 1))); do
   q study change --model model --before "patients/p${i}_before.ply" --after "patients/p${i}_after.ply" --register \
     --retest-first first.csv --retest-second second.csv --retest-first-regions registered_first/regions.csv \
     --retest-second-regions registered_second/regions.csv --out "changes/p$i" --force 2> /dev/null
-  python3 -c "import json,sys; s=json.load(open('changes/p$i/summary.json')); print('$kind,' + ';'.join(s['changed_holm_0.05']))" >> outcomes.csv
+  echo "$kind,p$i" >> outcomes.csv
 done
+# Per kind of pair: how often some region is called changed (Holm 5 %, a region either registration cannot
+# vouch for never), by the study's p and, beside it, by the normal test alone (its p_normal column).
 python3 - <<'PY'
-import collections
-rows = [l.rstrip("\n").split(",", 1) for l in open("outcomes.csv")]
-for kind in ("same", "grown"):
-    flagged = [set(filter(None, c.split(";"))) for k, c in rows if k == kind]
-    n = len(flagged)
-    if not n: continue
-    any_rate = sum(1 for f in flagged if f) / n
-    grown = sum(1 for f in flagged if "forehead" in f) / n
-    other = sum(1 for f in flagged if f - {"forehead"}) / n
-    per = collections.Counter(r for f in flagged for r in f)
-    print(f"{kind}: {n} pairs; any region changed {100*any_rate:.1f} %, forehead {100*grown:.1f} %, another region {100*other:.1f} %; per region {dict(per)}")
+import collections, csv
+def holm(ps):
+    order = sorted(range(len(ps)), key=lambda i: ps[i]); adjusted = [0.0] * len(ps); running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(ps) - rank) * ps[i])); adjusted[i] = running
+    return adjusted
+pairs = [l.strip().split(",") for l in open("outcomes.csv")]
+for column in ("p", "p_normal"):
+    for kind in ("same", "grown"):
+        flagged = []
+        for k, folder in pairs:
+            if k != kind: continue
+            rows = [r for r in csv.DictReader(open(f"changes/{folder}/results.csv")) if not r["note"]]
+            adjusted = holm([float(r[column]) for r in rows])
+            flagged.append({r["region"] for r, a in zip(rows, adjusted) if a < 0.05 and r["registration"] != "unreliable"})
+        n = len(flagged)
+        if not n: continue
+        rate = lambda hit: f"{100 * sum(1 for f in flagged if hit(f)) / n:.1f} %"
+        per = dict(collections.Counter(r for f in flagged for r in f))
+        print(f"{column:8s} {kind}: {n} pairs; any region changed {rate(bool)}, forehead {rate(lambda f: 'forehead' in f)}, "
+              f"another region {rate(lambda f: bool(f - {'forehead'}))}; per region {per}")
 PY

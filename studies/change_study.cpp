@@ -7,6 +7,7 @@
 #include <set>
 
 #include "analysis/core/errors.h"
+#include "analysis/core/parallel.h"
 #include "analysis/geometry/normals.h"
 #include "analysis/io/csv.h"
 #include "analysis/shape/model_directory.h"
@@ -30,6 +31,7 @@ namespace {
 
 template <class F> void fields(ChangeRegion& r, const F& f) {
   f("region", r.region), f("retest_n", r.retest_n), f("note", r.note), f("t2", r.t2), f("percentile", r.percentile), f("p", r.p), f("holm_p", r.holm_p), f("changed", r.changed),
+      f("p_normal", r.p_normal), f("p_heavy_tailed", r.p_heavy_tailed), f("noise_tail", r.noise_tail),
       f("registration", r.registration), f("displacement_median", r.displacement_median), f("displacement_max", r.displacement_max);
 }
 
@@ -47,7 +49,8 @@ void to_json(nlohmann::json& j, const ChangeSummary& s) {
   j = s.header;
   fields(for_writing(s), JsonWriter{j});
   j["multiplicity"] = "holm across regions, familywise 5 %";
-  j["noise"] = "test-retest: Hotelling T^2 of the code change against the covariance of no-change differences, exact F";
+  j["noise"] = "test-retest: the larger p of Hotelling T^2 of the code change against the covariance of no-change differences (exact F) "
+               "and a multivariate t fit of those differences calibrated by a parametric bootstrap";
 }
 
 void from_json(const nlohmann::json& j, ChangeSummary& s) {
@@ -65,6 +68,9 @@ void check_options(const ChangeOptions& o) {
   if (o.retest_first_regions.empty() != o.retest_second_regions.empty())
     throw UsageError("give the test-retest registrations' reliability for both scans: --retest-first-regions and --retest-second-regions");
   if (o.mm_per_unit && !(*o.mm_per_unit > 0)) throw UsageError("--mm-per-unit must be positive");
+  if (o.bootstrap < 0) throw UsageError("--bootstrap must be 0 (the normal test alone) or a number of draws");
+  if (o.bootstrap > 0 && o.bootstrap < 400)
+    throw UsageError("--bootstrap " + std::to_string(o.bootstrap) + " cannot reach the p-values Holm needs across the regions; give at least 400 (default 2000)");
   if (o.registration && o.align) throw UsageError("--register brings the scans into the model's frame itself; drop --align");
   if (o.registration && !(o.before_regions.empty() && o.after_regions.empty()))
     throw UsageError("--before-regions and --after-regions are for scans registered earlier; with --register the study measures the registration itself");
@@ -145,7 +151,7 @@ std::string registration_mark(const ScanReliability& a, const ScanReliability& b
 // Per region: the code change against the test-retest noise, Holm across the regions; per latent its change.
 std::vector<ChangeRegion> region_changes(const TrainedModel& model, const Eigen::MatrixXd& noise, const std::vector<std::vector<Eigen::Index>>& noise_rows,
                                          const Eigen::RowVectorXd& before, const Eigen::RowVectorXd& after, const std::string& retest_file,
-                                         std::vector<ChangeLatent>& latents) {
+                                         const RetestNoiseOptions& noise_options, std::vector<ChangeLatent>& latents) {
   const int kappa = model.kappa();
   std::vector<ChangeRegion> regions;
   Eigen::VectorXd p = Eigen::VectorXd::Ones(static_cast<Eigen::Index>(model.region_names().size()));
@@ -159,7 +165,7 @@ std::vector<ChangeRegion> region_changes(const TrainedModel& model, const Eigen:
     if (static_cast<int>(x.retest_n) < kappa + 1) {
       x.note = "not tested: " + std::to_string(x.retest_n) + " test-retest subjects registered reliably here; " + std::to_string(kappa + 1) +
                " needed to measure the noise";
-      x.t2 = x.percentile = std::nan("");
+      x.t2 = x.percentile = x.p_normal = x.p_heavy_tailed = std::nan("");
       regions.push_back(x);
       for (int k = 0; k < kappa; ++k)
         latents.push_back({name, name + "_" + std::to_string(k + 1), before[start + k], after[start + k], d[k], std::nan(""), std::nan(""), std::nan("")});
@@ -167,7 +173,7 @@ std::vector<ChangeRegion> region_changes(const TrainedModel& model, const Eigen:
     }
     std::optional<RetestNoise> region_noise;
     try {
-      region_noise.emplace(noise(noise_rows[r], Eigen::seqN(start, kappa)));
+      region_noise.emplace(noise(noise_rows[r], Eigen::seqN(start, kappa)), noise_options);
     } catch (const InputError& e) {
       throw InputError(retest_file + ", region '" + name + "': " + e.what());
     }
@@ -175,6 +181,10 @@ std::vector<ChangeRegion> region_changes(const TrainedModel& model, const Eigen:
     x.t2 = c.t2;
     x.percentile = c.percentile;
     x.p = p[static_cast<Eigen::Index>(r)] = c.p_value;
+    x.p_normal = c.p_gaussian;
+    x.p_heavy_tailed = c.p_heavy_tailed;
+    const double nu = region_noise->tail_nu();
+    x.noise_tail = std::isinf(nu) ? "normal" : "t, " + format_number(nu) + " df";
     regions.push_back(x);
     for (int k = 0; k < kappa; ++k)
       latents.push_back({name, name + "_" + std::to_string(k + 1), before[start + k], after[start + k], d[k], region_noise->sd()[k], c.z[k],
@@ -241,12 +251,13 @@ void write_tables(const StudyOutput& out, const std::vector<ChangeRegion>& regio
   for (const ChangeRegion& r : regions)
     region_rows.push_back({r.region, std::to_string(kappa), std::to_string(r.retest_n), format_number(r.t2), format_number(r.percentile),
                            format_number(r.p), format_number(r.holm_p), r.changed ? "yes" : "no", r.registration,
-                           format_number(r.displacement_median), format_number(r.displacement_max), r.note});
+                           format_number(r.displacement_median), format_number(r.displacement_max), format_number(r.p_normal),
+                           format_number(r.p_heavy_tailed), r.noise_tail, r.note});
   for (const ChangeLatent& l : latents)
     latent_rows.push_back({l.region, l.latent, format_number(l.before), format_number(l.after), format_number(l.change),
                            format_number(l.noise_sd), format_number(l.z), format_number(l.half_width_95)});
   out.write_csv("results.csv", {"region", "latents", "retest_n", "t2", "percentile", "p", "holm_p", "changed_holm_0.05", "registration",
-                                "displacement_median", "displacement_max", "note"},
+                                "displacement_median", "displacement_max", "p_normal", "p_heavy_tailed", "noise_tail", "note"},
                 region_rows);
   out.write_csv("latents.csv", {"latent_region", "latent", "before", "after", "change", "noise_sd", "z", "no_change_half_width_95"}, latent_rows);
 }
@@ -286,7 +297,8 @@ ChangeResult run_change(const ChangeOptions& options) {
 
   ChangeResult result;
   std::vector<ChangeRegion> regions = region_changes(*model, retest.differences, reliable_retest_rows(options, *model, retest.ids), codes.row(0),
-                                                     codes.row(1), options.retest_first.string(), result.latents);
+                                                     codes.row(1), options.retest_first.string(),
+                                                     RetestNoiseOptions{options.bootstrap, options.seed, resolve_threads(options.threads)}, result.latents);
   for (ChangeRegion& r : regions) {
     r.registration = registration_mark(before.reliability, after.reliability, r.region);
     if (r.registration == "unreliable") r.changed = false;

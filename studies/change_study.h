@@ -1,8 +1,9 @@
 // `study change`: how one subject's shape changed between two scans, against the noise of scanning and
 // registering the same face twice, measured on a test-retest cohort (codes of subjects scanned twice
-// with no real change; analysis/stats/retest_noise.h). Per region the code change, its exact p-value
-// for "no change beyond the noise" (Hotelling's T^2 against the test-retest covariance), Holm across
-// regions; per latent the change with its no-change 95 % interval; the displacement in mm between the
+// with no real change; analysis/stats/retest_noise.h). Per region the code change, its p-value for "no
+// change beyond the noise" (the larger of Hotelling's T^2 against the test-retest covariance, exact for
+// normal noise, and a bootstrap-calibrated multivariate t test for the heavy tail of registration
+// noise), Holm across regions; per latent the change with its no-change 95 % interval; the displacement in mm between the
 // two registered meshes (the later rigidly fitted onto the earlier over the regions both registrations
 // vouch for). A region whose registration is unreliable in either scan is marked so and never called changed.
 // Results folder: results.csv (per region), latents.csv (per latent), displacement.ply/.csv (on the
@@ -10,6 +11,7 @@
 // registered.ply and fit.ply (with --register), summary.json (ChangeSummary).
 #pragma once
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -17,6 +19,7 @@
 #include <vector>
 
 #include "analysis/geometry/alignment.h"
+#include "analysis/stats/retest_noise.h"
 #include "encoder/runtime.h"
 #include "studies/study_output.h"
 #include "workflows/register.h"
@@ -41,6 +44,8 @@ struct ChangeOptions {
   std::filesystem::path before_regions, after_regions;
   std::filesystem::path out = "results/change";
   bool force = false;
+  int bootstrap = RetestNoiseOptions{}.bootstrap;  // draws calibrating the heavy-tailed test; 0: the normal test alone
+  std::uint64_t seed = RetestNoiseOptions{}.seed;
   int threads = 0;
   Device device = Device::Cpu;
   std::string command_line;
@@ -50,6 +55,8 @@ struct ChangeRegion {
   std::string region;
   std::size_t retest_n = 0;       // the test-retest subjects measuring this region's noise
   double t2 = 0, percentile = 0, p = 1, holm_p = 1;
+  double p_normal = 1, p_heavy_tailed = 1;  // the two tests p is the larger of (analysis/stats/retest_noise.h)
+  std::string noise_tail;         // the t fitted to the noise: "t, 3 df"; "normal" when the normal fits best
   bool changed = false;           // holm_p < 0.05 and the registration reliable in both scans
   std::string note;               // why the region was not tested (too few reliable test-retest pairs); p is then 1
   std::string registration;       // "reliable", "unreliable" (in either scan) or "" (not known)

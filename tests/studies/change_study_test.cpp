@@ -165,15 +165,24 @@ TEST_F(ChangeStudy, RegistrationNoiseIsNoChangeAndAGrownForeheadIsFoundThereAlon
     if (grows) {
       EXPECT_EQ(r.summary.changed, std::vector<std::string>{kGrownRegion});
       // The displacement map shows the growth where it is: the region's largest change near the 4 mm planted.
-      for (const ChangeRegion& region : r.summary.regions)
-        if (region.region == kGrownRegion) EXPECT_NEAR(region.displacement_max, 4.0, 1.5);
+      for (const ChangeRegion& region : r.summary.regions) {
+        if (region.region == kGrownRegion) {
+          EXPECT_NEAR(region.displacement_max, 4.0, 1.5);
+        }
+      }
     } else {
       EXPECT_TRUE(r.summary.changed.empty()) << r.folder << ": " << r.summary.changed.front();
     }
     for (const ChangeRegion& region : r.summary.regions) {
       EXPECT_TRUE(region.registration == "reliable" || region.registration == "unreliable") << region.region;
       EXPECT_GE(region.holm_p, region.p);
-      if (region.registration == "unreliable") EXPECT_FALSE(region.changed);
+      if (region.registration == "unreliable") {
+        EXPECT_FALSE(region.changed);
+      }
+      if (region.note.empty()) {  // tested: p is the larger of the normal and the heavy-tailed test
+        EXPECT_EQ(region.p, std::max(region.p_normal, region.p_heavy_tailed)) << region.region;
+        EXPECT_FALSE(region.noise_tail.empty());
+      }
     }
     EXPECT_TRUE(fs::exists(r.folder / "before_registered.ply"));
     EXPECT_TRUE(fs::exists(r.folder / "after_fit.ply"));
