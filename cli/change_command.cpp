@@ -46,7 +46,7 @@ po::options_description change_option_table() {
   add_mm_per_unit_option(o);
   add_out_option(o, "results/change");
   add_force_option(o);
-  add_threads_option(o, "LibTorch threads (0: all cores)");
+  add_threads_option(o, "threads of LibTorch and of the bootstrap (0: all cores)");
   add_device_option(o);
   return o;
 }
