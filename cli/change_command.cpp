@@ -74,9 +74,8 @@ int change_study_command(const std::vector<std::string>& args, const std::string
                      "covariance S of a test-retest cohort's no-change differences (T^2 = d' S^-1 d, exact F with the cohort's\n"
                      "size n: T^2 (n - k + 1) / (k n) ~ F(k, n - k + 1) for k latents) and a multivariate t fitted to those\n"
                      "differences, its tail calibrated by a parametric bootstrap (--bootstrap); p is the larger of the two,\n"
-                     "Holm across regions at 5 %; per latent\n"
-                     "the change and its no-change 95 % interval; the displacement between the two meshes (mm when the model\n"
-                     "knows its unit) after a rigid fit of the later onto the earlier.",
+                     "Holm across regions at 5 %; per latent the change and its no-change 95 % interval; the displacement\n"
+                     "between the two meshes (mm when the model knows its unit) after a rigid fit of the later onto the earlier.",
                      o, args, vm))
     return 0;
   ChangeOptions c;

@@ -68,6 +68,10 @@ TEST(Cli, UsageErrorsExitWithTwo) {
   EXPECT_NE(change.output.find("retest-first"), std::string::npos) << change.output;
   EXPECT_EQ(run_ledvae("study change --model m --before a.ply --after b.ply --retest-first a.csv --retest-second b.csv "
                        "--retest-first-regions r.csv").exit_code, 2);
+  // Too few bootstrap draws for Holm's thresholds is a usage error before any model is read.
+  const CommandResult few = run_ledvae("study change --model m --before a.ply --after b.ply --retest-first a.csv --retest-second b.csv --bootstrap 99");
+  EXPECT_EQ(few.exit_code, 2);
+  EXPECT_NE(few.output.find("at least 400"), std::string::npos) << few.output;
 }
 
 // Malformed values of list, range and pair options are usage errors (2) naming the option, never an
