@@ -85,6 +85,21 @@ Eigen::MatrixXd correlated_factor() {
   return L;
 }
 
+// Under AddressSanitizer the bootstrap runs about 20 times slower: there a tenth of the cohorts exercises the
+// code for memory errors and the rates, which need all of them, are asserted by the release build.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kUnderAsan = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr bool kUnderAsan = true;
+#else
+constexpr bool kUnderAsan = false;
+#endif
+#else
+constexpr bool kUnderAsan = false;
+#endif
+constexpr int kCohorts = kUnderAsan ? 60 : 600;
+
 struct Rates {
   double combined = 0, normal = 0;
 };
@@ -108,7 +123,8 @@ Rates no_change_rates(int n, double nu, int cohorts, int bootstrap) {
 // Registration noise has a heavy tail. Under multivariate t_3 noise the normal test alone rejects far more
 // often than 5 %; the combined test stays at or below it. 600 cohorts: binomial sd at 5 % is 0.89 %.
 TEST(RetestNoise, HeavyTailedNoChangeIsFlaggedAtMostAtTheNominalRate) {
-  const Rates t3 = no_change_rates(60, 3, 600, 400);
+  const Rates t3 = no_change_rates(60, 3, kCohorts, 400);
+  if (kUnderAsan) GTEST_SKIP() << "rates asserted in the release build";
   std::printf("t_3 noise, n = 60: combined test %.1f %%, normal test %.1f %% at 5 %%\n", 100 * t3.combined, 100 * t3.normal);
   EXPECT_GT(t3.normal, 0.05 + 2.5 * 0.0089) << "the normal test on t_3 noise (the failure this test guards against)";
   EXPECT_LT(t3.combined, 0.05 + 2.5 * 0.0089);
@@ -116,7 +132,8 @@ TEST(RetestNoise, HeavyTailedNoChangeIsFlaggedAtMostAtTheNominalRate) {
 }
 
 TEST(RetestNoise, NormalNoChangeIsFlaggedAtTheNominalRateByTheCombinedTest) {
-  const Rates normal = no_change_rates(30, std::numeric_limits<double>::infinity(), 600, 400);
+  const Rates normal = no_change_rates(30, std::numeric_limits<double>::infinity(), kCohorts, 400);
+  if (kUnderAsan) GTEST_SKIP() << "rates asserted in the release build";
   std::printf("normal noise, n = 30: combined test %.1f %%, normal test %.1f %% at 5 %%\n", 100 * normal.combined, 100 * normal.normal);
   EXPECT_NEAR(normal.normal, 0.05, 2.5 * 0.0089);
   EXPECT_LT(normal.combined, 0.05 + 2.5 * 0.0089);
