@@ -18,7 +18,7 @@ jobs="${JOBS:-$(nproc)}"
 
 packages=(cmake g++ make pkg-config libtorch-dev libvtk9-dev libcgal-dev libspectra-dev libeigen3-dev
           libboost-program-options-dev libgtest-dev nettle-dev nlohmann-json3-dev libopenblas0-pthread xvfb xauth chromium libjs-three
-          libhts-dev libopenmpi-dev openmpi-bin plink2 pybind11-dev python3-dev python3-numpy python3-pytest)
+          libhts-dev libgloo-dev libopenmpi-dev openmpi-bin plink2 pybind11-dev python3-dev python3-numpy python3-pytest)
 [[ "$action" == fuzz ]] && packages+=(libfuzzer-14-dev)
 [[ "$action" == fuzz || "$action" == test || "$action" == sanitize ]] && packages+=(clang-14)  # the sanitized subset of `test` (scripts/sanitize.sh --subset)
 

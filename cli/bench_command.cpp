@@ -1,5 +1,6 @@
 #include <cstdio>
 
+#include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/shape/model_directory.h"
 #include "cli/commands.h"
@@ -27,6 +28,11 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
       ("archs", po::value<std::string>()->default_value("led-vae"), "with --network: the architectures to time, comma-separated, "
        "or all (led-vae, vae, led-ae, dip-vae-i, sd-vae, lsgan, wgan, led-lsgan, led-wgan); each is reported against the first")
       ("iterations", po::value<int>()->default_value(10), "measured training iterations (after 2 warm-up ones)")
+      ("world-size", po::value<int>()->default_value(1), "with --network: time the data-parallel iteration of this many ranks "
+       "(start one bench per rank, as `train --world-size`), each on --batch-size / world-size meshes, the all-reduce of the "
+       "gradient alone, and a model of the scaling to 8, 32 and 128 nodes")
+      ("rank", po::value<int>()->default_value(0), "this bench's rank (0 to --world-size - 1)")
+      ("master", po::value<std::string>()->default_value("127.0.0.1:29500"), "HOST:PORT where rank 0 listens")
       ("sampling", po::value<std::string>()->default_value("4,4,4,4"), "hierarchy of the prepared model")
       ("associate", po::value<long>()->default_value(0), "time `study associate`'s computation on this many synthetic variants (0: skip)")
       ("associate-subjects", po::value<int>()->default_value(2000), "subjects of the association benchmark")
@@ -51,6 +57,11 @@ int bench_command(const std::vector<std::string>& args, const std::string&) {
   b.network = vm["network"].as<bool>();
   b.batch_size = vm["batch-size"].as<int>();
   b.iterations = vm["iterations"].as<int>();
+  b.world.size = vm["world-size"].as<int>();
+  b.world.rank = vm["rank"].as<int>();
+  if (b.world.size < 1 || b.world.rank < 0 || b.world.rank >= b.world.size)
+    throw UsageError("--world-size and --rank: expected a size of at least 1 and a rank below it");
+  parse_master_address(vm["master"].as<std::string>(), "--master", b.world);
   const std::string archs = vm["archs"].as<std::string>();
   b.archs = archs == "all" ? std::vector<std::string>{"led-vae", "vae", "led-ae", "dip-vae-i", "sd-vae", "lsgan", "wgan", "led-lsgan", "led-wgan"}
                            : parse_name_list(archs);

@@ -1,10 +1,16 @@
 // The commands that run a network: train, encode, generate, evaluate, edit.
+#include <unistd.h>
+
+#include <climits>
 #include <cstdio>
+#include <cstdlib>
 
 #include <nlohmann/json.hpp>
 
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
+#include "analysis/core/process_group.h"
+#include "analysis/core/progress.h"
 #include "analysis/shape/model_directory.h"
 #include "cli/command_options.h"
 #include "cli/commands.h"
@@ -20,6 +26,47 @@
 namespace ledvae {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Under mpirun without MASTER_ADDR: rank 0 tells the others its host name over MPI.
+std::string mpi_master_host() {
+  if (!launched_by_mpirun() || !built_with_mpi())
+    throw UsageError("--distributed: no master address: set MASTER_ADDR (and MASTER_PORT, default 29500) to rank 0's host, or give --master");
+  const ProcessGroup& world = ProcessGroup::world();
+  char name[HOST_NAME_MAX + 1] = {};
+  gethostname(name, sizeof name - 1);
+  if (world.rank() == 0) {
+    for (int to = 1; to < world.size(); ++to) world.send(to, name, "sending rank 0's host name");
+    return name;
+  }
+  return world.receive(0, "waiting for rank 0's host name");
+}
+
+// --world-size, --rank and --master, or --distributed's launcher environment.
+TrainWorld train_world(const po::variables_map& vm) {
+  TrainWorld world;
+  if (vm["distributed"].as<bool>()) {
+    if (vm.count("world-size") || vm.count("rank"))
+      throw UsageError("--distributed takes the world size and rank from the launcher's environment: leave out --world-size and --rank");
+    world = train_world_from_environment([](const char* name) { return std::getenv(name); }, mpi_master_host);
+  } else if (vm.count("world-size")) {
+    world.size = vm["world-size"].as<int>();
+    if (world.size < 1) throw UsageError("--world-size must be at least 1");
+    if (world.size > 1 && !vm.count("rank")) throw UsageError("--world-size " + std::to_string(world.size) + " needs --rank (0 to " + std::to_string(world.size - 1) + ")");
+    world.rank = vm.count("rank") ? vm["rank"].as<int>() : 0;
+    if (world.rank < 0 || world.rank >= world.size)
+      throw UsageError("--rank " + std::to_string(world.rank) + ": expected 0 to " + std::to_string(world.size - 1));
+  } else if (vm.count("rank")) {
+    throw UsageError("--rank needs --world-size");
+  }
+  if (vm.count("master")) parse_master_address(vm["master"].as<std::string>(), "--master", world);
+  world.timeout_minutes = vm["timeout-minutes"].as<double>();
+  if (!(world.timeout_minutes > 0)) throw UsageError("--timeout-minutes must be positive");
+  return world;
+}
+
+}  // namespace
 
 TrainOptions train_options(const po::variables_map& vm, const std::string& command_line) {
   TrainOptions t = preset_train_options(parse_train_preset(vm["preset"].as<std::string>()));
@@ -57,6 +104,7 @@ TrainOptions train_options(const po::variables_map& vm, const std::string& comma
   t.seed = vm["seed"].as<std::uint64_t>();
   t.checkpoint_every = vm["checkpoint-every"].as<int>();
   t.resume = vm["resume"].as<bool>();
+  t.world = train_world(vm);
   set_runtime_options(vm, t);
   t.command_line = command_line;
   TrainSettings given;
@@ -130,7 +178,19 @@ po::options_description train_option_table() {
       ("paper-losses", po::bool_switch(), "the paper's loss forms instead of the reference code's reductions")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the initialisation, the shuffling and the noise")
       ("checkpoint-every", po::value<int>()->default_value(5), "epochs between checkpoints (also written at the end)")
-      ("resume", po::bool_switch(), "continue from checkpoint/ with its hyper-parameters (any given must match; --epochs may grow)");
+      ("resume", po::bool_switch(), "continue from checkpoint/ with its hyper-parameters (any given must match; --epochs may grow)")
+      ("world-size", po::value<int>(), "data-parallel training over this many processes (ranks), on one machine or many: every "
+       "batch of --batch-size meshes (a multiple of it) is shared equally among the ranks and their gradients are averaged, so "
+       "the weights are those of one process with that batch; rank 0 writes the model directory, which every rank reads (a "
+       "shared folder on a cluster). Not for dip-vae-i, sd-vae and the PCA models. A checkpoint resumes at any world size")
+      ("rank", po::value<int>(), "this process's rank, 0 to --world-size - 1")
+      ("master", po::value<std::string>(), "HOST:PORT where rank 0 listens for the others (default 127.0.0.1:29500; rank 0's "
+       "host name or address on a cluster)")
+      ("distributed", po::bool_switch(), "take the world size, rank and master from the launcher's environment: mpirun "
+       "(OMPI_COMM_WORLD_*, PMI_*), srun (SLURM_NTASKS, SLURM_PROCID, the node list's first host), torchrun (WORLD_SIZE, "
+       "RANK); MASTER_ADDR and MASTER_PORT override the master. E.g. `mpirun -n 4 ledvae train --model M --distributed`")
+      ("timeout-minutes", po::value<double>()->default_value(10), "with several ranks: how long a rank waits for the others "
+       "(at the start and in every exchange) before it stops with exit 6");
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   return o;
@@ -145,7 +205,9 @@ int train_command(const std::vector<std::string>& args, const std::string& comma
                      "checkpoint/ and a training block in model.json.", o, args, vm))
     return 0;
   const TrainOptions t = train_options(vm, command_line);
+  if (t.world.rank > 0) set_progress_enabled(false);  // rank 0 shows the progress of all
   const TrainReport r = train_model(vm["model"].as<std::string>(), t);
+  if (t.world.rank > 0) return 0;
   const EpochLog& last = r.epochs.empty() ? EpochLog{} : r.epochs.back();
   std::printf("trained %s: %d train / %d val meshes, %d iterations per epoch, epochs %d-%d in %.1fs (stopped by %s); "
               "last epoch train %.5f, val %.5f; %s holds epoch %d",

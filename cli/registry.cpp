@@ -10,6 +10,7 @@
 #include "analysis/core/memory.h"
 #include "analysis/core/progress.h"
 #include "analysis/core/version.h"
+#include "encoder/train_world.h"
 #include "cli/commands.h"
 #include "studies/study_output.h"
 
@@ -69,6 +70,7 @@ void print_usage(std::ostream& out, const std::string& group) {
     out << "\n`ledvae <command> --help` documents every option of a command and its default.\n"
            "global options: --help, --version, --quiet (no progress output)\n"
            "exit codes: 0 success, 1 internal error, 2 usage error, 3 bad input data, 4 training diverged, 5 out of memory,\n"
+           "6 another rank of a distributed run stopped, "
            "128 + signal when stopped by SIGINT (130) or SIGTERM (143): what was being written is left out, train keeps a checkpoint\n";
 }
 
@@ -95,6 +97,9 @@ int run_guarded(const std::string& name, CommandFunction run, const std::vector<
   } catch (const DivergedError& e) {
     std::cerr << "ledvae " << name << ": diverged: " << e.what() << "\n";
     return report_error(kExitDiverged);
+  } catch (const PeerLostError& e) {
+    std::cerr << "ledvae " << name << ": " << e.what() << "\n";
+    return report_error(kExitPeerLost);
   } catch (const Interrupted& e) {
     // The shell's convention for a process ended by a signal; what it wrote is complete or absent.
     std::cerr << "ledvae " << name << ": " << e.what() << "\n";

@@ -10,7 +10,7 @@
 
 namespace ledvae {
 
-enum ExitCode { kExitOk = 0, kExitInternal = 1, kExitUsage = 2, kExitInput = 3, kExitDiverged = 4, kExitOutOfMemory = 5 };
+enum ExitCode { kExitOk = 0, kExitInternal = 1, kExitUsage = 2, kExitInput = 3, kExitDiverged = 4, kExitOutOfMemory = 5, kExitPeerLost = 6 };
 
 // args: what follows the command's name; command_line: the whole invocation (for provenance).
 using CommandFunction = int (*)(const std::vector<std::string>& args, const std::string& command_line);

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "encoder/train_world.h"
+
 namespace ledvae {
 
 struct NetworkTimings {
@@ -16,10 +18,15 @@ struct NetworkTimings {
   std::string arch;
   int batch = 0, threads = 0, vertices = 0;
   int training_meshes_per_iteration = 0;  // the batch; SD-VAE: floor(sqrt(batch)) drawn, batch once swapped
+  // Data-parallel (world.size > 1): each rank's iteration on batch / size meshes, its gradients averaged
+  // over the ranks (training_group.h); and the blocking all-reduce of one gradient's bytes alone.
+  int world_size = 1;
+  long long parameters = 0;               // the network's trainable values (4 bytes each in a gradient)
+  std::vector<double> allreduce_seconds;  // world.size > 1: one per repetition
 };
 
 // arch: a trainable architecture's name (encoder/trainer.h); UsageError for pca, pca-bundle.
 NetworkTimings benchmark_network(const std::filesystem::path& model_dir, const std::string& arch, int batch, int iterations,
-                                 int threads, int encode_meshes);
+                                 int threads, int encode_meshes, const TrainWorld& world = TrainWorld());
 
 }  // namespace ledvae

@@ -23,6 +23,7 @@
 #include "encoder/torch_io.h"
 #include "encoder/training_checkpoint.h"
 #include "encoder/training_data.h"
+#include "encoder/training_group.h"
 #include "encoder/training_step.h"
 #include "encoder/validation_codes.h"
 
@@ -34,18 +35,26 @@ namespace fs = std::filesystem;
 namespace {
 
 // The state of one training run: the model directory, the network, Adam, the loss terms and the data.
+// Data-parallel (o.world.size > 1): every rank holds the whole network and steps it identically; each
+// iteration's batch of batch_size meshes is split into world.size equal shards, one per rank (its rows of
+// the batch a one-process run draws, with the same noise), and the gradients are averaged before each step,
+// so that W ranks step as one process does. Rank 0 alone locks, logs and writes the model directory.
 class TrainingRun {
  public:
   TrainingRun(const fs::path& model_dir, const TrainOptions& o)
-      : o_(o), lock_(model_dir), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
+      : o_(o), group_(checked_world(o)), lock_(group_.rank() == 0 ? std::make_unique<DestinationLock>(model_dir) : nullptr), dir_(model_dir), model_(read_prepared_model(dir_)), config_(resolve_model_config(model_, o)),
         device_(o.device == Device::Cuda ? torch::kCUDA : torch::kCPU), train_(dir_.split("train").cache_rows),
         val_(dir_.split("val").cache_rows), cache_(dir_.coordinates_file()), mean_(vertices_to_tensor(model_.mean)),
         std_(vertices_to_tensor(model_.std)), net_(build_network()),
         optimisers_(make_training_optimisers(net_, is_gan_arch(o.arch), is_wgan_arch(o.arch), o.lr, config_.critic_lr)),
         terms_(model_, device_, config_.paper_losses ? LossForm::Paper : LossForm::Reference) {
-    // What a killed run (kill -9) left: temporary files, and a checkpoint caught between its renames.
-    remove_stale_temporaries(dir_.root());
-    recover_interrupted_writes(dir_.checkpoint_folder());
+    if (first_rank()) {
+      // What a killed run (kill -9) left: temporary files, and a checkpoint caught between its renames.
+      remove_stale_temporaries(dir_.root());
+      recover_interrupted_writes(dir_.checkpoint_folder());
+    }
+    group_.attach(net_->parameters());
+    check_ranks_agree();
   }
 
   TrainReport run() {
@@ -62,6 +71,7 @@ class TrainingRun {
       throw InputError(ModelDirectory::checkpoint_state(dir_.checkpoint_folder()).string() + ": not a checkpoint state (" +
                        e.what() + ")");
     }
+    group_.broadcast_from_first(net_->parameters());  // bit-identical starts, whatever each rank's thread count did
     for (const EpochLog& row : log) early_.update(row.epoch, row.val_total);  // the resumed run's best so far
     report.mean_shape_baseline = mean_shape_baseline();
     last_checkpoint_ = report.first_epoch - 1;  // 0: none yet
@@ -73,12 +83,15 @@ class TrainingRun {
         row = run_epoch(epoch);
       } catch (const Interrupted& stop) {
         throw Interrupted(stop.signal(), interrupted_message(stop.signal(), epoch, log));
+      } catch (const PeerLostError& lost) {
+        throw PeerLostError(std::string(lost.what()) + "; stopped in epoch " + std::to_string(epoch) + ": " + kept_after_stop(log));
       }
       log.push_back(row);
       report.epochs.push_back(row);
-      write_train_log(dir_.train_log_file(), log);
-      if (early_.update(epoch, row.val_total) && keeps_best()) best_ = snapshot_weights(*net_);
-      if (is_gan_arch(o_.arch))
+      if (first_rank()) write_train_log(dir_.train_log_file(), log);
+      if (early_.update(epoch, row.val_total) && keeps_best() && first_rank()) best_ = snapshot_weights(*net_);
+      if (!first_rank()) {
+      } else if (is_gan_arch(o_.arch))
         std::fprintf(stderr, "epoch %d/%d: generator %.5f (adversarial %.4g, LE %.4f, Laplacian %.4g), critic %.4g, val critic %.5f, lr %.3g, %.1fs\n",
                      epoch, o_.epochs, row.train_total, row.train_model_term, row.train_le_generator, row.train_laplacian, row.train_critic,
                      row.val_total, row.lr, row.seconds);
@@ -89,10 +102,11 @@ class TrainingRun {
       report.stopped_by = stop_reason(epoch, row, start);
       const bool last = report.stopped_by != StopReason::Epochs || epoch == o_.epochs;
       if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
-        save_checkpoint(dir_.root(), net_, *optimisers_.main, optimisers_.critic.get(), config_.hyperparameters, epoch, log, best_);
+        if (first_rank())
+          save_checkpoint(dir_.root(), net_, *optimisers_.main, optimisers_.critic.get(), config_.hyperparameters, epoch, log, best_);
         last_checkpoint_ = epoch;
         completed_ = {};
-      } else {
+      } else if (first_rank()) {
         keep_completed_epoch(epoch);
       }
       if (last) break;
@@ -135,6 +149,14 @@ class TrainingRun {
   // Interrupted in `epoch`: the epoch's partial steps are dropped, the last completed epoch is saved as the
   // checkpoint when none holds it yet, and the message says what `--resume` will continue from.
   std::string interrupted_message(int signal, int epoch, const std::vector<EpochLog>& log) {
+    return "interrupted by " + signal_name(signal) + " in epoch " + std::to_string(epoch) + "; " + kept_after_stop(log);
+  }
+
+  // What a run stopped mid-epoch keeps: rank 0 saves the last completed epoch unless a checkpoint holds it.
+  std::string kept_after_stop(const std::vector<EpochLog>& log) {
+    if (!first_rank())
+      return "rank 0 keeps the checkpoint" + (last_checkpoint_ > 0 ? " (epoch " + std::to_string(last_checkpoint_) + " or later)" : std::string()) +
+             ": start every rank again with --resume (any world size whose ranks divide --batch-size)";
     if (completed_.epoch > last_checkpoint_) {
       restore_weights(*net_, completed_.weights);
       load_serialised(*optimisers_.main, completed_.optimiser);
@@ -142,7 +164,7 @@ class TrainingRun {
       save_checkpoint(dir_.root(), net_, *optimisers_.main, optimisers_.critic.get(), config_.hyperparameters, completed_.epoch, log, best_);
       last_checkpoint_ = completed_.epoch;
     }
-    std::string text = "interrupted by " + signal_name(signal) + " in epoch " + std::to_string(epoch) + "; ";
+    std::string text;
     if (last_checkpoint_ > 0)
       text += "the checkpoint holds epoch " + std::to_string(last_checkpoint_) + ": `ledvae train --model " + dir_.root().string() +
               " --resume` continues from epoch " + std::to_string(last_checkpoint_ + 1) + " (network.pt is untouched)";
@@ -155,9 +177,13 @@ class TrainingRun {
   void finish(TrainReport& report, const std::vector<EpochLog>& log, int epoch, std::chrono::steady_clock::time_point start) {
     report.last_epoch = epoch;
     // The best epoch's weights are at hand unless a resumed run lost them (a checkpoint without them).
-    report.best_epoch = keeps_best() && !best_.empty() ? early_.best_epoch() : epoch;
+    report.best_epoch = keeps_best() && (!best_.empty() || !first_rank()) ? early_.best_epoch() : epoch;
     for (const EpochLog& row : log)
       if (row.epoch == report.best_epoch) report.best_val_reconstruction = row.val_reconstruction;
+    if (!first_rank()) {  // rank 0 writes the model
+      report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return;
+    }
     if (report.best_epoch != epoch) restore_weights(*net_, best_);
     if (o_.arch == Arch::LedVae) {
       const ValidationSplit split{model_, cache_, train_, val_, mean_, std_, device_};
@@ -190,15 +216,71 @@ class TrainingRun {
       throw InputError(dir_.root().string() + ": " + std::to_string(train_.size()) + " training meshes, fewer than one batch of " +
                        std::to_string(o_.batch_size) + " (lower --batch-size)");
   }
+  // What a distributed world needs of the options, checked before this rank waits for the others.
+  static const TrainWorld& checked_world(const TrainOptions& o) {
+    if (!o.world.distributed()) return o.world;
+    if (o.batch_size < 1 || o.batch_size % o.world.size != 0)
+      throw UsageError("--batch-size " + std::to_string(o.batch_size) + " is not a multiple of the world size " + std::to_string(o.world.size) +
+                       ": each rank takes an equal share of every batch");
+    if (o.arch == Arch::DipVaeI || o.arch == Arch::SdVae)
+      throw UsageError(std::string("--arch ") + arch_name(o.arch) + " trains on one process only: its " +
+                       (o.arch == Arch::DipVaeI ? "covariance of mu over the batch" : "swapped batch's consistency") +
+                       " is not a mean over meshes, so shards of the batch do not add up to it");
+    return o.world;
+  }
   int iterations_per_epoch() const { return static_cast<int>(train_.size()) / o_.batch_size; }
+  bool first_rank() const { return group_.rank() == 0; }
+  GradientReducer* reducer() { return group_.distributed() ? &group_ : nullptr; }
+  int64_t shard_rows() const { return o_.batch_size / group_.size(); }
+  // This rank's rows of a whole batch's tensor (rows [rank * B / W, (rank + 1) * B / W)).
+  torch::Tensor shard(const torch::Tensor& batch) const {
+    return group_.distributed() ? batch.narrow(0, group_.rank() * shard_rows(), shard_rows()) : batch;
+  }
+  // This rank's meshes of iteration `it` of an epoch's order.
+  torch::Tensor shard_batch(const std::vector<long long>& order, int it) const {
+    const size_t first = static_cast<size_t>(it) * static_cast<size_t>(o_.batch_size) + static_cast<size_t>(group_.rank() * shard_rows());
+    return batch_tensor(cache_, order, first, static_cast<size_t>(shard_rows()), mean_, std_, device_);
+  }
+  // Per-rank means (of equal shards) into the whole batch's means; per-rank shares into totals.
+  void average_over_ranks(const std::vector<double*>& values) { sum_over_ranks(values, 1.0 / group_.size()); }
+  void sum_over_ranks(const std::vector<double*>& values, double factor = 1) {
+    if (!group_.distributed()) return;
+    std::vector<double> v;
+    for (double* x : values) v.push_back(*x);
+    group_.sum(v);
+    for (size_t i = 0; i < values.size(); ++i) *values[i] = v[i] * factor;
+  }
+  // The validation batches (of batch_size, from `first`) are dealt to the ranks in turn.
+  bool my_validation_batch(size_t first) const {
+    return static_cast<int>((first / static_cast<size_t>(o_.batch_size)) % static_cast<size_t>(group_.size())) == group_.rank();
+  }
+
+  // The ranks must train the same model the same way: rank 0's options and data sizes against this one's.
+  void check_ranks_agree() {
+    if (!group_.distributed()) return;
+    nlohmann::json mine = config_.hyperparameters;
+    mine["epochs"] = o_.epochs;
+    mine["train_meshes"] = train_.size();
+    mine["val_meshes"] = val_.size();
+    mine["resume"] = o_.resume;
+    const nlohmann::json first = nlohmann::json::parse(group_.text_from_first("options", mine.dump()));
+    for (auto it = first.begin(); it != first.end(); ++it)
+      if (mine.value(it.key(), nlohmann::json()) != it.value())
+        throw UsageError("rank " + std::to_string(group_.rank()) + " of " + std::to_string(group_.size()) + ": " + it.key() + " is " +
+                         mine.value(it.key(), nlohmann::json()).dump() + " here and " + it.value().dump() +
+                         " on rank 0; every rank must be started with the same options on the same model directory");
+  }
   bool keeps_best() const { return o_.early_stopping_patience > 0; }
 
   // Early stopping, then the time budget: no epoch is started that would end past it (judged by the
   // epoch just run).
-  StopReason stop_reason(int epoch, const EpochLog& row, std::chrono::steady_clock::time_point start) const {
+  StopReason stop_reason(int epoch, const EpochLog& row, std::chrono::steady_clock::time_point start) {
     if (keeps_best() && early_.should_stop(epoch)) return StopReason::EarlyStopping;
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (o_.max_minutes && epoch < o_.epochs && elapsed + row.seconds > *o_.max_minutes * 60) return StopReason::TimeBudget;
+    if (!o_.max_minutes || epoch >= o_.epochs) return StopReason::Epochs;
+    // rank 0's clock decides for every rank
+    std::vector<double> clock{first_rank() ? std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() + row.seconds : 0.0};
+    group_.sum(clock);
+    if (clock[0] > *o_.max_minutes * 60) return StopReason::TimeBudget;
     return StopReason::Epochs;
   }
 
@@ -316,11 +398,15 @@ class TrainingRun {
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
     for (int it = 0; it < iterations; ++it) {
       throw_if_interrupted();
-      torch::Tensor x = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
-      if (o_.region_mixing > 0) x = mix_regions(x, epoch, it);
+      torch::Tensor x;
+      if (o_.region_mixing > 0)  // mixed across the whole batch, as one process mixes it, then this rank's share
+        x = shard(mix_regions(batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_), epoch, it));
+      else
+        x = shard_batch(order, it);
       std::optional<SwappedRegion> swapped;
       if (o_.arch == Arch::SdVae) std::tie(x, swapped) = swap_batch(x, epoch, it);
-      const torch::Tensor noise = iteration_noise(o_.seed, epoch, it, {x.size(0), config_.shape.latent}).to(device_);
+      const int64_t noise_rows = group_.distributed() ? batch : x.size(0);
+      const torch::Tensor noise = shard(iteration_noise(o_.seed, epoch, it, {noise_rows, config_.shape.latent})).to(device_);
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
       for (auto& group : optimisers_.main->param_groups()) group.options().set_lr(lr);
       const StepLosses l = vae_iteration(net_, terms_, x, noise, config_.weights, config_.code_source, swapped ? &*swapped : nullptr,
@@ -328,7 +414,7 @@ class TrainingRun {
                                            // stop before a non-finite step reaches the weights
                                            if (!std::isfinite(losses.total.item<double>()) || !std::isfinite(losses.le_generator.item<double>()))
                                              throw DivergedError(divergence_message(dir_.root(), epoch, it + 1, iterations, losses, last_checkpoint_, o_.lr));
-                                         });
+                                         }, reducer());
       const double total = l.total.item<double>(), le_generator = l.le_generator.item<double>();
       row.train_total += total;
       row.train_reconstruction += l.reconstruction.item<double>();
@@ -343,6 +429,8 @@ class TrainingRun {
     const double n = iterations;
     row.train_total /= n; row.train_reconstruction /= n; row.train_kl /= n;
     row.train_laplacian /= n; row.train_le_encoder /= n; row.train_le_generator /= n; row.train_model_term /= n;
+    average_over_ranks({&row.train_total, &row.train_reconstruction, &row.train_kl, &row.train_laplacian, &row.train_le_encoder,
+                        &row.train_le_generator, &row.train_model_term});
   }
 
   // A GAN epoch (training_step.h): per iteration the generator step, then the critic's loss and, every
@@ -356,26 +444,27 @@ class TrainingRun {
     ProgressBar progress("epoch " + std::to_string(epoch) + "/" + std::to_string(o_.epochs), iterations);
     for (int it = 0; it < iterations; ++it) {
       throw_if_interrupted();
-      const torch::Tensor real = batch_tensor(cache_, order, static_cast<size_t>(it) * batch, batch, mean_, std_, device_);
-      const torch::Tensor z = iteration_noise(o_.seed, epoch, it, {batch, config_.shape.latent}).to(device_);
+      const torch::Tensor real = shard_batch(order, it);
+      const torch::Tensor z = shard(iteration_noise(o_.seed, epoch, it, {batch, config_.shape.latent})).to(device_);
       const long long global = static_cast<long long>(epoch - 1) * iterations + it;
       const double sigma = o_.instance_noise > 0 ? std::max(0.0, 1.0 - static_cast<double>(global) / (o_.instance_noise * total_iterations)) : 0.0;
       torch::Tensor fake_noise, real_noise;
       if (sigma > 0) {
-        fake_noise = sigma * iteration_noise(o_.seed, epoch, it, real.sizes(), 0x6e6f697365ULL).to(device_);
-        real_noise = sigma * iteration_noise(o_.seed, epoch, it, real.sizes(), 0x7265616cULL).to(device_);
+        const std::vector<int64_t> whole{batch, real.size(1), real.size(2)};
+        fake_noise = sigma * shard(iteration_noise(o_.seed, epoch, it, whole, 0x6e6f697365ULL)).to(device_);
+        real_noise = sigma * shard(iteration_noise(o_.seed, epoch, it, whole, 0x7265616cULL)).to(device_);
       }
       const double lr = scheduled_learning_rate(o_, epoch, it, iterations);
       for (auto& group : optimisers_.main->param_groups()) group.options().set_lr(lr);
       GanInputs in{real, z, fake_noise, real_noise, torch::Tensor()};
       if (config_.gan.gradient_penalty > 0) {  // the penalty's interpolation weights, U(0, 1) per mesh
         at::Generator uniform = at::detail::createCPUGenerator(splitmix64(splitmix64(o_.seed ^ 0x6d6978ULL) ^ static_cast<std::uint64_t>(global)));
-        in.mix = torch::rand({batch}, uniform).to(device_);
+        in.mix = shard(torch::rand({batch}, uniform)).to(device_);
       }
       const GanLosses l = gan_iteration(net_, terms_, config_.gan, clip, in, it % o_.critic_every == 0, *optimisers_.main,
                                         *optimisers_.critic, [&](const char* which, const torch::Tensor& loss) {
                                           if (!std::isfinite(loss.item<double>())) throw DivergedError(gan_divergence(epoch, it, iterations, which, loss));
-                                        });
+                                        }, reducer());
       row.train_total += l.generator_total.item<double>();
       row.train_laplacian += l.laplacian.item<double>();
       row.train_le_generator += l.le.item<double>();
@@ -386,6 +475,7 @@ class TrainingRun {
     progress.finish();
     const double n = iterations;
     row.train_total /= n; row.train_laplacian /= n; row.train_le_generator /= n; row.train_model_term /= n; row.train_critic /= n;
+    average_over_ranks({&row.train_total, &row.train_laplacian, &row.train_le_generator, &row.train_model_term, &row.train_critic});
   }
 
   std::string gan_divergence(int epoch, int iteration, int iterations, const char* which, const torch::Tensor& loss) const {
@@ -405,11 +495,13 @@ class TrainingRun {
     plain.gradient_penalty = 0;
     const size_t batch = static_cast<size_t>(o_.batch_size);
     for (size_t first = 0; first < val_.size(); first += batch) {
+      if (!my_validation_batch(first)) continue;
       const size_t count = std::min(val_.size() - first, batch);
       const torch::Tensor real = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
       const torch::Tensor z = iteration_noise(o_.seed, 0, static_cast<long long>(first), {static_cast<int64_t>(count), config_.shape.latent}, 0x76616cULL).to(device_);
       row.val_total += gan_critic_loss(net_, real, net_->generate(z), plain).item<double>() * count / val_.size();
     }
+    sum_over_ranks({&row.val_total});
   }
 
   std::string model_term_text(const EpochLog& row) const {
@@ -471,6 +563,7 @@ class TrainingRun {
     net_->eval();
     const size_t batch = static_cast<size_t>(o_.batch_size);
     for (size_t first = 0; first < val_.size(); first += batch) {
+      if (!my_validation_batch(first)) continue;
       const size_t count = std::min(val_.size() - first, batch);
       const torch::Tensor x = batch_tensor(cache_, val_, first, count, mean_, std_, device_);
       const StepLosses l = compute_losses(net_, terms_, x, torch::Tensor(), config_.weights, config_.code_source);
@@ -481,6 +574,7 @@ class TrainingRun {
       row.val_vertex_error += raw_error.sum().item<double>() / val_.size();
       distance += raw_distance.sum().item<double>() / val_.size();
     }
+    sum_over_ranks({&row.val_total, &row.val_reconstruction, &row.val_vertex_error, &distance});
     row.val_relative_error = distance > 0 ? row.val_vertex_error / distance : 0;
   }
 
@@ -493,7 +587,8 @@ class TrainingRun {
   }
 
   const TrainOptions& o_;
-  const DestinationLock lock_;  // one process trains (or prepares) a model directory at a time
+  TrainingGroup group_;  // the ranks of a data-parallel run (this process alone by default)
+  const std::unique_ptr<DestinationLock> lock_;  // one process trains (or prepares) a model directory at a time; rank 0's
   const ModelDirectory dir_;
   const PreparedModel model_;
   const ModelConfig config_;
@@ -519,6 +614,8 @@ class TrainingRun {
 }  // namespace
 
 TrainReport train_model(const fs::path& model_dir, const TrainOptions& o) {
+  if (is_linear_arch(o.arch) && o.world.distributed())
+    throw UsageError(std::string("--arch ") + arch_name(o.arch) + " is fitted in one pass by one process: leave out --world-size and --distributed");
   if (is_linear_arch(o.arch)) return fit_linear_model(model_dir, o);
   return TrainingRun(model_dir, o).run();
 }

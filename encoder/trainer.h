@@ -11,6 +11,7 @@
 
 #include "encoder/encoder_kind.h"
 #include "encoder/runtime.h"
+#include "encoder/train_world.h"
 
 namespace ledvae {
 
@@ -86,6 +87,9 @@ struct TrainOptions {
   Device device = Device::Cpu;
   int checkpoint_every = 5;
   bool resume = false;
+  // Data-parallel training (trainer.cpp, training_group.h): world.size processes, each taking batch_size / size
+  // meshes of every batch; the result is one process's with batch_size, and a checkpoint resumes at any size.
+  TrainWorld world;
   bool paper_losses = false;             // the paper's loss forms instead of the reference code's
   std::string command_line;
 };

@@ -36,6 +36,7 @@ nlohmann::json training_block(const nlohmann::json& hyperparameters, const Train
   t["mean_shape_baseline"] = report.mean_shape_baseline;
   t["val_reconstruction"] = report.best_val_reconstruction;
   if (o.max_minutes) t["max_minutes"] = *o.max_minutes;
+  t["world_size"] = o.world.size;  // data-parallel ranks (the weights do not depend on it: trainer.h)
   if (!report.val_code_agreement.empty()) {
     nlohmann::json agreement = nlohmann::json::object();
     for (const auto& [region, values] : report.val_code_agreement)

@@ -47,12 +47,14 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
   return out;
 }
 
-void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w) {
+void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w, GradientReducer* reducer) {
   if (w.eta2 != 0) {
     const std::vector<torch::Tensor> generator = net->generator_parameters();
     torch::autograd::backward({w.eta2 * losses.le_generator}, {}, /*retain_graph=*/true, false, generator);
   }
+  if (reducer) reducer->begin(net->parameters());
   losses.total.backward();
+  if (reducer) reducer->finish();
 }
 
 GanLosses gan_generator_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& z, const torch::Tensor& fake_noise,
@@ -68,8 +70,11 @@ GanLosses gan_generator_losses(LedVaeNetwork& net, const LossTerms& terms, const
   return l;
 }
 
-void gan_generator_backward(LedVaeNetwork& net, const GanLosses& losses) {
-  torch::autograd::backward({losses.generator_total}, {}, false, false, net->generator_parameters());
+void gan_generator_backward(LedVaeNetwork& net, const GanLosses& losses, GradientReducer* reducer) {
+  const std::vector<torch::Tensor> generator = net->generator_parameters();
+  if (reducer) reducer->begin(generator);
+  torch::autograd::backward({losses.generator_total}, {}, false, false, generator);
+  if (reducer) reducer->finish();
 }
 
 torch::Tensor gan_critic_loss(LedVaeNetwork& net, const torch::Tensor& real, const torch::Tensor& fake, const GanWeights& w,
@@ -88,8 +93,11 @@ torch::Tensor gan_critic_loss(LedVaeNetwork& net, const torch::Tensor& real, con
   return loss;
 }
 
-void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss) {
-  torch::autograd::backward({critic_loss}, {}, false, false, net->discriminator_parameters());
+void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss, GradientReducer* reducer) {
+  const std::vector<torch::Tensor> critic = net->discriminator_parameters();
+  if (reducer) reducer->begin(critic);
+  torch::autograd::backward({critic_loss}, {}, false, false, critic);
+  if (reducer) reducer->finish();
 }
 
 void clip_critic(LedVaeNetwork& net, double c) {
@@ -99,21 +107,22 @@ void clip_critic(LedVaeNetwork& net, double c) {
 
 StepLosses vae_iteration(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x, const torch::Tensor& noise,
                          const LossWeights& w, CodeSource source, const SwappedRegion* swapped, torch::optim::Optimizer& optimiser,
-                         const std::function<void(const StepLosses&)>& check) {
+                         const std::function<void(const StepLosses&)>& check, GradientReducer* reducer) {
   StepLosses l = compute_losses(net, terms, x, noise, w, source, swapped);
   check(l);
   optimiser.zero_grad();
-  backward_with_routing(net, l, w);
+  backward_with_routing(net, l, w, reducer);
   optimiser.step();
   return l;
 }
 
 GanLosses gan_iteration(LedVaeNetwork& net, const LossTerms& terms, const GanWeights& w, double clip, const GanInputs& in,
-                        bool step_critic, torch::optim::Optimizer& generator, torch::optim::Optimizer& critic, const LossCheck& check) {
+                        bool step_critic, torch::optim::Optimizer& generator, torch::optim::Optimizer& critic, const LossCheck& check,
+                        GradientReducer* reducer) {
   GanLosses l = gan_generator_losses(net, terms, in.z, in.fake_noise, w);
   check("generator", l.generator_total);
   generator.zero_grad();
-  gan_generator_backward(net, l);
+  gan_generator_backward(net, l, reducer);
   generator.step();
   if (clip > 0) clip_critic(net, clip);  // before the critic's loss, as the reference does
   const torch::Tensor fake = l.fake.detach();
@@ -122,7 +131,7 @@ GanLosses gan_iteration(LedVaeNetwork& net, const LossTerms& terms, const GanWei
   check("critic", l.critic);
   if (step_critic) {
     critic.zero_grad();
-    gan_critic_backward(net, l.critic);
+    gan_critic_backward(net, l.critic, reducer);
     critic.step();
   }
   return l;

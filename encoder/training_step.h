@@ -37,11 +37,21 @@ struct StepLosses {
 // eigenprojections zhat(X) themselves (led-ae: mu = zhat, no sampling, no KL; only the generator learns).
 enum class CodeSource { Encoder, Eigenprojection };
 
+// Data-parallel training's gradient averaging (training_group.h) around the backward pass that leaves a step's
+// gradients final: begin() before it with the parameters the optimiser steps, finish() after it, when .grad holds
+// the mean over the ranks. Null: one process.
+class GradientReducer {
+ public:
+  virtual ~GradientReducer() = default;
+  virtual void begin(const std::vector<torch::Tensor>& parameters) = 0;
+  virtual void finish() = 0;
+};
+
 // noise: the reparameterisation epsilon (B, latent), or undefined for z = mu (evaluation).
 StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x,
                           const torch::Tensor& noise, const LossWeights& w, CodeSource source = CodeSource::Encoder,
                           const SwappedRegion* swapped = nullptr);
-void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w);
+void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w, GradientReducer* reducer = nullptr);
 
 // GANs (Foti et al. 2023 Sec. 3.6; the reference AllGansManager): G is the network's generator, D or the
 // critic C its encoder (network.h). One iteration: z ~ N(0, I), X_fake = G(z); the Laplacian and the LE
@@ -70,11 +80,11 @@ struct GanLosses {
 // fake_noise and real_noise: instance noise already scaled (B, N, 3), or undefined for none.
 GanLosses gan_generator_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& z, const torch::Tensor& fake_noise,
                                const GanWeights& w);
-void gan_generator_backward(LedVaeNetwork& net, const GanLosses& losses);  // into G's parameters only
+void gan_generator_backward(LedVaeNetwork& net, const GanLosses& losses, GradientReducer* reducer = nullptr);  // into G's parameters only
 // mix: the interpolation weights of the penalty (B), used when w.gradient_penalty > 0.
 torch::Tensor gan_critic_loss(LedVaeNetwork& net, const torch::Tensor& real, const torch::Tensor& fake, const GanWeights& w,
                               const torch::Tensor& mix = torch::Tensor());
-void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss);  // into D's parameters only
+void gan_critic_backward(LedVaeNetwork& net, const torch::Tensor& critic_loss, GradientReducer* reducer = nullptr);  // into D's only
 // WGAN weight clipping: every critic parameter clamped to [-c, c].
 void clip_critic(LedVaeNetwork& net, double c);
 
@@ -83,7 +93,7 @@ void clip_critic(LedVaeNetwork& net, double c);
 // VAE family: losses, the routed backward, one step of `optimiser` (over every parameter).
 StepLosses vae_iteration(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x, const torch::Tensor& noise,
                          const LossWeights& w, CodeSource source, const SwappedRegion* swapped, torch::optim::Optimizer& optimiser,
-                         const std::function<void(const StepLosses&)>& check);
+                         const std::function<void(const StepLosses&)>& check, GradientReducer* reducer = nullptr);
 using LossCheck = std::function<void(const char* which, const torch::Tensor& loss)>;
 
 struct GanInputs {
@@ -93,7 +103,8 @@ struct GanInputs {
 };
 // GAN: the generator step, WGAN clipping (clip > 0), the critic's loss and, when step_critic, its step.
 GanLosses gan_iteration(LedVaeNetwork& net, const LossTerms& terms, const GanWeights& w, double clip, const GanInputs& in,
-                        bool step_critic, torch::optim::Optimizer& generator, torch::optim::Optimizer& critic, const LossCheck& check);
+                        bool step_critic, torch::optim::Optimizer& generator, torch::optim::Optimizer& critic, const LossCheck& check,
+                        GradientReducer* reducer = nullptr);
 // The optimisers of an architecture: the generator's (every parameter's for a VAE; Adam, RMSprop for a
 // WGAN) and the critic's (SGD for an LSGAN's D, RMSprop for a WGAN's C; null for a VAE).
 struct TrainingOptimisers {

@@ -180,6 +180,41 @@ std::vector<std::string> prepare_arguments(const BenchOptions& o, const fs::path
   return a;
 }
 
+// A data-parallel iteration's figures and the model of its scaling to more nodes, each rank keeping its share of
+// the batch (weak scaling): an iteration of W ranks takes the measured one of these ranks plus the extra time of a
+// ring all-reduce over W, 2 (W - 1) / W of the gradient's bytes each way, at the measured time per MB (this
+// machine's loopback) and at 10 Gbit/s Ethernet (1.25 GB/s, 50 us a message), none of it hidden behind the backward.
+void data_parallel_figures(const NetworkTimings& n, BenchResult& result) {
+  const double iteration = median(n.iteration_seconds), allreduce = median(n.allreduce_seconds);
+  const double megabytes = n.parameters * 4.0 / 1e6;
+  const double measured_per_mb = allreduce / megabytes;
+  nlohmann::json& j = result.figures["training_iterations"][n.arch];
+  j["world_size"] = n.world_size;
+  j["parameters"] = n.parameters;
+  j["allreduce_seconds_median"] = allreduce;
+  j["allreduce_seconds_runs"] = n.allreduce_seconds;
+  j["allreduce_seconds_per_megabyte"] = measured_per_mb;
+  j["samples_per_second"] = n.batch / iteration;
+  result.lines.push_back(printed("  %d ranks: %.1f meshes/s for the world; all-reduce of the gradient (%lld values, %.2f MB): median %.4f s "
+                                 "(%.2g s per MB)", n.world_size, n.batch / iteration, n.parameters, megabytes, allreduce, measured_per_mb));
+  const auto ring = [&](int w, double per_mb, double latency) {
+    return 2.0 * (w - 1) / w * megabytes * per_mb + 2.0 * (w - 1) * latency;
+  };
+  const double exposed_here = ring(n.world_size, measured_per_mb, 0);
+  nlohmann::json model = nlohmann::json::array();
+  for (int w : {8, 32, 128}) {
+    const double per_rank = static_cast<double>(n.batch) / n.world_size;
+    const double loopback = iteration + ring(w, measured_per_mb, 0) - exposed_here;
+    const double ethernet = iteration + ring(w, 1.0 / 1250, 50e-6) - exposed_here;
+    model.push_back({{"nodes", w}, {"iteration_seconds_measured_per_mb", loopback}, {"samples_per_second_measured_per_mb", w * per_rank / loopback},
+                     {"iteration_seconds_10gbe", ethernet}, {"samples_per_second_10gbe", w * per_rank / ethernet}});
+    result.lines.push_back(printed("  model, %d nodes x %.0f meshes: %.3f s an iteration, %.0f meshes/s at the measured all-reduce; "
+                                   "%.3f s, %.0f meshes/s at 10 GbE", w, per_rank, loopback, w * per_rank / loopback, ethernet,
+                                   w * per_rank / ethernet));
+  }
+  j["scaling_model"] = model;
+}
+
 // prepare in a child process (so that its peak RSS is its own) on synthetic subjects, and the network.
 void bench_prepare_and_network(const BenchOptions& o, const Template& t, int threads, BenchResult& result) {
   fs::path work = o.work;
@@ -211,7 +246,7 @@ void bench_prepare_and_network(const BenchOptions& o, const Template& t, int thr
     double first = 0, first_per_mesh = 0;
     result.figures["training_iterations"] = nlohmann::json::object();
     for (const std::string& arch : o.archs) {
-      const NetworkTimings n = benchmark_network(model.root(), arch, o.batch_size, o.iterations, threads, 2048);
+      const NetworkTimings n = benchmark_network(model.root(), arch, o.batch_size, o.iterations, threads, o.world.distributed() ? 0 : 2048, o.world);
       const double seconds = median(n.iteration_seconds);
       const double per_mesh = seconds / n.training_meshes_per_iteration;  // an epoch's cost per training mesh
       if (first == 0) {
@@ -222,15 +257,17 @@ void bench_prepare_and_network(const BenchOptions& o, const Template& t, int thr
                                                        {"threads", n.threads}, {"training_meshes_per_iteration", n.training_meshes_per_iteration},
                                                        {"relative_to_" + o.archs.front(), seconds / first},
                                                        {"epoch_relative_to_" + o.archs.front(), per_mesh / first_per_mesh}};
-      std::string line = printed("training iteration (%s, batch %d, %d training meshes, %d threads): median %.3f s over %zu "
-                                 "(%.2f x %s per iteration, %.2f x per epoch)", n.arch.c_str(), n.batch, n.training_meshes_per_iteration,
-                                 n.threads, seconds, n.iteration_seconds.size(), seconds / first, o.archs.front().c_str(),
-                                 per_mesh / first_per_mesh);
+      const std::string ranks = n.world_size > 1 ? printed(" over %d ranks of %d each", n.world_size, n.batch / n.world_size) : "";
+      std::string line = printed("training iteration (%s, batch %d%s, %d training meshes, %d threads): median %.3f s over %zu "
+                                 "(%.2f x %s per iteration, %.2f x per epoch)", n.arch.c_str(), n.batch, ranks.c_str(),
+                                 n.training_meshes_per_iteration, n.threads, seconds, n.iteration_seconds.size(), seconds / first,
+                                 o.archs.front().c_str(), per_mesh / first_per_mesh);
       if (n.encode_meshes_per_second > 0) {
         result.figures["training_iterations"][n.arch]["encode_meshes_per_second"] = n.encode_meshes_per_second;
         line += printed("; encode %.0f meshes/s", n.encode_meshes_per_second);
       }
       result.lines.push_back(line);
+      if (n.world_size > 1) data_parallel_figures(n, result);
     }
   }
   if (temporary) fs::remove_all(work);

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "analysis/shape/template.h"
+#include "encoder/train_world.h"
 
 namespace ledvae {
 
@@ -24,6 +25,9 @@ struct BenchOptions {
   // the first's.
   std::vector<std::string> archs = {"led-vae"};
   std::vector<int> sampling = {4, 4, 4, 4};
+  // Data-parallel (world.size > 1, network): every rank runs this benchmark, each on batch_size / size
+  // meshes, with its gradients averaged; rank 0's lines add the all-reduce and a model of the scaling.
+  TrainWorld world;
   long associate_variants = 0;           // 0: skip the association benchmark
   int associate_subjects = 2000, associate_regions = 12;
 };
