@@ -90,15 +90,7 @@ class TrainingRun {
       report.epochs.push_back(row);
       if (first_rank()) write_train_log(dir_.train_log_file(), log);
       if (early_.update(epoch, row.val_total) && keeps_best() && first_rank()) best_ = snapshot_weights(*net_);
-      if (!first_rank()) {
-      } else if (is_gan_arch(o_.arch))
-        std::fprintf(stderr, "epoch %d/%d: generator %.5f (adversarial %.4g, LE %.4f, Laplacian %.4g), critic %.4g, val critic %.5f, lr %.3g, %.1fs\n",
-                     epoch, o_.epochs, row.train_total, row.train_model_term, row.train_le_generator, row.train_laplacian, row.train_critic,
-                     row.val_total, row.lr, row.seconds);
-      else
-        std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f%s), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
-                     epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
-                     model_term_text(row).c_str(), row.val_total, row.val_relative_error, row.lr, row.seconds);
+      if (first_rank()) print_epoch(epoch, row);
       report.stopped_by = stop_reason(epoch, row, start);
       const bool last = report.stopped_by != StopReason::Epochs || epoch == o_.epochs;
       if (epoch % std::max(1, o_.checkpoint_every) == 0 || last) {
@@ -171,6 +163,17 @@ class TrainingRun {
     else
       text += "no epoch was complete, so nothing was kept: the next run starts from the beginning (network.pt is untouched)";
     return text;
+  }
+
+  void print_epoch(int epoch, const EpochLog& row) const {
+    if (is_gan_arch(o_.arch))
+      std::fprintf(stderr, "epoch %d/%d: generator %.5f (adversarial %.4g, LE %.4f, Laplacian %.4g), critic %.4g, val critic %.5f, lr %.3g, %.1fs\n",
+                   epoch, o_.epochs, row.train_total, row.train_model_term, row.train_le_generator, row.train_laplacian, row.train_critic,
+                   row.val_total, row.lr, row.seconds);
+    else
+      std::fprintf(stderr, "epoch %d/%d: train %.5f (rec %.5f, le %.4f/%.4f%s), val %.5f (vertex error %.3f of the distance to the mean), lr %.3g, %.1fs\n",
+                   epoch, o_.epochs, row.train_total, row.train_reconstruction, row.train_le_encoder, row.train_le_generator,
+                   model_term_text(row).c_str(), row.val_total, row.val_relative_error, row.lr, row.seconds);
   }
 
   // The last epoch run: which weights network.pt gets, model.json, and what the user should know.

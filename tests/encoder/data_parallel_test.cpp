@@ -17,6 +17,7 @@
 #include "encoder/model_config.h"
 #include "encoder/network.h"
 #include "encoder/tiny_model.h"
+#include "encoder/training_group.h"
 #include "encoder/torch_io.h"
 #include "test_support.h"
 
@@ -87,7 +88,7 @@ WeightGap weight_gap(const fs::path& a, const fs::path& b) {
 constexpr const char* kLedVae = "--arch led-vae --early-stopping 0 --threads 1 --seed 5";
 
 TEST_F(TinyModel, TwoRanksReachTheWeightsOfOneProcessWithTheWholeBatch) {
-  if (!testing::ledvae_binary_built()) GTEST_SKIP() << "needs the ledvae binary";
+  if (!testing::ledvae_binary_built() || !gloo_available()) GTEST_SKIP() << "needs the ledvae binary, built with c10d/Gloo";
   for (const auto& [name, args] : std::vector<std::pair<std::string, std::string>>{
            {"one_iteration", " --epochs 1 --batch-size 20 --warmup-epochs 0"}, {"hundred_iterations", " --epochs 20 --batch-size 4"}}) {
     const fs::path single = fresh_copy("dp_single_" + name), ranks = fresh_copy("dp_ranks_" + name);
@@ -110,7 +111,7 @@ TEST_F(TinyModel, TwoRanksReachTheWeightsOfOneProcessWithTheWholeBatch) {
 }
 
 TEST_F(TinyModel, KillingOneRankStopsTheOtherAndTheCheckpointResumesAtAnotherWorldSize) {
-  if (!testing::ledvae_binary_built()) GTEST_SKIP() << "needs the ledvae binary";
+  if (!testing::ledvae_binary_built() || !gloo_available()) GTEST_SKIP() << "needs the ledvae binary, built with c10d/Gloo";
   const fs::path m = fresh_copy("dp_killed");
   const std::string network_before = read_file_bytes(m / "network.pt");
   const std::string args = std::string(kLedVae) + " --batch-size 4 --checkpoint-every 2";
