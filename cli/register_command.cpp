@@ -146,7 +146,10 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
                      "correspondence and frame: a multi-start pose search against the mean shape, the trained generator's\n"
                      "code fitted to the scan (the learned prior), then each vertex moved along its normal onto the scan\n"
                      "(--fit prior+normal, the default; prior+nicp and nicp are free-form). Vertices the scan does not cover\n"
-                     "stay where the prior puts them and are marked supported=0 in <subject>_fit.ply.",
+                     "stay where the prior puts them and are marked supported=0 in <subject>_fit.ply.\n"
+                     "A cohort across processes or nodes: `mpirun -n R ledvae register ...` shares the scans among the\n"
+                     "ranks (each registers --threads at once) and writes what one process writes, byte for byte; the\n"
+                     "output folder must be on a file system every rank sees.",
                      o, args, vm, &positional))
     return 0;
   const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
@@ -157,6 +160,7 @@ int register_command(const std::vector<std::string>& args, const std::string&) {
   else if (vm.count("subjects")) r.scans = read_subjects_csv(vm["subjects"].as<std::string>());
   else r.scans = dataset_from_files(files);
   const RegisterReport report = register_scans(r);
+  if (report.rank != 0) return 0;
   std::printf("registered %d scans (%d rejected, %d flagged as poor fits) into %s in %.1fs (%s fit, distances in %s)\n",
               report.registered, report.rejected, report.flagged, r.out.string().c_str(), report.seconds,
               fit_stages_name(r.fit.stages), report.unit.c_str());

@@ -13,6 +13,7 @@
 #include "analysis/core/errors.h"
 #include "analysis/core/files.h"
 #include "analysis/core/parallel.h"
+#include "analysis/core/process_group.h"
 #include "analysis/core/progress.h"
 #include "analysis/geometry/alignment.h"
 #include "analysis/io/csv.h"
@@ -303,6 +304,88 @@ namespace {
 
 // Scans registered at once: one per thread (--threads, 0 every core), at most one per scan. Each takes the
 // threads left over (at least one) for its own closest-point searches and the generator.
+// What became of one scan: its row, or (--skip-bad) the InputError's message.
+struct Outcome {
+  std::optional<Row> row;
+  std::string rejection;
+};
+
+// Outcomes as bytes between the ranks of an mpirun job (CBOR: every double exactly, NaN included).
+nlohmann::json vector_json(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+Eigen::VectorXd json_vector(const nlohmann::json& j) {
+  const std::vector<double> v = j.get<std::vector<double>>();
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+}
+
+std::string serialise_outcomes(const std::vector<Outcome>& outcomes) {
+  nlohmann::json all = nlohmann::json::array();
+  for (const Outcome& o : outcomes) {
+    if (!o.row) {
+      all.push_back({{"rejection", o.rejection}});
+      continue;
+    }
+    const Row& r = *o.row;
+    const RegistrationQuality& q = r.quality;
+    nlohmann::json regions = nlohmann::json::array();
+    for (const RegionReliability& g : q.regions) regions.push_back({g.region, g.vertices, g.support_share, g.distance_median, g.reliable});
+    all.push_back({{"subject", r.subject}, {"file", r.file}, {"seconds", r.seconds},
+                   {"quality", {q.scan_vertices, q.scale, q.rigid_residual, q.pose_inlier_share, q.distance_mean, q.distance_median,
+                                q.distance_p95, q.support_share}},
+                   {"quality_warnings", q.warnings}, {"regions", regions},
+                   {"errors", {r.truth_error, r.supported_truth_error, r.code_error, r.landmark_distance, r.landmark_error,
+                               r.mean_shape_landmark_error}},
+                   {"landmark_names", r.landmark_names}, {"registered_landmark_errors", vector_json(r.registered_landmark_errors)},
+                   {"mean_shape_landmark_errors", vector_json(r.mean_shape_landmark_errors)}, {"warnings", r.warnings},
+                   {"truth_errors", vector_json(r.truth_errors)}, {"flagged", r.flagged}});
+  }
+  const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(all);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+std::vector<Outcome> deserialise_outcomes(const std::string& bytes) {
+  const nlohmann::json all = nlohmann::json::from_cbor(bytes);
+  std::vector<Outcome> outcomes;
+  for (const nlohmann::json& j : all) {
+    Outcome o;
+    if (j.contains("rejection")) {
+      o.rejection = j.at("rejection").get<std::string>();
+      outcomes.push_back(std::move(o));
+      continue;
+    }
+    Row r;
+    r.subject = j.at("subject").get<std::string>();
+    r.file = j.at("file").get<std::string>();
+    r.seconds = j.at("seconds").get<double>();
+    const nlohmann::json& q = j.at("quality");
+    r.quality.scan_vertices = q[0].get<long long>();
+    r.quality.scale = q[1]; r.quality.rigid_residual = q[2]; r.quality.pose_inlier_share = q[3]; r.quality.distance_mean = q[4];
+    r.quality.distance_median = q[5]; r.quality.distance_p95 = q[6]; r.quality.support_share = q[7];
+    r.quality.warnings = j.at("quality_warnings").get<std::vector<std::string>>();
+    for (const nlohmann::json& g : j.at("regions"))
+      r.quality.regions.push_back({g[0].get<std::string>(), g[1].get<int>(), g[2].get<double>(), g[3].get<double>(), g[4].get<bool>()});
+    const nlohmann::json& e = j.at("errors");
+    r.truth_error = e[0]; r.supported_truth_error = e[1]; r.code_error = e[2]; r.landmark_distance = e[3]; r.landmark_error = e[4];
+    r.mean_shape_landmark_error = e[5];
+    r.landmark_names = j.at("landmark_names").get<std::vector<std::string>>();
+    r.registered_landmark_errors = json_vector(j.at("registered_landmark_errors"));
+    r.mean_shape_landmark_errors = json_vector(j.at("mean_shape_landmark_errors"));
+    r.warnings = j.at("warnings").get<std::string>();
+    r.truth_errors = json_vector(j.at("truth_errors"));
+    r.flagged = j.at("flagged").get<bool>();
+    o.row = std::move(r);
+    outcomes.push_back(std::move(o));
+  }
+  return outcomes;
+}
+
+// Under mpirun the scans are dealt in rounds: each rank registers `at_once` consecutive scans of a round
+// (rank order), writes their meshes into rank 0's staged folder (on a file system every rank sees) and
+// sends rank 0 their rows, which takes them in scan order: the files one process writes, byte for byte.
+std::pair<size_t, size_t> share_of_round(size_t round, size_t at_once, int rank, size_t n) {
+  const size_t first = std::min(n, round + static_cast<size_t>(rank) * at_once);
+  return {first, std::min(n, first + at_once)};
+}
+
 int scans_at_once(const RegisterOptions& o, size_t scans) {
   return static_cast<int>(std::max<size_t>(1, std::min<size_t>(static_cast<size_t>(resolve_threads(o.threads)), scans)));
 }
@@ -346,7 +429,16 @@ RegisterReport register_scans(const RegisterOptions& o) {
   };
   auto landmarks_of = [&](const DatasetEntry& e) { return find_landmarks(landmarks, e); };
 
-  StagedDirectory staged(o.out, o.force);
+  const ProcessGroup& group = ProcessGroup::world();
+  std::unique_ptr<StagedDirectory> staged;
+  fs::path staging;
+  if (group.rank() == 0) {
+    staged = std::make_unique<StagedDirectory>(o.out, o.force);
+    staging = staged->path();
+    for (int to = 1; to < group.size(); ++to) group.send(to, staging.string(), ", sending the output folder");
+  } else {
+    staging = group.receive(0, ", waiting for rank 0's output folder");
+  }
   std::vector<Row> rows;
   Eigen::VectorXd truth_error_sum, truth_error_max;  // per template vertex, over the scans (--truth)
   const std::vector<bool> truth_mask =
@@ -396,36 +488,52 @@ RegisterReport register_scans(const RegisterOptions& o) {
           registrar.eigenprojections().encode({r.registered.V, registrar.in_model_frame(truth * r.pose.scale)});
       row.code_error = (codes.row(0) - codes.row(1)).cwiseAbs().mean();
     }
-    write_ply(staged.path() / (e.subject + ".ply"), r.registered);
+    write_ply(staging / (e.subject + ".ply"), r.registered);
     PlyWriteOptions fit_options;
     Eigen::VectorXd supported(r.distance.size());
     for (Eigen::Index i = 0; i < supported.size(); ++i) supported[i] = r.supported[static_cast<size_t>(i)] ? 1 : 0;
     fit_options.scalars = {{"fit_distance", r.distance * unit}, {"supported", supported}};
-    write_ply(staged.path() / (e.subject + "_fit.ply"), r.registered, fit_options);
-    if (o.write_posed_scans) write_ply(staged.path() / (e.subject + "_scan.ply"), registered.scan);
+    write_ply(staging / (e.subject + "_fit.ply"), r.registered, fit_options);
+    if (o.write_posed_scans) write_ply(staging / (e.subject + "_scan.ply"), registered.scan);
     row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - scan_start).count();
     for (const auto& w : registered.warnings) row.warnings += (row.warnings.empty() ? "" : "; ") + w;
     row.flagged = !registered.warnings.empty();
     return row;
   };
-  // A batch of scans at once, one per thread; the outcomes are then taken in scan order, so that the files
-  // and tables do not depend on the number of threads.
-  struct Outcome {
-    std::optional<Row> row;
-    std::string rejection;  // an InputError's message
+  // Rank 0 takes each scan's outcome in scan order (the per-vertex truth errors folded into their sum and maximum).
+  std::unique_ptr<ProgressBar> progress;
+  const auto absorb = [&](Outcome& outcome, size_t scan) {
+    if (!outcome.row) {
+      rejected.emplace_back(&o.scans.entries[scan], outcome.rejection);
+      std::fprintf(stderr, "register: rejected %s\n", outcome.rejection.c_str());
+    } else {
+      Row& row = *outcome.row;
+      if (row.truth_errors.size() > 0) {
+        if (truth_error_sum.size() == 0) truth_error_sum = truth_error_max = Eigen::VectorXd::Zero(row.truth_errors.size());
+        truth_error_sum += row.truth_errors;
+        truth_error_max = truth_error_max.cwiseMax(row.truth_errors);
+        row.truth_errors.resize(0);
+      }
+      report.flagged += row.flagged;
+      rows.push_back(std::move(row));
+    }
+    progress->advance();
   };
+  // A batch of scans at once, one per thread; the outcomes are then taken in scan order, so that the files
+  // and tables depend neither on the number of threads nor on the number of ranks.
   const size_t n = o.scans.entries.size(), at_once = static_cast<size_t>(scans_at_once(o, n));
-  ProgressBar progress("register", static_cast<long long>(n));
-  for (size_t begin = 0; begin < n; begin += at_once) {
-    const size_t count = std::min(at_once, n - begin);
-    std::vector<Outcome> outcomes(count);
+  const size_t per_round = at_once * static_cast<size_t>(group.size());
+  if (group.rank() == 0) progress = std::make_unique<ProgressBar>("register", static_cast<long long>(n));
+  for (size_t round = 0; round < n; round += per_round) {
+    const auto [begin, end] = share_of_round(round, at_once, group.rank(), n);
+    std::vector<Outcome> mine(end - begin);
     try {
-      parallel_for(static_cast<long long>(count), static_cast<int>(count), [&](long long k) {
+      parallel_for(static_cast<long long>(mine.size()), static_cast<int>(mine.size()), [&](long long k) {
         try {
-          outcomes[static_cast<size_t>(k)].row = register_one(o.scans.entries[begin + static_cast<size_t>(k)]);
+          mine[static_cast<size_t>(k)].row = register_one(o.scans.entries[begin + static_cast<size_t>(k)]);
         } catch (const InputError& error) {
           if (!o.skip_bad) throw;
-          outcomes[static_cast<size_t>(k)].rejection = error.what();
+          mine[static_cast<size_t>(k)].rejection = error.what();
         }
       });
     } catch (const Interrupted& stop) {
@@ -433,28 +541,26 @@ RegisterReport register_scans(const RegisterOptions& o) {
                                            std::to_string(n) + " (" + o.scans.entries[begin].relative + "); nothing was written to " +
                                            o.out.string());
     }
-    for (size_t k = 0; k < count; ++k) {
-      Outcome& outcome = outcomes[k];
-      if (!outcome.row) {
-        rejected.emplace_back(&o.scans.entries[begin + k], outcome.rejection);
-        std::fprintf(stderr, "register: rejected %s\n", outcome.rejection.c_str());
-      } else {
-        Row& row = *outcome.row;
-        if (row.truth_errors.size() > 0) {
-          if (truth_error_sum.size() == 0) truth_error_sum = truth_error_max = Eigen::VectorXd::Zero(row.truth_errors.size());
-          truth_error_sum += row.truth_errors;
-          truth_error_max = truth_error_max.cwiseMax(row.truth_errors);
-          row.truth_errors.resize(0);
-        }
-        report.flagged += row.flagged;
-        rows.push_back(std::move(row));
-      }
-      progress.advance();
+    if (group.rank() != 0) {
+      if (!mine.empty()) group.send(0, serialise_outcomes(mine), ", sending the rows of scans " + std::to_string(begin + 1) + "-" + std::to_string(end));
+      continue;
+    }
+    for (int from = 0; from < group.size(); ++from) {
+      const auto [first, last] = share_of_round(round, at_once, from, n);
+      if (first == last) continue;
+      std::vector<Outcome> outcomes = from == 0 ? std::move(mine)
+                                                : deserialise_outcomes(group.receive(from, ", waiting for the rows of scans " +
+                                                                                               std::to_string(first + 1) + "-" + std::to_string(last)));
+      for (size_t k = 0; k < outcomes.size(); ++k) absorb(outcomes[k], first + k);
     }
   }
-  progress.finish();
+  if (group.rank() != 0) {  // rank 0 writes the tables and commits the folder
+    report.rank = group.rank();
+    return report;
+  }
+  progress->finish();
   if (rows.empty()) throw InputError("no scan could be registered (" + std::to_string(rejected.size()) + " rejected)");
-  write_file_atomically(staged.path() / "registration.csv", [&](std::ostream& f) {
+  write_file_atomically(staged->path() / "registration.csv", [&](std::ostream& f) {
     const std::string u = report.unit;
     f << "subject,file,scan_vertices,scale,rigid_residual_" << u << ",pose_inlier_share,distance_mean_" << u << ",distance_median_"
       << u << ",distance_p95_" << u << ",support_share,seconds" << (o.truth.empty() ? "" : ",correspondence_error_" + u + ",correspondence_error_supported_" + u + ",code_error_sd")
@@ -473,7 +579,7 @@ RegisterReport register_scans(const RegisterOptions& o) {
       f << ',' << csv_escape(r.warnings) << '\n';
     }
   });
-  write_file_atomically(staged.path() / "regions.csv", [&](std::ostream& f) {
+  write_file_atomically(staged->path() / "regions.csv", [&](std::ostream& f) {
     const std::string u = report.unit;
     f << "subject,region,vertices,support_share,distance_median_" << u << ",reliable\n";
     for (const Row& r : rows)
@@ -482,14 +588,14 @@ RegisterReport register_scans(const RegisterOptions& o) {
           << fixed(g.distance_median) << ',' << (g.reliable ? 1 : 0) << '\n';
   });
   if (truth_error_sum.size() > 0)
-    write_file_atomically(staged.path() / "correspondence_error.csv", [&](std::ostream& f) {
+    write_file_atomically(staged->path() / "correspondence_error.csv", [&](std::ostream& f) {
       const std::string u = report.unit;
       f << "vertex,mean_error_" << u << ",max_error_" << u << '\n';
       for (Eigen::Index i = 0; i < truth_error_sum.size(); ++i)
         f << i << ',' << fixed(truth_error_sum[i] / static_cast<double>(rows.size())) << ',' << fixed(truth_error_max[i]) << '\n';
     });
   if (!evaluation.empty())
-    write_file_atomically(staged.path() / "landmark_errors.csv", [&](std::ostream& f) {
+    write_file_atomically(staged->path() / "landmark_errors.csv", [&](std::ostream& f) {
       const std::string u = report.unit;
       f << "subject,landmark,group,registered_" << u << ",mean_shape_" << u << '\n';
       for (const Row& r : rows)
@@ -500,16 +606,16 @@ RegisterReport register_scans(const RegisterOptions& o) {
     });
   // The registered meshes as a subjects CSV (`encode --subjects`, `prepare --subjects`), since the folder
   // also holds the <subject>_fit.ply copies.
-  write_file_atomically(staged.path() / "subjects.csv", [&](std::ostream& f) {
+  write_file_atomically(staged->path() / "subjects.csv", [&](std::ostream& f) {
     f << "subject,file\n";
     for (const Row& r : rows) f << csv_escape(r.subject) << ',' << csv_escape(r.subject + ".ply") << '\n';
   });
   if (!rejected.empty())
-    write_file_atomically(staged.path() / "rejected.csv", [&](std::ostream& f) {
+    write_file_atomically(staged->path() / "rejected.csv", [&](std::ostream& f) {
       f << "subject,file,reason\n";
       for (const auto& [e, why] : rejected) f << csv_escape(e->subject) << ',' << csv_escape(e->relative) << ',' << csv_escape(why) << '\n';
     });
-  staged.commit();
+  staged->commit();
   report.registered = static_cast<int>(rows.size());
   report.rejected = static_cast<int>(rejected.size());
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -4,7 +4,7 @@
 // regions.csv (per scan and region: support, median distance, reliable 0/1),
 // subjects.csv (subject,file of the registered meshes, for `encode --subjects`) and, with --skip-bad,
 // rejected.csv. Bad scans are InputErrors naming the file; poor fits are written
-// and flagged.
+// and flagged. Under mpirun the ranks share the scans (register.cpp) and write what one process writes.
 #pragma once
 #include <filesystem>
 #include <map>
@@ -65,6 +65,7 @@ struct RegisterOptions {
 };
 
 struct RegisterReport {
+  int rank = 0;  // under mpirun: this process's rank; rank 0 alone writes the tables and reports the counts
   int registered = 0, rejected = 0, flagged = 0;
   double seconds = 0;
   std::string unit = "units";          // "mm" when the model's unit is known

@@ -90,6 +90,35 @@ TEST_F(RegisterCli, ScansRegisteredInParallelGiveTheBytesOfOneThread) {
   EXPECT_EQ(read_csv(dir / "reg3" / "rejected.csv").rows.size(), 1u);
 }
 
+// Under mpirun the ranks share the scans: the files of one process, byte for byte, and a bad scan on either
+// rank is rejected alone (--skip-bad) without stopping the others.
+TEST_F(RegisterCli, ScansSharedAmongMpiRanksGiveTheBytesOfOneProcess) {
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "needs mpirun (openmpi-bin)";
+  for (int i = 0; i < 5; ++i)
+    ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
+                         " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
+                         std::to_string(i + 1)).exit_code, 0);
+  // scans sorted by name, two a rank a round at --threads 2: s0 s1 (rank 0), s2 s2_broken (rank 1), s3 s4 (rank 0)
+  testing::write_text(dir / "scans" / "s2_broken.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");
+  const std::string args = "register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --fit nicp --skip-bad --threads 2 --out ";
+  const CommandResult one = run_ledvae(args + (dir / "one").string());
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const CommandResult two = run_ledvae(args + (dir / "two").string(), "mpirun --allow-run-as-root --oversubscribe -n 2");
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  size_t reports = 0;
+  for (size_t at = two.output.find("registered 5 scans"); at != std::string::npos; at = two.output.find("registered 5 scans", at + 1)) ++reports;
+  EXPECT_EQ(reports, 1u) << two.output;  // rank 0 reports, once
+  for (const std::string file : {"s0.ply", "s2.ply", "s3.ply", "s4.ply", "s1_fit.ply", "s3_fit.ply", "regions.csv", "subjects.csv", "rejected.csv"})
+    EXPECT_TRUE(read_file_bytes(dir / "one" / file) == read_file_bytes(dir / "two" / file)) << file;
+  const CsvTable a = read_csv(dir / "one" / "registration.csv"), b = read_csv(dir / "two" / "registration.csv");
+  ASSERT_EQ(a.rows.size(), 5u);
+  ASSERT_EQ(b.rows.size(), 5u);
+  for (size_t r = 0; r < 5; ++r)
+    for (const std::string column : {"subject", "scan_vertices", "scale", "distance_median_mm", "distance_p95_mm", "support_share", "rigid_residual_mm", "warnings"})
+      EXPECT_EQ(a.rows[r][a.column(column)], b.rows[r][b.column(column)]) << column;  // all but the seconds each scan took
+  EXPECT_EQ(read_csv(dir / "two" / "rejected.csv").rows.size(), 1u);
+}
+
 TEST_F(RegisterCli, AScanInTheWrongUnitsOrWithoutFacesIsRefusedAndSkippedWithSkipBad) {
   ASSERT_EQ(simulate("good.ply", "").exit_code, 0);
   ASSERT_EQ(simulate("metres_as_mm.ply", "--scale 1000").exit_code, 0);
