@@ -267,7 +267,9 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   po::variables_map vm;
   if (!parse_options("encode", "--model MODEL_DIR (--scans DIR | --subjects CSV | FILE...) --out codes.csv [...]",
                      "Encodes scans in template correspondence into per-region codes; the CSV's code_kind column\n"
-                     "says which codes it holds, and the studies record it.", o, args, vm, &positional))
+                     "says which codes it holds, and the studies record it. Under `mpirun -n R` the ranks share the\n"
+                     "scans (scan i read, or registered with --register, by rank i mod R) and rank 0 encodes and writes\n"
+                     "what one process writes.", o, args, vm, &positional))
     return 0;
   const std::vector<std::string> files = vm.count("files") ? vm["files"].as<std::vector<std::string>>() : std::vector<std::string>();
   const int sources = static_cast<int>(vm.count("scans")) + static_cast<int>(vm.count("subjects")) + (files.empty() ? 0 : 1);
@@ -278,6 +280,7 @@ int encode_command(const std::vector<std::string>& args, const std::string&) {
   else if (vm.count("subjects")) e.scans = read_subjects_csv(vm["subjects"].as<std::string>());
   else e.scans = dataset_from_files(files);
   const EncodeReport r = encode_scans(e);
+  if (r.rank != 0) return 0;
   std::printf("encoded %d scans (%d rejected) into %s (%s codes) in %.2fs", r.encoded, r.rejected, e.out.string().c_str(),
               code_kind_name(e.codes), r.seconds);
   if (r.fitted_codes)

@@ -3,7 +3,10 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <optional>
+
+#include <nlohmann/json.hpp>
 
 #include "analysis/geometry/alignment.h"
 #include "workflows/loaded_model.h"
@@ -16,6 +19,7 @@
 #include "analysis/core/files.h"
 #include "analysis/io/mesh_io.h"
 #include "analysis/core/hash.h"
+#include "analysis/core/process_group.h"
 #include "analysis/core/progress.h"
 
 namespace ledvae {
@@ -109,35 +113,107 @@ RegisterOptions registration_options(const EncodeOptions& o, const LoadedModel& 
   return ro;
 }
 
-// Entries [begin, end) of the scans: registered into the model's correspondence and frame when a
-// registrar is given (no further alignment), else read and aligned as asked.
-ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, const ScanRegistrar* registrar, size_t begin, size_t end,
-                     ProgressBar& progress, EncodeReport& report) {
-  ReadScans r;
-  for (size_t i = begin; i < end; ++i) {
-    const DatasetEntry& e = o.scans.entries[i];
-    throw_if_interrupted("while " + std::string(registrar ? "registering" : "reading") + " scan " + std::to_string(i + 1) + " of " +
-                         std::to_string(o.scans.entries.size()) + "; no codes were written");
-    try {
-      if (registrar) {
-        ScanRegistrar::Result registered = registrar->register_file(e.file);
-        check_mesh_against_template(registered.fit.registered, model.template_mesh().vertex_count(), e.file.string());
-        report.registration_warnings += !registered.warnings.empty();
-        r.raw_sizes.push_back(vertex_spread(registered.fit.registered.V));  // units were checked by the registration
-        r.meshes.push_back(std::move(registered.fit.registered.V));
-      } else {
-        AlignedScan scan = read_aligned_scan(model, e.file, *o.align);
-        report.mean_residual_before += scan.alignment.rms_before;
-        report.mean_residual_after += scan.alignment.rms_after;
-        r.meshes.push_back(std::move(scan.mesh.V));
-        r.raw_sizes.push_back(scan.raw_size);
-      }
-      r.kept.push_back(i);
-    } catch (const InputError& error) {
-      if (!o.skip_bad) throw;
-      r.rejected.emplace_back(i, error.what());
+// One scan registered into the model's correspondence and frame when a registrar is given (no further
+// alignment), else read and aligned as asked; with --skip-bad a bad scan's InputError becomes its rejection.
+struct ScanRead {
+  Vertices mesh;
+  double raw_size = 0, rms_before = 0, rms_after = 0;
+  bool poor_fit = false;
+  std::string rejection;  // non-empty: rejected
+};
+
+ScanRead read_one(const EncodeOptions& o, const ShapeCoder& model, const ScanRegistrar* registrar, size_t i) {
+  const DatasetEntry& e = o.scans.entries[i];
+  throw_if_interrupted("while " + std::string(registrar ? "registering" : "reading") + " scan " + std::to_string(i + 1) + " of " +
+                       std::to_string(o.scans.entries.size()) + "; no codes were written");
+  ScanRead r;
+  try {
+    if (registrar) {
+      ScanRegistrar::Result registered = registrar->register_file(e.file);
+      check_mesh_against_template(registered.fit.registered, model.template_mesh().vertex_count(), e.file.string());
+      r.poor_fit = !registered.warnings.empty();
+      r.raw_size = vertex_spread(registered.fit.registered.V);  // units were checked by the registration
+      r.mesh = std::move(registered.fit.registered.V);
+    } else {
+      AlignedScan scan = read_aligned_scan(model, e.file, *o.align);
+      r.rms_before = scan.alignment.rms_before;
+      r.rms_after = scan.alignment.rms_after;
+      r.mesh = std::move(scan.mesh.V);
+      r.raw_size = scan.raw_size;
     }
-    progress.advance();
+  } catch (const InputError& error) {
+    if (!o.skip_bad) throw;
+    r.rejection = error.what();
+  }
+  return r;
+}
+
+// Scans as bytes between the ranks of an mpirun job (CBOR; the mesh's doubles as they are in memory).
+std::string serialise_reads(const std::vector<ScanRead>& reads) {
+  nlohmann::json all = nlohmann::json::array();
+  for (const ScanRead& r : reads) {
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(r.mesh.data());
+    all.push_back({{"rows", r.mesh.rows()}, {"mesh", nlohmann::json::binary(std::vector<std::uint8_t>(bytes, bytes + r.mesh.size() * sizeof(double)))},
+                   {"numbers", {r.raw_size, r.rms_before, r.rms_after}}, {"poor_fit", r.poor_fit}, {"rejection", r.rejection}});
+  }
+  const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(all);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+std::vector<ScanRead> deserialise_reads(const std::string& bytes) {
+  std::vector<ScanRead> reads;
+  for (const nlohmann::json& j : nlohmann::json::from_cbor(bytes)) {
+    ScanRead r;
+    const std::vector<std::uint8_t>& mesh = j.at("mesh").get_binary();
+    r.mesh.resize(j.at("rows").get<Eigen::Index>(), 3);
+    std::memcpy(r.mesh.data(), mesh.data(), mesh.size());
+    r.raw_size = j.at("numbers")[0];
+    r.rms_before = j.at("numbers")[1];
+    r.rms_after = j.at("numbers")[2];
+    r.poor_fit = j.at("poor_fit").get<bool>();
+    r.rejection = j.at("rejection").get<std::string>();
+    reads.push_back(std::move(r));
+  }
+  return reads;
+}
+
+// Entries [begin, end) of the scans, each read by one process: under mpirun scan i by rank i mod R, which
+// sends what it read to rank 0; rank 0 takes them in scan order (what one process reads, in its order), the
+// other ranks return nothing.
+ReadScans read_scans(const EncodeOptions& o, const ShapeCoder& model, const ScanRegistrar* registrar, size_t begin, size_t end,
+                     ProgressBar* progress, EncodeReport& report) {
+  const ProcessGroup& group = ProcessGroup::world();
+  const size_t ranks = static_cast<size_t>(group.size()), rank = static_cast<size_t>(group.rank());
+  std::vector<std::vector<ScanRead>> by_rank(ranks);
+  for (size_t i = begin; i < end; ++i)
+    if (i % ranks == rank) {
+      by_rank[rank].push_back(read_one(o, model, registrar, i));
+      if (progress) progress->advance();
+    }
+  ReadScans r;
+  const std::string scans_text = "scans " + std::to_string(begin + 1) + "-" + std::to_string(end);
+  if (rank != 0) {
+    if (!by_rank[rank].empty()) group.send(0, serialise_reads(by_rank[rank]), ", sending " + scans_text);
+    return r;
+  }
+  for (size_t from = 1; from < ranks; ++from) {
+    if (begin + (from + ranks - begin % ranks) % ranks >= end) continue;  // it read no scan of [begin, end)
+    by_rank[from] = deserialise_reads(group.receive(static_cast<int>(from), ", waiting for " + scans_text));
+    if (progress) progress->advance(static_cast<long long>(by_rank[from].size()));
+  }
+  std::vector<size_t> taken(ranks, 0);
+  for (size_t i = begin; i < end; ++i) {
+    ScanRead& s = by_rank[i % ranks][taken[i % ranks]++];
+    if (!s.rejection.empty()) {
+      r.rejected.emplace_back(i, s.rejection);
+      continue;
+    }
+    report.registration_warnings += s.poor_fit;
+    report.mean_residual_before += s.rms_before;
+    report.mean_residual_after += s.rms_after;
+    r.raw_sizes.push_back(s.raw_size);
+    r.meshes.push_back(std::move(s.mesh));
+    r.kept.push_back(i);
   }
   return r;
 }
@@ -209,9 +285,11 @@ EncodeReport encode_scans(const EncodeOptions& options) {
   std::vector<std::pair<size_t, std::string>> rejected;
   size_t read = 0;
   const size_t count = o.scans.entries.size();
-  ProgressBar progress(o.registration ? "register" : "encode", static_cast<long long>(count));
+  std::optional<ProgressBar> progress;  // rank 0's, counting every rank's scans
+  if (ProcessGroup::world().rank() == 0) progress.emplace(o.registration ? "register" : "encode", static_cast<long long>(count));
   for (size_t begin = 0; begin < count; begin += kEncodeChunk) {
-    ReadScans scans = read_scans(o, model, registrar ? &*registrar : nullptr, begin, std::min(count, begin + kEncodeChunk), progress, report);
+    ReadScans scans = read_scans(o, model, registrar ? &*registrar : nullptr, begin, std::min(count, begin + kEncodeChunk),
+                                 progress ? &*progress : nullptr, report);
     read += scans.kept.size();
     if (!scans.meshes.empty()) {
       Eigen::MatrixXd sigma;
@@ -222,7 +300,11 @@ EncodeReport encode_scans(const EncodeOptions& options) {
     }
     rejected.insert(rejected.end(), scans.rejected.begin(), scans.rejected.end());
   }
-  progress.finish();
+  if (ProcessGroup::world().rank() != 0) {  // rank 0 writes the codes
+    report.rank = ProcessGroup::world().rank();
+    return report;
+  }
+  progress->finish();
   if (codes.subjects.empty()) throw InputError("no scan could be encoded (" + std::to_string(rejected.size()) + " rejected)");
   codes.mu = stacked_rows(mu_parts);
   if (o.with_sigma) codes.sigma = stacked_rows(sigma_parts);

@@ -38,6 +38,7 @@ struct EncodeOptions {
 };
 
 struct EncodeReport {
+  int rank = 0;                           // under mpirun: this process's rank; rank 0 alone encodes, writes and reports
   int encoded = 0, rejected = 0;
   int unusual = 0, outliers_allowed = 0;  // screening verdicts among the encoded
   int registration_warnings = 0;          // --register: scans registered with a poor-fit warning

@@ -119,6 +119,27 @@ TEST_F(RegisterCli, ScansSharedAmongMpiRanksGiveTheBytesOfOneProcess) {
   EXPECT_EQ(read_csv(dir / "two" / "rejected.csv").rows.size(), 1u);
 }
 
+// encode --register under mpirun: the ranks register the scans (scan i by rank i mod 2), rank 0 encodes
+// them: the codes and rejections of one process, byte for byte.
+TEST_F(RegisterCli, EncodeRegisterUnderMpiGivesTheCodesOfOneProcess) {
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "needs mpirun (openmpi-bin)";
+  for (int i = 0; i < 3; ++i)
+    ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
+                         " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
+                         std::to_string(i + 7)).exit_code, 0);
+  testing::write_text(dir / "scans" / "s0_broken.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");  // scan 1: rank 1's
+  for (const std::string& run : {"one", "two"}) fs::create_directories(dir / run);
+  const std::string args = "encode --model " + (dir / "model").string() + " --register --skip-bad --scans " + (dir / "scans").string() + " --out ";
+  const CommandResult one = run_ledvae(args + (dir / "one" / "codes.csv").string());
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const CommandResult two = run_ledvae(args + (dir / "two" / "codes.csv").string(), "mpirun --allow-run-as-root --oversubscribe -n 2");
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  for (const std::string file : {"codes.csv", "rejected.csv"})
+    EXPECT_TRUE(read_file_bytes(dir / "one" / file) == read_file_bytes(dir / "two" / file)) << file;
+  EXPECT_EQ(read_csv(dir / "two" / "rejected.csv").rows.size(), 1u);
+  EXPECT_EQ(read_csv(dir / "two" / "codes.csv").rows.size(), 3u);
+}
+
 TEST_F(RegisterCli, AScanInTheWrongUnitsOrWithoutFacesIsRefusedAndSkippedWithSkipBad) {
   ASSERT_EQ(simulate("good.ply", "").exit_code, 0);
   ASSERT_EQ(simulate("metres_as_mm.ply", "--scale 1000").exit_code, 0);
