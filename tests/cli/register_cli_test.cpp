@@ -40,6 +40,15 @@ class RegisterCli : public ::testing::Test {
     return run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / "subject_00000.ply").string() + " --out " +
                       (dir / "scans" / out).string() + " --vertices 2500 --rotate 20,-10,5 --translate 0.3,0,0.1 " + extra);
   }
+  // scans/s<i>.ply for subjects 0..count-1, 2,000 vertices each, seeded first_seed + i; and a broken scan (one vertex,
+  // no faces) named `broken` when given.
+  void simulate_subjects(int count, int first_seed, const std::string& broken = "") const {
+    for (int i = 0; i < count; ++i)
+      ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
+                           " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
+                           std::to_string(first_seed + i)).exit_code, 0);
+    if (!broken.empty()) testing::write_text(dir / "scans" / broken, "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");
+  }
   CommandResult register_scans(const std::string& extra) const {
     return run_ledvae("register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --out " +
                       (dir / "reg").string() + " --fit nicp --threads 2 " + extra);
@@ -69,11 +78,7 @@ TEST_F(RegisterCli, ARawStlScanBecomesATemplateMeshAndTheSameScanGivesTheSameByt
 // Scans registered at once, one per thread, give the files one thread gives, in the same order, and a
 // bad scan among them is still rejected alone.
 TEST_F(RegisterCli, ScansRegisteredInParallelGiveTheBytesOfOneThread) {
-  for (int i = 0; i < 3; ++i)
-    ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
-                         " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
-                         std::to_string(i + 1)).exit_code, 0);
-  testing::write_text(dir / "scans" / "zz_broken.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");
+  ASSERT_NO_FATAL_FAILURE(simulate_subjects(3, 1, "zz_broken.ply"));
   std::map<int, CommandResult> runs;
   for (const int threads : {1, 3})
     runs[threads] = run_ledvae("register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --out " +
@@ -94,12 +99,8 @@ TEST_F(RegisterCli, ScansRegisteredInParallelGiveTheBytesOfOneThread) {
 // rank is rejected alone (--skip-bad) without stopping the others.
 TEST_F(RegisterCli, ScansSharedAmongMpiRanksGiveTheBytesOfOneProcess) {
   if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "needs mpirun (openmpi-bin)";
-  for (int i = 0; i < 5; ++i)
-    ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
-                         " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
-                         std::to_string(i + 1)).exit_code, 0);
   // scans sorted by name, two a rank a round at --threads 2: s0 s1 (rank 0), s2 s2_broken (rank 1), s3 s4 (rank 0)
-  testing::write_text(dir / "scans" / "s2_broken.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");
+  ASSERT_NO_FATAL_FAILURE(simulate_subjects(5, 1, "s2_broken.ply"));
   const std::string args = "register --model " + (dir / "model").string() + " --scans " + (dir / "scans").string() + " --fit nicp --skip-bad --threads 2 --out ";
   const CommandResult one = run_ledvae(args + (dir / "one").string());
   ASSERT_EQ(one.exit_code, 0) << one.output;
@@ -123,11 +124,7 @@ TEST_F(RegisterCli, ScansSharedAmongMpiRanksGiveTheBytesOfOneProcess) {
 // them: the codes and rejections of one process, byte for byte.
 TEST_F(RegisterCli, EncodeRegisterUnderMpiGivesTheCodesOfOneProcess) {
   if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "needs mpirun (openmpi-bin)";
-  for (int i = 0; i < 3; ++i)
-    ASSERT_EQ(run_ledvae("simulate-scan --mesh " + (dir / "pop" / "meshes" / ("subject_0000" + std::to_string(i) + ".ply")).string() +
-                         " --out " + (dir / "scans" / ("s" + std::to_string(i) + ".ply")).string() + " --vertices 2000 --seed " +
-                         std::to_string(i + 7)).exit_code, 0);
-  testing::write_text(dir / "scans" / "s0_broken.ply", "ply\nformat ascii 1.0\nelement vertex 1\nend_header\n0 0 0\n");  // scan 1: rank 1's
+  ASSERT_NO_FATAL_FAILURE(simulate_subjects(3, 7, "s0_broken.ply"));  // sorted: s0 (rank 0), s0_broken (rank 1), s1, s2
   for (const std::string& run : {"one", "two"}) fs::create_directories(dir / run);
   const std::string args = "encode --model " + (dir / "model").string() + " --register --skip-bad --scans " + (dir / "scans").string() + " --out ";
   const CommandResult one = run_ledvae(args + (dir / "one" / "codes.csv").string());
