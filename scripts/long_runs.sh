@@ -61,19 +61,7 @@ for n in $((encode_n / 10)) "$encode_n"; do
   measured "encode of $n FLAME meshes" encode --model flame/model --scans "encode_$n" --out "encode_$n.csv" --threads 1
 done
 
-if [[ ! -d phantom/model/linear_model ]]; then
-  $ledvae --quiet phantom --vertices 1300 --out phantom/ph > /dev/null
-  $ledvae --quiet synth --template phantom/ph/phantom.ply --palette phantom/ph/palette.csv --subjects 60 --seed 3 --factors-per-region 2 \
-    --out phantom/pop > /dev/null
-  $ledvae --quiet prepare --kappa 2 --template phantom/ph/phantom.ply --palette phantom/ph/palette.csv --data phantom/pop/meshes \
-    --out phantom/model > /dev/null 2>&1
-  $ledvae --quiet train --arch pca --model phantom/model > /dev/null
-  mkdir -p phantom/raw
-  for i in $(seq 0 39); do
-    $ledvae --quiet simulate-scan --mesh "phantom/pop/meshes/subject_$(printf %05d "$i").ply" --out "phantom/raw/s$i.ply" --vertices 1500 \
-      --noise 0.001 --rotate "$((i % 7)),$((i % 11)),0" --holes 2 --hole-radius 0.05 --seed "$i" > /dev/null
-  done
-fi
+phantom_cohort phantom
 for n in $((register_n / 10)) "$register_n"; do
   ((n > 0)) || continue
   hard_links phantom/raw "$n" "register_$n"
