@@ -84,6 +84,12 @@ class TrainingRun {
       } catch (const Interrupted& stop) {
         throw Interrupted(stop.signal(), interrupted_message(stop.signal(), epoch, log));
       } catch (const PeerLostError& lost) {
+        // A scheduler's SIGTERM reaches every rank; one that waited for a peer already gone stops as signalled.
+        try {
+          throw_if_interrupted();
+        } catch (const Interrupted& stop) {
+          throw Interrupted(stop.signal(), interrupted_message(stop.signal(), epoch, log));
+        }
         throw PeerLostError(std::string(lost.what()) + "; stopped in epoch " + std::to_string(epoch) + ": " + kept_after_stop(log));
       }
       log.push_back(row);

@@ -138,6 +138,24 @@ TEST_F(TinyModel, KillingOneRankStopsTheOtherAndTheCheckpointResumesAtAnotherWor
   EXPECT_NE(resumed.output.find("resuming after epoch " + std::to_string(epoch)), std::string::npos) << resumed.output;
 }
 
+// A scheduler's SIGTERM reaches every rank: each exits 143, rank 0 having kept the last completed epoch.
+TEST_F(TinyModel, SigtermToEveryRankStopsThemAsSignalledWithACheckpoint) {
+  if (!testing::ledvae_binary_built() || !gloo_available()) GTEST_SKIP() << "needs the ledvae binary, built with c10d/Gloo";
+  const fs::path m = fresh_copy("dp_sigterm");
+  const std::string common = "train --model " + m.string() + " " + kLedVae + " --batch-size 4 --checkpoint-every 100 --epochs 200 " +
+                             "--world-size 2 --master 127.0.0.1:" + std::to_string(free_port()) + " --timeout-minutes 2";
+  const fs::path log = m / "train_log.csv";
+  fs::remove(log);  // the copy's own training's: wait for this run's first epoch
+  const auto r = bash(m, "$L " + common + " --rank 1 > " + (m / "rank1.txt").string() + " 2>&1 & one=$!\n" +
+                         "$L " + common + " --rank 0 > " + (m / "rank0.txt").string() + " 2>&1 & zero=$!\n" +
+                         "for i in $(seq 6000); do [[ -f " + log.string() + " ]] && break; kill -0 $zero || break; sleep 0.05; done\n" +
+                         "kill -TERM $one $zero; wait $zero; z=$?; wait $one; echo \"exits $z $?\"; cat " + (m / "rank0.txt").string() + "\n");
+  EXPECT_NE(r.output.find("exits 143 143"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("interrupted by SIGTERM"), std::string::npos) << r.output;
+  const nlohmann::json saved = nlohmann::json::parse(read_file_bytes(m / "checkpoint" / "state.json"));
+  EXPECT_GE(saved.at("epoch").get<int>(), 1);
+}
+
 TEST_F(TinyModel, DataParallelOptionsAreCheckedBeforeAnyRankWaits) {
   if (!testing::ledvae_binary_built()) GTEST_SKIP() << "needs the ledvae binary";
   const std::string m = model().string();
