@@ -6,10 +6,6 @@
 #include <torch/torch.h>
 #include <nlohmann/json.hpp>
 
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <cstdio>
 #include <fstream>
 
@@ -17,6 +13,7 @@
 #include "encoder/model_config.h"
 #include "encoder/network.h"
 #include "encoder/tiny_model.h"
+#include "encoder/local_port.h"
 #include "encoder/training_group.h"
 #include "encoder/torch_io.h"
 #include "test_support.h"
@@ -27,19 +24,6 @@ namespace {
 namespace fs = std::filesystem;
 using testing::TinyModel;
 
-// A TCP port that was free a moment ago (the kernel's choice for port 0).
-int free_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = 0;
-  socklen_t length = sizeof a;
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &length);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
 
 // Runs a bash script; its exit status and its output.
 testing::CommandResult bash(const fs::path& dir, const std::string& script) {
@@ -57,7 +41,7 @@ testing::CommandResult bash(const fs::path& dir, const std::string& script) {
 // `ledvae train ARGS` as two ranks on localhost (rank 1 in the background); exits "0 0" when both succeed.
 std::string two_ranks(const fs::path& model, const std::string& args) {
   const std::string common = "train --model " + model.string() + " " + args + " --world-size 2 --master 127.0.0.1:" +
-                             std::to_string(free_port()) + " --timeout-minutes 2";
+                             std::to_string(testing::free_local_port()) + " --timeout-minutes 2";
   return "timeout 600 $L " + common + " --rank 1 > " + (model / "rank1.txt").string() + " 2>&1 & one=$!\n" +
          "timeout 600 $L " + common + " --rank 0 > " + (model / "rank0.txt").string() + " 2>&1; zero=$?\n" +
          "wait $one; one=$?\necho \"exits $zero $one\"; cat " + (model / "rank0.txt").string() + " " + (model / "rank1.txt").string() + "\n";
@@ -116,7 +100,7 @@ TEST_F(TinyModel, KillingOneRankStopsTheOtherAndTheCheckpointResumesAtAnotherWor
   const std::string network_before = read_file_bytes(m / "network.pt");
   const std::string args = std::string(kLedVae) + " --batch-size 4 --checkpoint-every 2";
   const std::string common = "train --model " + m.string() + " " + args + " --epochs 200 --world-size 2 --master 127.0.0.1:" +
-                             std::to_string(free_port()) + " --timeout-minutes 2";
+                             std::to_string(testing::free_local_port()) + " --timeout-minutes 2";
   const fs::path state = m / "checkpoint" / "state.json";
   // rank 1 started directly (not under timeout) so that $! is its own pid
   const auto r = bash(m, "$L " + common + " --rank 1 > /dev/null 2>&1 & one=$!\n" +
@@ -143,7 +127,7 @@ TEST_F(TinyModel, SigtermToEveryRankStopsThemAsSignalledWithACheckpoint) {
   if (!testing::ledvae_binary_built() || !gloo_available()) GTEST_SKIP() << "needs the ledvae binary, built with c10d/Gloo";
   const fs::path m = fresh_copy("dp_sigterm");
   const std::string common = "train --model " + m.string() + " " + kLedVae + " --batch-size 4 --checkpoint-every 100 --epochs 200 " +
-                             "--world-size 2 --master 127.0.0.1:" + std::to_string(free_port()) + " --timeout-minutes 2";
+                             "--world-size 2 --master 127.0.0.1:" + std::to_string(testing::free_local_port()) + " --timeout-minutes 2";
   const fs::path log = m / "train_log.csv";
   fs::remove(log);  // the copy's own training's: wait for this run's first epoch
   const auto r = bash(m, "$L " + common + " --rank 1 > " + (m / "rank1.txt").string() + " 2>&1 & one=$!\n" +
@@ -164,7 +148,7 @@ TEST_F(TinyModel, DataParallelOptionsAreCheckedBeforeAnyRankWaits) {
     const auto r = testing::run_ledvae("train --model " + m + " " + bad);
     EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.output;
   }
-  const auto odd = testing::run_ledvae("train --model " + m + " --batch-size 3 --world-size 2 --rank 1 --master 127.0.0.1:" + std::to_string(free_port()));
+  const auto odd = testing::run_ledvae("train --model " + m + " --batch-size 3 --world-size 2 --rank 1 --master 127.0.0.1:" + std::to_string(testing::free_local_port()));
   EXPECT_EQ(odd.exit_code, 2) << odd.output;
   EXPECT_NE(odd.output.find("not a multiple of the world size"), std::string::npos) << odd.output;
   const auto pca = testing::run_ledvae("train --model " + m + " --arch pca --world-size 2 --rank 0");

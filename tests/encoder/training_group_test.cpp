@@ -4,29 +4,15 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
-#include <netinet/in.h>
-#include <sys/socket.h>
-#include <unistd.h>
-
 #include <thread>
 
 #include "encoder/train_world.h"
+#include "encoder/local_port.h"
 #include "encoder/training_group.h"
 
 namespace ledvae {
 namespace {
 
-int free_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t length = sizeof a;
-  ::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &length);
-  ::close(s);
-  return ntohs(a.sin_port);
-}
 
 struct RankResult {
   torch::Tensor small_grad, large_grad;
@@ -65,7 +51,7 @@ void run_rank(int rank, int port, RankResult& out) {
 
 TEST(TrainingGroup, AveragesEachGradientOverTheRanksIncludingAnEarlierPass) {
   if (!gloo_available()) GTEST_SKIP() << "built without c10d/Gloo";
-  const int port = free_port();
+  const int port = testing::free_local_port();
   RankResult r0, r1;
   std::thread one(run_rank, 1, port, std::ref(r1));
   run_rank(0, port, r0);
