@@ -18,7 +18,7 @@ po::options_description train_option_table();
 TrainOptions train_options(const po::variables_map& vm, const std::string& command_line);  // resolve_train_options applied
 po::options_description register_option_table();
 RegisterOptions register_options(const po::variables_map& vm);  // scans left empty
-// --scan-mm-per-unit of a study's --register (profile, change): the raw scan's unit in mm (a camera's: 1), for a
+// --scan-mm-per-unit of --register in encode and the studies (profile, change): the raw scan's unit in mm (a camera's: 1), for a
 // model whose unit is not the scan's; UsageError without --register.
 void add_study_scan_unit_option(po::options_description& o);
 void apply_study_scan_unit_option(const po::variables_map& vm, std::optional<RegisterOptions>& registration);

@@ -239,6 +239,7 @@ po::options_description encode_option_table() {
       ("register", po::bool_switch(), "the scans are raw (any topology, holes, any pose; also STL): register each into the "
        "template's correspondence first, as `ledvae register` does with its defaults (prior+normal for a trained model, nicp "
        "for a prepared one), then encode it; --align is not used");
+  add_study_scan_unit_option(o);
   add_threads_option(o, "LibTorch threads (0: all cores)");
   add_device_option(o);
   return o;
@@ -256,6 +257,7 @@ EncodeOptions encode_options(const po::variables_map& vm) {
   e.allow_outliers = vm["allow-outliers"].as<bool>();
   e.template_file = vm["template"].as<std::string>();
   if (raw) e.registration = RegisterOptions();
+  apply_study_scan_unit_option(vm, e.registration);
   set_runtime_options(vm, e);
   return e;
 }

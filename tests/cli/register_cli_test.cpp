@@ -125,7 +125,7 @@ TEST_F(RegisterCli, ScansSharedAmongMpiRanksGiveTheBytesOfOneProcess) {
 TEST_F(RegisterCli, EncodeRegisterUnderMpiGivesTheCodesOfOneProcess) {
   if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "needs mpirun (openmpi-bin)";
   ASSERT_NO_FATAL_FAILURE(simulate_subjects(3, 7, "s0_broken.ply"));  // sorted: s0 (rank 0), s0_broken (rank 1), s1, s2
-  for (const std::string& run : {"one", "two"}) fs::create_directories(dir / run);
+  for (const char* run : {"one", "two"}) fs::create_directories(dir / run);
   const std::string args = "encode --model " + (dir / "model").string() + " --register --skip-bad --scans " + (dir / "scans").string() + " --out ";
   const CommandResult one = run_ledvae(args + (dir / "one" / "codes.csv").string());
   ASSERT_EQ(one.exit_code, 0) << one.output;
@@ -180,6 +180,40 @@ TEST_F(RegisterCli, EncodeRegisterGoesFromARawScanToTheCodesOfItsRegisteredMesh)
   EXPECT_GT(compared, 0);
   // Without --register a raw scan is refused: its vertices are not the template's.
   EXPECT_EQ(run_ledvae("encode --model " + model + " --out " + (dir / "x.csv").string() + " " + (dir / "scans" / "raw.stl").string()).exit_code, 3);
+}
+
+// A raw scan in mm encoded straight into a model of 100 mm per unit: refused as wrong units without
+// --scan-mm-per-unit; with it, the codes of the mesh that `register --scan-mm-per-unit 1` makes of it.
+TEST_F(RegisterCli, EncodeRegisterTakesTheScansUnitAsRegisterDoes) {
+  ASSERT_EQ(simulate("mm.ply", "").exit_code, 0);
+  Mesh in_mm = read_mesh(dir / "scans" / "mm.ply");
+  in_mm.V *= 100;
+  fs::remove(dir / "scans" / "mm.ply");
+  write_ply(dir / "scans" / "mm.ply", in_mm);
+  const std::string encode = "encode --model " + (dir / "model").string() + " --threads 2 --out ";
+  const std::string scan = (dir / "scans" / "mm.ply").string();
+  const CommandResult refused = run_ledvae(encode + (dir / "refused.csv").string() + " --register " + scan);
+  EXPECT_EQ(refused.exit_code, 3) << refused.output;
+  EXPECT_NE(refused.output.find("--scan-mm-per-unit"), std::string::npos) << refused.output;
+  const CommandResult chained = run_ledvae(encode + (dir / "chained.csv").string() + " --register --scan-mm-per-unit 1 " + scan);
+  ASSERT_EQ(chained.exit_code, 0) << chained.output;
+  const CommandResult registered = register_scans("--scan-mm-per-unit 1");
+  ASSERT_EQ(registered.exit_code, 0) << registered.output;
+  ASSERT_EQ(run_ledvae(encode + (dir / "two_steps.csv").string() + " " + (dir / "reg" / "mm.ply").string()).exit_code, 0);
+  const CsvTable a = read_csv(dir / "chained.csv"), b = read_csv(dir / "two_steps.csv");
+  ASSERT_EQ(a.rows.size(), 1u);
+  int compared = 0;
+  for (size_t c = 0; c < a.header.size(); ++c) {
+    const std::string& name = a.header[c];
+    const int k = b.find_column(name);
+    const size_t underscore = name.rfind('_');
+    if (k < 0 || underscore == std::string::npos || name.find_first_not_of("0123456789", underscore + 1) != std::string::npos) continue;
+    // A region's code k (<region>_<k>): the same registration, read back from float32 PLY coordinates in two steps.
+    EXPECT_NEAR(a.number(0, static_cast<int>(c)), b.number(0, k), 1e-3) << name;
+    ++compared;
+  }
+  EXPECT_GT(compared, 10);
+  EXPECT_EQ(run_ledvae(encode + (dir / "x.csv").string() + " --scan-mm-per-unit 1 " + (dir / "reg" / "mm.ply").string()).exit_code, 2);
 }
 
 // Six landmarks at the phantom template's extremes along each axis, as CSV name,vertex.
