@@ -165,8 +165,11 @@ std::vector<ScanRead> deserialise_reads(const std::string& bytes) {
   for (const nlohmann::json& j : nlohmann::json::from_cbor(bytes)) {
     ScanRead r;
     const std::vector<std::uint8_t>& mesh = j.at("mesh").get_binary();
-    r.mesh.resize(j.at("rows").get<Eigen::Index>(), 3);
-    std::memcpy(r.mesh.data(), mesh.data(), mesh.size());
+    const Eigen::Index rows = j.at("rows").get<Eigen::Index>();
+    if (rows < 0 || mesh.size() != static_cast<size_t>(rows) * 3 * sizeof(double))
+      throw std::runtime_error("encode: a rank sent a scan of " + std::to_string(rows) + " vertices in " + std::to_string(mesh.size()) + " bytes");
+    r.mesh.resize(rows, 3);
+    if (rows > 0) std::memcpy(r.mesh.data(), mesh.data(), mesh.size());  // a rejected scan has no mesh (and no data pointer)
     r.raw_size = j.at("numbers")[0];
     r.rms_before = j.at("numbers")[1];
     r.rms_after = j.at("numbers")[2];
