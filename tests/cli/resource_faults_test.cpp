@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -146,7 +147,15 @@ TEST(ResourceFaults, EncodeMemoryStaysFlatAsTheScansGrowInNumber) {
   ASSERT_EQ(few.exit_code, 0) << few.output;
   ASSERT_EQ(many.exit_code, 0) << many.output;
   EXPECT_NE(many.output.find("encoded 3000 scans"), std::string::npos) << many.output;
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer keeps freed blocks in a quarantine of up to 256 MB to catch uses after free, so the process
+  // grows with its allocations until the quarantine is full (measured: 766 MB for 300 scans, 879 MB for 3,000):
+  // the bound is the Release build's; here the run is checked for memory errors and its codes below.
+  std::printf("peak RSS under AddressSanitizer (not asserted): 300 scans %lld KiB, 3,000 %lld KiB\n", static_cast<long long>(few.peak_rss_kib),
+              static_cast<long long>(many.peak_rss_kib));
+#else
   EXPECT_LT(many.peak_rss_kib - few.peak_rss_kib, 40 * 1024) << "300 scans: " << few.peak_rss_kib << " KiB, 3,000: " << many.peak_rss_kib << " KiB";
+#endif
   // The first 300 rows are the same codes, byte for byte, whichever batch they were encoded in.
   const std::string all_few = read_file_bytes(dir / "few.csv"), all_many = read_file_bytes(dir / "many.csv");
   EXPECT_EQ(all_many.substr(0, all_few.size()), all_few);
