@@ -23,6 +23,13 @@ struct NetworkTimings {
   int world_size = 1;
   long long parameters = 0;               // the network's trainable values (4 bytes each in a gradient)
   std::vector<double> allreduce_seconds;  // world.size > 1: one per repetition
+  // The floor: the iteration's matrix products (every Linear and spiral convolution forward, and the gradients
+  // each backward pass of the routing computes: training_step.h) at this machine's measured sgemm rate at the
+  // same threads. The gathers, pooling, losses and Adam are not counted. Not for the GANs (0).
+  double iteration_gflop = 0, sgemm_gflops = 0;
+  std::string blas;                       // runtime.h blas_library()
+  long long peak_rss_kib = 0;             // the process's high-water mark over the iterations (reset before them)
+  bool peak_rss_reset = false;            // false: the process's whole-life peak (Linux refused the reset)
 };
 
 // arch: a trainable architecture's name (encoder/trainer.h); UsageError for pca, pca-bundle.

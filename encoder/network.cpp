@@ -89,7 +89,125 @@ class ScaledGather : public torch::autograd::Function<ScaledGather> {
   }
 };
 
+// The generic form of spiral_linear: the whole gather, then the Linear (differentiable to any order).
+torch::Tensor gathered_linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias, const GatherTable& spiral,
+                              int64_t length) {
+  return torch::linear(scaled_gather(x, spiral).view({x.size(0), spiral.index.size(0) / length, length * x.size(2)}), weight, bias);
+}
+
+constexpr int64_t kSpiralBlockBytes = int64_t{4} << 20;
+
+// out (batch, rows, length * channels) = x[b, spiral(first + r, l)] for the block's rows.
+void gather_spiral_block(const torch::Tensor& x, const int64_t* spiral, int64_t length, int64_t first, int64_t rows, torch::Tensor& out) {
+  const int64_t batch = x.size(0), vertices = x.size(1), channels = x.size(2);
+  const float* src = x.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  at::parallel_for(0, batch * rows, 256, [&](int64_t begin, int64_t end) {
+    for (int64_t br = begin; br < end; ++br) {
+      const int64_t b = br / rows, v = first + br % rows;
+      const float* base = src + b * vertices * channels;
+      float* to = dst + br * length * channels;
+      for (int64_t l = 0; l < length; ++l) std::memcpy(to + l * channels, base + spiral[v * length + l] * channels, sizeof(float) * channels);
+    }
+  });
+}
+
+// dx[b, spiral(first + r, l)] += g[b, r, l-th channel block]; one task per batch item (its own rows of dx).
+void scatter_spiral_block(const torch::Tensor& g, const int64_t* spiral, int64_t length, int64_t first, int64_t rows, torch::Tensor& dx) {
+  const int64_t batch = dx.size(0), vertices = dx.size(1), channels = dx.size(2);
+  const float* src = g.data_ptr<float>();
+  float* dst = dx.data_ptr<float>();
+  at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t b = begin; b < end; ++b) {
+      float* base = dst + b * vertices * channels;
+      for (int64_t r = 0; r < rows; ++r) {
+        const float* from = src + (b * rows + r) * length * channels;
+        const int64_t* s = spiral + (first + r) * length;
+        for (int64_t l = 0; l < length; ++l) {
+          float* to = base + s[l] * channels;
+          const float* f = from + l * channels;
+          for (int64_t c = 0; c < channels; ++c) to[c] += f[c];
+        }
+      }
+    }
+  });
+}
+
+class SpiralLinear : public torch::autograd::Function<SpiralLinear> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x_in, const torch::Tensor& weight,
+                               const torch::Tensor& bias, const GatherTable& spiral, int64_t length, int64_t block) {
+    const torch::Tensor x = x_in.contiguous();
+    ctx->save_for_backward({x, weight, bias});
+    ctx->saved_data["table"] = reinterpret_cast<int64_t>(&spiral);
+    ctx->saved_data["length"] = length;
+    ctx->saved_data["block"] = block;
+    const int64_t batch = x.size(0), vertices = spiral.index.size(0) / length, width = length * x.size(2), outputs = weight.size(0);
+    const torch::Tensor transposed = weight.t();
+    torch::Tensor out = torch::empty({batch, vertices, outputs}, x.options());
+    torch::Tensor rows = torch::empty({batch * std::min(block, vertices), width}, x.options());
+    const int64_t* index = spiral.index.data_ptr<int64_t>();
+    for (int64_t first = 0; first < vertices; first += block) {
+      const int64_t n = std::min(block, vertices - first);
+      torch::Tensor gathered = rows.narrow(0, 0, batch * n);
+      gather_spiral_block(x, index, length, first, n, gathered);
+      const torch::Tensor y = bias.defined() ? torch::addmm(bias, gathered, transposed) : torch::mm(gathered, transposed);
+      out.narrow(1, first, n).copy_(y.view({batch, n, outputs}));
+    }
+    return out;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx, torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor &x = saved[0], &weight = saved[1], &bias = saved[2];
+    const auto& spiral = *reinterpret_cast<const GatherTable*>(ctx->saved_data["table"].toInt());
+    const int64_t length = ctx->saved_data["length"].toInt(), block = ctx->saved_data["block"].toInt();
+    if (torch::GradMode::is_enabled()) {  // create_graph: the backward is differentiated in turn
+      const torch::Tensor g = grads[0];
+      const torch::Tensor gathered = scaled_gather(x, spiral).view({x.size(0), g.size(1), length * x.size(2)});
+      const torch::Tensor per_slot = torch::matmul(g, weight).view({x.size(0), g.size(1) * length, x.size(2)});
+      const torch::Tensor dx = torch::zeros_like(x).index_add(1, spiral.index, per_slot);
+      const torch::Tensor dw = torch::matmul(g.reshape({-1, g.size(2)}).t(), gathered.reshape({-1, gathered.size(2)}));
+      return {dx, dw, bias.defined() ? g.sum(at::IntArrayRef{0, 1}) : torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
+    }
+    const torch::Tensor g = grads[0].contiguous();
+    const int64_t batch = x.size(0), vertices = g.size(1), width = length * x.size(2), outputs = weight.size(0);
+    // Only what the pass asks for: no weight gradient in a pass to the code alone (the routing's first), no input
+    // gradient for the mesh itself (the encoder's first convolution).
+    const bool want_x = ctx->needs_input_grad(0), want_w = ctx->needs_input_grad(1);
+    torch::Tensor dx = want_x ? torch::zeros_like(x) : torch::Tensor(), dw = want_w ? torch::zeros_like(weight) : torch::Tensor();
+    torch::Tensor rows = torch::empty({batch * std::min(block, vertices), width}, x.options());
+    torch::Tensor row_grads = want_x ? torch::empty_like(rows) : torch::Tensor();
+    const int64_t* index = spiral.index.data_ptr<int64_t>();
+    for (int64_t first = 0; (want_x || want_w) && first < vertices; first += block) {
+      const int64_t n = std::min(block, vertices - first);
+      const torch::Tensor g_block = g.narrow(1, first, n).reshape({batch * n, outputs});
+      if (want_w) {
+        torch::Tensor gathered = rows.narrow(0, 0, batch * n);
+        gather_spiral_block(x, index, length, first, n, gathered);
+        dw.addmm_(g_block.t(), gathered);
+      }
+      if (want_x) {
+        torch::Tensor gathered_grad = row_grads.narrow(0, 0, batch * n);
+        torch::mm_out(gathered_grad, g_block, weight);
+        scatter_spiral_block(gathered_grad, index, length, first, n, dx);
+      }
+    }
+    const torch::Tensor db = bias.defined() && ctx->needs_input_grad(2) ? g.sum(at::IntArrayRef{0, 1}) : torch::Tensor();
+    return {dx, dw, db, torch::Tensor(), torch::Tensor(), torch::Tensor()};
+  }
+};
+
 }  // namespace
+
+torch::Tensor spiral_linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias, const GatherTable& spiral,
+                            int64_t length, int64_t block_vertices) {
+  // (A custom Function cannot take an undefined input: a bias-free product takes the generic ops; every SpiralConv has one.)
+  if (!x.device().is_cpu() || x.scalar_type() != torch::kFloat || !bias.defined()) return gathered_linear(x, weight, bias, spiral, length);
+  const int64_t width = length * x.size(2) * static_cast<int64_t>(sizeof(float));
+  const int64_t block = block_vertices > 0 ? block_vertices : std::max<int64_t>(1, kSpiralBlockBytes / std::max<int64_t>(1, x.size(0) * width));
+  return SpiralLinear::apply(x, weight, bias, spiral, length, block);
+}
 
 GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t group) {
   GatherTable t;
@@ -103,7 +221,7 @@ GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vect
 torch::Tensor scaled_gather(const torch::Tensor& x, const GatherTable& table) { return ScaledGather::apply(x, table); }
 
 SpiralConvImpl::SpiralConvImpl(int in_channels, int out_channels, const Spirals& spirals)
-    : vertices_(static_cast<int>(spirals.rows())), length_(static_cast<int>(spirals.cols())) {
+    : length_(static_cast<int>(spirals.cols())) {
   std::vector<int64_t> index(spirals.data(), spirals.data() + spirals.size());
   table_ = make_gather_table(index, {});
   register_buffer("spirals", table_.index);
@@ -111,8 +229,7 @@ SpiralConvImpl::SpiralConvImpl(int in_channels, int out_channels, const Spirals&
 }
 
 torch::Tensor SpiralConvImpl::forward(const torch::Tensor& x) {
-  const int64_t batch = x.size(0), channels = x.size(2);
-  return layer(scaled_gather(x, table_).view({batch, vertices_, length_ * channels}));
+  return spiral_linear(x, layer->weight, layer->bias, table_, length_);
 }
 
 PoolImpl::PoolImpl(const std::vector<int64_t>& index, const std::vector<float>& weights, int64_t outputs) {

@@ -24,15 +24,24 @@ GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vect
 // on dimension 1 with index_add_ as its backward is several times slower), other tensors generic ops.
 torch::Tensor scaled_gather(const torch::Tensor& x, const GatherTable& table);
 
+// A spiral convolution's gather and Linear in one: y[b, v] = bias + W [x[b, s(v, 0)], ..., x[b, s(v, L-1)]], with
+// `spiral` the gather of the (N x L) row-major spiral indices. Float CPU tensors are done `block_vertices` vertices
+// at a time (0: blocks of about 4 MiB of gathered rows), so the (B, N, L*C) gathered activations are never whole
+// in memory: the backward pass keeps x and gathers each block again (the weight gradient needs it). Other tensors,
+// and a backward pass that is itself differentiated (create_graph: the WGAN gradient penalty), take generic ops.
+torch::Tensor spiral_linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias, const GatherTable& spiral,
+                            int64_t length, int64_t block_vertices = 0);
+
 class SpiralConvImpl : public torch::nn::Module {
  public:
   SpiralConvImpl(int in_channels, int out_channels, const Spirals& spirals);
   torch::Tensor forward(const torch::Tensor& x);
+  int64_t rows() const { return table_.index.size(0) / length_; }  // the vertices it writes
   torch::nn::Linear layer{nullptr};
 
  private:
   GatherTable table_;
-  int vertices_, length_;
+  int length_;
 };
 TORCH_MODULE(SpiralConv);
 

@@ -5,8 +5,12 @@
 #include <dlfcn.h>
 #include <malloc.h>
 
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "analysis/core/enum_names.h"
 #include "analysis/core/errors.h"
@@ -51,6 +55,32 @@ constexpr EnumName<Device> kDeviceNames[] = {{Device::Cpu, "cpu"}, {Device::Cuda
 Device parse_device(const std::string& name) { return parse_enum(kDeviceNames, name, "--device"); }
 const char* device_name(Device device) { return enum_name(kDeviceNames, device); }
 
+std::string blas_library() {
+  void* sgemm = dlsym(RTLD_DEFAULT, "sgemm_");
+  Dl_info info{};
+  if (!sgemm || !dladdr(sgemm, &info) || !info.dli_fname) return "unknown";
+  std::error_code error;
+  const std::filesystem::path resolved = std::filesystem::canonical(info.dli_fname, error);
+  std::string out = error ? std::string(info.dli_fname) : resolved.string();
+  using Config = char* (*)();
+  if (auto config = reinterpret_cast<Config>(dlsym(RTLD_DEFAULT, "openblas_get_config"))) out += std::string(" (OpenBLAS ") + config() + ")";
+  return out;
+}
+
+double measured_sgemm_gflops() {
+  const int64_t n = 2048;
+  const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
+  torch::Tensor c = torch::mm(a, b);  // warm-up
+  std::vector<double> seconds;
+  for (int r = 0; r < 3; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    torch::mm_out(c, a, b);
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  std::sort(seconds.begin(), seconds.end());
+  return 2.0 * n * n * n / seconds[1] / 1e9;
+}
+
 std::string torch_summary() {
   std::ostringstream out;
   out << "LibTorch " << TORCH_VERSION_MAJOR << "." << TORCH_VERSION_MINOR << "." << TORCH_VERSION_PATCH
@@ -62,7 +92,7 @@ std::string torch_summary() {
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < 8; ++i) (void)torch::mm(a, a);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out << ", matrix product " << static_cast<int>(8 * 2.0 * 512 * 512 * 512 / seconds / 1e9) << " GFLOP/s";
+  out << ", matrix product " << static_cast<int>(8 * 2.0 * 512 * 512 * 512 / seconds / 1e9) << " GFLOP/s, BLAS " << blas_library();
   return out.str();
 }
 

@@ -20,5 +20,12 @@ void configure_torch(const TorchRuntime& runtime);
 // One paragraph for `ledvae info`: LibTorch version, threads, CUDA availability, BLAS in use.
 std::string torch_summary();
 void keep_freed_memory();
+// The BLAS library LibTorch's matrix products reach: the file that provides sgemm_ (symbolic links resolved, so
+// Debian's libblas.so.3 alternative shows as e.g. .../openblas-pthread/libblas.so.3), with OpenBLAS's own
+// configuration string where it is OpenBLAS; "unknown" if no loaded library exports sgemm_.
+std::string blas_library();
+// This machine's single-precision matrix product rate at LibTorch's current threads: median of a few
+// 2048 x 2048 x 2048 products (the BLAS's best case: the floor of a network's products).
+double measured_sgemm_gflops();
 
 }  // namespace ledvae

@@ -20,15 +20,16 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
   out.reconstruction = terms.reconstruction(output, x);
   out.laplacian = terms.laplacian(output);
   out.kl = logvar.defined() ? terms.kl(mu, logvar) : torch::zeros({}, x.options());
-  out.total = out.reconstruction + w.beta * out.kl + w.alpha * out.laplacian;
+  out.through_output = out.reconstruction + w.alpha * out.laplacian;
+  out.on_code = w.beta * out.kl;
   out.model_term = torch::zeros({}, x.options());
   if (w.dip != 0) {
     out.model_term = dip_vae_i_regulariser(mu, w.dip_lambda_od, w.dip_lambda_d, w.dip_covariance);
-    out.total = out.total + w.dip * out.model_term;
+    out.on_code = out.on_code + w.dip * out.model_term;
   }
   if (swapped && w.consistency != 0) {
     out.model_term = swap_consistency(z, swapped->originals, swapped->first_latent, swapped->kappa, w.margin_region, w.margin_rest);
-    out.total = out.total + w.consistency * out.model_term;
+    out.on_code = out.on_code + w.consistency * out.model_term;
   }
   if (w.eta1 != 0 || w.eta2 != 0) {
     torch::Tensor target;
@@ -40,20 +41,33 @@ StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torc
     }
     out.le_encoder = terms.local_eigenprojection_to(mu, target);
     out.le_generator = terms.local_eigenprojection(mu.detach(), output);
-    out.total = out.total + w.eta1 * out.le_encoder;
+    out.on_code = out.on_code + w.eta1 * out.le_encoder;
   } else {
     out.le_encoder = out.le_generator = torch::zeros({}, x.options());
   }
+  out.total = out.through_output + out.on_code;
   return out;
 }
 
 void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w, GradientReducer* reducer) {
-  if (w.eta2 != 0) {
-    const std::vector<torch::Tensor> generator = net->generator_parameters();
-    torch::autograd::backward({w.eta2 * losses.le_generator}, {}, /*retain_graph=*/true, false, generator);
+  // Routing is needed when the generator's LE term could reach a trained encoder (not led-ae's eigenprojections).
+  if (w.eta2 == 0 || !losses.z.requires_grad()) {
+    if (reducer) reducer->begin(net->parameters());
+    (w.eta2 != 0 ? losses.total + w.eta2 * losses.le_generator : losses.total).backward();
+    if (reducer) reducer->finish();
+    return;
   }
+  const torch::Tensor code_gradient = torch::autograd::grad({losses.through_output}, {losses.z}, {}, /*retain_graph=*/true)[0];
   if (reducer) reducer->begin(net->parameters());
-  losses.total.backward();
+  // Pass (2) leaves the encoder's part of the graph (z and what it came from) to pass (3): no generator node leads there.
+  torch::autograd::backward({losses.through_output + w.eta2 * losses.le_generator}, {}, /*retain_graph=*/false, false,
+                            net->generator_parameters());
+  std::vector<torch::Tensor> roots{losses.z}, seeds{code_gradient};
+  if (losses.on_code.requires_grad()) {
+    roots.push_back(losses.on_code);
+    seeds.push_back(torch::ones_like(losses.on_code));
+  }
+  torch::autograd::backward(roots, seeds, false, false, net->encoder_parameters());
   if (reducer) reducer->finish();
 }
 

@@ -1,6 +1,6 @@
 // One LED-VAE / VAE iteration (Foti et al. 2023, Eq. 4): losses of a batch and the backward with the routing
-// L_LE(X, mu) -> encoder only, L_LE(X', mu.detach()) -> generator only (backward with the generator's
-// parameters as inputs, before the total), then one optimiser step over every parameter.
+// L_LE(X, mu) -> encoder only, L_LE(X', mu.detach()) -> generator only, then one optimiser step over every
+// parameter. The routed backward passes through the generator once for its weights (backward_with_routing).
 #pragma once
 #include <torch/torch.h>
 
@@ -27,6 +27,9 @@ struct SwappedRegion {
 
 struct StepLosses {
   torch::Tensor total;          // L_R + beta L_KL + eta1 L_LE(X, mu) + alpha L_L + the model's own term (the logged total)
+  // total = through_output + on_code: L_R + alpha L_L reach the code only through X' = G(z); the rest is a
+  // function of mu, logvar and z themselves.
+  torch::Tensor through_output, on_code;
   torch::Tensor reconstruction, kl, laplacian, le_encoder, le_generator;  // unweighted
   torch::Tensor model_term;     // unweighted DIP-VAE-I regulariser or SD-VAE consistency (0 for the others)
   torch::Tensor z;              // the code decoded: mu, or mu + noise * sigma
@@ -51,6 +54,12 @@ class GradientReducer {
 StepLosses compute_losses(LedVaeNetwork& net, const LossTerms& terms, const torch::Tensor& x,
                           const torch::Tensor& noise, const LossWeights& w, CodeSource source = CodeSource::Encoder,
                           const SwappedRegion* swapped = nullptr);
+// The gradients of total + eta2 L_LE(X', mu.detach()) with the second term's reaching the generator only, in three
+// passes of which one has the generator's weight gradients: (1) d through_output / dz, through the generator
+// without its weight gradients; (2) through_output + eta2 L_LE(X', .) into the generator's parameters; (3) that
+// dz and on_code into the encoder's. Each parameter's gradient is then the same sum as backpropagating the total
+// and adding the generator LE term's separate backward (the paper's routing), one generator weight pass cheaper.
+// Without the term (eta2 = 0) or an encoder to train (led-ae) one backward of the sum does it.
 void backward_with_routing(LedVaeNetwork& net, const StepLosses& losses, const LossWeights& w, GradientReducer* reducer = nullptr);
 
 // GANs (Foti et al. 2023 Sec. 3.6; the reference AllGansManager): G is the network's generator, D or the

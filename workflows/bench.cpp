@@ -215,6 +215,26 @@ void data_parallel_figures(const NetworkTimings& n, BenchResult& result) {
   j["scaling_model"] = model;
 }
 
+// The iteration against its floor (matrix products at the measured sgemm rate), the BLAS, and the iterations' peak RSS.
+void floor_and_memory_figures(const NetworkTimings& n, BenchResult& result) {
+  nlohmann::json& j = result.figures["training_iterations"][n.arch];
+  const double seconds = median(n.iteration_seconds);
+  j["blas"] = n.blas;
+  j["sgemm_gflops"] = n.sgemm_gflops;
+  j["peak_rss_mib"] = n.peak_rss_kib / 1024.0;
+  j["peak_rss_of"] = n.peak_rss_reset ? "the iterations" : "the whole process";
+  std::string line = printed("  BLAS %s: sgemm %.1f GFLOP/s at %d threads", n.blas.c_str(), n.sgemm_gflops, n.threads);
+  if (n.iteration_gflop > 0) {
+    const double floor = n.iteration_gflop / n.sgemm_gflops;
+    j["iteration_gflop"] = n.iteration_gflop;
+    j["floor_seconds"] = floor;
+    j["relative_to_floor"] = seconds / floor;
+    line += printed("; the iteration's matrix products %.2f GFLOP: floor %.3f s, the iteration %.2f x it", n.iteration_gflop, floor, seconds / floor);
+  }
+  result.lines.push_back(line);
+  result.lines.push_back(printed("  peak RSS %s: %.0f MiB", n.peak_rss_reset ? "over the iterations" : "of the process", n.peak_rss_kib / 1024.0));
+}
+
 // prepare in a child process (so that its peak RSS is its own) on synthetic subjects, and the network.
 void bench_prepare_and_network(const BenchOptions& o, const Template& t, int threads, BenchResult& result) {
   fs::path work = o.work;
@@ -267,6 +287,7 @@ void bench_prepare_and_network(const BenchOptions& o, const Template& t, int thr
         line += printed("; encode %.0f meshes/s", n.encode_meshes_per_second);
       }
       result.lines.push_back(line);
+      floor_and_memory_figures(n, result);
       if (n.world_size > 1) data_parallel_figures(n, result);
     }
   }

@@ -72,13 +72,28 @@ TEST_F(TinyModel, GradientRoutingOfTheTwoEigenprojectionTerms) {
     const StepLosses a = compute_losses(net, terms, x, noise, config.weights);
     for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
     backward_with_routing(net, a, config.weights);
-    std::vector<torch::Tensor> routed;
+    std::vector<torch::Tensor> routed, routed_generator;
     for (auto& p : net->encoder_parameters()) routed.push_back(p.grad().clone());
+    for (auto& p : net->generator_parameters()) routed_generator.push_back(p.grad().defined() ? p.grad().clone() : torch::Tensor());
     const StepLosses b = compute_losses(net, terms, x, noise, config.weights);
     for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
     b.total.backward();
     const auto enc = net->encoder_parameters();
     for (size_t i = 0; i < enc.size(); ++i) EXPECT_TRUE(torch::equal(routed[i], enc[i].grad())) << i;
+    // The generator's: the total's plus the LE term's own backward into the generator (the paper's two passes), up
+    // to the order of the float sums (one weight pass of the summed gradients against two added).
+    const StepLosses c = compute_losses(net, terms, x, noise, config.weights);
+    for (auto& p : net->parameters()) p.mutable_grad() = torch::Tensor();
+    torch::autograd::backward({config.weights.eta2 * c.le_generator}, {}, true, false, net->generator_parameters());
+    c.total.backward();
+    const auto gen = net->generator_parameters();
+    ASSERT_EQ(gen.size(), routed_generator.size());
+    for (size_t i = 0; i < gen.size(); ++i) {
+      ASSERT_EQ(routed_generator[i].defined(), gen[i].grad().defined()) << i;
+      if (!routed_generator[i].defined()) continue;
+      const double scale = gen[i].grad().abs().max().item<double>();
+      EXPECT_LE((routed_generator[i] - gen[i].grad()).abs().max().item<double>(), 1e-5 * scale) << i;
+    }
   }
 }
 
@@ -95,6 +110,36 @@ TEST(ScaledGather, MatchesIndexSelectAndItsGradient) {
   const torch::Tensor ours_grad = torch::autograd::grad({ours}, {x}, {g})[0];
   const torch::Tensor reference_grad = torch::autograd::grad({reference}, {x}, {g})[0];
   EXPECT_TRUE(torch::allclose(ours_grad, reference_grad, 1e-5, 1e-6));
+}
+
+// The blockwise spiral convolution against the whole gather and torch's Linear: values, first derivatives and
+// the second derivatives a gradient penalty takes (create_graph), with blocks that do not divide the spiral's
+// rows, and spirals that read a larger input than they write (a region copy's).
+TEST(SpiralLinear, MatchesTheWholeGatherAndLinearToTheSecondDerivative) {
+  torch::manual_seed(4);
+  const int64_t batch = 3, inputs = 12, rows = 10, length = 4, channels = 5, outputs = 3;
+  const torch::Tensor spiral_index = torch::randint(0, inputs, {rows * length}, torch::kInt64);
+  const std::vector<int64_t> index(spiral_index.data_ptr<int64_t>(), spiral_index.data_ptr<int64_t>() + rows * length);
+  const GatherTable table = make_gather_table(index, {});
+  const torch::Tensor x = torch::randn({batch, inputs, channels}, torch::requires_grad());
+  const torch::Tensor w = torch::randn({outputs, length * channels}, torch::requires_grad());
+  const torch::Tensor b = torch::randn({outputs}, torch::requires_grad());
+  const torch::Tensor g = torch::randn({batch, rows, outputs});
+  const torch::Tensor reference = torch::linear(x.index_select(1, spiral_index).view({batch, rows, length * channels}), w, b);
+  const auto reference_grads = torch::autograd::grad({reference}, {x, w, b}, {g}, true, true);
+  const torch::Tensor reference_second = torch::autograd::grad({reference_grads[0].pow(2).sum()}, {w})[0];
+  for (const int64_t block : {int64_t{3}, int64_t{0}}) {
+    const torch::Tensor ours = spiral_linear(x, w, b, table, length, block);
+    EXPECT_TRUE(torch::allclose(ours, reference, 1e-5, 1e-6)) << block;
+    const auto grads = torch::autograd::grad({ours}, {x, w, b}, {g}, true);
+    for (size_t k = 0; k < 3; ++k) EXPECT_TRUE(torch::allclose(grads[k], reference_grads[k], 1e-5, 1e-5)) << block << " " << k;
+    const auto again = torch::autograd::grad({spiral_linear(x, w, b, table, length, block)}, {x, w, b}, {g}, true, true);
+    const torch::Tensor second = torch::autograd::grad({again[0].pow(2).sum()}, {w})[0];
+    EXPECT_TRUE(torch::allclose(second, reference_second, 1e-5, 1e-5)) << block;
+  }
+  // Without a bias, and through the module: a SpiralConv is this on its Linear's weight and bias.
+  const torch::Tensor no_bias = spiral_linear(x, w, torch::Tensor(), table, length, 4);
+  EXPECT_TRUE(torch::allclose(no_bias, reference - b, 1e-5, 1e-5));
 }
 
 TEST_F(TinyModel, UpPoolingIsTheBarycentricMatrix) {
