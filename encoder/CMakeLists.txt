@@ -13,3 +13,15 @@ if(LEDVAE_GLOO_HEADER AND LEDVAE_C10D_GLOO_HEADER)
 else()
   message(WARNING "ledvae: no c10d/Gloo headers (libgloo-dev, LibTorch's distributed headers): train --world-size > 1 will be refused")
 endif()
+
+# The hand-written kernels of network.cpp share their work out with at::parallel_for, which LibTorch's headers
+# define inline as `#pragma omp parallel`: compiled without OpenMP it runs every piece on the calling thread.
+# LibTorch's own threads are GCC's libgomp, so the same runtime is used here; with another compiler (its own
+# OpenMP runtime would be a second pool of threads) the kernels stay on one thread, with a warning.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  find_package(OpenMP REQUIRED COMPONENTS CXX)
+  target_link_libraries(led_encoder PRIVATE OpenMP::OpenMP_CXX)
+else()
+  message(WARNING "ledvae: ${CMAKE_CXX_COMPILER_ID} is not GCC: the network's gather/convolution kernels will run on one thread "
+                  "(LibTorch's threads are GCC's libgomp)")
+endif()

@@ -97,63 +97,59 @@ torch::Tensor gathered_linear(const torch::Tensor& x, const torch::Tensor& weigh
 
 constexpr int64_t kSpiralBlockBytes = int64_t{4} << 20;
 
-// out (batch, rows, length * channels) = x[b, spiral(first + r, l)] for the block's rows.
-void gather_spiral_block(const torch::Tensor& x, const int64_t* spiral, int64_t length, int64_t first, int64_t rows, torch::Tensor& out) {
-  const int64_t batch = x.size(0), vertices = x.size(1), channels = x.size(2);
-  const float* src = x.data_ptr<float>();
-  float* dst = out.data_ptr<float>();
-  at::parallel_for(0, batch * rows, 256, [&](int64_t begin, int64_t end) {
-    for (int64_t br = begin; br < end; ++br) {
-      const int64_t b = br / rows, v = first + br % rows;
-      const float* base = src + b * vertices * channels;
-      float* to = dst + br * length * channels;
-      for (int64_t l = 0; l < length; ++l) std::memcpy(to + l * channels, base + spiral[v * length + l] * channels, sizeof(float) * channels);
-    }
-  });
+// rows (n, length * channels) = x[b, spiral(first + r, l)] for r < n: one batch item's block of gathered rows.
+void gather_spiral_rows(const float* x_item, int64_t channels, const int64_t* spiral, int64_t length, int64_t first, int64_t n,
+                        float* rows) {
+  for (int64_t r = 0; r < n; ++r) {
+    const int64_t* s = spiral + (first + r) * length;
+    float* to = rows + r * length * channels;
+    for (int64_t l = 0; l < length; ++l) std::memcpy(to + l * channels, x_item + s[l] * channels, sizeof(float) * channels);
+  }
 }
 
-// dx[b, spiral(first + r, l)] += g[b, r, l-th channel block]; one task per batch item (its own rows of dx).
-void scatter_spiral_block(const torch::Tensor& g, const int64_t* spiral, int64_t length, int64_t first, int64_t rows, torch::Tensor& dx) {
-  const int64_t batch = dx.size(0), vertices = dx.size(1), channels = dx.size(2);
-  const float* src = g.data_ptr<float>();
-  float* dst = dx.data_ptr<float>();
-  at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t b = begin; b < end; ++b) {
-      float* base = dst + b * vertices * channels;
-      for (int64_t r = 0; r < rows; ++r) {
-        const float* from = src + (b * rows + r) * length * channels;
-        const int64_t* s = spiral + (first + r) * length;
-        for (int64_t l = 0; l < length; ++l) {
-          float* to = base + s[l] * channels;
-          const float* f = from + l * channels;
-          for (int64_t c = 0; c < channels; ++c) to[c] += f[c];
-        }
-      }
+// dx_item[spiral(first + r, l)] += row_grads[r, l-th channel block]: the gather's adjoint for one batch item.
+void scatter_spiral_rows(const float* row_grads, int64_t channels, const int64_t* spiral, int64_t length, int64_t first, int64_t n,
+                         float* dx_item) {
+  for (int64_t r = 0; r < n; ++r) {
+    const float* from = row_grads + r * length * channels;
+    const int64_t* s = spiral + (first + r) * length;
+    for (int64_t l = 0; l < length; ++l) {
+      float* to = dx_item + s[l] * channels;
+      const float* f = from + l * channels;
+      for (int64_t c = 0; c < channels; ++c) to[c] += f[c];
     }
-  });
+  }
 }
 
+// The work is split into (batch item, block of vertices) pieces fixed by the shapes alone, never by the thread
+// count, and each matrix product runs on one thread (BLAS is kept single-threaded, runtime.cpp) over pieces
+// spread across LibTorch's threads: the results are the same bitwise on any number of threads.
 class SpiralLinear : public torch::autograd::Function<SpiralLinear> {
  public:
-  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x_in, const torch::Tensor& weight,
-                               const torch::Tensor& bias, const GatherTable& spiral, int64_t length, int64_t block) {
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& x_in, const torch::Tensor& weight_in,
+                               const torch::Tensor& bias_in, const GatherTable& spiral, int64_t length, int64_t block) {
     const torch::Tensor x = x_in.contiguous();
-    ctx->save_for_backward({x, weight, bias});
+    ctx->save_for_backward({x, weight_in, bias_in});
     ctx->saved_data["table"] = reinterpret_cast<int64_t>(&spiral);
     ctx->saved_data["length"] = length;
     ctx->saved_data["block"] = block;
-    const int64_t batch = x.size(0), vertices = spiral.index.size(0) / length, width = length * x.size(2), outputs = weight.size(0);
-    const torch::Tensor transposed = weight.t();
+    // Detached: LibTorch's worker threads do not inherit this thread's disabled grad mode.
+    const torch::Tensor transposed = weight_in.detach().t(), bias = bias_in.detach();
+    const int64_t batch = x.size(0), vertices = spiral.index.size(0) / length, channels = x.size(2), width = length * channels,
+                  outputs = weight_in.size(0), blocks = (vertices + block - 1) / block;
     torch::Tensor out = torch::empty({batch, vertices, outputs}, x.options());
-    torch::Tensor rows = torch::empty({batch * std::min(block, vertices), width}, x.options());
+    const float* src = x.data_ptr<float>();
     const int64_t* index = spiral.index.data_ptr<int64_t>();
-    for (int64_t first = 0; first < vertices; first += block) {
-      const int64_t n = std::min(block, vertices - first);
-      torch::Tensor gathered = rows.narrow(0, 0, batch * n);
-      gather_spiral_block(x, index, length, first, n, gathered);
-      const torch::Tensor y = bias.defined() ? torch::addmm(bias, gathered, transposed) : torch::mm(gathered, transposed);
-      out.narrow(1, first, n).copy_(y.view({batch, n, outputs}));
-    }
+    at::parallel_for(0, batch * blocks, 1, [&](int64_t begin, int64_t end) {
+      torch::Tensor rows = torch::empty({std::min(block, vertices), width}, x.options());
+      for (int64_t piece = begin; piece < end; ++piece) {
+        const int64_t b = piece / blocks, first = (piece % blocks) * block, n = std::min(block, vertices - first);
+        torch::Tensor gathered = rows.narrow(0, 0, n);
+        gather_spiral_rows(src + b * x.size(1) * channels, channels, index, length, first, n, gathered.data_ptr<float>());
+        torch::Tensor y = out.select(0, b).narrow(0, first, n);
+        torch::addmm_out(y, bias, gathered, transposed);
+      }
+    });
     return out;
   }
 
@@ -170,28 +166,42 @@ class SpiralLinear : public torch::autograd::Function<SpiralLinear> {
       const torch::Tensor dw = torch::matmul(g.reshape({-1, g.size(2)}).t(), gathered.reshape({-1, gathered.size(2)}));
       return {dx, dw, bias.defined() ? g.sum(at::IntArrayRef{0, 1}) : torch::Tensor(), torch::Tensor(), torch::Tensor(), torch::Tensor()};
     }
-    const torch::Tensor g = grads[0].contiguous();
-    const int64_t batch = x.size(0), vertices = g.size(1), width = length * x.size(2), outputs = weight.size(0);
+    const torch::Tensor g = grads[0].contiguous(), w = weight.detach();
+    const int64_t batch = x.size(0), vertices = g.size(1), channels = x.size(2), width = length * channels, outputs = weight.size(0);
     // Only what the pass asks for: no weight gradient in a pass to the code alone (the routing's first), no input
     // gradient for the mesh itself (the encoder's first convolution).
     const bool want_x = ctx->needs_input_grad(0), want_w = ctx->needs_input_grad(1);
-    torch::Tensor dx = want_x ? torch::zeros_like(x) : torch::Tensor(), dw = want_w ? torch::zeros_like(weight) : torch::Tensor();
-    torch::Tensor rows = torch::empty({batch * std::min(block, vertices), width}, x.options());
-    torch::Tensor row_grads = want_x ? torch::empty_like(rows) : torch::Tensor();
+    torch::Tensor dx = want_x ? torch::zeros_like(x, torch::MemoryFormat::Contiguous) : torch::Tensor();
+    // One weight gradient per batch item, summed in item order afterwards: a sum that does not depend on the threads.
+    torch::Tensor dw_items = want_w ? torch::zeros({batch, outputs, width}, x.options()) : torch::Tensor();
+    const float* src = x.data_ptr<float>();
     const int64_t* index = spiral.index.data_ptr<int64_t>();
-    for (int64_t first = 0; (want_x || want_w) && first < vertices; first += block) {
-      const int64_t n = std::min(block, vertices - first);
-      const torch::Tensor g_block = g.narrow(1, first, n).reshape({batch * n, outputs});
-      if (want_w) {
-        torch::Tensor gathered = rows.narrow(0, 0, batch * n);
-        gather_spiral_block(x, index, length, first, n, gathered);
-        dw.addmm_(g_block.t(), gathered);
+    if (want_x || want_w) at::parallel_for(0, batch, 1, [&](int64_t begin, int64_t end) {
+      torch::Tensor rows = torch::empty({std::min(block, vertices), width}, x.options());
+      torch::Tensor row_grads = torch::empty_like(rows);
+      for (int64_t b = begin; b < end; ++b) {
+        for (int64_t first = 0; first < vertices; first += block) {
+          const int64_t n = std::min(block, vertices - first);
+          const torch::Tensor g_block = g.select(0, b).narrow(0, first, n);
+          if (want_w) {
+            torch::Tensor gathered = rows.narrow(0, 0, n);
+            gather_spiral_rows(src + b * x.size(1) * channels, channels, index, length, first, n, gathered.data_ptr<float>());
+            torch::Tensor dw_b = dw_items.select(0, b);
+            dw_b.addmm_(g_block.t(), gathered);
+          }
+          if (want_x) {
+            torch::Tensor gathered_grad = row_grads.narrow(0, 0, n);
+            torch::mm_out(gathered_grad, g_block, w);
+            scatter_spiral_rows(gathered_grad.data_ptr<float>(), channels, index, length, first, n,
+                                dx.data_ptr<float>() + b * x.size(1) * channels);
+          }
+        }
       }
-      if (want_x) {
-        torch::Tensor gathered_grad = row_grads.narrow(0, 0, batch * n);
-        torch::mm_out(gathered_grad, g_block, weight);
-        scatter_spiral_block(gathered_grad, index, length, first, n, dx);
-      }
+    });
+    torch::Tensor dw;
+    if (want_w) {
+      dw = dw_items.select(0, 0).clone();
+      for (int64_t b = 1; b < batch; ++b) dw.add_(dw_items.select(0, b));
     }
     const torch::Tensor db = bias.defined() && ctx->needs_input_grad(2) ? g.sum(at::IntArrayRef{0, 1}) : torch::Tensor();
     return {dx, dw, db, torch::Tensor(), torch::Tensor(), torch::Tensor()};
@@ -205,7 +215,7 @@ torch::Tensor spiral_linear(const torch::Tensor& x, const torch::Tensor& weight,
   // (A custom Function cannot take an undefined input: a bias-free product takes the generic ops; every SpiralConv has one.)
   if (!x.device().is_cpu() || x.scalar_type() != torch::kFloat || !bias.defined()) return gathered_linear(x, weight, bias, spiral, length);
   const int64_t width = length * x.size(2) * static_cast<int64_t>(sizeof(float));
-  const int64_t block = block_vertices > 0 ? block_vertices : std::max<int64_t>(1, kSpiralBlockBytes / std::max<int64_t>(1, x.size(0) * width));
+  const int64_t block = block_vertices > 0 ? block_vertices : std::max<int64_t>(1, kSpiralBlockBytes / std::max<int64_t>(1, width));
   return SpiralLinear::apply(x, weight, bias, spiral, length, block);
 }
 
@@ -365,13 +375,20 @@ void LedVaeNetworkImpl::build_region_spiral_encoder(const PreparedModel& model) 
                                 std::to_string(shape_.latent));
 }
 
+namespace {
+// ELU in place on a convolution's fresh output: its backward then reads the result (grad * (y + 1) below zero)
+// instead of recomputing exp of the input, about 30 ms for a (16, 5023, 64) activation in LibTorch 1.13 against
+// under 1 ms, and the input's copy is not kept. The convolution's own backward needs only its input.
+torch::Tensor activate(torch::Tensor conv_output) { return torch::elu_(conv_output); }
+}  // namespace
+
 // Each region's head reads its own copy's features at its stage; no copy's features mix with another's.
 std::pair<torch::Tensor, torch::Tensor> LedVaeNetworkImpl::encode_regions(const torch::Tensor& x) {
   const int64_t batch = x.size(0);
   std::vector<torch::Tensor> stages;
   torch::Tensor h = scaled_gather(x, region_gather_);
   for (size_t l = 0; l < encoder_convs->size(); ++l) {
-    h = torch::elu(encoder_convs[l]->as<SpiralConv>()->forward(h));
+    h = activate(encoder_convs[l]->as<SpiralConv>()->forward(h));
     if (l == 0) stages.push_back(h);
     h = encoder_pools[l]->as<Pool>()->forward(h);
     stages.push_back(h);
@@ -401,7 +418,7 @@ std::pair<torch::Tensor, torch::Tensor> LedVaeNetworkImpl::encode(const torch::T
   }
   torch::Tensor h = x;
   for (size_t l = 0; l < encoder_convs->size(); ++l) {
-    h = torch::elu(encoder_convs[l]->as<SpiralConv>()->forward(h));
+    h = activate(encoder_convs[l]->as<SpiralConv>()->forward(h));
     h = encoder_pools[l]->as<Pool>()->forward(h);
   }
   h = h.reshape({h.size(0), -1});
@@ -412,7 +429,7 @@ torch::Tensor LedVaeNetworkImpl::generate(const torch::Tensor& z) {
   torch::Tensor h = generator_input(z).view({z.size(0), coarsest_vertices_, shape_.channels.back()});
   for (size_t k = 0; k < generator_convs->size(); ++k) {
     h = generator_pools[k]->as<Pool>()->forward(h);
-    h = torch::elu(generator_convs[k]->as<SpiralConv>()->forward(h));
+    h = activate(generator_convs[k]->as<SpiralConv>()->forward(h));
   }
   torch::Tensor out = output_conv(h);
   if (generator_linear) out = out + generator_linear(z).view({z.size(0), vertices_, 3});

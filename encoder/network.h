@@ -25,9 +25,10 @@ GatherTable make_gather_table(const std::vector<int64_t>& index, const std::vect
 torch::Tensor scaled_gather(const torch::Tensor& x, const GatherTable& table);
 
 // A spiral convolution's gather and Linear in one: y[b, v] = bias + W [x[b, s(v, 0)], ..., x[b, s(v, L-1)]], with
-// `spiral` the gather of the (N x L) row-major spiral indices. Float CPU tensors are done `block_vertices` vertices
-// at a time (0: blocks of about 4 MiB of gathered rows), so the (B, N, L*C) gathered activations are never whole
-// in memory: the backward pass keeps x and gathers each block again (the weight gradient needs it). Other tensors,
+// `spiral` the gather of the (N x L) row-major spiral indices. Float CPU tensors are done one mesh's `block_vertices`
+// vertices at a time (0: blocks of about 4 MiB of gathered rows), the blocks spread over LibTorch's threads, so the
+// (B, N, L*C) gathered activations are never whole in memory: the backward pass keeps x and gathers each block again
+// (the weight gradient needs it); the results do not depend on the thread count. Other tensors,
 // and a backward pass that is itself differentiated (create_graph: the WGAN gradient penalty), take generic ops.
 torch::Tensor spiral_linear(const torch::Tensor& x, const torch::Tensor& weight, const torch::Tensor& bias, const GatherTable& spiral,
                             int64_t length, int64_t block_vertices = 0);

@@ -67,18 +67,35 @@ std::string blas_library() {
   return out;
 }
 
+int parallel_kernel_threads() {
+  const int64_t n = torch::get_num_threads();
+  std::vector<int> used(static_cast<size_t>(n), 0);
+  at::parallel_for(0, n, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) used[static_cast<size_t>(i)] = at::get_thread_num();
+  });
+  std::sort(used.begin(), used.end());
+  return static_cast<int>(std::unique(used.begin(), used.end()) - used.begin());
+}
+
 double measured_sgemm_gflops() {
-  const int64_t n = 2048;
-  const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
-  torch::Tensor c = torch::mm(a, b);  // warm-up
+  // The way the network multiplies: BLAS on one thread, one product per LibTorch thread at once.
+  const int64_t n = 2048, threads = torch::get_num_threads();
+  std::vector<torch::Tensor> a, b, c;
+  for (int64_t t = 0; t < threads; ++t) {
+    a.push_back(torch::randn({n, n}));
+    b.push_back(torch::randn({n, n}));
+    c.push_back(torch::mm(a.back(), b.back()));  // warm-up
+  }
   std::vector<double> seconds;
   for (int r = 0; r < 3; ++r) {
     const auto start = std::chrono::steady_clock::now();
-    torch::mm_out(c, a, b);
+    at::parallel_for(0, threads, 1, [&](int64_t begin, int64_t end) {
+      for (int64_t t = begin; t < end; ++t) torch::mm_out(c[t], a[t], b[t]);
+    });
     seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   std::sort(seconds.begin(), seconds.end());
-  return 2.0 * n * n * n / seconds[1] / 1e9;
+  return 2.0 * n * n * n * threads / seconds[1] / 1e9;
 }
 
 std::string torch_summary() {
@@ -92,7 +109,7 @@ std::string torch_summary() {
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < 8; ++i) (void)torch::mm(a, a);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out << ", matrix product " << static_cast<int>(8 * 2.0 * 512 * 512 * 512 / seconds / 1e9) << " GFLOP/s, BLAS " << blas_library();
+  out << ", kernels on " << parallel_kernel_threads() << " threads, matrix product " << static_cast<int>(8 * 2.0 * 512 * 512 * 512 / seconds / 1e9) << " GFLOP/s, BLAS " << blas_library();
   return out.str();
 }
 

@@ -24,8 +24,11 @@ void keep_freed_memory();
 // Debian's libblas.so.3 alternative shows as e.g. .../openblas-pthread/libblas.so.3), with OpenBLAS's own
 // configuration string where it is OpenBLAS; "unknown" if no loaded library exports sgemm_.
 std::string blas_library();
-// This machine's single-precision matrix product rate at LibTorch's current threads: median of a few
-// 2048 x 2048 x 2048 products (the BLAS's best case: the floor of a network's products).
+// How many threads the library's own kernels (at::parallel_for in network.cpp) run on at LibTorch's current
+// setting: 1 where the encoder was compiled without OpenMP, whatever the setting (encoder/CMakeLists.txt).
+int parallel_kernel_threads();
+// This machine's single-precision matrix product rate at LibTorch's current threads T: T 2048 x 2048 x 2048
+// products at once, one a thread (as the network runs its own), median of three (the floor of its products).
 double measured_sgemm_gflops();
 
 }  // namespace ledvae

@@ -143,7 +143,7 @@ TEST_F(TinyModel, SigtermToEveryRankStopsThemAsSignalledWithACheckpoint) {
 TEST_F(TinyModel, DataParallelOptionsAreCheckedBeforeAnyRankWaits) {
   if (!testing::ledvae_binary_built()) GTEST_SKIP() << "needs the ledvae binary";
   const std::string m = model().string();
-  for (const std::string& bad : {"--world-size 2", "--rank 1", "--world-size 2 --rank 2", "--world-size 2 --rank 0 --master nohost",
+  for (const char* bad : {"--world-size 2", "--rank 1", "--world-size 2 --rank 2", "--world-size 2 --rank 0 --master nohost",
                                  "--distributed --world-size 2", "--world-size 2 --rank 0 --timeout-minutes 0"}) {
     const auto r = testing::run_ledvae("train --model " + m + " " + bad);
     EXPECT_EQ(r.exit_code, 2) << bad << "\n" << r.output;

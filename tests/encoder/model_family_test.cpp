@@ -339,7 +339,7 @@ void expect_gan_pair_trains(const std::string& vanilla) {
   }
   const double data_diversity = pair_diversity(data);
   std::map<std::string, double> share;
-  for (const std::string arch : {vanilla, "led-" + vanilla}) {
+  for (const std::string& arch : {vanilla, "led-" + vanilla}) {
     const fs::path model = dir.path() / arch;
     fs::copy(prepared, model, fs::copy_options::recursive);
     const auto r = run_ledvae("train --model " + model.string() + " --arch " + arch + " " + kGanTestSettings);

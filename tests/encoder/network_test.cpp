@@ -20,6 +20,7 @@
 #include "analysis/shape/model_directory.h"
 #include "encoder/model_config.h"
 #include "encoder/network.h"
+#include "encoder/runtime.h"
 #include "encoder/tiny_model.h"
 #include "phantom_model.h"
 #include "encoder/trained_model.h"
@@ -140,6 +141,36 @@ TEST(SpiralLinear, MatchesTheWholeGatherAndLinearToTheSecondDerivative) {
   // Without a bias, and through the module: a SpiralConv is this on its Linear's weight and bias.
   const torch::Tensor no_bias = spiral_linear(x, w, torch::Tensor(), table, length, 4);
   EXPECT_TRUE(torch::allclose(no_bias, reference - b, 1e-5, 1e-5));
+}
+
+// The convolution's pieces (a mesh's block of vertices) are fixed by the shapes, so one thread and two give the
+// same values and gradients bitwise; and the kernels do run on the threads asked for (they did not: the encoder was
+// compiled without OpenMP, so LibTorch's inline at::parallel_for ran every piece on the calling thread).
+TEST(SpiralLinear, RunsOnTheThreadsAskedForWithTheSameResultsBitwise) {
+  const int threads_before = torch::get_num_threads();
+  torch::manual_seed(5);
+  const int64_t batch = 5, inputs = 300, rows = 257, length = 9, channels = 16, outputs = 24;
+  const torch::Tensor spiral_index = torch::randint(0, inputs, {rows * length}, torch::kInt64);
+  const GatherTable table = make_gather_table(std::vector<int64_t>(spiral_index.data_ptr<int64_t>(), spiral_index.data_ptr<int64_t>() + rows * length), {});
+  const torch::Tensor x = torch::randn({batch, inputs, channels}, torch::requires_grad());
+  const torch::Tensor w = torch::randn({outputs, length * channels}, torch::requires_grad());
+  const torch::Tensor b = torch::randn({outputs}, torch::requires_grad());
+  const torch::Tensor g = torch::randn({batch, rows, outputs});
+  std::vector<std::vector<torch::Tensor>> runs;
+  for (const int threads : {1, 2}) {
+    torch::set_num_threads(threads);
+#if defined(__GNUC__) && !defined(__clang__)
+    EXPECT_EQ(parallel_kernel_threads(), threads);
+#endif
+    const torch::Tensor y = spiral_linear(x, w, b, table, length, 40);  // 7 blocks a mesh, the last one short
+    std::vector<torch::Tensor> run{y.detach()};
+    for (const torch::Tensor& grad : torch::autograd::grad({y}, {x, w, b}, {g})) run.push_back(grad);
+    runs.push_back(run);
+  }
+  torch::set_num_threads(threads_before);
+  for (size_t k = 0; k < runs[0].size(); ++k) EXPECT_TRUE(torch::equal(runs[0][k], runs[1][k])) << k;
+  const torch::Tensor reference = torch::linear(x.index_select(1, spiral_index).view({batch, rows, length * channels}), w, b);
+  EXPECT_TRUE(torch::allclose(runs[0][0], reference, 1e-5, 1e-5));
 }
 
 TEST_F(TinyModel, UpPoolingIsTheBarycentricMatrix) {
