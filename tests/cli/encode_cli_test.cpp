@@ -58,7 +58,9 @@ TEST_F(TinyModel, EncodeWritesEigenprojectionsByDefaultAndSaysWhich) {
   for (int v : prepared.local_bases[nose].vertices) moved.V.row(v) += prepared.std.row(v).norm() * prepared.normals.row(v);
   const Eigen::MatrixXd after = eigenprojection_codes(prepared, {moved.V});
   for (Eigen::Index j = 0; j < after.cols(); ++j) {
-    if (j / 3 != static_cast<Eigen::Index>(nose)) EXPECT_EQ(after(0, j), zhat(0, j)) << "latent " << j;
+    if (j / 3 != static_cast<Eigen::Index>(nose)) {
+      EXPECT_EQ(after(0, j), zhat(0, j)) << "latent " << j;
+    }
   }
   EXPECT_GT((after.row(0) - zhat.row(0)).cwiseAbs().maxCoeff(), 1e-3);
   const auto r = run_ledvae("encode --with-sigma --model " + model().string() + " --out " + out.string() + " " + mesh(0).string());
