@@ -31,7 +31,13 @@ find_package(VTK 9 REQUIRED COMPONENTS
   RenderingCore RenderingOpenGL2 RenderingAnnotation RenderingFreeType InteractionStyle InteractionWidgets
   ChartsCore ViewsContext2D RenderingContext2D RenderingContextOpenGL2)
 if(NOT LEDVAE_FUZZERS AND NOT LEDVAE_ANALYSIS_ONLY)
+  # -DCMAKE_PREFIX_PATH=/path/to/libtorch picks another LibTorch, e.g. a CUDA build (README, "On a GPU").
   find_package(Torch REQUIRED)
+  if(TORCH_CUDA_LIBRARIES)
+    message(STATUS "ledvae: LibTorch ${Torch_VERSION} with CUDA (${TORCH_INSTALL_PREFIX}): --device cuda trains, encodes and generates on a GPU")
+  else()
+    message(STATUS "ledvae: LibTorch ${Torch_VERSION} is CPU-only (${TORCH_INSTALL_PREFIX}): --device cuda will be refused with exit 2")
+  endif()
 endif()
 find_package(CGAL REQUIRED)
 find_package(PkgConfig REQUIRED)

@@ -40,7 +40,8 @@ int threads_option(const po::variables_map& vm) {
 }
 
 void add_device_option(po::options_description& o) {
-  o.add_options()("device", po::value<std::string>()->default_value("cpu"), "cpu or cuda");
+  o.add_options()("device", po::value<std::string>()->default_value("cpu"),
+                  "cpu or cuda (a GPU: needs a LibTorch built with CUDA, see the README; Debian's is CPU-only and refuses it)");
 }
 
 Device device_option(const po::variables_map& vm) { return parse_device(vm["device"].as<std::string>()); }

@@ -181,3 +181,41 @@ TEST_F(TinyModel, BadScansAndModelsAreRefusedNamingTheProblem) {
 
 }  // namespace
 }  // namespace ledvae
+
+namespace ledvae {
+using testing::TinyModel;
+
+// --device cuda. Where LibTorch has no CUDA or no GPU is visible (Debian's package is CPU-only): train, encode and
+// generate refuse it as a usage error naming --device and what to do, and touch nothing. Where a GPU is present: the
+// CPU-trained model's mu on the GPU is the CPU's to float rounding, and an epoch of training runs there to a finite
+// loss. (The GPU half was written without a GPU to run it on; its tolerances are float32 reductions' rounding.)
+TEST_F(TinyModel, DeviceCudaRunsWhereAGpuIsAndIsRefusedClearlyWhereNot) {
+  const fs::path copy = fresh_copy("cuda");
+  const fs::path cpu_codes = dir_->path() / "cuda_cpu.csv", gpu_codes = dir_->path() / "cuda_gpu.csv";
+  const std::string meshes = " " + mesh(0).string() + " " + mesh(1).string() + " " + mesh(2).string();
+  const std::string encode = "encode --codes mu --model " + copy.string() + meshes + " --out ";
+  if (!torch::cuda::is_available()) {
+    const auto network_before = read_file_bytes(copy / "network.pt");
+    for (const std::string& args : {"train --model " + copy.string() + " --epochs 1 --device cuda", encode + gpu_codes.string() + " --device cuda",
+                                    "generate --model " + copy.string() + " --out " + (dir_->path() / "cuda_out").string() + " --random 2 --device cuda"}) {
+      const auto r = run_ledvae(args);
+      EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.output;
+      EXPECT_NE(r.output.find("--device cuda: this LibTorch build has no CUDA support or no GPU is visible"), std::string::npos) << r.output;
+    }
+    EXPECT_FALSE(fs::exists(gpu_codes));
+    EXPECT_FALSE(fs::exists(dir_->path() / "cuda_out"));
+    EXPECT_EQ(read_file_bytes(copy / "network.pt"), network_before);
+    return;
+  }
+  ASSERT_EQ(run_ledvae(encode + cpu_codes.string()).exit_code, 0);
+  const auto on_gpu = run_ledvae(encode + gpu_codes.string() + " --device cuda");
+  ASSERT_EQ(on_gpu.exit_code, 0) << on_gpu.output;
+  const PreparedModel prepared = read_prepared_model(copy);
+  const Eigen::MatrixXd a = read_codes_csv(cpu_codes, prepared.region_names, 3).mu, b = read_codes_csv(gpu_codes, prepared.region_names, 3).mu;
+  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-4 * (1 + a.cwiseAbs().maxCoeff()));
+  const auto trained = run_ledvae("train --model " + copy.string() + " --arch led-vae --epochs 1 --batch-size 4 --device cuda");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  EXPECT_TRUE(std::isfinite(ModelDirectory(copy).read_manifest().at("training").at("val_reconstruction").get<double>()));
+}
+
+}  // namespace ledvae
