@@ -5,7 +5,8 @@
 # on the FLAME template (5,023 vertices), with the peak RSS of both. Prints every round, the medians, the ratio,
 # ledvae's floor (its matrix products at the measured sgemm rate) and the BLAS each one loaded. Then the UHM head
 # (71,926 vertices; the reference script's stand-in hierarchy cannot build it) by ledvae alone, and by
-# $LEDVAE_BEFORE too when set (an earlier build, for a before/after of time and peak RSS).
+# $LEDVAE_BEFORE too when set (an earlier build, for a before/after of time and peak RSS). The reference runs twice a
+# round: with its own BLAS threads and with OPENBLAS_NUM_THREADS=1; the ratio is against the faster.
 #   scripts/peer_benchmark.sh [ROUNDS] [THREADS] [WORK_DIR]   (defaults 3, 2, /tmp/ledvae-peer; FLAME ~5 min, UHM ~5 min)
 set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
@@ -24,24 +25,30 @@ PY
 peak_mib() { awk '/Maximum resident/ {printf "%.0f", $NF / 1024}' "$1"; }
 one_template() {  # name, template, palette, contours flag, iterations, rounds
   local name=$1 template=$2 palette=$3 contours=$4 iterations=$5 n=$6
-  local ours=() theirs=()
+  local ours=() theirs=() theirs1=()
   for ((r = 1; r <= n; r++)); do
     /usr/bin/time -v "$ledvae" --quiet bench --template "$template" --palette "$palette" $contours --subjects 40 --repeats 1 --network \
       --iterations "$iterations" --batch-size 16 --threads "$threads" --json "$name-ours-$r.json" > "$name-ours-$r.txt" 2> "$name-ours-$r.time"
+    # The reference as its users run it (LibTorch's threads and OpenBLAS's own), and with OpenBLAS on one thread
+    # (as ledvae runs it; the two sets of threads compete on a small machine): its faster median is the peer.
     /usr/bin/time -v /usr/bin/python3 "$reference" "$template" 16 "$iterations" > "$name-ref-$r.json" 2> "$name-ref-$r.time"
-    local o t
+    OPENBLAS_NUM_THREADS=1 /usr/bin/python3 "$reference" "$template" 16 "$iterations" > "$name-ref1-$r.json"
+    local o t t1
     o=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['training_iterations']['led-vae']['median_seconds'] * 1000)" "$name-ours-$r.json")
-    t=$(/usr/bin/python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d.get('median_ms', next(iter(d.values()))))" "$name-ref-$r.json")
-    ours+=("$o") theirs+=("$t")
-    printf "%s round %d: ledvae %.0f ms (peak RSS %s MiB), reference %.0f ms (peak RSS %s MiB)\n" "$name" "$r" "$o" \
-      "$(peak_mib "$name-ours-$r.time")" "$t" "$(peak_mib "$name-ref-$r.time")"
+    t=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['median_ms'])" "$name-ref-$r.json")
+    t1=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['median_ms'])" "$name-ref1-$r.json")
+    ours+=("$o") theirs+=("$t") theirs1+=("$t1")
+    printf "%s round %d: ledvae %.0f ms (peak RSS %s MiB), reference %.0f ms (peak RSS %s MiB), reference with OpenBLAS on 1 thread %.0f ms\n" \
+      "$name" "$r" "$o" "$(peak_mib "$name-ours-$r.time")" "$t" "$(peak_mib "$name-ref-$r.time")" "$t1"
   done
   grep -E "BLAS|floor|peak RSS over" "$name-ours-$n.txt" | sed "s/^/$name ledvae:/"
-  /usr/bin/python3 - "${ours[*]}" "${theirs[*]}" "$name" <<'PY'
+  /usr/bin/python3 - "${ours[*]}" "${theirs[*]}" "${theirs1[*]}" "$name" <<'PY'
 import statistics, sys
-ours = [float(v) for v in sys.argv[1].split()]; theirs = [float(v) for v in sys.argv[2].split()]
-o, t = statistics.median(ours), statistics.median(theirs)
-print(f"{sys.argv[3]}: median ledvae {o:.0f} ms, reference {t:.0f} ms over {len(ours)} rounds: reference / ledvae = {t / o:.2f}")
+ours, theirs, theirs1 = ([float(v) for v in a.split()] for a in sys.argv[1:4])
+o, t, t1 = statistics.median(ours), statistics.median(theirs), statistics.median(theirs1)
+peer = min(t, t1)
+print(f"{sys.argv[4]}: median ledvae {o:.0f} ms, reference {t:.0f} ms (OpenBLAS on 1 thread: {t1:.0f} ms) over {len(ours)} rounds: "
+      f"the faster reference / ledvae = {peer / o:.2f}")
 PY
 }
 
